@@ -76,7 +76,7 @@ from fem.errors import FemError
 from fem.materials import ElasticMaterial, isotropic_D
 
 from .params import UIC60, RailSection, Track2DParams
-from .track3d import Boundary, Materials, Rail, TrackMesh3D
+from .track3d import Boundary, Materials, MeshPreset, Rail, TrackMesh3D, preset_mesh
 
 __all__ = [
     "RAIL_HEIGHT",
@@ -84,6 +84,7 @@ __all__ = [
     "Track3D",
     "build_track3d",
     "DEFAULT_INFINITE_BOUNDARIES",
+    "Track3DOptions",
 ]
 
 log = logging.getLogger(__name__)
@@ -93,6 +94,40 @@ RAIL_HEIGHT = 0.01 + 0.081
 
 #: Faces that carry infinite elements by default.
 DEFAULT_INFINITE_BOUNDARIES = (Boundary.LEFT_SIDE, Boundary.RIGHT_SIDE, Boundary.BOTTOM)
+
+
+
+@dataclass(frozen=True)
+class Track3DOptions:
+    """Discretisation of the 3D track (the ``[track3d]`` section of a run configuration).
+
+    Attributes
+    ----------
+    mesh : MeshPreset
+        Mesh density preset (``coarse``, ``default``, ``fine``).
+    length : float or None
+        Track length (m), a whole number of sleeper spacings; ``None`` takes the
+        preset's (``coarse`` 12 m, the others 90 m as in the paper).
+    infinite_boundaries : tuple of Boundary
+        Faces that carry infinite elements; default the sides and the bottom.
+        Add ``start_end`` and ``finish_end`` for short models.
+    """
+
+    mesh: MeshPreset = MeshPreset.DEFAULT
+    length: float | None = None
+    infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
+
+    def __post_init__(self):
+        if self.length is not None and not self.length > 0:
+            raise FemError(f"Track3DOptions.length must be positive (m), got {self.length!r}")
+        if len(set(self.infinite_boundaries)) != len(self.infinite_boundaries):
+            raise FemError("Track3DOptions.infinite_boundaries lists a face twice: "
+                           f"{[b.value for b in self.infinite_boundaries]}")  # fmt: skip
+
+    def build_mesh(self) -> TrackMesh3D:
+        """The mesh these options describe."""
+        return preset_mesh(self.mesh, length=self.length)
+
 
 _OUTWARD = {
     Boundary.LEFT_SIDE: (0.0, 0.0, -1.0),
@@ -475,4 +510,4 @@ def build_track3d(
     log.info("3D track: %d DOFs, nnz(K) = %d, built in %.2f s", dm.ndofs, K.nnz,
              timings["total_s"])  # fmt: skip
     return Track3D(mesh, dm, M, C, K, materials, section, xr, float(rail_height), pads,
-                   cell_D, pad_groups, timings)  # fmt: skip
+                   cell_D[inv], pad_groups, timings)  # fmt: skip

@@ -28,6 +28,7 @@ from pathlib import Path
 from contact.hertz import ContactModel, HertzParams
 from mesh.params import RailSection, Track2DParams
 from mesh.track2d import Track2DOptions
+from mesh.track3d_model import Track3DOptions
 from vehicle.params import VehicleParams
 
 from .configio import from_mapping, load_toml, to_mapping
@@ -147,6 +148,8 @@ class RunConfig:
     vehicle, track, rail, hertz : parameter sets (Table 3 by default)
     track2d : Track2DOptions
         2D discretisation (elements per bay, ballast mass model).
+    track3d : Track3DOptions
+        3D discretisation (mesh preset, length, faces with infinite elements).
     simulation : SimulationOptions
     output : OutputOptions
     """
@@ -160,6 +163,7 @@ class RunConfig:
     rail: RailSection = field(default_factory=RailSection)
     hertz: HertzParams = field(default_factory=HertzParams)
     track2d: Track2DOptions = field(default_factory=Track2DOptions)
+    track3d: Track3DOptions = field(default_factory=Track3DOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     output: OutputOptions = field(default_factory=OutputOptions)
 

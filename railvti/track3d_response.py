@@ -49,7 +49,7 @@ from pathlib import Path
 import numpy as np
 
 from fem.solvers import factorize
-from mesh.track3d import MeshPreset, Rail, preset_mesh
+from mesh.track3d import Rail
 from mesh.track3d_model import Track3D, build_track3d
 
 from .config import RunConfig
@@ -73,14 +73,13 @@ log = logging.getLogger(__name__)
 PEAK_PROMINENCE = 0.05
 
 
-def build_model(config: RunConfig, mesh_preset: MeshPreset | str = MeshPreset.DEFAULT, *,
-                length: float | None = None, boundaries=None) -> Track3D:  # fmt: skip
-    """Mesh of ``mesh_preset`` (optionally another ``length``, m) and the assembled 3D track
-    with the config's parameters (``boundaries``: faces with infinite elements)."""
+def build_model(config: RunConfig) -> Track3D:
+    """The assembled 3D track of ``config`` (mesh of ``config.track3d``, Table 3 parameters
+    of ``config.track`` and ``config.rail``)."""
     t0 = time.perf_counter()
-    mesh = preset_mesh(mesh_preset, length=length)
-    kw = {} if boundaries is None else {"boundaries": tuple(boundaries)}
-    track = build_track3d(mesh, config.track, config.rail, **kw)
+    o = config.track3d
+    mesh = o.build_mesh()
+    track = build_track3d(mesh, config.track, config.rail, boundaries=o.infinite_boundaries)
     track.timings["mesh_and_build_s"] = time.perf_counter() - t0
     return track
 
@@ -136,7 +135,7 @@ class StaticResponse3D(StaticResponse):
 
 
 def static3d(config: RunConfig | None = None, load: float = 85e3,
-             point: LoadPoint = LoadPoint.MIDSPAN, mesh_preset: MeshPreset | str = "default",
+             point: LoadPoint = LoadPoint.MIDSPAN,
              out_fields: bool = True) -> StaticResponse3D:  # fmt: skip
     """Static deflection of the 3D track under ``load`` (N) on *each* rail (an axle).
 
@@ -145,7 +144,7 @@ def static3d(config: RunConfig | None = None, load: float = 85e3,
     With ``out_fields`` the displacement vector is kept for ``static.vtu``.
     """
     config = RunConfig() if config is None else config
-    track = build_model(config, mesh_preset)
+    track = build_model(config)
     f, x, d = axle_load(track, point, load)
     F = factorize(track.K)
     u = F.solve(f)
@@ -153,7 +152,8 @@ def static3d(config: RunConfig | None = None, load: float = 85e3,
     d2 = static2d(config, load=load, point=point).max_deflection
     wmax = float(-u[d])
     extra = {
-        "mesh_preset": MeshPreset(mesh_preset).value,
+        "mesh_preset": config.track3d.mesh.value,
+        "length_m": track.mesh.geometry.length,
         "load_per_rail_N": load,
         "deflection_right_rail_m": float(-track.rail_vertical(u, Rail.RIGHT)[
             track.rail_node(Rail.RIGHT, x)]),
@@ -489,17 +489,15 @@ class Receptance3D(Receptance):
 
 
 def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.MIDSPAN,
-                 frequencies=None, mesh_preset: MeshPreset | str = "default",
-                 tol: float = 1e-3, length: float | None = None,
-                 boundaries=None) -> Receptance3D:  # fmt: skip
+                 frequencies=None, tol: float = 1e-3) -> Receptance3D:  # fmt: skip
     """Receptance of the 3D track (left rail, unit force on each rail) by a reduced model.
 
     Default frequencies: 1-500 Hz every 1 Hz, then 502-2000 Hz every 2 Hz.
     The reduced model (:func:`reduced_model`: symmetric quarter of the system,
     adaptive complex-shift rational Krylov) is built for the band of
     ``frequencies`` with output error ``tol`` at the interval midpoints.
-    ``length`` (m) overrides the preset's track length, ``boundaries`` the
-    faces with infinite elements (default: sides and bottom).
+    The mesh, its length and the faces with infinite elements come from
+    ``config.track3d``.
     ``extra``: ``dofs``, ``reduced_dofs``, ``basis_size``, ``shifts``,
     ``max_midpoint_error``, ``factor_time_s`` (all shifts), ``basis_time_s``,
     ``sweep_time_s``, ``nnz_lu`` (largest complex factor).
@@ -509,7 +507,7 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
         freqs = np.concatenate([np.arange(1.0, 501.0), np.arange(502.0, 2001.0, 2.0)])
     else:
         freqs = np.asarray(frequencies, float)
-    track = build_model(config, mesh_preset, length=length, boundaries=boundaries)
+    track = build_model(config)
     f, x, d = axle_load(track, point, -1.0)  # upward unit force: H = u/F directly
     red = reduced_model(track, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol,
                         output_dof=d)
@@ -517,7 +515,8 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
     H = red.response(freqs, d)
     t_sweep = time.perf_counter() - t0
     extra = {
-        "mesh_preset": MeshPreset(mesh_preset).value,
+        "mesh_preset": config.track3d.mesh.value,
+        "length_m": track.mesh.geometry.length,
         "dofs": track.n_dofs,
         "basis_size": int(red.V.shape[1]),
         "reduced_dofs": red.timings["reduced_dofs"],

@@ -181,3 +181,22 @@ def test_non_dataclass_arguments_are_programming_errors():
         from_mapping(dict, {})
     with pytest.raises(TypeError):
         to_mapping({"a": 1})
+
+
+def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
+    from mesh.track3d import Boundary, MeshPreset
+    from railvti.config import RunConfig, load_config
+
+    p = tmp_path / "run.toml"
+    p.write_text('model = "3d"\n[track3d]\nmesh = "coarse"\nlength = 30.0\n'
+                 'infinite_boundaries = ["left_side", "right_side", "bottom", "start_end"]\n')
+    cfg = load_config(p)
+    assert cfg.track3d.mesh is MeshPreset.COARSE and cfg.track3d.length == 30.0
+    assert cfg.track3d.infinite_boundaries[-1] is Boundary.START_END
+    assert RunConfig.from_mapping(cfg.to_mapping()) == cfg
+    p.write_text('[track3d]\ninfinite_boundaries = ["left_side", "top"]\n')
+    with pytest.raises(ConfigError, match=r"track3d\.infinite_boundaries\[1\].*top"):
+        load_config(p)
+    p.write_text('[track3d]\nlength = -6.0\n')
+    with pytest.raises(ConfigError, match=r"track3d.*length must be positive"):
+        load_config(p)

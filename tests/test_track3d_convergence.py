@@ -9,6 +9,7 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from mesh.track3d import Boundary
+from mesh.track3d_model import Track3DOptions
 from railvti.config import RunConfig
 from railvti.track3d_response import axle_load, receptance3d
 from railvti.track_response import LoadPoint
@@ -20,8 +21,8 @@ pytestmark = pytest.mark.slow
 def short_default():
     # 12 m of the default cross-section and density, infinite elements on all five faces
     freqs = np.concatenate([np.arange(1.0, 501.0, 1.0), np.arange(502.0, 2001.0, 2.0)])
-    return receptance3d(RunConfig(), frequencies=freqs, mesh_preset="default", length=12.0,
-                        boundaries=tuple(Boundary), tol=2e-3)  # fmt: skip
+    cfg = RunConfig(track3d=Track3DOptions(length=12.0, infinite_boundaries=tuple(Boundary)))
+    return receptance3d(cfg, frequencies=freqs, tol=2e-3)
 
 
 def test_reduced_matches_full_direct_solves(short_default):

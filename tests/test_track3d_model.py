@@ -8,8 +8,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from fem.solvers import Backend, factorize
-from mesh.track3d import Rail, preset_mesh
-from mesh.track3d_model import build_track3d
+from mesh.track3d import MeshPreset, Rail, Region, preset_mesh
+from mesh.track3d_model import Track3DOptions, build_track3d
 from railvti.config import RunConfig
 from railvti.track3d_response import axle_load, reduced_model, static3d
 from railvti.track_response import LoadPoint, detect_peaks
@@ -43,8 +43,8 @@ def test_rail_interpolation_reproduces_nodes(track):
 
 
 def test_static_deflection_same_order_as_2d():
-    res = static3d(RunConfig(), load=85e3, point=LoadPoint.MIDSPAN, mesh_preset="coarse",
-                   out_fields=False)
+    cfg = RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE))
+    res = static3d(cfg, load=85e3, point=LoadPoint.MIDSPAN, out_fields=False)
     ratio = res.max_deflection / res.extra["deflection_2d_m"]
     print(f"3D {res.max_deflection * 1e3:.4f} mm, 2D {res.extra['deflection_2d_m'] * 1e3:.4f} mm,"
           f" ratio {ratio:.3f}")
@@ -97,3 +97,28 @@ def test_reduced_receptance_vs_direct(track):
     peaks = detect_peaks(sweep, np.abs(red.response(sweep, d)))
     print("3D receptance peaks (coarse):", peaks, "Hz; paper 74/273/1050 Hz")
     assert peaks.size > 0
+
+
+def test_static_stress_field_carries_the_axle_load(tmp_path):
+    # the stress written to static.vtu: every horizontal subgrade layer carries the axle
+    # (2 x 85 kN); the side infinite elements take a little by shear
+    cfg = RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE))
+    res = static3d(cfg, load=85e3)
+    tr, m = res.track, res.track.mesh
+    s = tr.cell_stress(res.u)
+    assert s.shape == (m.n_cells, 6)
+    X = m.points[m.cells]
+    yc = X[:, :, 1].mean(axis=1)
+    layers = np.unique(np.round(yc[m.region == Region.SUBGRADE], 9))
+    for y in layers[-2:]:  # the two layers under the formation
+        sel = np.abs(yc - y) < 1e-9
+        area = np.ptp(X[sel][:, :, 0], axis=1) * np.ptp(X[sel][:, :, 2], axis=1)
+        F = float(np.sum(s[sel, 1] * area))
+        # centre-point rule on cells whose stress varies linearly across them: 2 %
+        assert F == pytest.approx(-2 * 85e3, rel=2e-2)
+    path = res.write_static_vtu(tmp_path / "static.vtu")
+    import meshio
+
+    back = meshio.read(path)
+    key = next(k for k in back.cell_data if "stress" in k)
+    np.testing.assert_allclose(back.cell_data[key][0], s, rtol=1e-6, atol=1e-3)

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+
+from mesh.track3d import Boundary, MeshPreset
 
 from ..config import ModelKind, RunConfig, load_config
 
-__all__ = ["add_config_options", "config_from_args"]
+__all__ = ["add_config_options", "add_track3d_options", "config_from_args"]
 
 
 def add_config_options(p: argparse.ArgumentParser) -> None:
@@ -14,8 +17,28 @@ def add_config_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", choices=[m.value for m in ModelKind], help="model (default 2d)")
 
 
+def add_track3d_options(p: argparse.ArgumentParser) -> None:
+    """``--mesh``, ``--length`` and ``--infinite``: overrides of the ``[track3d]`` section."""
+    p.add_argument("--mesh", choices=[m.value for m in MeshPreset],
+                   help="3D mesh density preset (default: the config's, 'default')")
+    p.add_argument("--length", type=float, metavar="M",
+                   help="3D track length in m, whole sleeper bays (default: the preset's)")
+    p.add_argument("--infinite", nargs="+", choices=[b.value for b in Boundary],
+                   metavar="FACE", help="faces with infinite elements (default: left_side "
+                   f"right_side bottom; choices: {' '.join(b.value for b in Boundary)})")
+
+
 def config_from_args(args, **overrides) -> RunConfig:
     cfg = load_config(args.config) if getattr(args, "config", None) else RunConfig.from_preset()
     if getattr(args, "model", None):
         overrides["model"] = ModelKind(args.model)
+    t3 = {}
+    if getattr(args, "mesh", None):
+        t3["mesh"] = MeshPreset(args.mesh)
+    if getattr(args, "length", None) is not None:
+        t3["length"] = args.length
+    if getattr(args, "infinite", None):
+        t3["infinite_boundaries"] = tuple(Boundary(b) for b in args.infinite)
+    if t3:
+        overrides["track3d"] = dataclasses.replace(cfg.track3d, **t3)
     return cfg.replace(**overrides) if overrides else cfg

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..config import ModelKind
 from ..track_response import LoadPoint, receptance2d
-from ._common import add_config_options, config_from_args
+from ._common import add_config_options, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
 
@@ -18,6 +18,7 @@ def register(sub) -> argparse.ArgumentParser:
                        description="Harmonic unit load on the rail at the track centre; "
                        "writes receptance.csv, summary.json (peaks_hz) and receptance.png.")
     add_config_options(p)
+    add_track3d_options(p)
     p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
     p.add_argument("--fmin", type=float, default=1.0, help="lowest frequency, Hz")
     p.add_argument("--fmax", type=float, default=2000.0, help="highest frequency, Hz")

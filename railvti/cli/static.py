@@ -6,7 +6,7 @@ import argparse
 
 from ..config import ModelKind
 from ..track_response import LoadPoint, static2d
-from ._common import add_config_options, config_from_args
+from ._common import add_config_options, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
 
@@ -16,6 +16,7 @@ def register(sub) -> argparse.ArgumentParser:
                        description="Static rail deflection under a point load at the track "
                        "centre (mid-span between sleepers by default).")
     add_config_options(p)
+    add_track3d_options(p)
     p.add_argument("--load", type=float, default=85e3, help="load in N (default 85e3)")
     p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
     p.add_argument("--out", help="output directory (summary.json, static.csv, static.png)")
