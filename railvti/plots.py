@@ -13,7 +13,7 @@ from .results import Result, amplitude_spectrum
 
 __all__ = [
     "plot_result", "plot_receptance", "plot_static", "plot_history_and_spectrum",
-    "plot_envelope", "plot_spectrum_map",
+    "plot_envelope", "plot_spectrum_map", "plot_convergence",
 ]
 
 
@@ -105,6 +105,27 @@ def plot_receptance(curves, path) -> Path:
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     ax.set_title("Track receptance")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)
+
+
+def plot_convergence(study, path) -> Path:
+    """Receptance of each mesh of a :class:`~railvti.track3d_convergence.ConvergenceStudy`,
+    with the resonance picked in each band marked."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for mesh, amp, pk in zip(study.meshes, study.amplitude, study.peaks, strict=True):
+        (line,) = ax.loglog(study.frequency, amp, lw=1.0, label=f"{mesh}")
+        for f in pk.values():
+            if np.isfinite(f):
+                ax.plot(f, np.interp(f, study.frequency, amp), "o", ms=4, color=line.get_color())
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("receptance (m/N)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(title=f"mesh ({study.length:g} m track)")
+    ax.set_title("3D receptance: mesh convergence")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

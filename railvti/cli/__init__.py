@@ -23,7 +23,8 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: subcommand modules, in the order ``railvti --help`` lists them
 COMMANDS = (
-    "params", "modes", "run", "envelope", "static", "receptance", "irregularity", "mesh",
+    "params", "modes", "run", "envelope", "static", "receptance", "convergence",
+    "irregularity", "mesh",
 )
 
 

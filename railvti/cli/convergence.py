@@ -1,0 +1,45 @@
+"""``railvti convergence``: mesh convergence of the 3D receptance resonances."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from mesh.track3d import Boundary, MeshPreset
+
+from ..track3d_convergence import receptance_convergence
+from ._common import add_config_options, config_from_args
+
+__all__ = ["register", "run"]
+
+
+def register(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "convergence", help="mesh convergence of the 3D receptance peaks",
+        description="3D receptance of one track on several mesh presets; the most prominent "
+        "peak in each resonance band (40-150, 150-600, 800-1400 Hz) and its change to the "
+        "finest mesh. Writes convergence.json, convergence.csv, convergence.md and "
+        "convergence.png.",
+    )
+    add_config_options(p)
+    p.add_argument("--meshes", nargs="+", choices=[m.value for m in MeshPreset],
+                   default=["default", "fine"], help="mesh presets, coarsest first "
+                   "(default: default fine)")
+    p.add_argument("--length", type=float, default=30.0, metavar="M",
+                   help="track length in m (default 30; infinite elements on all faces)")
+    p.add_argument("--fmin", type=float, default=20.0, help="lowest frequency, Hz")
+    p.add_argument("--fmax", type=float, default=1400.0, help="highest frequency, Hz")
+    p.add_argument("--df", type=float, default=0.5, help="frequency step, Hz")
+    p.add_argument("--out", required=True, help="output directory")
+    return p
+
+
+def run(args) -> int:
+    freqs = np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
+    study = receptance_convergence(config_from_args(args), args.meshes, length=args.length,
+                                   frequencies=freqs, boundaries=tuple(Boundary))  # fmt: skip
+    print(study.markdown_table(), end="")
+    for path in study.to_dir(args.out):
+        print(f"  wrote {path}")
+    return 0

@@ -1,0 +1,233 @@
+"""Mesh convergence of the 3D track receptance: the resonances of Fig. 5b per mesh density.
+
+The same track (config, length, faces with infinite elements) is solved with
+several mesh presets by :func:`railvti.track3d_response.receptance3d`, and in
+each of the three resonance bands of Fig. 5b the most prominent peak of
+``log |H|`` is taken:
+
+* ``first`` (40-150 Hz): rail and sleepers on the ballast (paper: 74 Hz);
+* ``second`` (150-600 Hz): rail on the pads over the sleepers (paper: 273 Hz);
+* ``pinned_pinned`` (800-1400 Hz): rail bending between the sleepers (1050 Hz).
+
+Taking the most prominent maximum per band, rather than every maximum above a
+threshold, keeps the weak first resonance of the 3D model (radiation into the
+continuum flattens it) and ignores the small ripples around it, so that the
+same resonance is compared on every mesh. The change of each resonance from
+one mesh to the finest is the convergence measure of the issue (< 2 % from
+``default`` to ``fine``).
+
+A 90 m ``fine`` model has 1.07e6 DOFs; the study therefore runs a shorter
+track (default 30 m) with infinite elements on all five faces. The rails still
+end freely, so their bending waves reflect from the ends; at 30 m this leaves a
+ripple of a few per cent on the curve above ~700 Hz but does not move the three
+resonances of the 90 m model by more than 0.5 % (measured, ``docs/receptance3d.md``).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from mesh.track3d import Boundary, MeshPreset
+
+from .config import RunConfig
+from .errors import ConfigError
+from .track3d_response import receptance3d
+from .track_response import LoadPoint
+
+__all__ = [
+    "RESONANCE_BANDS",
+    "band_peaks",
+    "ConvergenceStudy",
+    "receptance_convergence",
+]
+
+log = logging.getLogger(__name__)
+
+#: resonance name -> frequency band (Hz) searched for its most prominent peak
+RESONANCE_BANDS: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {"first": (40.0, 150.0), "second": (150.0, 600.0), "pinned_pinned": (800.0, 1400.0)}
+)
+
+
+def band_peaks(frequencies, amplitude,
+               bands: Mapping[str, tuple[float, float]] = RESONANCE_BANDS) -> dict[str, float]:
+    """Most prominent local maximum of ``log |H|`` in each band.
+
+    Parameters
+    ----------
+    frequencies : array_like, shape (nf,)
+        Increasing frequencies (Hz).
+    amplitude : array_like, shape (nf,)
+        ``|H|`` (m/N), positive.
+    bands : mapping name -> (f_low, f_high)
+        Bands (Hz); a peak at ``f_low <= f < f_high`` belongs to the band.
+
+    Returns
+    -------
+    dict name -> float
+        Peak frequency (Hz), refined by a parabola through the three samples
+        around the maximum of ``log |H|``; ``nan`` if the band has no local maximum.
+    """
+    f = np.asarray(frequencies, dtype=float)
+    y = np.log(np.asarray(amplitude, dtype=float))
+    idx, props = find_peaks(y, prominence=0.0)
+    out = {}
+    for name, (lo, hi) in bands.items():
+        sel = (f[idx] >= lo) & (f[idx] < hi)
+        if not np.any(sel):
+            out[name] = float("nan")
+            continue
+        i = int(idx[sel][np.argmax(props["prominences"][sel])])
+        out[name] = float(_parabolic_peak(f[i - 1 : i + 2], y[i - 1 : i + 2]))
+    return out
+
+
+def _parabolic_peak(f3: np.ndarray, y3: np.ndarray) -> float:
+    """Vertex of the parabola through three points (the middle one a maximum)."""
+    (f0, f1, f2), (y0, y1, y2) = f3, y3
+    den = (f0 - f1) * (f0 - f2) * (f1 - f2)
+    a = (f2 * (y1 - y0) + f1 * (y0 - y2) + f0 * (y2 - y1)) / den
+    b = (f2**2 * (y0 - y1) + f1**2 * (y2 - y0) + f0**2 * (y1 - y2)) / den
+    return f1 if a >= 0 else -b / (2 * a)
+
+
+@dataclass
+class ConvergenceStudy:
+    """Receptance resonances of one track on several meshes.
+
+    Attributes
+    ----------
+    meshes : tuple of str
+        Mesh presets, coarsest first.
+    length : float
+        Track length (m).
+    frequency : ndarray, shape (nf,)
+        Frequencies (Hz).
+    amplitude : ndarray, shape (n_meshes, nf)
+        ``|H|`` (m/N) per mesh.
+    peaks : list of dict
+        :func:`band_peaks` per mesh (Hz).
+    info : list of dict
+        ``extra`` of each :class:`~railvti.track3d_response.Receptance3D` (DOFs, timings).
+    """
+
+    meshes: tuple[str, ...]
+    length: float
+    frequency: np.ndarray
+    amplitude: np.ndarray
+    peaks: list[dict[str, float]]
+    info: list[dict] = field(default_factory=list)
+
+    def changes(self) -> list[dict[str, float]]:
+        """Relative change of each resonance from every mesh to the finest (last) one."""
+        ref = self.peaks[-1]
+        return [{k: (ref[k] - p[k]) / p[k] for k in ref} for p in self.peaks[:-1]]
+
+    def max_change(self, mesh: str | None = None) -> float:
+        """Largest |relative change| of the three resonances from ``mesh`` (default the
+        second finest) to the finest mesh; ``nan`` if a resonance is missing."""
+        i = len(self.meshes) - 2 if mesh is None else self.meshes.index(MeshPreset(mesh).value)
+        return float(max(abs(v) for v in self.changes()[i].values()))
+
+    def summary(self) -> dict:
+        return {
+            "meshes": list(self.meshes),
+            "length_m": self.length,
+            "peaks_hz": {m: p for m, p in zip(self.meshes, self.peaks, strict=True)},
+            "change_to_finest": {m: c for m, c in zip(self.meshes, self.changes(), strict=False)},
+            "bands_hz": {k: list(v) for k, v in RESONANCE_BANDS.items()},
+            "runs": {m: i for m, i in zip(self.meshes, self.info, strict=True)},
+        }
+
+    def markdown_table(self) -> str:
+        """The convergence table: peak per mesh and the change to the finest mesh."""
+        names = list(self.peaks[0])
+        head = "| resonance | " + " | ".join(f"{m} (Hz)" for m in self.meshes)
+        head += "".join(f" | {m} → {self.meshes[-1]}" for m in self.meshes[:-1]) + " |"
+        lines = [head, "|---" * (1 + 2 * len(self.meshes) - 1) + "|"]
+        ch = self.changes()
+        for k in names:
+            row = [f"{p[k]:.1f}" for p in self.peaks] + [f"{c[k]:+.1%}" for c in ch]
+            lines.append(f"| {k} | " + " | ".join(row) + " |")
+        dofs = [str(i.get("dofs", "")) for i in self.info]
+        lines.append("| DOFs | " + " | ".join(dofs) + " |" + " |" * len(ch))
+        return "\n".join(lines) + "\n"
+
+    def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
+        """Write ``convergence.json``, ``convergence.csv`` (|H| per mesh), ``convergence.md``
+        and ``convergence.png``."""
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = [out / "convergence.json", out / "convergence.csv", out / "convergence.md"]
+        paths[0].write_text(json.dumps(self.summary(), indent=2))
+        with paths[1].open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["frequency_hz", *(f"receptance_{m}_m_per_n" for m in self.meshes)])
+            for row in np.column_stack([self.frequency, self.amplitude.T]):
+                w.writerow([f"{v:.9g}" for v in row])
+        paths[2].write_text(self.markdown_table())
+        if plots:
+            from .plots import plot_convergence
+
+            paths.append(plot_convergence(self, out / "convergence.png"))
+        return paths
+
+
+def receptance_convergence(config: RunConfig | None = None,
+                           meshes: Sequence[MeshPreset | str] = (MeshPreset.DEFAULT,
+                                                                 MeshPreset.FINE),
+                           length: float = 30.0, frequencies=None, tol: float = 2e-3,
+                           boundaries: Sequence[Boundary] = tuple(Boundary),
+                           ) -> ConvergenceStudy:  # fmt: skip
+    """Receptance of the same 3D track on several meshes, and its resonances.
+
+    Parameters
+    ----------
+    config : RunConfig, optional
+        Track parameters; its ``track3d`` section is replaced by ``meshes``,
+        ``length`` and ``boundaries``.
+    meshes : sequence of MeshPreset or str
+        Mesh presets, coarsest first (at least two).
+    length : float
+        Track length (m), whole sleeper bays.
+    frequencies : array_like, optional
+        Default 20-1400 Hz every 0.5 Hz (the three bands of :data:`RESONANCE_BANDS`).
+    tol : float
+        Output error of each reduced model (:func:`~railvti.track3d_response.reduced_model`).
+    boundaries : sequence of Boundary
+        Faces with infinite elements (default all five: a short model needs its ends).
+
+    Returns
+    -------
+    ConvergenceStudy
+    """
+    config = RunConfig() if config is None else config
+    presets = tuple(MeshPreset(m) for m in meshes)
+    if len(presets) < 2:
+        raise ConfigError(f"a convergence study needs at least two meshes, got {len(presets)}")
+    freqs = (np.arange(20.0, 1400.0 + 0.25, 0.5) if frequencies is None
+             else np.asarray(frequencies, dtype=float))  # fmt: skip
+    amps, peaks, info = [], [], []
+    for p in presets:
+        t3 = dataclasses.replace(config.track3d, mesh=p, length=float(length),
+                                 infinite_boundaries=tuple(Boundary(b) for b in boundaries))
+        res = receptance3d(config.replace(track3d=t3), point=LoadPoint.MIDSPAN,
+                           frequencies=freqs, tol=tol)  # fmt: skip
+        amps.append(res.amplitude)
+        peaks.append(band_peaks(freqs, res.amplitude))
+        info.append(res.extra)
+        log.info("convergence: mesh %s, %d DOFs, peaks %s", p.value, res.extra["dofs"],
+                 peaks[-1])  # fmt: skip
+        del res
+    return ConvergenceStudy(tuple(p.value for p in presets), float(length), freqs,
+                            np.vstack(amps), peaks, info)  # fmt: skip

@@ -1,0 +1,63 @@
+"""railvti.track3d_convergence: resonance picking and the convergence study (small)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from railvti.cli import main as cli_main
+from railvti.track3d_convergence import RESONANCE_BANDS, band_peaks
+
+
+def _sdof_sum(f, modes):
+    """|H| of a sum of damped single-DOF receptances (m/N)."""
+    H = np.zeros(f.size, complex)
+    for fn, zeta, k in modes:
+        r = f / fn
+        H += 1.0 / (k * (1 - r**2 + 2j * zeta * r))
+    return np.abs(H)
+
+
+def test_band_peaks_find_the_most_prominent_resonance_per_band():
+    f = np.arange(20.0, 1400.0, 2.0)
+    # three well separated resonances plus a weak ripple in the first band
+    modes = [(74.3, 0.3, 1.2e8), (112.0, 0.02, 3e10), (273.1, 0.15, 2e8), (1051.7, 0.01, 2e9)]
+    pk = band_peaks(f, _sdof_sum(f, modes))
+    assert set(pk) == set(RESONANCE_BANDS)
+    # reference: the maximum of |H| in each band on a 0.01 Hz grid
+    fd = np.arange(20.0, 1400.0, 0.01)
+    Hd = _sdof_sum(fd, modes)
+    for name, (lo, hi) in RESONANCE_BANDS.items():
+        sel = (fd >= lo) & (fd < hi)
+        # the ripple at 112 Hz is a local maximum too, but far less prominent than the
+        # broad resonance, whose maximum is pulled to ~61 Hz by its stiffer neighbours
+        if name == "first":
+            sel &= fd < 100.0
+        ref = fd[sel][np.argmax(Hd[sel])]
+        # 2 Hz samples: the parabola through three samples of log|H| finds a sharp peak
+        # to a fraction of the step (0.3 Hz) and the broad first one (zeta 0.3, an
+        # asymmetric top) to 1 Hz
+        assert pk[name] == pytest.approx(ref, abs=1.0 if name == "first" else 0.3), name
+    # a band without a local maximum reports nan
+    mono = band_peaks(f, 1.0 / f)
+    assert all(np.isnan(v) for v in mono.values())
+
+
+@pytest.mark.slow
+def test_convergence_cli_writes_table_and_curves(tmp_path, capsys):
+    # coarse vs default on a 6 m track in 2 Hz steps: the files and the table, ~1 min
+    rc = cli_main(["convergence", "--meshes", "coarse", "default", "--length", "6",
+                   "--fmin", "40", "--fmax", "1300", "--df", "2", "--out", str(tmp_path)])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert out.startswith("| resonance | coarse (Hz) | default (Hz) |")
+    data = json.loads((tmp_path / "convergence.json").read_text())
+    assert data["meshes"] == ["coarse", "default"] and data["length_m"] == 6.0
+    pp = [data["peaks_hz"][m]["pinned_pinned"] for m in data["meshes"]]
+    # the pinned-pinned resonance is a rail property: the soil mesh moves it < 2 %
+    assert abs(pp[1] - pp[0]) / pp[1] < 0.02
+    curves = np.loadtxt(tmp_path / "convergence.csv", delimiter=",", skiprows=1)
+    assert curves.shape[1] == 3 and np.all(curves[:, 1:] > 0)
+    assert (tmp_path / "convergence.png").stat().st_size > 0
