@@ -4,8 +4,8 @@ CHOLMOD factorisation of the HHT effective matrix and its solves, peak memory.
 ``python -m benchmarks.bench_3d [--small] [--out DIR]``
 
 Presets: ``coarse`` (12 m) and ``default`` (90 m) at their own lengths;
-``fine`` only at :data:`FINE_LENGTH` = 18 m (about as many DOFs as the 90 m
-``default``; the 90 m ``fine`` mesh, ~1.1e6 DOFs, does not fit the time budget
+``fine`` only at :data:`FINE_LENGTH` = 12 m (about as many DOFs as the 90 m
+``default``; the 90 m ``fine`` mesh, ~1.6e6 DOFs, does not fit the time budget
 of a benchmark run). ``--small`` runs ``coarse`` only.
 
 Every preset runs in its own subprocess (``--worker``), so that the peak
@@ -37,7 +37,7 @@ __all__ = ["main", "run_preset", "markdown_table", "TARGETS", "FINE_LENGTH"]
 NAME = "3d"
 
 #: length (m) at which the ``fine`` preset is benchmarked
-FINE_LENGTH = 18.0
+FINE_LENGTH = 12.0
 
 #: HHT parameters of the effective matrix
 DT = 2e-4

@@ -52,9 +52,17 @@ Node planes in ``x`` at every sleeper edge, sleeper centre and mid-span (so at
 least 4 elements per sleeper bay). The cross-section (``y, z``) is a structured
 grid graded geometrically towards the outer boundaries; on the side slopes the
 node columns between the sleeper end and the slope are moved onto the slope
-(sloped node positions, structured topology). Performance target of the
-``default`` preset on the 90 m model: ~2e5 DOFs, so that a CHOLMOD factorisation
-stays well under 30 s.
+(sloped node positions, structured topology).
+
+The ``default`` preset spends its cross-section nodes where the receptance is
+sensitive (measured with ``railvti convergence``, ``docs/receptance3d.md``): five
+subgrade layers graded from 0.23 m under the formation (with three, the top
+subgrade cell is 0.63 m deep and the first and second resonances move by 8-11 %
+on refinement), one ballast layer and one element between the rail seat and the
+track centre (refining either moves no resonance by more than 2 %). Its cost on
+the 90 m model is ~2.3e5 DOFs, so that a CHOLMOD factorisation stays well under
+30 s and a solve near 0.1 s. ``fine`` splits every ``default`` element in two in
+each direction (:meth:`Track3DMeshOptions.refined`).
 """
 
 from __future__ import annotations
@@ -406,6 +414,12 @@ class Track3DGeometry:
         return np.arange(self.n_sleepers + 1) * self.sleeper_spacing
 
 
+_COUNT_FIELDS = (
+    "nx_sleeper", "nx_crib", "nz_centre", "nz_seat", "nz_sleeper_end", "nz_shoulder",
+    "nz_side", "ny_sleeper", "ny_ballast", "ny_subgrade",
+)  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Track3DMeshOptions:
     """Mesh density: numbers of elements per geometric segment.
@@ -438,21 +452,28 @@ class Track3DMeshOptions:
 
     nx_sleeper: int = 2
     nx_crib: int = 2
-    nz_centre: int = 2
+    nz_centre: int = 1
     nz_seat: int = 2
     nz_sleeper_end: int = 1
     nz_shoulder: int = 1
     nz_side: int = 2
     ny_sleeper: int = 2
-    ny_ballast: int = 2
-    ny_subgrade: int = 3
+    ny_ballast: int = 1
+    ny_subgrade: int = 5
     growth: float = 1.5
 
+    def refined(self) -> Track3DMeshOptions:
+        """Every element split in two in each direction (a nested refinement).
+
+        All counts are doubled and the growth ratio is replaced by its square
+        root, so that each graded cell of ``self`` is split into two cells of
+        the new grading: the node set of ``self`` is a subset of the new one.
+        """
+        kw = {f: 2 * getattr(self, f) for f in _COUNT_FIELDS}
+        return Track3DMeshOptions(growth=math.sqrt(self.growth), **kw)
+
     def __post_init__(self) -> None:
-        for name in (
-            "nx_sleeper", "nx_crib", "nz_centre", "nz_seat", "nz_sleeper_end", "nz_shoulder",
-            "nz_side", "ny_sleeper", "ny_ballast", "ny_subgrade",
-        ):  # fmt: skip
+        for name in _COUNT_FIELDS:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise FemError(f"Track3DMeshOptions.{name} must be an integer >= 1, got {v!r}")
@@ -479,10 +500,8 @@ _PRESET_OPTIONS = {
         nz_side=1, ny_sleeper=2, ny_ballast=1, ny_subgrade=2, growth=1.5,
     ),
     MeshPreset.DEFAULT: Track3DMeshOptions(),
-    MeshPreset.FINE: Track3DMeshOptions(
-        nx_sleeper=4, nx_crib=4, nz_centre=3, nz_seat=4, nz_sleeper_end=2, nz_shoulder=2,
-        nz_side=2, ny_sleeper=4, ny_ballast=3, ny_subgrade=4, growth=1.4,
-    ),
+    # the default with every element split in two in each direction
+    MeshPreset.FINE: Track3DMeshOptions().refined(),
 }  # fmt: skip
 
 _PRESET_LENGTH = {MeshPreset.COARSE: 12.0, MeshPreset.DEFAULT: 90.0, MeshPreset.FINE: 90.0}

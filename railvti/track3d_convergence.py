@@ -20,7 +20,7 @@ A 90 m ``fine`` model has 1.07e6 DOFs; the study therefore runs a shorter
 track (default 30 m) with infinite elements on all five faces. The rails still
 end freely, so their bending waves reflect from the ends; at 30 m this leaves a
 ripple of a few per cent on the curve above ~700 Hz but does not move the three
-resonances of the 90 m model by more than 0.5 % (measured, ``docs/receptance3d.md``).
+resonances of the 90 m model by more than 0.6 % (measured, ``docs/receptance3d.md``).
 """
 
 from __future__ import annotations

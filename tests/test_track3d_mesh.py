@@ -336,3 +336,15 @@ def test_sleepers_share_nodes_with_ballast(coarse):
     assert bottom.size > 0 and np.isin(bottom, bed_nodes).all()  # perfect contact underneath
     side = sl_nodes[np.abs(coarse.points[sl_nodes, 1]) > TOL]  # sleeper side faces touch cribs
     assert np.isin(sl_nodes, crib_nodes).any() and side.size > 0
+
+
+def test_fine_preset_is_a_nested_refinement_of_default():
+    # every default node is a fine node: the fine mesh splits each default element in
+    # two in each direction (graded ones included), so default -> fine is a refinement
+    from scipy.spatial import cKDTree
+
+    d = preset_mesh("default", length=1.2)
+    f = preset_mesh("fine", length=1.2)
+    assert f.n_cells == 8 * d.n_cells
+    dist, _ = cKDTree(f.points).query(d.points)
+    assert dist.max() < 1e-9  # coordinates from the same formulas: round-off only
