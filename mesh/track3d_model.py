@@ -118,6 +118,15 @@ class Track3DOptions:
     infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
 
     def __post_init__(self):
+        # accept the values' names too (``mesh="fine"``), as the TOML loader does
+        try:
+            object.__setattr__(self, "mesh", MeshPreset(self.mesh))
+            object.__setattr__(self, "infinite_boundaries",
+                               tuple(Boundary(b) for b in self.infinite_boundaries))
+        except ValueError as exc:
+            raise FemError(f"Track3DOptions: {exc}; expected mesh in "
+                           f"{[m.value for m in MeshPreset]} and faces in "
+                           f"{[b.value for b in Boundary]}") from None  # fmt: skip
         if self.length is not None and not self.length > 0:
             raise FemError(f"Track3DOptions.length must be positive (m), got {self.length!r}")
         if len(set(self.infinite_boundaries)) != len(self.infinite_boundaries):

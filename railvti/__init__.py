@@ -8,12 +8,16 @@ Scripting entry points::
     result.to_dir("out")
 """
 
+from mesh.track3d_model import Track3DOptions
+
 from .config import ModelKind, RunConfig, load_config
 from .results import Result
 from .simulate import run
+from .track3d_convergence import receptance_convergence
+from .track3d_response import receptance3d, static3d
 from .track_response import LoadPoint, receptance2d, static2d
 
 __all__ = [
     "run", "RunConfig", "ModelKind", "load_config", "Result", "receptance2d", "static2d",
-    "LoadPoint",
+    "LoadPoint", "Track3DOptions", "static3d", "receptance3d", "receptance_convergence",
 ]
