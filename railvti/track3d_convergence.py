@@ -133,6 +133,20 @@ class ConvergenceStudy:
         ref = self.peaks[-1]
         return [{k: (ref[k] - p[k]) / p[k] for k in ref} for p in self.peaks[:-1]]
 
+    def curve_changes(self) -> list[dict[str, float]]:
+        """Largest relative difference of ``|H|`` from every mesh to the finest one, per band
+        (``max |H_mesh / H_finest - 1|``): how much the whole curve, not only its maximum,
+        still moves."""
+        ref = self.amplitude[-1]
+        out = []
+        for amp in self.amplitude[:-1]:
+            d = {}
+            for k, (lo, hi) in RESONANCE_BANDS.items():
+                sel = (self.frequency >= lo) & (self.frequency < hi)
+                d[k] = float(np.max(np.abs(amp[sel] / ref[sel] - 1.0))) if sel.any() else np.nan
+            out.append(d)
+        return out
+
     def max_change(self, mesh: str | None = None) -> float:
         """Largest |relative change| of the three resonances from ``mesh`` (default the
         second finest) to the finest mesh; ``nan`` if a resonance is missing."""
@@ -145,6 +159,8 @@ class ConvergenceStudy:
             "length_m": self.length,
             "peaks_hz": {m: p for m, p in zip(self.meshes, self.peaks, strict=True)},
             "change_to_finest": {m: c for m, c in zip(self.meshes, self.changes(), strict=False)},
+            "receptance_change_to_finest": {
+                m: c for m, c in zip(self.meshes, self.curve_changes(), strict=False)},
             "bands_hz": {k: list(v) for k, v in RESONANCE_BANDS.items()},
             "runs": {m: i for m, i in zip(self.meshes, self.info, strict=True)},
         }
@@ -159,8 +175,12 @@ class ConvergenceStudy:
         for k in names:
             row = [f"{p[k]:.1f}" for p in self.peaks] + [f"{c[k]:+.1%}" for c in ch]
             lines.append(f"| {k} | " + " | ".join(row) + " |")
+        blank = [""] * len(self.meshes)
+        for k in names:
+            cells = blank + [f"{c[k]:.1%}" for c in self.curve_changes()]
+            lines.append(f"| max \\|ΔH\\|/\\|H\\| ({k} band) | " + " | ".join(cells) + " |")
         dofs = [str(i.get("dofs", "")) for i in self.info]
-        lines.append("| DOFs | " + " | ".join(dofs) + " |" + " |" * len(ch))
+        lines.append("| DOFs | " + " | ".join(dofs + [""] * len(ch)) + " |")
         return "\n".join(lines) + "\n"
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:

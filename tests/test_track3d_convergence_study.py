@@ -58,6 +58,12 @@ def test_convergence_cli_writes_table_and_curves(tmp_path, capsys):
     pp = [data["peaks_hz"][m]["pinned_pinned"] for m in data["meshes"]]
     # the pinned-pinned resonance is a rail property: the soil mesh moves it < 2 %
     assert abs(pp[1] - pp[0]) / pp[1] < 0.02
+    dh = data["receptance_change_to_finest"]["coarse"]
+    assert set(dh) == set(RESONANCE_BANDS) and all(v >= 0 for v in dh.values())
     curves = np.loadtxt(tmp_path / "convergence.csv", delimiter=",", skiprows=1)
+    # the curve change is the largest ratio of the two written curves in the band
+    sel = (curves[:, 0] >= 800.0) & (curves[:, 0] < 1400.0)
+    ratio = np.max(np.abs(curves[sel, 1] / curves[sel, 2] - 1.0))
+    assert dh["pinned_pinned"] == pytest.approx(ratio, rel=1e-6)
     assert curves.shape[1] == 3 and np.all(curves[:, 1:] > 0)
     assert (tmp_path / "convergence.png").stat().st_size > 0
