@@ -5,11 +5,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+import numpy as np
+
 from mesh.track3d import Boundary, MeshPreset
 
 from ..config import ModelKind, RunConfig, load_config
 
-__all__ = ["add_config_options", "add_track3d_options", "config_from_args"]
+__all__ = ["add_config_options", "add_track3d_options", "add_frequency_options",
+           "frequencies_from_args", "config_from_args"]
 
 
 def add_config_options(p: argparse.ArgumentParser) -> None:
@@ -26,6 +29,19 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--infinite", nargs="+", choices=[b.value for b in Boundary],
                    metavar="FACE", help="faces with infinite elements (default: left_side "
                    f"right_side bottom; choices: {' '.join(b.value for b in Boundary)})")
+
+
+def add_frequency_options(p: argparse.ArgumentParser, fmin: float, fmax: float,
+                          df: float) -> None:
+    """``--fmin``, ``--fmax``, ``--df`` (Hz) of a frequency sweep, with their defaults."""
+    p.add_argument("--fmin", type=float, default=fmin, help=f"lowest frequency, Hz ({fmin:g})")
+    p.add_argument("--fmax", type=float, default=fmax, help=f"highest frequency, Hz ({fmax:g})")
+    p.add_argument("--df", type=float, default=df, help=f"frequency step, Hz ({df:g})")
+
+
+def frequencies_from_args(args) -> np.ndarray:
+    """The sweep of :func:`add_frequency_options`: ``fmin, fmin + df, ..., fmax`` (Hz)."""
+    return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
 
 
 def config_from_args(args, **overrides) -> RunConfig:

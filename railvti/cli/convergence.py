@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from mesh.track3d import Boundary, MeshPreset
 
 from ..track3d_convergence import receptance_convergence
-from ._common import add_config_options, config_from_args
+from ._common import (
+    add_config_options,
+    add_frequency_options,
+    config_from_args,
+    frequencies_from_args,
+)
 
 __all__ = ["register", "run"]
 
@@ -28,15 +31,13 @@ def register(sub) -> argparse.ArgumentParser:
                    "(default: default fine)")
     p.add_argument("--length", type=float, default=30.0, metavar="M",
                    help="track length in m (default 30; infinite elements on all faces)")
-    p.add_argument("--fmin", type=float, default=20.0, help="lowest frequency, Hz")
-    p.add_argument("--fmax", type=float, default=1400.0, help="highest frequency, Hz")
-    p.add_argument("--df", type=float, default=0.5, help="frequency step, Hz")
+    add_frequency_options(p, fmin=20.0, fmax=1400.0, df=0.5)
     p.add_argument("--out", required=True, help="output directory")
     return p
 
 
 def run(args) -> int:
-    freqs = np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
+    freqs = frequencies_from_args(args)
     study = receptance_convergence(config_from_args(args), args.meshes, length=args.length,
                                    frequencies=freqs, boundaries=tuple(Boundary))  # fmt: skip
     print(study.markdown_table(), end="")

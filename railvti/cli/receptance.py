@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-
 from ..config import ModelKind
 from ..track_response import LoadPoint, receptance2d
-from ._common import add_config_options, add_track3d_options, config_from_args
+from ._common import (
+    add_config_options,
+    add_frequency_options,
+    add_track3d_options,
+    config_from_args,
+    frequencies_from_args,
+)
 
 __all__ = ["register", "run"]
 
@@ -20,16 +24,14 @@ def register(sub) -> argparse.ArgumentParser:
     add_config_options(p)
     add_track3d_options(p)
     p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
-    p.add_argument("--fmin", type=float, default=1.0, help="lowest frequency, Hz")
-    p.add_argument("--fmax", type=float, default=2000.0, help="highest frequency, Hz")
-    p.add_argument("--df", type=float, default=1.0, help="frequency step, Hz")
+    add_frequency_options(p, fmin=1.0, fmax=2000.0, df=1.0)
     p.add_argument("--out", required=True, help="output directory")
     return p
 
 
 def run(args) -> int:
     cfg = config_from_args(args)
-    freqs = np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
+    freqs = frequencies_from_args(args)
     point = LoadPoint(args.point)
     if cfg.model is ModelKind.THREE_D:
         from ..track3d_response import receptance3d
