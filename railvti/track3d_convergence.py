@@ -3,7 +3,7 @@
 The same track (config, length, faces with infinite elements) is solved with
 several mesh presets by :func:`railvti.track3d_response.receptance3d`, and in
 each of the three resonance bands of Fig. 5b the most prominent peak of
-``log |H|`` is taken:
+``log |H|`` is taken (:func:`railvti.track_response.band_peaks`):
 
 * ``first`` (40-150 Hz): rail and sleepers on the ballast (paper: 74 Hz);
 * ``second`` (150-600 Hz): rail on the pads over the sleepers (paper: 273 Hz);
@@ -29,77 +29,25 @@ import csv
 import dataclasses
 import json
 import logging
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from mesh.track3d import Boundary, MeshPreset
 
 from .config import RunConfig
 from .errors import ConfigError
 from .track3d_response import receptance3d
-from .track_response import LoadPoint
+from .track_response import RESONANCE_BANDS, LoadPoint, band_peaks
 
 __all__ = [
-    "RESONANCE_BANDS",
-    "band_peaks",
     "ConvergenceStudy",
     "receptance_convergence",
 ]
 
 log = logging.getLogger(__name__)
-
-#: resonance name -> frequency band (Hz) searched for its most prominent peak
-RESONANCE_BANDS: Mapping[str, tuple[float, float]] = MappingProxyType(
-    {"first": (40.0, 150.0), "second": (150.0, 600.0), "pinned_pinned": (800.0, 1400.0)}
-)
-
-
-def band_peaks(frequencies, amplitude,
-               bands: Mapping[str, tuple[float, float]] = RESONANCE_BANDS) -> dict[str, float]:
-    """Most prominent local maximum of ``log |H|`` in each band.
-
-    Parameters
-    ----------
-    frequencies : array_like, shape (nf,)
-        Increasing frequencies (Hz).
-    amplitude : array_like, shape (nf,)
-        ``|H|`` (m/N), positive.
-    bands : mapping name -> (f_low, f_high)
-        Bands (Hz); a peak at ``f_low <= f < f_high`` belongs to the band.
-
-    Returns
-    -------
-    dict name -> float
-        Peak frequency (Hz), refined by a parabola through the three samples
-        around the maximum of ``log |H|``; ``nan`` if the band has no local maximum.
-    """
-    f = np.asarray(frequencies, dtype=float)
-    y = np.log(np.asarray(amplitude, dtype=float))
-    idx, props = find_peaks(y, prominence=0.0)
-    out = {}
-    for name, (lo, hi) in bands.items():
-        sel = (f[idx] >= lo) & (f[idx] < hi)
-        if not np.any(sel):
-            out[name] = float("nan")
-            continue
-        i = int(idx[sel][np.argmax(props["prominences"][sel])])
-        out[name] = float(_parabolic_peak(f[i - 1 : i + 2], y[i - 1 : i + 2]))
-    return out
-
-
-def _parabolic_peak(f3: np.ndarray, y3: np.ndarray) -> float:
-    """Vertex of the parabola through three points (the middle one a maximum)."""
-    (f0, f1, f2), (y0, y1, y2) = f3, y3
-    den = (f0 - f1) * (f0 - f2) * (f1 - f2)
-    a = (f2 * (y1 - y0) + f1 * (y0 - y2) + f0 * (y2 - y1)) / den
-    b = (f2**2 * (y0 - y1) + f1**2 * (y2 - y0) + f0**2 * (y1 - y2)) / den
-    return f1 if a >= 0 else -b / (2 * a)
-
 
 @dataclass
 class ConvergenceStudy:

@@ -9,8 +9,10 @@ from __future__ import annotations
 import enum
 import json
 import logging
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 from scipy.signal import find_peaks
@@ -30,6 +32,8 @@ __all__ = [
     "static2d",
     "receptance2d",
     "detect_peaks",
+    "RESONANCE_BANDS",
+    "band_peaks",
 ]
 
 log = logging.getLogger(__name__)
@@ -137,6 +141,56 @@ def detect_peaks(frequencies: np.ndarray, amplitude: np.ndarray,
     return np.asarray(frequencies)[idx]
 
 
+#: resonance name -> frequency band (Hz) searched for its most prominent peak: rail and
+#: sleepers on the ballast (paper 74 Hz), rail on the pads over the sleepers (290/273 Hz),
+#: rail bending between sleepers (pinned-pinned, 1065/1050 Hz)
+RESONANCE_BANDS: Mapping[str, tuple[float, float]] = MappingProxyType(
+    {"first": (40.0, 150.0), "second": (150.0, 600.0), "pinned_pinned": (800.0, 1400.0)}
+)
+
+
+def band_peaks(frequencies, amplitude,
+               bands: Mapping[str, tuple[float, float]] = RESONANCE_BANDS) -> dict[str, float]:
+    """Most prominent local maximum of ``log |H|`` in each band.
+
+    Parameters
+    ----------
+    frequencies : array_like, shape (nf,)
+        Increasing frequencies (Hz).
+    amplitude : array_like, shape (nf,)
+        ``|H|`` (m/N), positive.
+    bands : mapping name -> (f_low, f_high)
+        Bands (Hz); a peak at ``f_low <= f < f_high`` belongs to the band.
+
+    Returns
+    -------
+    dict name -> float
+        Peak frequency (Hz), refined by a parabola through the three samples
+        around the maximum of ``log |H|``; ``nan`` if the band has no local maximum.
+    """
+    f = np.asarray(frequencies, dtype=float)
+    y = np.log(np.asarray(amplitude, dtype=float))
+    idx, props = find_peaks(y, prominence=0.0)
+    out = {}
+    for name, (lo, hi) in bands.items():
+        sel = (f[idx] >= lo) & (f[idx] < hi)
+        if not np.any(sel):
+            out[name] = float("nan")
+            continue
+        i = int(idx[sel][np.argmax(props["prominences"][sel])])
+        out[name] = float(_parabolic_peak(f[i - 1 : i + 2], y[i - 1 : i + 2]))
+    return out
+
+
+def _parabolic_peak(f3: np.ndarray, y3: np.ndarray) -> float:
+    """Vertex of the parabola through three points (the middle one a maximum)."""
+    (f0, f1, f2), (y0, y1, y2) = f3, y3
+    den = (f0 - f1) * (f0 - f2) * (f1 - f2)
+    a = (f2 * (y1 - y0) + f1 * (y0 - y2) + f0 * (y2 - y1)) / den
+    b = (f2**2 * (y0 - y1) + f1**2 * (y2 - y0) + f0**2 * (y1 - y2)) / den
+    return f1 if a >= 0 else -b / (2 * a)
+
+
 @dataclass
 class Receptance:
     """Receptance |u/F| of the rail at a point, over frequency (Fig. 5b).
@@ -163,12 +217,21 @@ class Receptance:
     def amplitude(self) -> np.ndarray:
         return np.abs(self.response)
 
+    @property
+    def resonances_hz(self) -> dict[str, float]:
+        """The three resonances of Fig. 5b: most prominent peak per band (:func:`band_peaks`),
+        ``nan`` where the sweep has no maximum in a band."""
+        return band_peaks(self.frequency, self.amplitude)
+
     def summary(self) -> dict:
         return {
             "model": self.model,
             "point": self.point.value,
             "load_x_m": self.load_x,
             "peaks_hz": [float(p) for p in self.peaks_hz],
+            # JSON has no NaN: a band without a maximum is null
+            "resonances_hz": {k: (v if np.isfinite(v) else None)
+                              for k, v in self.resonances_hz.items()},
             "frequency_range_hz": [float(self.frequency[0]), float(self.frequency[-1])],
             **self.extra,
         }

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from railvti.cli import main as cli_main
-from railvti.track3d_convergence import RESONANCE_BANDS, band_peaks
+from railvti.track_response import RESONANCE_BANDS, band_peaks
 
 
 def _sdof_sum(f, modes):

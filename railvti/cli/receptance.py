@@ -41,6 +41,8 @@ def run(args) -> int:
         res = receptance2d(cfg, point=point, frequencies=freqs)
     peaks = ", ".join(f"{p:.0f}" for p in res.peaks_hz)
     print(f"{res.model} receptance at x = {res.load_x:.2f} m ({point.value}): peaks {peaks} Hz")
+    bands = ", ".join(f"{k.replace('_', '-')} {v:.1f}" for k, v in res.resonances_hz.items())
+    print(f"  resonances (most prominent peak per band): {bands} Hz")
     for p in res.to_dir(args.out):
         print(f"  wrote {p}")
     return 0
