@@ -57,11 +57,14 @@ node columns between the sleeper end and the slope are moved onto the slope
 The ``default`` preset spends its cross-section nodes where the receptance is
 sensitive (measured with ``railvti convergence``, ``docs/receptance3d.md``): five
 subgrade layers graded from 0.23 m under the formation (with three, the top
-subgrade cell is 0.63 m deep and the first and second resonances move by 8-11 %
-on refinement), one ballast layer and one element between the rail seat and the
-track centre (refining either moves no resonance by more than 2 %). Its cost on
-the 90 m model is ~2.3e5 DOFs, so that a CHOLMOD factorisation stays well under
-30 s and a solve near 0.1 s. ``fine`` splits every ``default`` element in two in
+subgrade cell is 0.63 m deep and the first and second resonances moved by 8-11 %
+on refinement), one ballast layer (a second one moves the second resonance by
++2.2 %) and one element between the rail seat and the track centre (a second one
+moves nothing by more than 0.1 %). Its cost on the 90 m model is ~2.3e5 DOFs, so
+that a CHOLMOD factorisation stays well under 30 s and a solve near 0.1 s. It is
+not converged below 600 Hz: from ``default`` to ``fine`` the first resonance moves
+by -11 %, the second by -3 % and the pinned-pinned one by -0.7 % (30 m track).
+``fine`` splits every ``default`` element in two in
 each direction (:meth:`Track3DMeshOptions.refined`).
 """
 
