@@ -95,14 +95,9 @@ class ConvergenceStudy:
             out.append(d)
         return out
 
-    def max_change(self, mesh: str | None = None) -> float:
-        """Largest |relative change| of the three resonances from ``mesh`` (default the
-        second finest) to the finest mesh; ``nan`` if a resonance is missing."""
-        i = len(self.meshes) - 2 if mesh is None else self.meshes.index(MeshPreset(mesh).value)
-        return float(max(abs(v) for v in self.changes()[i].values()))
-
     def summary(self) -> dict:
-        return {
+        """JSON-ready results (a missing resonance is ``null``)."""
+        return _null_nan({
             "meshes": list(self.meshes),
             "length_m": self.length,
             "peaks_hz": {m: p for m, p in zip(self.meshes, self.peaks, strict=True)},
@@ -111,7 +106,7 @@ class ConvergenceStudy:
                 m: c for m, c in zip(self.meshes, self.curve_changes(), strict=False)},
             "bands_hz": {k: list(v) for k, v in RESONANCE_BANDS.items()},
             "runs": {m: i for m, i in zip(self.meshes, self.info, strict=True)},
-        }
+        })
 
     def markdown_table(self) -> str:
         """The convergence table: peak per mesh and the change to the finest mesh."""
@@ -149,6 +144,17 @@ class ConvergenceStudy:
 
             paths.append(plot_convergence(self, out / "convergence.png"))
         return paths
+
+
+def _null_nan(obj):
+    """``obj`` with every float NaN replaced by None (JSON has no NaN)."""
+    if isinstance(obj, dict):
+        return {k: _null_nan(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_null_nan(v) for v in obj]
+    if isinstance(obj, float) and np.isnan(obj):
+        return None
+    return obj
 
 
 def receptance_convergence(config: RunConfig | None = None,

@@ -67,3 +67,32 @@ def test_convergence_cli_writes_table_and_curves(tmp_path, capsys):
     assert dh["pinned_pinned"] == pytest.approx(ratio, rel=1e-6)
     assert curves.shape[1] == 3 and np.all(curves[:, 1:] > 0)
     assert (tmp_path / "convergence.png").stat().st_size > 0
+
+
+def test_study_changes_table_and_strict_json(tmp_path):
+    from railvti.track3d_convergence import ConvergenceStudy
+
+    f = np.arange(20.0, 1400.0, 0.5)
+    base = [(74.0, 0.1, 1e8), (273.0, 0.1, 2e8), (1050.0, 0.02, 2e9)]
+    # the "fine" mesh: every resonance 3 % lower (a stiffness 6 % lower)
+    finer = [(fn * 0.97, z, k) for fn, z, k in base]
+    amps = np.vstack([_sdof_sum(f, base), _sdof_sum(f, finer)])
+    st = ConvergenceStudy(("default", "fine"), 30.0, f, amps,
+                          [band_peaks(f, a) for a in amps], [{"dofs": 1}, {"dofs": 8}])
+    (ch,) = st.changes()
+    # each peak of |H| moves with its natural frequency; its neighbours shift it by less
+    # than 0.1 % of the 3 % (separated, lightly damped modes)
+    for v in ch.values():
+        assert v == pytest.approx(-0.03, abs=1e-3)
+    (dh,) = st.curve_changes()
+    assert all(v > 0.03 for v in dh.values())  # a 3 % shift of a peak changes |H| more
+    # a resonance missing on one mesh: nan in Python, null in strict JSON
+    st.peaks[1]["first"] = float("nan")
+    data = json.loads(json.dumps(st.summary(), allow_nan=False))
+    assert data["peaks_hz"]["fine"]["first"] is None
+    assert data["change_to_finest"]["default"]["first"] is None
+    table = st.markdown_table().splitlines()
+    assert table[0] == "| resonance | default (Hz) | fine (Hz) | default → fine |"
+    assert table[3].startswith("| second |") and table[3].endswith("| -3.0% |")
+    paths = st.to_dir(tmp_path, plots=False)
+    assert [p.name for p in paths] == ["convergence.json", "convergence.csv", "convergence.md"]
