@@ -10,14 +10,14 @@ per newton on each rail.
 Receptance by a reduced (projection) model
 ------------------------------------------
 A direct complex sweep of ``A(w) = K - w^2 M + i w C`` is too slow on the
-``default`` mesh (one SuperLU factorisation of the full 223 572-DOF system:
+``default`` mesh (one SuperLU factorisation of the full ~2.2e5-DOF system:
 190 s and 7 GB with CHOLMOD's ordering, much more with SuperLU's own).
 :func:`reduced_model` therefore
 
 1. restricts the system *exactly* to the fields symmetric about ``z = 0`` and
    ``x = L/2`` (the centred axle load has both symmetries;
-   :meth:`Track3D.symmetric_basis`): 57 123 DOFs on ``default``, one complex
-   factorisation ~5 s, 36M nonzeros;
+   :meth:`Track3D.symmetric_basis`): 58 626 DOFs on ``default``, one complex
+   factorisation ~3 s, 29M nonzeros;
 2. builds a real orthonormal basis from complex shifts ``w_j``: at each shift
    ``A(w_j)`` is factorised once and the first ``n_moments`` Taylor
    coefficients of ``u(w) = A(w)^-1 f`` (one solve each) are added (real and
@@ -29,14 +29,13 @@ A direct complex sweep of ``A(w) = K - w^2 M + i w C`` is too slow on the
 
 The small dense model is swept through a complex Schur form (one triangular
 solve per frequency). Measured on the 90 m ``default`` mesh (2 shared cores,
-contended): 59 shifts, basis 701, largest midpoint error 9.9e-4, 795 s in
-total; errors against independent direct complex solves 2e-8 or less at
-20-1500 Hz (docs/receptance3d.md).
+contended): 73 shifts, basis 834, largest midpoint error 1.0e-3, 457 s in
+total; on the previous default mesh, errors against independent direct complex
+solves were 5e-7 or less at 20-1500 Hz (docs/receptance3d.md).
 
 Static deflection under 85 kN per rail at the centre mid-span (measured):
-coarse 1.2028 mm (18 468 DOFs, factorisation 0.3 s), default 1.1894 mm
-(223 572 DOFs, build 17 s, CHOLMOD factorisation 5.5 s), against 1.0546 mm
-of the 2D model (ratio 1.14 and 1.13).
+coarse 1.2028 mm (18 468 DOFs), default 1.1871 mm (228 981 DOFs), against
+1.0546 mm of the 2D model (ratio 1.14 and 1.13).
 """
 
 from __future__ import annotations

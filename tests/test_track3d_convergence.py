@@ -51,5 +51,5 @@ def test_pinned_pinned_and_sleeper_resonances(short_default):
     # lambda = 2 x 0.6 m): a model property, +-10 % band
     assert np.any(np.abs(p - 1050.0) < 105.0)
     # paper Fig. 5: 273 Hz (rail-on-pads / sleeper mode); the 3D model puts it lower,
-    # measured 238 Hz on the 90 m model: +-20 % band around the paper's value
+    # measured 246 Hz on the 90 m model: +-20 % band around the paper's value
     assert np.any(np.abs(p - 273.0) < 0.2 * 273.0)
