@@ -70,3 +70,21 @@ def test_static_receptance_modes_commands(tmp_path, capsys):
     freqs = json.loads(capsys.readouterr().out)
     # Table 1 of the paper: 0.79107 and 5.59980 Hz (5 digits published)
     assert sorted(freqs.values()) == pytest.approx([0.79107, 5.59980], rel=1e-5)
+
+
+def test_static_3d_mesh_options_reach_the_model(tmp_path, capsys):
+    faces = ["left_side", "right_side", "bottom", "start_end", "finish_end"]
+    rc = main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6",
+               "--infinite", *faces, "--out", str(tmp_path)])
+    assert rc == 0
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["mesh_preset"] == "coarse" and s["length_m"] == 6.0
+    # infinite ends stiffen a 6 m track against free ends (measured 1.266 vs 1.316 mm, 4 %):
+    # the option reached the model; 0.1 % is far above round-off and far below the effect
+    rc = main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6"])
+    free = float(capsys.readouterr().out.split("(midspan): ")[-1].split(" mm")[0])
+    assert free > s["deflection_under_load_m"] * 1e3 * 1.001
+    # a length that is not whole bays: one line naming the length, exit code 2
+    assert main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6.1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "6.1" in err[0] and "sleeper spacings" in err[0]
