@@ -238,9 +238,12 @@ class _ReducedSweep:
 
         n = self.T.shape[0]
         out = np.empty((n, len(frequencies)), complex)
+        # s I - T differs between frequencies on the diagonal only: one matrix, refilled
+        S = -self.T
+        diag = np.diag_indices(n)
+        t = np.diag(self.T).copy()
         for i, f in enumerate(frequencies):
-            S = -self.T.copy()
-            S[np.diag_indices(n)] += 2j * np.pi * f
+            S[diag] = 2j * np.pi * f - t
             out[:, i] = sla.solve_triangular(S, self.b, check_finite=False)
         return out
 
