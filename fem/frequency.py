@@ -23,6 +23,7 @@ from .solvers import Backend, factorize
 
 __all__ = ["frequency_response"]
 
+
 def frequency_response(M, C, K, load: np.ndarray, frequencies, dofs) -> np.ndarray:
     """Complex response at ``dofs`` to a harmonic load, for each frequency.
 

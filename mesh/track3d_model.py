@@ -96,7 +96,6 @@ RAIL_HEIGHT = 0.01 + 0.081
 DEFAULT_INFINITE_BOUNDARIES = (Boundary.LEFT_SIDE, Boundary.RIGHT_SIDE, Boundary.BOTTOM)
 
 
-
 @dataclass(frozen=True)
 class Track3DOptions:
     """Discretisation of the 3D track (the ``[track3d]`` section of a run configuration).
@@ -278,7 +277,6 @@ class Track3D:
         B = np.concatenate([-np.ones((w.shape[0], 1)), w], axis=1)
         return self.pads.k_vertical * np.einsum("ej,ej->e", B, u[dofs])
 
-
     def symmetric_basis(self) -> sp.csc_matrix:
         """Orthonormal basis of the fields symmetric about ``z = 0`` and ``x = L/2``.
 
@@ -304,13 +302,19 @@ class Track3D:
         """
         p = self.mesh.points
         L = float(self.rail_x[-1] + self.rail_x[0])
-        key = {tuple(k): i for i, k in enumerate(np.round(p, 7))}
+        N = p.shape[0]
 
         def node_map(q):
-            try:
-                return np.array([key[tuple(k)] for k in np.round(q, 7)])
-            except KeyError:
-                raise FemError("the mesh is not mirror-symmetric") from None
+            # node of p at each mirrored point q (coordinates matched to 0.1 um)
+            keys = np.round(np.concatenate([p, q]) * 1e7).astype(np.int64)
+            _, cls = np.unique(keys, axis=0, return_inverse=True)
+            cls = cls.reshape(-1)
+            node_of = np.full(2 * N, -1, dtype=np.int64)
+            node_of[cls[:N]] = np.arange(N)
+            m = node_of[cls[N:]]
+            if np.any(m < 0):
+                raise FemError("the mesh is not mirror-symmetric")
+            return m
 
         soil = self.soil
         rl, rr = self.rail_block(Rail.LEFT), self.rail_block(Rail.RIGHT)
