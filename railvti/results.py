@@ -7,6 +7,7 @@ A :class:`Result` holds arrays (SI) and writes ``summary.json``,
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import logging
 from dataclasses import dataclass, field
@@ -136,9 +137,9 @@ class Result:
     def dt(self) -> float:
         return float(self.time[1] - self.time[0])
 
-    @property
+    @functools.cached_property
     def rail_acceleration_band(self) -> np.ndarray:
-        """Rail acceleration low-passed at :attr:`acceleration_band_hz` (m/s^2)."""
+        """Rail acceleration low-passed at :attr:`acceleration_band_hz` (m/s^2), computed once."""
         return low_pass(self.rail_acceleration, self.dt, self.acceleration_band_hz)
 
     def summary(self) -> dict:
@@ -196,10 +197,6 @@ class Result:
             out[name] = a
         return out
 
-    def _write_pvd(self, path: Path) -> Path:
-        """ParaView time series of the track (rail, pads, ballast drawn as lines)."""
-        return _write_pvd_series(path, self.snapshots)
-
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
         """Write summary.json, history.csv, spectra.csv (and PNGs); returns the paths."""
         out = Path(out)
@@ -210,7 +207,7 @@ class Result:
         _write_csv(paths[1], self.history_columns())
         _write_csv(paths[2], self.spectra())
         if self.snapshots is not None:
-            paths.append(self._write_pvd(out / "track.pvd"))
+            paths.append(_write_pvd_series(out / "track.pvd", self.snapshots))
         if plots:
             from .plots import plot_result
 
@@ -220,6 +217,7 @@ class Result:
 
 
 def _write_pvd_series(path: Path, snaps: dict) -> Path:
+    """ParaView time series of the track (rail, pads, ballast drawn as lines)."""
     from mesh.vtkio import PVDWriter
 
     with PVDWriter(path, snaps["points"], [("line", snaps["lines"])],

@@ -94,12 +94,12 @@ def run2d(config: RunConfig, *, progress: bool = False, model: Model2D | None = 
     iters = np.zeros(n, dtype=np.int64)
 
     every = config.output.vtk_every
-    track_dofs = np.arange(m.vehicle.offset)
+    n_track = m.vehicle.offset  # the track's DOFs come first
     snaps: list[tuple[float, np.ndarray]] = []
 
     def record(i, st):
         if every and i % every == 0:
-            snaps.append((st.t, st.u[track_dofs].copy()))
+            snaps.append((st.t, st.u[:n_track].copy()))
         F[i] = st.coupling_force
         P[i] = tr.pad_forces(st.u, st.v, pads)
         acc[i] = st.a[rail_dof]
