@@ -40,7 +40,7 @@ from mesh.track3d import Boundary, MeshPreset
 from .config import RunConfig
 from .errors import ConfigError
 from .track3d_response import receptance3d
-from .track_response import RESONANCE_BANDS, LoadPoint, band_peaks
+from .track_response import RESONANCE_BANDS, LoadPoint, _null_nan, band_peaks
 
 __all__ = [
     "ConvergenceStudy",
@@ -144,17 +144,6 @@ class ConvergenceStudy:
 
             paths.append(plot_convergence(self, out / "convergence.png"))
         return paths
-
-
-def _null_nan(obj):
-    """``obj`` with every float NaN replaced by None (JSON has no NaN)."""
-    if isinstance(obj, dict):
-        return {k: _null_nan(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        return [_null_nan(v) for v in obj]
-    if isinstance(obj, float) and np.isnan(obj):
-        return None
-    return obj
 
 
 def receptance_convergence(config: RunConfig | None = None,

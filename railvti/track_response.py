@@ -191,6 +191,17 @@ def _parabolic_peak(f3: np.ndarray, y3: np.ndarray) -> float:
     return f1 if a >= 0 else -b / (2 * a)
 
 
+def _null_nan(obj):
+    """``obj`` with every float NaN replaced by None (JSON has no NaN)."""
+    if isinstance(obj, dict):
+        return {k: _null_nan(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_null_nan(v) for v in obj]
+    if isinstance(obj, float) and np.isnan(obj):
+        return None
+    return obj
+
+
 @dataclass
 class Receptance:
     """Receptance |u/F| of the rail at a point, over frequency (Fig. 5b).
@@ -229,9 +240,7 @@ class Receptance:
             "point": self.point.value,
             "load_x_m": self.load_x,
             "peaks_hz": [float(p) for p in self.peaks_hz],
-            # JSON has no NaN: a band without a maximum is null
-            "resonances_hz": {k: (v if np.isfinite(v) else None)
-                              for k, v in self.resonances_hz.items()},
+            "resonances_hz": _null_nan(self.resonances_hz),
             "frequency_range_hz": [float(self.frequency[0]), float(self.frequency[-1])],
             **self.extra,
         }
