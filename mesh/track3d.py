@@ -451,6 +451,15 @@ class Track3DMeshOptions:
         Elements through the subgrade.
     growth : float
         Geometric growth ratio of element sizes away from the rails (>= 1).
+    subgrade_x_stride : tuple of int
+        Coarsening along x of the subgrade layers, from the formation down:
+        a cell of layer ``k`` spans ``subgrade_x_stride[k]`` x-intervals of the
+        node planes (empty: 1 everywhere, the extruded mesh). Each entry
+        divides the next (coarser with depth); the length must be
+        ``ny_subgrade`` (or 0). Where a layer is coarser than the one above, the
+        nodes of the finer layer in between are *hanging*: tied to the
+        linear interpolation of their two neighbours along x
+        (:attr:`TrackMesh3D.hanging`), which keeps the displacement continuous.
     """
 
     nx_sleeper: int = 2
@@ -464,6 +473,7 @@ class Track3DMeshOptions:
     ny_ballast: int = 1
     ny_subgrade: int = 5
     growth: float = 1.5
+    subgrade_x_stride: tuple[int, ...] = ()
 
     def refined(self) -> Track3DMeshOptions:
         """Every element split in two in each direction (a nested refinement).
@@ -471,9 +481,17 @@ class Track3DMeshOptions:
         All counts are doubled and the growth ratio is replaced by its square
         root, so that each graded cell of ``self`` is split into two cells of
         the new grading: the node set of ``self`` is a subset of the new one.
+        The x-strides of the subgrade are kept per (split) layer: counted in
+        the doubled node planes, a coarse cell is split in two along x too.
         """
         kw = {f: 2 * getattr(self, f) for f in _COUNT_FIELDS}
-        return Track3DMeshOptions(growth=math.sqrt(self.growth), **kw)
+        stride = tuple(s for s in self.subgrade_x_stride for _ in range(2))
+        return Track3DMeshOptions(growth=math.sqrt(self.growth), subgrade_x_stride=stride, **kw)
+
+    @property
+    def layer_x_stride(self) -> tuple[int, ...]:
+        """x-stride of every subgrade layer, from the formation down (length ``ny_subgrade``)."""
+        return self.subgrade_x_stride or (1,) * self.ny_subgrade
 
     def __post_init__(self) -> None:
         for name in _COUNT_FIELDS:
@@ -487,6 +505,17 @@ class Track3DMeshOptions:
             raise FemError("need at least 2 elements across and through the sleeper")
         if not (math.isfinite(self.growth) and self.growth >= 1.0):
             raise FemError(f"Track3DMeshOptions.growth must be >= 1, got {self.growth!r}")
+        st = tuple(self.subgrade_x_stride)
+        object.__setattr__(self, "subgrade_x_stride", st)
+        if st and len(st) != self.ny_subgrade:
+            raise FemError(f"Track3DMeshOptions.subgrade_x_stride needs {self.ny_subgrade} "
+                           f"entries (one per subgrade layer) or none, got {st!r}")  # fmt: skip
+        if any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in st):
+            raise FemError(f"Track3DMeshOptions.subgrade_x_stride must hold integers >= 1, "
+                           f"got {st!r}")  # fmt: skip
+        if any(b % a for a, b in zip(st[:-1], st[1:], strict=False)):
+            raise FemError(f"Track3DMeshOptions.subgrade_x_stride: each stride must divide the "
+                           f"next one down (coarser with depth), got {st!r}")  # fmt: skip
 
 
 class MeshPreset(enum.Enum):
@@ -559,6 +588,14 @@ class TrackMesh3D:
         the outward normal.
     boundary_face_cells : Mapping[Boundary, ndarray (F,)]
         Cell owning each boundary face (e.g. to pick its material).
+    hanging : ndarray of int, shape (H,)
+        Hanging nodes (where a subgrade layer is coarser along x than the layer
+        above, :attr:`Track3DMeshOptions.subgrade_x_stride`); empty for an
+        extruded mesh.
+    hanging_masters : ndarray of int, shape (H, 2)
+        The two nodes along x on either side of each hanging node.
+    hanging_weights : ndarray, shape (H, 2)
+        Linear interpolation weights: ``u[hanging] = sum_k w[:, k] u[masters[:, k]]``.
     """
 
     geometry: Track3DGeometry
@@ -570,6 +607,9 @@ class TrackMesh3D:
     x_planes: np.ndarray
     boundary_faces: Mapping[Boundary, np.ndarray]
     boundary_face_cells: Mapping[Boundary, np.ndarray]
+    hanging: np.ndarray
+    hanging_masters: np.ndarray
+    hanging_weights: np.ndarray
     _rail_seats: np.ndarray = field(repr=False)
 
     @property
@@ -640,11 +680,12 @@ class TrackMesh3D:
         return {"material_id": self.material, "region_id": self.region}
 
     def summary(self) -> dict[str, object]:
-        """Counts for reports: nodes, cells, DOFs, faces per boundary."""
+        """Counts for reports: nodes, cells, DOFs, hanging nodes, faces per boundary."""
         return {
             "nodes": self.n_nodes,
             "cells": self.n_cells,
             "dofs": self.n_dofs,
+            "hanging_nodes": int(self.hanging.size),
             "boundary_faces": {b.value: int(f.shape[0]) for b, f in self.boundary_faces.items()},
         }
 
@@ -741,8 +782,17 @@ def build_track_mesh(
         [Region.SUBGRADE, Region.BALLAST, Region.SHOULDER, Region.SLEEPER, crib],
         default=0,
     ).astype(np.int8)  # fmt: skip
-    region = np.broadcast_to(region, (nx - 1, ny - 1, nz - 1))
+    # x-stride of every cell layer (subgrade layers counted from the formation down)
+    stride = np.ones(ny - 1, dtype=np.int64)
+    stride[:j_f] = o.layer_x_stride[::-1]
+    if (nx - 1) % stride.max():
+        raise FemError(f"{nx - 1} x-intervals are not a multiple of the largest subgrade "
+                       f"x-stride {stride.max()}; change the length or "
+                       "subgrade_x_stride")  # fmt: skip
+    region = np.array(np.broadcast_to(region, (nx - 1, ny - 1, nz - 1)))
+    region[np.arange(nx - 1)[:, None] % stride[None, :] != 0, :] = 0  # covered by coarse cells
     I, J, K = np.nonzero(region)
+    S = stride[J]
     reg = region[I, J, K].astype(np.int32)
 
     # ---- hexahedra in VTK order on the full node grid, then compact the nodes
@@ -751,13 +801,25 @@ def build_track_mesh(
 
     corners = ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0),
                (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1))  # fmt: skip
-    full = np.stack([nid(I + di, J + dj, K + dk) for di, dj, dk in corners], axis=1)
+    full = np.stack([nid(I + di * S, J + dj, K + dk) for di, dj, dk in corners], axis=1)
     used = np.zeros(nx * ny * nz, dtype=bool)
     used[full] = True
     new_id = np.cumsum(used) - 1
     cells = new_id[full].astype(np.int64)
     gi, gj, gk = np.unravel_index(np.flatnonzero(used), (nx, ny, nz))
     points = np.column_stack([x[gi], Y[gj, gk], Z[gj, gk]])
+
+    # ---- hanging nodes: on a row whose layer below is coarser, off that layer's planes
+    s_below = np.where(gj > 0, stride[np.maximum(gj - 1, 0)], 1)
+    h = np.flatnonzero(gi % s_below)
+    i0 = gi[h] - gi[h] % s_below[h]
+    i1 = i0 + s_below[h]
+    t = (x[gi[h]] - x[i0]) / (x[i1] - x[i0])
+    hanging_masters = np.stack([new_id[nid(i0, gj[h], gk[h])], new_id[nid(i1, gj[h], gk[h])]],
+                               axis=1).astype(np.int64)  # fmt: skip
+    if not (used[nid(i0, gj[h], gk[h])].all() and used[nid(i1, gj[h], gk[h])].all()):
+        raise FemError("a hanging node has no master node (internal mesh error)")
+    hanging_weights = np.stack([1.0 - t, t], axis=1)
 
     lut = np.zeros(max(Region) + 1, dtype=np.int32)
     for r, mid in REGION_MATERIAL.items():
@@ -770,7 +832,7 @@ def build_track_mesh(
         Boundary.RIGHT_SIDE: K == nz - 2,
         Boundary.BOTTOM: J == 0,
         Boundary.START_END: I == 0,
-        Boundary.FINISH_END: I == nx - 2,
+        Boundary.FINISH_END: I + S == nx - 1,
     }
     faces, face_cells = {}, {}
     for b, mask in on.items():
@@ -798,10 +860,13 @@ def build_track_mesh(
         x_planes=x,
         boundary_faces=MappingProxyType(faces),
         boundary_face_cells=MappingProxyType(face_cells),
+        hanging=h.astype(np.int64),
+        hanging_masters=hanging_masters,
+        hanging_weights=hanging_weights,
         _rail_seats=seats,
     )
-    logger.info("3D track mesh: %d nodes, %d cells, %d DOFs", mesh.n_nodes, mesh.n_cells,
-                mesh.n_dofs)  # fmt: skip
+    logger.info("3D track mesh: %d nodes (%d hanging), %d cells, %d DOFs", mesh.n_nodes,
+                h.size, mesh.n_cells, mesh.n_dofs)  # fmt: skip
     return mesh
 
 

@@ -174,7 +174,12 @@ class Track3D:
     dofmap : DofMap
         Blocks ``soil``, ``rail_left``, ``rail_right``.
     M, C, K : scipy.sparse.csc_matrix, shape (n, n)
-        Mass (kg), damping (N s/m), stiffness (N/m) on one shared pattern.
+        Mass (kg), damping (N s/m), stiffness (N/m). With hanging nodes
+        (:attr:`TrackMesh3D.hanging`) these are ``Q^T A Q`` of the assembled
+        matrices (:attr:`ties`); the rows and columns of the hanging DOFs are
+        then empty but for a positive diagonal in ``K``, so that a hanging DOF
+        is decoupled and carries zero for zero load. Use :meth:`complete` (or
+        :meth:`soil_displacement`) to fill them in.
     materials : Materials
     section : RailSection
     rail_x : ndarray, shape (nr,)
@@ -186,6 +191,9 @@ class Track3D:
         Elasticity matrix of each cell (Pa), for stresses.
     timings : dict
         Wall times of the assembly steps (s).
+    ties : scipy.sparse.csr_matrix or None, shape (n, n)
+        ``Q``: ``u_complete = Q u``, identity but on the hanging DOFs, which it
+        interpolates linearly from their masters; ``None`` without hanging nodes.
     """
 
     mesh: TrackMesh3D
@@ -201,6 +209,7 @@ class Track3D:
     cell_D: np.ndarray = field(repr=False)
     pad_groups: dict = field(default_factory=dict, repr=False)
     timings: dict = field(default_factory=dict)
+    ties: sp.csr_matrix | None = field(default=None, repr=False)
 
     @property
     def n_dofs(self) -> int:
@@ -261,9 +270,14 @@ class Track3D:
         """Vertical displacement of the rail nodes (m) from a global vector ``u``."""
         return u[self.rail_block(rail).all("uy")]
 
+    def complete(self, u: np.ndarray) -> np.ndarray:
+        """``Q u``: a solution with its hanging DOFs interpolated (shape of ``u``)."""
+        return u if self.ties is None else self.ties @ u
+
     def soil_displacement(self, u: np.ndarray) -> np.ndarray:
-        """Mesh node displacements, shape (N, 3) (m); complex ``u`` allowed."""
-        return u[self.soil.slice].reshape(-1, 3)
+        """Mesh node displacements, shape (N, 3) (m), hanging nodes included; complex ``u``
+        allowed."""
+        return self.complete(u)[self.soil.slice].reshape(-1, 3)
 
     def cell_stress(self, u: np.ndarray) -> np.ndarray:
         """Stress at the cell centres (Pa), shape (E, 6), Voigt ``(xx, yy, zz, yz, xz, xy)``."""
@@ -518,9 +532,34 @@ def build_track3d(
 
     t1 = time.perf_counter()
     M, C, K, _ = assemble_system(dm.ndofs, parts)
+    Q = _tie_matrix(mesh, soil, dm.ndofs)
+    if Q is not None:
+        hd = soil.dofs(mesh.hanging).ravel()
+        # any positive value decouples a hanging DOF; the mean diagonal keeps the scale of K
+        d = np.zeros(dm.ndofs)
+        d[hd] = float(K.diagonal()[hd].mean())
+        QT = Q.T.tocsr()
+        M, C = ((QT @ A @ Q).tocsc() for A in (M, C))
+        K = (QT @ K @ Q + sp.diags(d)).tocsc()
     timings["assembly_s"] = time.perf_counter() - t1
     timings["total_s"] = time.perf_counter() - t0
     log.info("3D track: %d DOFs, nnz(K) = %d, built in %.2f s", dm.ndofs, K.nnz,
              timings["total_s"])  # fmt: skip
     return Track3D(mesh, dm, M, C, K, materials, section, xr, float(rail_height), pads,
-                   cell_D[inv], pad_groups, timings)  # fmt: skip
+                   cell_D[inv], pad_groups, timings, Q)  # fmt: skip
+
+
+def _tie_matrix(mesh: TrackMesh3D, soil: Block, n: int) -> sp.csr_matrix | None:
+    """``Q`` (n, n): identity, but hanging DOFs interpolated from their masters along x."""
+    if not mesh.hanging.size:
+        return None
+    hd = soil.dofs(mesh.hanging)  # (H, 3)
+    keep = np.ones(n, dtype=bool)
+    keep[hd.ravel()] = False
+    ident = np.flatnonzero(keep)
+    rows = np.concatenate([ident, np.repeat(hd.ravel(), 2)])
+    md = soil.dofs(mesh.hanging_masters.ravel()).reshape(-1, 2, 3).transpose(0, 2, 1)  # (H,3,2)
+    w = np.broadcast_to(mesh.hanging_weights[:, None, :], md.shape)
+    cols = np.concatenate([ident, md.ravel()])
+    vals = np.concatenate([np.ones(ident.size), w.ravel()])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))

@@ -72,6 +72,8 @@ def run(args: argparse.Namespace) -> int:
     print(f"  nodes {mesh.n_nodes:>10d}")
     print(f"  cells {mesh.n_cells:>10d}")
     print(f"  DOFs  {mesh.n_dofs:>10d}  (3 per node)")
+    if mesh.hanging.size:
+        print(f"  hanging nodes {mesh.hanging.size:>6d}  (tied along x to the coarser subgrade)")
     print("  boundary faces:")
     for name, n in summary["boundary_faces"].items():
         print(f"    {name:<12s}{n:>8d}")
