@@ -1,8 +1,13 @@
-"""Dirichlet constraints by elimination.
+"""Constraints: Dirichlet conditions by elimination, and linear ties.
 
 Prescribed DOFs ``u_c = g`` are removed from the system: with the free set
 ``f``, ``K_ff u_f = b_f - K_fc g``. :class:`Elimination` keeps the index maps
 so that reduced vectors expand back to full ones.
+
+Linear ties ``u_s = sum_k w_sk u_mk`` (hanging nodes of a non-conforming mesh)
+are applied on the full numbering by :func:`tie_matrix` and
+:func:`apply_ties`: ``A -> Q^T A Q`` with ``Q`` the identity but on the tied
+rows, so that the tied DOFs drop out of the equations and ``Q u`` restores them.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ import scipy.sparse as sp
 
 from .errors import FemError
 
-__all__ = ["Elimination"]
+__all__ = ["Elimination", "tie_matrix", "apply_ties"]
 
 
 class Elimination:
@@ -64,3 +69,53 @@ class Elimination:
         u[self.free] = uf
         u[self.fixed] = self.values.reshape((-1,) + (1,) * (uf.ndim - 1))
         return u
+
+
+def tie_matrix(ndofs: int, tied, masters, weights) -> sp.csr_matrix:
+    """``Q`` with ``(Q u)_s = sum_k weights[s, k] u[masters[s, k]]`` on the tied DOFs.
+
+    Parameters
+    ----------
+    ndofs : int
+        Size of the system.
+    tied : array_like of int, shape (H,)
+        Tied (slave) DOFs, distinct.
+    masters : array_like of int, shape (H, k)
+        DOFs each tied DOF follows; none of them may be tied itself.
+    weights : array_like, shape (H, k)
+        Interpolation weights (for a partition of unity they sum to 1 per row).
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix, shape (ndofs, ndofs)
+        Identity on the untied rows.
+    """
+    tied = np.asarray(tied, dtype=np.int64).ravel()
+    masters = np.asarray(masters, dtype=np.int64).reshape(tied.size, -1)
+    weights = np.asarray(weights, dtype=float).reshape(masters.shape)
+    if np.unique(tied).size != tied.size:
+        raise FemError("a DOF is tied twice")
+    if np.isin(masters, tied).any():
+        raise FemError("a master DOF is tied itself; ties must not chain")
+    keep = np.ones(ndofs, dtype=bool)
+    keep[tied] = False
+    ident = np.flatnonzero(keep)
+    rows = np.concatenate([ident, np.repeat(tied, masters.shape[1])])
+    cols = np.concatenate([ident, masters.ravel()])
+    vals = np.concatenate([np.ones(ident.size), weights.ravel()])
+    return sp.csr_matrix((vals, (rows, cols)), shape=(ndofs, ndofs))
+
+
+def apply_ties(Q: sp.csr_matrix, A, tied, diagonal: float = 0.0) -> sp.csc_matrix:
+    """``Q^T A Q``, plus ``diagonal`` on the (then empty) rows and columns of ``tied``.
+
+    A positive ``diagonal`` in the stiffness keeps the system regular: each tied
+    DOF becomes an independent equation ``d u_s = 0`` (zero load on it), and
+    ``Q u`` fills it in afterwards.
+    """
+    out = Q.T.tocsr() @ sp.csr_matrix(A) @ Q
+    if diagonal:
+        d = np.zeros(Q.shape[0])
+        d[np.asarray(tied, dtype=np.int64).ravel()] = diagonal
+        out = out + sp.diags(d)
+    return out.tocsc()

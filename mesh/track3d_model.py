@@ -66,6 +66,7 @@ import scipy.sparse as sp
 
 from fem.assembly import ElementGroup, GroupMatrices, assemble_system
 from fem.congruence import unique_elements
+from fem.constraints import apply_ties, tie_matrix
 from fem.dofs import Block, DofMap
 from fem.elements.beam2d import timoshenko2d_shape, timoshenko_phi
 from fem.elements.beam3d import timoshenko3d
@@ -532,15 +533,15 @@ def build_track3d(
 
     t1 = time.perf_counter()
     M, C, K, _ = assemble_system(dm.ndofs, parts)
-    Q = _tie_matrix(mesh, soil, dm.ndofs)
-    if Q is not None:
+    Q = None
+    if mesh.hanging.size:
         hd = soil.dofs(mesh.hanging).ravel()
+        md = soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2)  # (3H, 2)
+        w = np.repeat(mesh.hanging_weights, 3, axis=0)
+        Q = tie_matrix(dm.ndofs, hd, md, w)
+        M, C = (apply_ties(Q, A, hd) for A in (M, C))
         # any positive value decouples a hanging DOF; the mean diagonal keeps the scale of K
-        d = np.zeros(dm.ndofs)
-        d[hd] = float(K.diagonal()[hd].mean())
-        QT = Q.T.tocsr()
-        M, C = ((QT @ A @ Q).tocsc() for A in (M, C))
-        K = (QT @ K @ Q + sp.diags(d)).tocsc()
+        K = apply_ties(Q, K, hd, diagonal=float(K.diagonal()[hd].mean()))
     timings["assembly_s"] = time.perf_counter() - t1
     timings["total_s"] = time.perf_counter() - t0
     log.info("3D track: %d DOFs, nnz(K) = %d, built in %.2f s", dm.ndofs, K.nnz,
@@ -548,18 +549,3 @@ def build_track3d(
     return Track3D(mesh, dm, M, C, K, materials, section, xr, float(rail_height), pads,
                    cell_D[inv], pad_groups, timings, Q)  # fmt: skip
 
-
-def _tie_matrix(mesh: TrackMesh3D, soil: Block, n: int) -> sp.csr_matrix | None:
-    """``Q`` (n, n): identity, but hanging DOFs interpolated from their masters along x."""
-    if not mesh.hanging.size:
-        return None
-    hd = soil.dofs(mesh.hanging)  # (H, 3)
-    keep = np.ones(n, dtype=bool)
-    keep[hd.ravel()] = False
-    ident = np.flatnonzero(keep)
-    rows = np.concatenate([ident, np.repeat(hd.ravel(), 2)])
-    md = soil.dofs(mesh.hanging_masters.ravel()).reshape(-1, 2, 3).transpose(0, 2, 1)  # (H,3,2)
-    w = np.broadcast_to(mesh.hanging_weights[:, None, :], md.shape)
-    cols = np.concatenate([ident, md.ravel()])
-    vals = np.concatenate([np.ones(ident.size), w.ravel()])
-    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))

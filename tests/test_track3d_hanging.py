@@ -14,6 +14,7 @@ import pytest
 import scipy.sparse as sp
 
 from fem.assembly import ElementGroup, GroupMatrices, assemble_system
+from fem.constraints import tie_matrix
 from fem.elements.hex8 import Hex8Formulation, hex8_stiffness
 from fem.errors import FemError
 from fem.materials import isotropic_D
@@ -24,15 +25,15 @@ from mesh.track3d import (
     Track3DMeshOptions,
     build_track_mesh,
     preset_geometry,
-    preset_options,
 )
-from mesh.track3d_model import _tie_matrix, build_track3d
+from mesh.track3d_model import build_track3d
 
-STRIDE = (2, 2, 4, 4, 8)  # the subgrade layers of the default options, formation down
+STRIDE = (2, 2, 4, 4, 8)  # the five subgrade layers, formation down
 
 
 def _options(stride=STRIDE, **kw) -> Track3DMeshOptions:
-    return dataclasses.replace(preset_options("default"), subgrade_x_stride=stride, **kw)
+    """The extruded mesh of 2 + 2 elements per bay (0.15 m planes), subgrade coarsened."""
+    return dataclasses.replace(Track3DMeshOptions(), subgrade_x_stride=stride, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +108,10 @@ def test_patch_test_across_hanging_interfaces(pair, formulation):
     K = _soil_stiffness(m, formulation)
     A = np.array([[1.0, 0.3, -0.2], [0.5, -0.7, 0.1], [0.2, 0.4, 0.9]]) * 1e-3
     u = (m.points @ A.T + np.array([1e-3, -2e-3, 5e-4])).ravel()
-    Q = _tie_matrix(m, _SoilBlock(), m.n_dofs)
+    dof = 3 * m.hanging[:, None] + np.arange(3)  # (H, 3): continuum-only numbering
+    mdof = 3 * m.hanging_masters[:, None, :] + np.arange(3)[None, :, None]  # (H, 3, 2)
+    Q = tie_matrix(m.n_dofs, dof.ravel(), mdof.reshape(-1, 2),
+                   np.repeat(m.hanging_weights, 3, axis=0))  # fmt: skip
     np.testing.assert_allclose(Q @ u, u, atol=1e-15)
     inner = ~_on_surface(m.points, full)
     inner[m.hanging] = False  # their equations are carried by the masters
@@ -129,13 +133,6 @@ def _on_surface(points, conforming):
     nodes = np.unique(hex8_boundary_faces(conforming.cells)[0])
     dist, _ = cKDTree(conforming.points[nodes]).query(points)
     return dist < 1e-9
-
-
-class _SoilBlock:
-    """DOF numbering ``3 node + component`` of a continuum-only system (for _tie_matrix)."""
-
-    def dofs(self, nodes):
-        return 3 * np.asarray(nodes)[..., None] + np.arange(3)
 
 
 def test_tied_model_decouples_hanging_dofs_and_fills_them_in():
@@ -184,6 +181,13 @@ def test_refined_keeps_strides_and_is_nested():
     assert f.n_cells == 8 * d.n_cells
     dist, _ = cKDTree(f.points).query(d.points)
     assert dist.max() < 1e-9
+
+
+def test_tie_matrix_rejects_chains_and_double_ties():
+    with pytest.raises(FemError, match="chain"):
+        tie_matrix(4, [1, 2], [[0, 2], [0, 3]], [[0.5, 0.5], [0.5, 0.5]])
+    with pytest.raises(FemError, match="tied twice"):
+        tie_matrix(4, [1, 1], [[0, 2], [0, 3]], [[0.5, 0.5], [0.5, 0.5]])
 
 
 def test_invalid_strides_raise():
