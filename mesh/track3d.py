@@ -526,14 +526,19 @@ class MeshPreset(enum.Enum):
     FINE = "fine"  # convergence studies
 
 
+#: the ``default`` preset: 4 + 4 elements per sleeper bay along x (0.075 m) in the rails'
+#: supports, sleepers and ballast; the subgrade 0.15 m along x in its top layer, then
+#: 0.3 m and 0.6 m below (hanging-node interfaces)
+_DEFAULT_OPTIONS = Track3DMeshOptions(nx_sleeper=4, nx_crib=4, subgrade_x_stride=(2, 4, 4, 8, 8))
+
 _PRESET_OPTIONS = {
     MeshPreset.COARSE: Track3DMeshOptions(
         nx_sleeper=2, nx_crib=2, nz_centre=1, nz_seat=2, nz_sleeper_end=1, nz_shoulder=1,
         nz_side=1, ny_sleeper=2, ny_ballast=1, ny_subgrade=2, growth=1.5,
     ),
-    MeshPreset.DEFAULT: Track3DMeshOptions(),
+    MeshPreset.DEFAULT: _DEFAULT_OPTIONS,
     # the default with every element split in two in each direction
-    MeshPreset.FINE: Track3DMeshOptions().refined(),
+    MeshPreset.FINE: _DEFAULT_OPTIONS.refined(),
 }  # fmt: skip
 
 _PRESET_LENGTH = {MeshPreset.COARSE: 12.0, MeshPreset.DEFAULT: 90.0, MeshPreset.FINE: 90.0}
@@ -762,7 +767,7 @@ def build_track_mesh(
     TrackMesh3D
     """
     g = geometry if geometry is not None else Track3DGeometry()
-    o = options if options is not None else Track3DMeshOptions()
+    o = options if options is not None else _DEFAULT_OPTIONS
     x, cell_in_sleeper = _x_planes(g, o)
     Y, Z, hc, (k_seat, k_end, k_toe, m), (j_f, j_sb) = _cross_section(g, o)
     nx, (ny, nz) = x.size, Y.shape
