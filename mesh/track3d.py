@@ -54,18 +54,27 @@ grid graded geometrically towards the outer boundaries; on the side slopes the
 node columns between the sleeper end and the slope are moved onto the slope
 (sloped node positions, structured topology).
 
-The ``default`` preset spends its cross-section nodes where the receptance is
-sensitive (measured with ``railvti convergence``, ``docs/receptance3d.md``): five
-subgrade layers graded from 0.23 m under the formation (with three, the top
-subgrade cell is 0.63 m deep and the first and second resonances moved by 8-11 %
-on refinement), one ballast layer (a second one moves the second resonance by
-+2.2 %) and one element between the rail seat and the track centre (a second one
-moves nothing by more than 0.1 %). Its cost on the 90 m model is ~2.3e5 DOFs, so
-that a CHOLMOD factorisation stays well under 30 s and a solve near 0.1 s. It is
-not converged below 600 Hz: from ``default`` to ``fine`` the first resonance moves
-by -11 %, the second by -3 % and the pinned-pinned one by -0.7 % (30 m track).
-``fine`` splits every ``default`` element in two in
-each direction (:meth:`Track3DMeshOptions.refined`).
+The ``default`` preset spends its nodes where the receptance is sensitive
+(measured with ``railvti convergence``, ``docs/receptance3d.md``):
+
+* along x, 4 elements across a sleeper and 4 across a crib (0.075 m planes, rail
+  nodes every 0.075 m): with 2 + 2 the pinned-pinned resonance sits 0.7 % high
+  and the curve above 800 Hz differs from the refined mesh by up to 100 % on the
+  flanks of that sharp peak; with 4 + 4 it is within 1 %;
+* the subgrade coarser along x with depth, 0.15 / 0.3 / 0.3 / 0.6 / 0.6 m in its
+  five layers (``subgrade_x_stride = (2, 4, 4, 8, 8)``, hanging nodes tied on
+  the interfaces): the subgrade's shear waves (0.56 m at 250 Hz) do not need the
+  rail supports' planes. Coarsening the top subgrade layer to 0.3 m moves the
+  second resonance by +2 %, the layers below move nothing by more than 0.1 %;
+* five subgrade layers graded from 0.23 m under the formation (with three, the
+  top cell is 0.63 m deep and the first and second resonances moved by 8-11 % on
+  refinement), one ballast layer and one element between the rail seat and the
+  track centre.
+
+Its cost on the 90 m model is 247 881 DOFs (40 050 of them tied), nnz(L) 77 M
+for the HHT matrix, less than the extruded 2 + 2 mesh (92 M). ``fine`` splits
+every ``default`` element in two in each direction
+(:meth:`Track3DMeshOptions.refined`).
 """
 
 from __future__ import annotations
@@ -451,6 +460,9 @@ class Track3DMeshOptions:
         Elements through the subgrade.
     growth : float
         Geometric growth ratio of element sizes away from the rails (>= 1).
+    subgrade_growth : float or None
+        Growth ratio of the subgrade layer heights, downwards from the formation
+        (>= 1); ``None`` takes ``growth``.
     subgrade_x_stride : tuple of int
         Coarsening along x of the subgrade layers, from the formation down:
         a cell of layer ``k`` spans ``subgrade_x_stride[k]`` x-intervals of the
@@ -474,6 +486,7 @@ class Track3DMeshOptions:
     ny_subgrade: int = 5
     growth: float = 1.5
     subgrade_x_stride: tuple[int, ...] = ()
+    subgrade_growth: float | None = None
 
     def refined(self) -> Track3DMeshOptions:
         """Every element split in two in each direction (a nested refinement).
@@ -486,7 +499,14 @@ class Track3DMeshOptions:
         """
         kw = {f: 2 * getattr(self, f) for f in _COUNT_FIELDS}
         stride = tuple(s for s in self.subgrade_x_stride for _ in range(2))
-        return Track3DMeshOptions(growth=math.sqrt(self.growth), subgrade_x_stride=stride, **kw)
+        sg = None if self.subgrade_growth is None else math.sqrt(self.subgrade_growth)
+        return Track3DMeshOptions(growth=math.sqrt(self.growth), subgrade_x_stride=stride,
+                                  subgrade_growth=sg, **kw)  # fmt: skip
+
+    @property
+    def subgrade_ratio(self) -> float:
+        """Growth ratio of the subgrade layer heights (``subgrade_growth`` or ``growth``)."""
+        return self.growth if self.subgrade_growth is None else self.subgrade_growth
 
     @property
     def layer_x_stride(self) -> tuple[int, ...]:
@@ -505,6 +525,10 @@ class Track3DMeshOptions:
             raise FemError("need at least 2 elements across and through the sleeper")
         if not (math.isfinite(self.growth) and self.growth >= 1.0):
             raise FemError(f"Track3DMeshOptions.growth must be >= 1, got {self.growth!r}")
+        sg = self.subgrade_growth
+        if sg is not None and not (isinstance(sg, (int, float)) and math.isfinite(sg)
+                                   and sg >= 1.0):  # fmt: skip
+            raise FemError(f"Track3DMeshOptions.subgrade_growth must be None or >= 1, got {sg!r}")
         st = tuple(self.subgrade_x_stride)
         object.__setattr__(self, "subgrade_x_stride", st)
         if st and len(st) != self.ny_subgrade:
@@ -728,7 +752,7 @@ def _cross_section(g: Track3DGeometry, o: Track3DMeshOptions):
     hs, yf = g.sleeper_height, g.formation_y
     # first subgrade cell as high as a ballast-bed cell, growing downwards
     y = join_segments(
-        geometric_nodes(yf, g.bottom_y, o.ny_subgrade, q)[::-1],
+        geometric_nodes(yf, g.bottom_y, o.ny_subgrade, o.subgrade_ratio)[::-1],
         uniform_nodes(yf, -hs, o.ny_ballast),
         uniform_nodes(-hs, 0.0, o.ny_sleeper),
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -348,3 +349,17 @@ def test_fine_preset_is_a_nested_refinement_of_default():
     assert f.n_cells == 8 * d.n_cells
     dist, _ = cKDTree(f.points).query(d.points)
     assert dist.max() < 1e-9  # coordinates from the same formulas: round-off only
+
+
+def test_subgrade_growth_grades_the_layers_on_its_own():
+    # layer heights grow downwards by subgrade_growth, the cross-section keeps growth
+    o = dataclasses.replace(preset_options("coarse"), ny_subgrade=4, subgrade_growth=1.2)
+    m = build_track_mesh(preset_geometry("coarse", length=1.2), o)
+    g = m.geometry
+    y = np.unique(np.round(m.points[m.points[:, 1] <= g.formation_y + 1e-9, 1], 9))[::-1]
+    h = -np.diff(y)
+    np.testing.assert_allclose(h[1:] / h[:-1], 1.2, rtol=1e-7)  # y rounded to 1e-9 m above
+    assert h.sum() == pytest.approx(g.subgrade_depth, rel=1e-12)
+    assert o.refined().subgrade_growth == pytest.approx(np.sqrt(1.2), rel=1e-15)
+    with pytest.raises(FemError, match="subgrade_growth"):
+        dataclasses.replace(o, subgrade_growth=0.9)
