@@ -113,7 +113,8 @@ def apply_ties(Q: sp.csr_matrix, A, tied, diagonal: float = 0.0) -> sp.csc_matri
     DOF becomes an independent equation ``d u_s = 0`` (zero load on it), and
     ``Q u`` fills it in afterwards.
     """
-    out = Q.T.tocsr() @ sp.csr_matrix(A) @ Q
+    # in CSC throughout (A's format from the assembly, Q^T of a CSR Q): no conversions
+    out = sp.csr_matrix(Q).T @ (sp.csc_matrix(A) @ sp.csc_matrix(Q))
     if diagonal:
         d = np.zeros(Q.shape[0])
         d[np.asarray(tied, dtype=np.int64).ravel()] = diagonal
