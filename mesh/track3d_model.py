@@ -305,6 +305,9 @@ class Track3D:
         pseudovectors), LEFT and RIGHT rails swap. Mirror ``x -> L - x``:
         ``ux, ry, rz`` change sign.
 
+        Tied (hanging) DOFs are left out: they are decoupled and carry zero, and
+        :meth:`complete` fills them in from ``T u_s``.
+
         Returns
         -------
         T : scipy.sparse.csc_matrix, shape (n, ns)
@@ -365,7 +368,13 @@ class Track3D:
         # projector Pi = 1/4 sum_g P_g; its columns at orbit representatives span the subspace
         rows = np.concatenate(maps)
         cols = np.tile(np.arange(n), 4)
-        Pi = sp.csc_matrix((np.concatenate(signs) * 0.25, (rows, cols)), shape=(n, n))
+        vals = np.concatenate(signs) * 0.25
+        if self.mesh.hanging.size:
+            # tied DOFs are decoupled and stay zero: leave them out of the subspace
+            tied = np.zeros(n, dtype=bool)
+            tied[soil.dofs(self.mesh.hanging).ravel()] = True
+            vals[tied[rows]] = 0.0
+        Pi = sp.csc_matrix((vals, (rows, cols)), shape=(n, n))
         rep = np.min(np.stack(maps), axis=0) == np.arange(n)  # smallest index of each orbit
         T = Pi[:, np.nonzero(rep)[0]].tocsc()
         T.eliminate_zeros()

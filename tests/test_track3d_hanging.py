@@ -199,3 +199,24 @@ def test_invalid_strides_raise():
         _options((0, 1, 1, 1, 1))
     with pytest.raises(FemError, match="multiple of the largest subgrade x-stride"):
         build_track_mesh(preset_geometry("default", length=0.6), _options())
+
+
+def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
+    import scipy.sparse.linalg as spla
+
+    from railvti.track3d_response import LoadPoint, axle_load
+
+    tr = build_track3d(build_track_mesh(preset_geometry("default", length=2.4), _options()))
+    T = tr.symmetric_basis()
+    hd = tr.soil.dofs(tr.mesh.hanging).ravel()
+    assert sp.csr_matrix(T)[hd].nnz == 0
+    assert abs(T.T @ T - sp.eye(T.shape[1])).max() < 1e-12
+    f, _, d = axle_load(tr, LoadPoint.MIDSPAN, -1.0)
+    w = 2 * np.pi * 273.0
+    A = (tr.K - w * w * tr.M + 1j * w * tr.C).tocsc()
+    us = T @ spla.spsolve((T.T @ A @ T).tocsc(), T.T @ f.astype(complex))
+    u = spla.spsolve(A, f.astype(complex))
+    # an exact restriction: round-off of two direct solves
+    assert abs(us[d] - u[d]) < 1e-9 * abs(u[d])
+    np.testing.assert_allclose(tr.soil_displacement(us), tr.soil_displacement(u),
+                               atol=1e-9 * np.abs(u).max())  # fmt: skip
