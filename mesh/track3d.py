@@ -71,7 +71,7 @@ The ``default`` preset spends its nodes where the receptance is sensitive
   refinement), one ballast layer and one element between the rail seat and the
   track centre.
 
-Its cost on the 90 m model is 247 881 DOFs (40 050 of them tied), nnz(L) 77 M
+Its cost on the 90 m model is 247 881 DOFs (40 050 of them tied), nnz(L) 78 M
 for the HHT matrix, less than the extruded 2 + 2 mesh (92 M). ``fine`` splits
 every ``default`` element in two in each direction
 (:meth:`Track3DMeshOptions.refined`).
