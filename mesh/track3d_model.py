@@ -111,11 +111,19 @@ class Track3DOptions:
     infinite_boundaries : tuple of Boundary
         Faces that carry infinite elements; default the sides and the bottom.
         Add ``start_end`` and ``finish_end`` for short models.
+    subgrade_depth : float or None
+        Depth of the subgrade box below the formation (m); ``None``: 3 m. The
+        preset's number of subgrade layers is kept, so their cells stretch. The
+        first 3D resonance depends on it (``docs/receptance3d.md``).
+    half_width : float or None
+        Half-width of the subgrade box, track centre to a side face (m); ``None``: 5 m.
     """
 
     mesh: MeshPreset = MeshPreset.DEFAULT
     length: float | None = None
     infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
+    subgrade_depth: float | None = None
+    half_width: float | None = None
 
     def __post_init__(self):
         # accept the values' names too (``mesh="fine"``), as the TOML loader does
@@ -127,15 +135,18 @@ class Track3DOptions:
             raise FemError(f"Track3DOptions: {exc}; expected mesh in "
                            f"{[m.value for m in MeshPreset]} and faces in "
                            f"{[b.value for b in Boundary]}") from None  # fmt: skip
-        if self.length is not None and not self.length > 0:
-            raise FemError(f"Track3DOptions.length must be positive (m), got {self.length!r}")
+        for name in ("length", "subgrade_depth", "half_width"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise FemError(f"Track3DOptions.{name} must be positive (m), got {v!r}")
         if len(set(self.infinite_boundaries)) != len(self.infinite_boundaries):
             raise FemError("Track3DOptions.infinite_boundaries lists a face twice: "
                            f"{[b.value for b in self.infinite_boundaries]}")  # fmt: skip
 
     def build_mesh(self) -> TrackMesh3D:
         """The mesh these options describe."""
-        return preset_mesh(self.mesh, length=self.length)
+        return preset_mesh(self.mesh, length=self.length, subgrade_depth=self.subgrade_depth,
+                           half_width=self.half_width)  # fmt: skip
 
 
 _OUTWARD = {

@@ -84,6 +84,11 @@ def test_static_3d_mesh_options_reach_the_model(tmp_path, capsys):
     rc = main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6"])
     free = float(capsys.readouterr().out.split("(midspan): ")[-1].split(" mm")[0])
     assert free > s["deflection_under_load_m"] * 1e3 * 1.001
+    # a shallower subgrade box stiffens the track: the option reached the model
+    rc = main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6",
+               "--subgrade-depth", "1.5"])
+    shallow = float(capsys.readouterr().out.split("(midspan): ")[-1].split(" mm")[0])
+    assert shallow < free * 0.999
     # a length that is not whole bays: one line naming the length, exit code 2
     assert main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6.1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()

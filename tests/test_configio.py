@@ -6,6 +6,7 @@ import enum
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
+import numpy as np
 import pytest
 
 from mesh.params import Track2DParams
@@ -200,3 +201,18 @@ def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
     p.write_text('[track3d]\nlength = -6.0\n')
     with pytest.raises(ConfigError, match=r"track3d.*length must be positive"):
         load_config(p)
+    p.write_text('[track3d]\nsubgrade_depth = 0.0\n')
+    with pytest.raises(ConfigError, match=r"track3d.*subgrade_depth must be positive"):
+        load_config(p)
+
+
+def test_track3d_box_size_reaches_the_mesh(tmp_path):
+    from railvti.config import load_config
+
+    p = tmp_path / "run.toml"
+    p.write_text('[track3d]\nmesh = "coarse"\nsubgrade_depth = 2.0\nhalf_width = 4.0\n')
+    m = load_config(p).track3d.build_mesh()
+    g = m.geometry
+    assert g.subgrade_depth == 2.0 and g.half_width == 4.0
+    assert m.points[:, 1].min() == pytest.approx(g.formation_y - 2.0, abs=1e-12)
+    assert np.abs(m.points[:, 2]).max() == pytest.approx(4.0, abs=1e-12)

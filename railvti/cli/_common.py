@@ -11,8 +11,8 @@ from mesh.track3d import Boundary, MeshPreset
 
 from ..config import ModelKind, RunConfig, load_config
 
-__all__ = ["add_config_options", "add_track3d_options", "add_frequency_options",
-           "frequencies_from_args", "config_from_args"]
+__all__ = ["add_config_options", "add_track3d_options", "add_box_options",
+           "add_frequency_options", "frequencies_from_args", "config_from_args"]
 
 
 def add_config_options(p: argparse.ArgumentParser) -> None:
@@ -21,7 +21,8 @@ def add_config_options(p: argparse.ArgumentParser) -> None:
 
 
 def add_track3d_options(p: argparse.ArgumentParser) -> None:
-    """``--mesh``, ``--length`` and ``--infinite``: overrides of the ``[track3d]`` section."""
+    """``--mesh``, ``--length``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``:
+    overrides of the ``[track3d]`` section."""
     p.add_argument("--mesh", choices=[m.value for m in MeshPreset],
                    help="3D mesh density preset (default: the config's, 'default')")
     p.add_argument("--length", type=float, metavar="M",
@@ -29,6 +30,15 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--infinite", nargs="+", choices=[b.value for b in Boundary],
                    metavar="FACE", help="faces with infinite elements (default: left_side "
                    f"right_side bottom; choices: {' '.join(b.value for b in Boundary)})")
+    add_box_options(p)
+
+
+def add_box_options(p: argparse.ArgumentParser) -> None:
+    """``--subgrade-depth`` and ``--half-width``: the size of the 3D subgrade box."""
+    p.add_argument("--subgrade-depth", type=float, metavar="M",
+                   help="3D subgrade depth below the formation in m (default 3)")
+    p.add_argument("--half-width", type=float, metavar="M",
+                   help="3D subgrade half-width, track centre to a side face, in m (default 5)")
 
 
 def add_frequency_options(p: argparse.ArgumentParser, fmin: float, fmax: float,
@@ -55,6 +65,9 @@ def config_from_args(args, **overrides) -> RunConfig:
         t3["length"] = args.length
     if getattr(args, "infinite", None):
         t3["infinite_boundaries"] = tuple(Boundary(b) for b in args.infinite)
+    for name in ("subgrade_depth", "half_width"):
+        if getattr(args, name, None) is not None:
+            t3[name] = getattr(args, name)
     if t3:
         overrides["track3d"] = dataclasses.replace(cfg.track3d, **t3)
     return cfg.replace(**overrides) if overrides else cfg

@@ -8,6 +8,7 @@ from mesh.track3d import Boundary, MeshPreset
 
 from ..track3d_convergence import receptance_convergence
 from ._common import (
+    add_box_options,
     add_config_options,
     add_frequency_options,
     config_from_args,
@@ -31,6 +32,7 @@ def register(sub) -> argparse.ArgumentParser:
                    "(default: default fine)")
     p.add_argument("--length", type=float, default=30.0, metavar="M",
                    help="track length in m (default 30; infinite elements on all faces)")
+    add_box_options(p)
     add_frequency_options(p, fmin=20.0, fmax=1400.0, df=0.5)
     p.add_argument("--out", required=True, help="output directory")
     return p
