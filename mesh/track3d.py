@@ -610,7 +610,8 @@ class TrackMesh3D:
     region : ndarray, shape (E,)
         :class:`Region` value per cell.
     x_planes : ndarray, shape (nx,)
-        x of the node planes (m).
+        x of the node planes (m); a subgrade layer coarsened along x uses every
+        ``subgrade_x_stride[k]``-th plane.
     boundary_faces : Mapping[Boundary, ndarray (F, 4)]
         Node ids of the outer faces; each face ``(a, b, c, d)`` is ordered
         counter-clockwise seen from outside, so ``(p_b - p_a) x (p_d - p_a)`` is
