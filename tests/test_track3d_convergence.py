@@ -53,3 +53,18 @@ def test_pinned_pinned_and_sleeper_resonances(short_default):
     # paper Fig. 5: 273 Hz (rail-on-pads / sleeper mode); the 3D model puts it lower,
     # measured 246 Hz on the 90 m model: +-20 % band around the paper's value
     assert np.any(np.abs(p - 273.0) < 0.2 * 273.0)
+
+
+def test_static_deflection_converges_from_default_to_fine():
+    # What a user reads from `railvti static --model 3d` must converge under refinement:
+    # `fine` splits every `default` element in two (nested), so the track can only get
+    # softer (measured on 6 m with infinite elements on all faces: 1.2714 -> 1.2849 mm,
+    # +1.06 %; on 12 m +1.1 %). 2 % is the convergence criterion.
+    from railvti.track3d_response import static3d
+
+    out = []
+    for mesh in ("default", "fine"):
+        cfg = RunConfig(track3d=Track3DOptions(mesh=mesh, length=6.0,
+                                               infinite_boundaries=tuple(Boundary)))  # fmt: skip
+        out.append(static3d(cfg).max_deflection)
+    assert out[0] < out[1] < 1.02 * out[0]
