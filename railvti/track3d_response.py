@@ -16,8 +16,8 @@ A direct complex sweep of ``A(w) = K - w^2 M + i w C`` is too slow on the
 
 1. restricts the system *exactly* to the fields symmetric about ``z = 0`` and
    ``x = L/2`` (the centred axle load has both symmetries;
-   :meth:`Track3D.symmetric_basis`): 58 626 DOFs on ``default``, one complex
-   factorisation ~3 s, 29M nonzeros;
+   :meth:`Track3D.symmetric_basis`; tied DOFs left out): 53 301 DOFs on
+   ``default``, one complex factorisation ~2.5 s, 27M nonzeros;
 2. builds a real orthonormal basis from complex shifts ``w_j``: at each shift
    ``A(w_j)`` is factorised once and the first ``n_moments`` Taylor
    coefficients of ``u(w) = A(w)^-1 f`` (one solve each) are added (real and
@@ -28,13 +28,13 @@ A direct complex sweep of ``A(w) = K - w^2 M + i w C`` is too slow on the
    added; intervals with output error ``> tol`` are split.
 
 The small dense model is swept through a complex Schur form (one triangular
-solve per frequency). Measured on the 90 m ``default`` mesh (2 shared cores,
-contended): 73 shifts, basis 834, largest midpoint error 1.0e-3, 457 s in
-total; on the previous default mesh, errors against independent direct complex
-solves were 5e-7 or less at 20-1500 Hz (docs/receptance3d.md).
+solve per frequency). Measured on the 90 m ``default`` mesh (alone on 2 cores):
+67 shifts, basis 792, largest midpoint error 8.0e-4, 289 s in total; on an
+earlier default mesh, errors against independent direct complex solves were
+5e-7 or less at 20-1500 Hz (docs/receptance3d.md).
 
 Static deflection under 85 kN per rail at the centre mid-span (measured):
-coarse 1.2028 mm (18 468 DOFs), default 1.1871 mm (228 981 DOFs), against
+coarse 1.2028 mm (18 468 DOFs), default 1.1882 mm (247 881 DOFs), against
 1.0546 mm of the 2D model (ratio 1.14 and 1.13).
 """
 
