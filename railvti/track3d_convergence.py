@@ -16,16 +16,15 @@ same resonance is compared on every mesh. The change of each resonance from
 one mesh to the finest is the convergence measure of the issue (< 2 % from
 ``default`` to ``fine``).
 
-A 90 m ``fine`` model has 1.07e6 DOFs; the study therefore runs a shorter
+A 90 m ``fine`` model has 1.6e6 DOFs; the study therefore runs a shorter
 track (default 30 m) with infinite elements on all five faces. The rails still
 end freely, so their bending waves reflect from the ends; at 30 m this leaves a
 ripple of a few per cent on the curve above ~700 Hz but does not move the three
-resonances of the 90 m model by more than 0.6 % (measured, ``docs/receptance3d.md``).
+resonances of the 90 m model by more than 0.8 % (measured, ``docs/receptance3d.md``).
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import json
 import logging
@@ -48,6 +47,7 @@ __all__ = [
 ]
 
 log = logging.getLogger(__name__)
+
 
 @dataclass
 class ConvergenceStudy:
@@ -119,8 +119,9 @@ class ConvergenceStudy:
             row = [f"{p[k]:.1f}" for p in self.peaks] + [f"{c[k]:+.1%}" for c in ch]
             lines.append(f"| {k} | " + " | ".join(row) + " |")
         blank = [""] * len(self.meshes)
+        curves = self.curve_changes()
         for k in names:
-            cells = blank + [f"{c[k]:.1%}" for c in self.curve_changes()]
+            cells = blank + [f"{c[k]:.1%}" for c in curves]
             lines.append(f"| max \\|ΔH\\|/\\|H\\| ({k} band) | " + " | ".join(cells) + " |")
         dofs = [str(i.get("dofs", "")) for i in self.info]
         lines.append("| DOFs | " + " | ".join(dofs + [""] * len(ch)) + " |")
@@ -133,11 +134,9 @@ class ConvergenceStudy:
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "convergence.json", out / "convergence.csv", out / "convergence.md"]
         paths[0].write_text(json.dumps(self.summary(), indent=2))
-        with paths[1].open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["frequency_hz", *(f"receptance_{m}_m_per_n" for m in self.meshes)])
-            for row in np.column_stack([self.frequency, self.amplitude.T]):
-                w.writerow([f"{v:.9g}" for v in row])
+        header = ",".join(["frequency_hz", *(f"receptance_{m}_m_per_n" for m in self.meshes)])
+        np.savetxt(paths[1], np.column_stack([self.frequency, self.amplitude.T]), delimiter=",",
+                   header=header, comments="", fmt="%.9g")  # fmt: skip
         paths[2].write_text(self.markdown_table())
         if plots:
             from .plots import plot_convergence
