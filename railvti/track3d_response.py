@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fem.solvers import factorize
+from fem.solvers import Backend, factorize, fill_reducing_ordering
 from mesh.track3d import Rail
 from mesh.track3d_model import Track3D, build_track3d
 
@@ -278,42 +278,6 @@ def _orth(V: list[np.ndarray], W: np.ndarray, drop: float = 1e-10) -> np.ndarray
     return Q
 
 
-class _ComplexFactor:
-    """Sparse LU of a complex symmetric matrix, ordered by CHOLMOD's fill-reducing permutation.
-
-    SuperLU in symmetric mode (diagonal pivots) on the matrix permuted by the
-    ordering CHOLMOD computes for ``K`` (METIS/AMD): much less fill than
-    SuperLU's own orderings on these 3D meshes (measured: 36M nonzeros and
-    ~5 s on the 57k-DOF symmetric part of the ``default`` mesh).
-    """
-
-    def __init__(self, A, perm: np.ndarray):
-        import scipy.sparse.linalg as spla
-
-        A = A.tocsc()[perm][:, perm].tocsc()
-        self.perm = perm
-        self.lu = spla.splu(A, permc_spec="NATURAL", options={"SymmetricMode": True},
-                            diag_pivot_thresh=0.0)  # fmt: skip
-
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        x = self.lu.solve(np.asarray(b, complex)[self.perm])
-        out = np.empty_like(x)
-        out[self.perm] = x
-        return out
-
-
-def _ordering(K) -> np.ndarray:
-    """Fill-reducing permutation of ``K`` (CHOLMOD's analysis, else SciPy's RCM)."""
-    try:
-        from sksparse import cholmod
-
-        return cholmod.analyze(K.tocsc()).P()
-    except ImportError:  # pragma: no cover - depends on the machine
-        from scipy.sparse.csgraph import reverse_cuthill_mckee
-
-        return reverse_cuthill_mckee(K.tocsr(), symmetric_mode=True)
-
-
 def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: float = 2000.0,
                   n_initial: int = 12, n_moments: int = 6, tol: float = 1e-3,
                   max_shifts: int = 80,
@@ -375,7 +339,7 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
         fs = f
         cs = np.zeros(f.size)
         cs[d] = 1.0
-    perm = _ordering(K)
+    perm = fill_reducing_ordering(K)
     t_sym = time.perf_counter() - t0
     blocks: list[np.ndarray] = []
     t_fac = 0.0
@@ -385,9 +349,9 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
         nonlocal t_fac, nnz_lu
         w = 2 * np.pi * fr
         t1 = time.perf_counter()
-        F = _ComplexFactor(K - (w * w) * M + (1j * w) * C, perm)
+        F = factorize(K - (w * w) * M + (1j * w) * C, Backend.SUPERLU, ordering=perm)
         t_fac += time.perf_counter() - t1
-        nnz_lu = max(nnz_lu, int(F.lu.L.nnz + F.lu.U.nnz))
+        nnz_lu = max(nnz_lu, F.nnz_factor())
         # Taylor coefficients of u(w) about w_j: A_j u_m = (2 w_j M - i C) u_{m-1} + M u_{m-2}
         us = [F.solve(fs)]
         prev = np.zeros_like(us[0])

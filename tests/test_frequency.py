@@ -107,3 +107,26 @@ def test_symmetric_mode_keeps_the_symmetric_ordering():
     # normwise backward error of a stable LU is O(n eps) ~ 1e-13 here; 1e-11 is loose
     berr = np.linalg.norm(A @ x - b) / (spla.norm(A, 1) * np.linalg.norm(x))
     assert berr < 1e-11, berr
+
+
+def test_given_ordering_solves_accurately_with_less_fill_than_colamd():
+    """``factorize(..., ordering=P)`` (the reduced 3D receptance's factor): the permuted
+    diagonal-pivot LU solves ``A x = b`` in the original numbering, fills no more than
+    COLAMD, and a malformed permutation is rejected with the expected size."""
+    from fem.solvers import Backend, factorize, fill_reducing_ordering
+
+    M, C, K, _ = _damped_block()
+    perm = fill_reducing_ordering(K)
+    assert np.array_equal(np.sort(perm), np.arange(K.shape[0]))
+    w = 2 * np.pi * 150.0
+    A = (K - w * w * M + 1j * w * C).tocsc()
+    fac = factorize(A, Backend.SUPERLU, ordering=perm)
+    colamd = spla.splu(A, permc_spec="COLAMD")
+    assert fac.nnz_factor() <= colamd.L.nnz + colamd.U.nnz
+    b = np.random.default_rng(2).standard_normal((A.shape[0], 2)) + 0j
+    x = fac.solve(b)
+    # as above: backward error of a stable LU, O(n eps); 1e-11 is loose
+    berr = np.linalg.norm(A @ x - b) / (spla.norm(A, 1) * np.linalg.norm(x))
+    assert berr < 1e-11, berr
+    with pytest.raises(FemError, match="permutation of range"):
+        factorize(A, Backend.SUPERLU, ordering=perm[:-1])
