@@ -146,10 +146,11 @@ def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = Tru
         :func:`fill_reducing_ordering`, computed once for a frequency sweep).
         ``A`` is permuted symmetrically and factorised in that order with
         diagonal pivots (``SymmetricMode``, ``diag_pivot_thresh = 0``), as suits
-        complex symmetric dynamic stiffnesses. Measured on the 57k-DOF symmetric
-        part of the 3D ``default`` track: 36 M nonzeros in L + U and ~5 s, far
-        less fill than SuperLU's own orderings. Ignored by CHOLMOD, which orders
-        by itself.
+        complex symmetric dynamic stiffnesses. Measured on the 53 301-DOF
+        symmetric part of the 90 m 3D ``default`` track with CHOLMOD's ordering:
+        26.6 M nonzeros in L + U, ~2.5 s per factorisation
+        (``docs/receptance3d.md``), far less fill than SuperLU's own orderings.
+        Ignored by CHOLMOD, which orders by itself.
 
     Returns
     -------

@@ -666,24 +666,9 @@ class TrackMesh3D:
         return self.geometry.mid_span_x
 
     @property
-    def rail_x(self) -> np.ndarray:
-        """Rail node positions: mid-spans and sleeper centres, sorted (m)."""
-        return np.sort(np.concatenate([self.sleeper_x, self.mid_span_x]))
-
-    @property
     def rail_z(self) -> np.ndarray:
         """Rail-centre lateral positions ``[LEFT, RIGHT]`` (m)."""
         return self.geometry.rail_z
-
-    @property
-    def region_names(self) -> dict[int, str]:
-        """Region id -> name."""
-        return {int(r): r.name.lower() for r in Region}
-
-    @property
-    def material_names(self) -> dict[int, str]:
-        """Material id -> name."""
-        return {int(m): m.name.lower() for m in MaterialId}
 
     def rail_seat_nodes(self, sleeper_index: int, rail: Rail) -> np.ndarray:
         """Node ids on the sleeper top under one rail seat (the railpad footprint).
@@ -751,7 +736,7 @@ def _cross_section(g: Track3DGeometry, o: Track3DMeshOptions):
     k_end = k_seat + o.nz_seat + o.nz_sleeper_end
     k_toe = k_end + o.nz_shoulder
     hs, yf = g.sleeper_height, g.formation_y
-    # first subgrade cell as high as a ballast-bed cell, growing downwards
+    # subgrade layers graded geometrically by subgrade_ratio, thinnest at the formation
     y = join_segments(
         geometric_nodes(yf, g.bottom_y, o.ny_subgrade, o.subgrade_ratio)[::-1],
         uniform_nodes(yf, -hs, o.ny_ballast),

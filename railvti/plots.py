@@ -95,7 +95,7 @@ def plot_receptance(curves, path) -> Path:
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for c in curves:
-        ax.loglog(c.frequency, c.amplitude, lw=1.0, label=f"{c.model}, {c.point.value}")
+        ax.loglog(c.frequency, c.amplitude, lw=1.0, label=f"{c.model.value}, {c.point.value}")
         for p in c.peaks_hz:
             i = int(np.argmin(np.abs(c.frequency - p)))
             ax.annotate(f"{p:.0f} Hz", (p, c.amplitude[i]), textcoords="offset points",
@@ -140,7 +140,7 @@ def plot_static(s, path) -> Path:
     ax.plot(s.x[keep] - s.load_x, s.deflection[keep] * 1e3)
     ax.set_xlabel("distance from the load (m)")
     ax.set_ylabel("rail deflection (mm)")
-    ax.set_title(f"Static deflection under {s.load / 1e3:.0f} kN ({s.model})")
+    ax.set_title(f"Static deflection under {s.load / 1e3:.0f} kN ({s.model.value})")
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

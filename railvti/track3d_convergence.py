@@ -26,6 +26,7 @@ resonances of the 90 m model by more than 0.8 % (measured, ``docs/receptance3d.m
 from __future__ import annotations
 
 import dataclasses
+import enum
 import json
 import logging
 from collections.abc import Sequence
@@ -77,14 +78,16 @@ class ConvergenceStudy:
     info: list[dict] = field(default_factory=list)
 
     def changes(self) -> list[dict[str, float]]:
-        """Relative change of each resonance from every mesh to the finest (last) one."""
+        """Signed relative move of each resonance from every mesh to the finest (last) one,
+        ``(f_finest - f_mesh) / f_mesh``."""
         ref = self.peaks[-1]
         return [{k: (ref[k] - p[k]) / p[k] for k in ref} for p in self.peaks[:-1]]
 
     def curve_changes(self) -> list[dict[str, float]]:
-        """Largest relative difference of ``|H|`` from every mesh to the finest one, per band
-        (``max |H_mesh / H_finest - 1|``): how much the whole curve, not only its maximum,
-        still moves."""
+        """Largest relative difference of ``|H|`` between every mesh and the finest one, per
+        band (``max |H_mesh / H_finest - 1|``, relative to the finest curve, unsigned): how
+        much the whole curve, not only its maximum, still moves. :meth:`changes` instead
+        gives the signed move of each maximum relative to the coarser mesh."""
         ref = self.amplitude[-1]
         out = []
         for amp in self.amplitude[:-1]:
@@ -122,7 +125,8 @@ class ConvergenceStudy:
         curves = self.curve_changes()
         for k in names:
             cells = blank + [f"{c[k]:.1%}" for c in curves]
-            lines.append(f"| max \\|ΔH\\|/\\|H\\| ({k} band) | " + " | ".join(cells) + " |")
+            lines.append(f"| max \\|H / H_{self.meshes[-1]} − 1\\| ({k} band) | "
+                         + " | ".join(cells) + " |")
         dofs = [str(i.get("dofs", "")) for i in self.info]
         lines.append("| DOFs | " + " | ".join(dofs + [""] * len(ch)) + " |")
         return "\n".join(lines) + "\n"
@@ -143,6 +147,16 @@ class ConvergenceStudy:
 
             paths.append(plot_convergence(self, out / "convergence.png"))
         return paths
+
+
+def _member(tp: type[enum.Enum], value, name: str) -> enum.Enum:
+    """``tp(value)``, or a ConfigError naming the argument and the accepted values."""
+    try:
+        return value if isinstance(value, tp) else tp(value)
+    except ValueError:
+        valid = ", ".join(repr(m.value) for m in tp)
+        raise ConfigError(f"{name}: expected one of {valid} ({tp.__name__}), "
+                          f"got {value!r}") from None
 
 
 def receptance_convergence(config: RunConfig | None = None,
@@ -174,7 +188,8 @@ def receptance_convergence(config: RunConfig | None = None,
     ConvergenceStudy
     """
     config = RunConfig() if config is None else config
-    presets = tuple(MeshPreset(m) for m in meshes)
+    presets = tuple(_member(MeshPreset, m, "meshes") for m in meshes)
+    faces = tuple(_member(Boundary, b, "boundaries") for b in boundaries)
     if len(presets) < 2:
         raise ConfigError(f"a convergence study needs at least two meshes, got {len(presets)}")
     freqs = (np.arange(20.0, 1400.0 + 0.25, 0.5) if frequencies is None
@@ -182,7 +197,7 @@ def receptance_convergence(config: RunConfig | None = None,
     amps, peaks, info = [], [], []
     for p in presets:
         t3 = dataclasses.replace(config.track3d, mesh=p, length=float(length),
-                                 infinite_boundaries=tuple(Boundary(b) for b in boundaries))
+                                 infinite_boundaries=faces)
         res = receptance3d(config.replace(track3d=t3), point=LoadPoint.MIDSPAN,
                            frequencies=freqs, tol=tol)  # fmt: skip
         amps.append(res.amplitude)

@@ -10,8 +10,9 @@ per newton on each rail.
 Receptance by a reduced (projection) model
 ------------------------------------------
 A direct complex sweep of ``A(w) = K - w^2 M + i w C`` is too slow on the
-``default`` mesh (one SuperLU factorisation of the full ~2.2e5-DOF system:
-190 s and 7 GB with CHOLMOD's ordering, much more with SuperLU's own).
+``default`` mesh (one SuperLU factorisation of the full system, measured on an
+earlier 223 572-DOF ``default``: 190 s and 7 GB with CHOLMOD's ordering, much more
+with SuperLU's own).
 :func:`reduced_model` therefore
 
 1. restricts the system *exactly* to the fields symmetric about ``z = 0`` and
@@ -51,7 +52,7 @@ from fem.solvers import Backend, factorize, fill_reducing_ordering
 from mesh.track3d import Rail
 from mesh.track3d_model import Track3D, build_track3d
 
-from .config import RunConfig
+from .config import ModelKind, RunConfig
 from .track_response import LoadPoint, Receptance, StaticResponse, detect_peaks, static2d
 
 __all__ = [
@@ -62,6 +63,7 @@ __all__ = [
     "static3d",
     "receptance3d",
     "ReducedModel",
+    "ReductionStats",
     "reduced_model",
     "PEAK_PROMINENCE",
 ]
@@ -165,12 +167,52 @@ def static3d(config: RunConfig | None = None, load: float = 85e3,
     log.info("3D static: %.4f mm (2D %.4f mm), %d DOFs, factor %.2f s", wmax * 1e3, d2 * 1e3,
              track.n_dofs, F.factor_time)  # fmt: skip
     return StaticResponse3D(track.rail_x, w, load, x, wmax, track.pad_forces(u, Rail.LEFT),
-                            np.asarray(track.mesh.sleeper_x), model="3d", extra=extra,
+                            np.asarray(track.mesh.sleeper_x), model=ModelKind.THREE_D, extra=extra,
                             track=track if out_fields else None,
                             u=u if out_fields else None)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- reduced model
+
+
+@dataclass
+class ReductionStats:
+    """What :func:`reduced_model` did and measured.
+
+    Attributes
+    ----------
+    reduced_dofs : int
+        Size of the system the shifts factorise (the symmetric part, or all DOFs).
+    shifts : int
+        Complex factorisations (initial shifts plus accepted midpoints).
+    shift_hz : list of float
+        Their frequencies (Hz), ascending.
+    midpoint_errors : list of (float, float)
+        ``(f, error)`` of every midpoint check (Hz, relative output error).
+    max_error : float or None
+        Largest error at the accepted midpoints; ``None`` when ``max_shifts``
+        stopped the refinement with intervals left unchecked.
+    nnz_lu : int
+        Nonzeros of L + U of the largest complex factor.
+    symmetry_time_s, factor_time_s, total_time_s : float
+        Wall time of the symmetric restriction, of all factorisations, and of
+        the whole reduction (s; the total includes the other two).
+    """
+
+    reduced_dofs: int
+    shifts: int
+    shift_hz: list
+    midpoint_errors: list
+    max_error: float | None
+    nnz_lu: int
+    symmetry_time_s: float
+    factor_time_s: float
+    total_time_s: float
+
+    @property
+    def converged(self) -> bool:
+        """Whether every interval met the tolerance within ``max_shifts``."""
+        return self.max_error is not None
 
 
 @dataclass
@@ -184,12 +226,8 @@ class ReducedModel:
     Mr, Cr, Kr : ndarray, shape (k, k)
     fr : ndarray, shape (k,)
         Projected load.
-    max_residual : float
-        Largest measured relative output error at the accepted interval midpoints
-        (:func:`reduced_model`; ``inf`` if ``max_shifts`` stopped the refinement).
-    timings : dict
-        ``symmetry_s``, ``factor_s`` (all shifts), ``basis_s``, ``shifts``, ``shift_hz``,
-        ``midpoint_errors`` (Hz, error), ``nnz_lu`` (largest factor), ``reduced_dofs``.
+    stats : ReductionStats
+        Shifts, measured midpoint errors and times of the reduction.
     """
 
     V: np.ndarray
@@ -197,8 +235,7 @@ class ReducedModel:
     Cr: np.ndarray
     Kr: np.ndarray
     fr: np.ndarray
-    max_residual: float
-    timings: dict
+    stats: ReductionStats
 
     def solve(self, frequency: float) -> np.ndarray:
         """Reduced coordinates ``y`` at ``frequency`` (Hz); full field ``V @ y``."""
@@ -246,11 +283,6 @@ class _ReducedSweep:
             S[diag] = 2j * np.pi * f - t
             out[:, i] = sla.solve_triangular(S, self.b, check_finite=False)
         return out
-
-    def coordinates(self, frequencies) -> np.ndarray:
-        """Reduced coordinates ``y``, shape (k, nf)."""
-        q = self.Z[: self.k] @ self._z(frequencies)
-        return self.Li.T @ q
 
     def output(self, c: np.ndarray, frequencies) -> np.ndarray:
         """``c^T y`` at each frequency, shape (nf,)."""
@@ -389,12 +421,17 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
     intervals = list(zip(nodes[:-1], nodes[1:], strict=True))
     errors: list[tuple[float, float]] = []
     worst = 0.0
+    converged = True
     while intervals:
-        if len(nodes) >= max_shifts:
-            log.warning("reduced model: %d shifts reached with %d intervals unchecked",
-                        len(nodes), len(intervals))  # fmt: skip
-            worst = np.inf
-            break
+        room = max_shifts - len(nodes)
+        if room < len(intervals):
+            # every midpoint costs a factorisation: check only what the budget allows
+            log.warning("reduced model: max_shifts = %d reached with %d intervals unchecked",
+                        max_shifts, len(intervals) - max(room, 0))  # fmt: skip
+            converged = False
+            intervals = intervals[: max(room, 0)]
+            if not intervals:
+                break
         mids = [np.sqrt(a * b) for a, b in intervals]
         Hr = reduced_output(mids)
         nxt = []
@@ -410,17 +447,19 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
             nodes.append(fm)
             if err >= tol:
                 nxt += [(a, fm), (fm, b)]
-        intervals = nxt
+        intervals = nxt if converged else []
     V = proj["V"]
     blocks.clear()
     Kr, Mr, Cr = (0.5 * (B + B.T) for B in proj["r"])
     fr_ = V.T @ fs
     Vfull = np.asarray(T @ V) if T is not None else V
-    timings = {"symmetry_s": t_sym, "factor_s": t_fac, "basis_s": time.perf_counter() - t0,
-               "shifts": len(nodes), "shift_hz": sorted(float(x) for x in nodes),
-               "midpoint_errors": sorted(errors), "nnz_lu": nnz_lu,
-               "reduced_dofs": int(K.shape[0])}  # fmt: skip
-    return ReducedModel(Vfull, Mr, Cr, Kr, fr_, worst, timings)
+    stats = ReductionStats(reduced_dofs=int(K.shape[0]), shifts=len(nodes),
+                           shift_hz=sorted(float(x) for x in nodes),
+                           midpoint_errors=sorted(errors),
+                           max_error=float(worst) if converged else None, nnz_lu=nnz_lu,
+                           symmetry_time_s=t_sym, factor_time_s=t_fac,
+                           total_time_s=time.perf_counter() - t0)  # fmt: skip
+    return ReducedModel(Vfull, Mr, Cr, Kr, fr_, stats)
 
 
 # --------------------------------------------------------------------------- receptance
@@ -465,8 +504,9 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
     The mesh, its length and the faces with infinite elements come from
     ``config.track3d``.
     ``extra``: ``dofs``, ``reduced_dofs``, ``basis_size``, ``shifts``,
-    ``max_midpoint_error``, ``factor_time_s`` (all shifts), ``basis_time_s``,
-    ``sweep_time_s``, ``nnz_lu`` (largest complex factor).
+    ``reduction_converged``, ``max_midpoint_error`` (``None`` if not converged),
+    ``factor_time_s`` (all shifts), ``reduction_time_s`` (the whole reduction,
+    factorisations included), ``sweep_time_s``, ``nnz_lu`` (largest complex factor).
     """
     config = RunConfig() if config is None else config
     if frequencies is None:
@@ -480,26 +520,28 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
     t0 = time.perf_counter()
     H = red.response(freqs, d)
     t_sweep = time.perf_counter() - t0
+    st = red.stats
     extra = {
         "mesh_preset": config.track3d.mesh.value,
         "length_m": track.mesh.geometry.length,
         "dofs": track.n_dofs,
         "basis_size": int(red.V.shape[1]),
-        "reduced_dofs": red.timings["reduced_dofs"],
-        "shifts": red.timings["shifts"],
-        "max_midpoint_error": red.max_residual,
-        "nnz_lu": red.timings["nnz_lu"],
+        "reduced_dofs": st.reduced_dofs,
+        "shifts": st.shifts,
+        "reduction_converged": st.converged,
+        "max_midpoint_error": st.max_error,
+        "nnz_lu": st.nnz_lu,
         "build_time_s": track.timings.get("mesh_and_build_s"),
-        "factor_time_s": red.timings["factor_s"],
-        "basis_time_s": red.timings["basis_s"],
+        "factor_time_s": st.factor_time_s,
+        "reduction_time_s": st.total_time_s,
         "sweep_time_s": t_sweep,
     }
     log.info("3D receptance: %d DOFs (%d symmetric), %d shifts, basis %d, max midpoint error "
-             "%.1e, factorisations %.1f s, basis %.1f s", track.n_dofs,
-             red.timings["reduced_dofs"], red.timings["shifts"], red.V.shape[1],
-             red.max_residual, red.timings["factor_s"], red.timings["basis_s"])  # fmt: skip
+             "%s, factorisations %.1f s, reduction %.1f s", track.n_dofs, st.reduced_dofs,
+             st.shifts, red.V.shape[1], st.max_error, st.factor_time_s,
+             st.total_time_s)  # fmt: skip
     # the first (track-on-ballast) resonance of the 3D model is flattened by radiation into
     # the continuum: log-prominence 0.09 on the 90 m mesh, below the 2D default of 0.1
     peaks = detect_peaks(freqs, np.abs(H), prominence=PEAK_PROMINENCE)
-    return Receptance3D(freqs, H, peaks, x, point, model="3d",
+    return Receptance3D(freqs, H, peaks, x, point, model=ModelKind.THREE_D,
                         extra=extra, track=track, reduced=red)  # fmt: skip

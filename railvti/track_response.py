@@ -23,7 +23,7 @@ from fem.frequency import frequency_response
 from fem.solvers import factorize
 from mesh.track2d import Track2D, build_track2d
 
-from .config import RunConfig
+from .config import ModelKind, RunConfig
 
 __all__ = [
     "LoadPoint",
@@ -79,6 +79,12 @@ class StaticResponse:
         Deflection under the load (m, positive downward).
     pad_forces : ndarray, shape (n_sleepers,)
         Railpad forces (N).
+    sleeper_x : ndarray, shape (n_sleepers,)
+        Sleeper positions (m).
+    model : ModelKind
+        The track model that computed it.
+    extra : dict
+        Model-specific figures for ``summary.json`` (JSON-ready values).
     """
 
     x: np.ndarray
@@ -88,12 +94,12 @@ class StaticResponse:
     max_deflection: float
     pad_forces: np.ndarray
     sleeper_x: np.ndarray
-    model: str = "2d"
+    model: ModelKind = ModelKind.TWO_D
     extra: dict = field(default_factory=dict)
 
     def summary(self) -> dict:
         return {
-            "model": self.model,
+            "model": self.model.value,
             "load_N": self.load,
             "load_x_m": self.load_x,
             "deflection_under_load_m": self.max_deflection,
@@ -214,6 +220,14 @@ class Receptance:
         Displacement per unit force (m/N).
     peaks_hz : ndarray
         Detected resonances (Hz).
+    load_x : float
+        Load and response position (m).
+    point : LoadPoint
+        Mid-span or above a sleeper.
+    model : ModelKind
+        The track model that computed it.
+    extra : dict
+        Model-specific figures for ``summary.json`` (JSON-ready values).
     """
 
     frequency: np.ndarray
@@ -221,7 +235,7 @@ class Receptance:
     peaks_hz: np.ndarray
     load_x: float
     point: LoadPoint
-    model: str = "2d"
+    model: ModelKind = ModelKind.TWO_D
     extra: dict = field(default_factory=dict)
 
     @property
@@ -236,7 +250,7 @@ class Receptance:
 
     def summary(self) -> dict:
         return {
-            "model": self.model,
+            "model": self.model.value,
             "point": self.point.value,
             "load_x_m": self.load_x,
             "peaks_hz": [float(p) for p in self.peaks_hz],

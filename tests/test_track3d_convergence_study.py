@@ -96,3 +96,15 @@ def test_study_changes_table_and_strict_json(tmp_path):
     assert table[3].startswith("| second |") and table[3].endswith("| -3.0% |")
     paths = st.to_dir(tmp_path, plots=False)
     assert [p.name for p in paths] == ["convergence.json", "convergence.csv", "convergence.md"]
+
+
+@pytest.mark.parametrize("kw, key", [({"meshes": ("default", "finest")}, "meshes"),
+                                     ({"boundaries": ("bottom", "top")}, "boundaries")])
+def test_unknown_mesh_or_face_is_a_config_error_naming_the_argument(kw, key):
+    """Checked before any model is built: the message names the argument, the bad value
+    and the accepted ones."""
+    from railvti.errors import ConfigError
+    from railvti.track3d_convergence import receptance_convergence
+
+    with pytest.raises(ConfigError, match=rf"^{key}: expected one of .*got '(finest|top)'"):
+        receptance_convergence(**kw)

@@ -147,7 +147,6 @@ def test_node_planes_at_sleepers_edges_and_mid_spans(coarse):
     )  # fmt: skip
     dist = np.abs(wanted[:, None] - xs[None, :]).min(axis=1)
     assert dist.max() < TOL
-    assert np.allclose(coarse.rail_x, np.sort(np.concatenate([g.sleeper_x, g.mid_span_x])))
     assert g.mid_span_x[0] == 0.0 and g.mid_span_x[-1] == pytest.approx(g.length, abs=TOL)
 
 
@@ -308,6 +307,17 @@ def test_cli_mesh_writes_vtu(tmp_path, capsys):
     back = meshio.read(tmp_path / "mesh.vtu")
     np.testing.assert_array_equal(back.cell_data["material_id"][0], ref.material)
     assert main(["mesh", "--preset", "coarse", "--length", "1.0", "--out", str(tmp_path)]) == 2
+    capsys.readouterr()
+    # the box options of `static`/`receptance --model 3d` write the mesh those solve
+    rc = main(["mesh", "--preset", "coarse", "--length", "3.6", "--subgrade-depth", "1.5",
+               "--half-width", "4", "--out", str(tmp_path), "--json"])
+    assert rc == 0
+    box = preset_mesh("coarse", length=3.6, subgrade_depth=1.5, half_width=4.0)
+    assert json.loads(capsys.readouterr().out)["dofs"] == box.n_dofs
+    pts = meshio.read(tmp_path / "mesh.vtu").points
+    np.testing.assert_allclose([pts[:, 1].min(), pts[:, 2].max()],
+                               [box.points[:, 1].min(), 4.0], atol=1e-12)
+    assert box.points[:, 1].min() > ref.points[:, 1].min() + 1.0  # 1.5 m shallower
 
 
 def test_grading_helpers():

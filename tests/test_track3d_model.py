@@ -93,6 +93,9 @@ def test_reduced_receptance_vs_direct(track):
         print(f"{fr:7.1f} Hz |H| = {abs(href):.4e} m/N, reduced-model error {err:.2e}")
         # the brief's target: the reduced model reproduces the full model within 1 %
         assert err < 1e-2
+    # the refinement ended on its own test, within the default budget of 80 shifts
+    assert red.stats.converged and red.stats.max_error < 1e-3, red.stats
+    assert red.stats.shifts <= 80
     sweep = np.concatenate([np.arange(1.0, 501.0, 2.0), np.arange(502.0, 2001.0, 4.0)])
     peaks = detect_peaks(sweep, np.abs(red.response(sweep, d)))
     print("3D receptance peaks (coarse):", peaks, "Hz; paper 74/273/1050 Hz")
@@ -122,3 +125,16 @@ def test_static_stress_field_carries_the_axle_load(tmp_path):
     back = meshio.read(path)
     key = next(k for k in back.cell_data if "stress" in k)
     np.testing.assert_allclose(back.cell_data[key][0], s, rtol=1e-6, atol=1e-3)
+
+
+def test_reduced_model_keeps_to_its_shift_budget(track):
+    """``max_shifts`` bounds the factorisations even when a refinement round would
+    double them; the model then says it did not converge (``max_error`` None, which
+    JSON can hold) instead of reporting an error it never measured."""
+    f, _, d = axle_load(track, LoadPoint.MIDSPAN, -1.0)
+    # 4 shifts over 1-2000 Hz leave every interval above tol = 1e-3, so 3 midpoints are
+    # asked for; a budget of 6 allows 2 of them
+    red = reduced_model(track, f, output_dof=d, n_initial=4, max_shifts=6)
+    assert red.stats.shifts == 6, red.stats.shift_hz
+    assert not red.stats.converged and red.stats.max_error is None
+    assert len(red.stats.midpoint_errors) == 2

@@ -11,12 +11,17 @@ from mesh.track3d import Boundary, MeshPreset
 
 from ..config import ModelKind, RunConfig, load_config
 
-__all__ = ["add_config_options", "add_track3d_options", "add_box_options",
+__all__ = ["add_config_options", "add_model_option", "add_track3d_options", "add_box_options",
            "add_frequency_options", "frequencies_from_args", "config_from_args"]
 
 
 def add_config_options(p: argparse.ArgumentParser) -> None:
+    """``--config TOML``: the run configuration file."""
     p.add_argument("--config", metavar="TOML", help="run configuration file (TOML)")
+
+
+def add_model_option(p: argparse.ArgumentParser) -> None:
+    """``--model {2d,3d}``, for the commands that run either track model."""
     p.add_argument("--model", choices=[m.value for m in ModelKind], help="model (default 2d)")
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..studies import daf_envelope
-from ._common import add_config_options, config_from_args
+from ._common import add_config_options, add_model_option, config_from_args
 
 __all__ = ["register", "run"]
 
@@ -17,6 +17,7 @@ def register(sub) -> argparse.ArgumentParser:
         "envelope_contact_force.png, envelope_pad_force.png and spectrum_map_<profile>.png.",
     )
     add_config_options(p)
+    add_model_option(p)
     p.add_argument("--speeds", type=float, nargs="+", default=list(range(200, 361, 20)),
                    metavar="KMH", help="speeds in km/h (default 200 220 ... 360)")
     p.add_argument("--profiles", nargs="+", default=["D11", "D12", "D13"],

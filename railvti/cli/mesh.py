@@ -15,6 +15,8 @@ from pathlib import Path
 from mesh.track3d import MaterialId, MeshPreset, Region, preset_mesh
 from mesh.vtkio import render_mesh_png, write_vtu
 
+from ._common import add_box_options
+
 __all__ = ["register", "run"]
 
 
@@ -39,6 +41,7 @@ def register(subparsers) -> argparse.ArgumentParser:
         "--length", type=float, default=None, metavar="M",
         help="track length in m (a whole number of 0.6 m sleeper bays)",
     )  # fmt: skip
+    add_box_options(p)
     p.add_argument("--no-cribs", action="store_true", help="leave the cribs empty")
     p.add_argument("--png", action="store_true", help="also render DIR/mesh.png off-screen")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -46,7 +49,10 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
-    overrides = {"cribs": False} if args.no_cribs else {}
+    # the same box options as `static`/`receptance --model 3d`: this writes the mesh they solve
+    overrides = {"subgrade_depth": args.subgrade_depth, "half_width": args.half_width}
+    if args.no_cribs:
+        overrides["cribs"] = False
     t0 = time.perf_counter()
     mesh = preset_mesh(args.preset, length=args.length, **overrides)
     t_build = time.perf_counter() - t0

@@ -9,6 +9,7 @@ from ..track_response import LoadPoint, receptance2d
 from ._common import (
     add_config_options,
     add_frequency_options,
+    add_model_option,
     add_track3d_options,
     config_from_args,
     frequencies_from_args,
@@ -22,6 +23,7 @@ def register(sub) -> argparse.ArgumentParser:
                        description="Harmonic unit load on the rail at the track centre; "
                        "writes receptance.csv, summary.json (peaks_hz) and receptance.png.")
     add_config_options(p)
+    add_model_option(p)
     add_track3d_options(p)
     p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
     add_frequency_options(p, fmin=1.0, fmax=2000.0, df=1.0)
@@ -40,7 +42,8 @@ def run(args) -> int:
     else:
         res = receptance2d(cfg, point=point, frequencies=freqs)
     peaks = ", ".join(f"{p:.0f}" for p in res.peaks_hz)
-    print(f"{res.model} receptance at x = {res.load_x:.2f} m ({point.value}): peaks {peaks} Hz")
+    print(f"{res.model.value} receptance at x = {res.load_x:.2f} m ({point.value}): "
+          f"peaks {peaks} Hz")
     bands = ", ".join(f"{k.replace('_', '-')} {v:.1f}" for k, v in res.resonances_hz.items())
     print(f"  resonances (most prominent peak per band): {bands} Hz")
     for p in res.to_dir(args.out):

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 
 from ..simulate import run as run_simulation
-from ._common import add_config_options, config_from_args
+from ._common import add_config_options, add_model_option, config_from_args
 
 __all__ = ["register", "run"]
 
@@ -19,6 +19,7 @@ def register(sub) -> argparse.ArgumentParser:
         "spectra.csv and PNG figures to --out.",
     )
     add_config_options(p)
+    add_model_option(p)
     p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--profile", help="irregularity preset: D11, D12, D13, german-low, ...")

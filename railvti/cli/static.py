@@ -6,7 +6,7 @@ import argparse
 
 from ..config import ModelKind
 from ..track_response import LoadPoint, static2d
-from ._common import add_config_options, add_track3d_options, config_from_args
+from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
 
@@ -16,6 +16,7 @@ def register(sub) -> argparse.ArgumentParser:
                        description="Static rail deflection under a point load at the track "
                        "centre (mid-span between sleepers by default).")
     add_config_options(p)
+    add_model_option(p)
     add_track3d_options(p)
     p.add_argument("--load", type=float, default=85e3, help="load in N (default 85e3)")
     p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
@@ -32,8 +33,10 @@ def run(args) -> int:
         res = static3d(cfg, load=args.load, point=point)
     else:
         res = static2d(cfg, load=args.load, point=point)
-    print(f"{res.model}: deflection under {args.load / 1e3:g} kN at x = {res.load_x:.2f} m "
-          f"({point.value}): {res.max_deflection * 1e3:.4f} mm")
+    # the 3D model carries an axle: the load on each rail, as the 2D model's one rail
+    per_rail = " per rail" if cfg.model is ModelKind.THREE_D else ""
+    print(f"{res.model.value}: deflection under {args.load / 1e3:g} kN{per_rail} at "
+          f"x = {res.load_x:.2f} m ({point.value}): {res.max_deflection * 1e3:.4f} mm")
     for k, v in res.extra.items():
         print(f"  {k}: {v}")
     if args.out:
