@@ -55,7 +55,9 @@ class Elimination:
     def rhs(self, A, b: np.ndarray) -> np.ndarray:
         """``b_f - A_fc g``."""
         A = sp.csc_matrix(A)
-        b = np.asarray(b, dtype=float)
+        b = np.asarray(b)
+        if not np.iscomplexobj(b):
+            b = b.astype(float)  # integer loads; complex (harmonic) loads keep their phase
         return b[self.free] - A[self.free][:, self.fixed] @ self.values
 
     def reduce(self, v: np.ndarray) -> np.ndarray:
@@ -113,7 +115,8 @@ def apply_ties(Q: sp.csr_matrix, A, tied, diagonal: float = 0.0) -> sp.csc_matri
     DOF becomes an independent equation ``d u_s = 0`` (zero load on it), and
     ``Q u`` fills it in afterwards.
     """
-    # in CSC throughout (A's format from the assembly, Q^T of a CSR Q): no conversions
+    # Q^T of a CSR Q is CSC, so Q^T (A Q) multiplies CSC by CSC: one conversion of Q,
+    # none of A (CSC from the assembly)
     out = sp.csr_matrix(Q).T @ (sp.csc_matrix(A) @ sp.csc_matrix(Q))
     if diagonal:
         d = np.zeros(Q.shape[0])

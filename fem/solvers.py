@@ -78,7 +78,12 @@ class Factor:
         if b.shape[0] != self.n:
             raise FemError(f"right-hand side has {b.shape[0]} rows, the matrix has {self.n}")
         t0 = time.perf_counter()
-        if self.backend is Backend.CHOLMOD:
+        if self.backend is Backend.CHOLMOD and np.iscomplexobj(b):
+            # the factor is real: solve the real and imaginary parts (one 2k-column solve)
+            k = 1 if b.ndim == 1 else b.shape[1]
+            y = self._impl(np.column_stack([b.real.reshape(self.n, k), b.imag.reshape(self.n, k)]))
+            x = (y[:, :k] + 1j * y[:, k:]).reshape(b.shape)
+        elif self.backend is Backend.CHOLMOD:
             x = self._impl(b)
         elif self._perm is None:
             x = self._impl.solve(b.astype(np.result_type(b.dtype, self.dtype), copy=False))

@@ -88,6 +88,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from fem.elements.hex8 import HEX8_FACES
 from fem.errors import FemError
 
 from .grading import geometric_nodes, join_segments, uniform_nodes
@@ -168,16 +169,19 @@ class Rail(enum.Enum):
 
 
 #: local node ids (VTK hexahedron order) of each boundary face, ordered so that
-#: ``(p[b] - p[a]) x (p[d] - p[a])`` points out of the cell
-HEX_FACE_LOCAL_NODES: Mapping[Boundary, tuple[int, int, int, int]] = MappingProxyType(
+#: ``(p[b] - p[a]) x (p[d] - p[a])`` points out of the cell: the faces of
+#: :data:`fem.elements.hex8.HEX8_FACES` that the mesh axes (x along the track,
+#: y up, z lateral = the reference xi, eta, zeta) put on each boundary
+HEX_FACE_LOCAL_NODES: Mapping[Boundary, tuple[int, ...]] = MappingProxyType(
     {
-        Boundary.LEFT_SIDE: (0, 3, 2, 1),  # zeta = -1 face, normal -z
-        Boundary.RIGHT_SIDE: (4, 5, 6, 7),  # zeta = +1, normal +z
-        Boundary.BOTTOM: (0, 1, 5, 4),  # eta = -1, normal -y
-        Boundary.START_END: (0, 4, 7, 3),  # xi = -1, normal -x
-        Boundary.FINISH_END: (1, 2, 6, 5),  # xi = +1, normal +x
+        b: tuple(int(i) for i in HEX8_FACES[k])
+        for b, k in ((Boundary.LEFT_SIDE, 0),  # zeta = -1 face, normal -z
+                     (Boundary.RIGHT_SIDE, 1),  # zeta = +1, normal +z
+                     (Boundary.BOTTOM, 2),  # eta = -1, normal -y
+                     (Boundary.START_END, 5),  # xi = -1, normal -x
+                     (Boundary.FINISH_END, 3))  # xi = +1, normal +x
     }
-)
+)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- materials

@@ -16,7 +16,9 @@ Components
   (ABAQUS practice, see the module docstring of :mod:`fem.elements.infinite`:
   the mass term makes the boundary reflect increasingly at high frequency).
   Decay length ``L`` = distance from the track centre line at the surface to
-  the face (``half_width`` for the sides, the depth of the bottom face).
+  the face (``half_width`` for the sides, the depth of the bottom face), and
+  half the track length on the end faces (the distance from the centre of the
+  track, where the receptance and static loads act, to an end).
   With ``infinite=False`` only the LK dashpots are used and, so that statics
   stays non-singular, the BOTTOM face nodes are held by a stiff penalty spring
   (``1e6`` times the largest diagonal entry of the continuum stiffness).
@@ -72,7 +74,7 @@ from fem.elements.beam2d import timoshenko2d_shape, timoshenko_phi
 from fem.elements.beam3d import timoshenko3d
 from fem.elements.discrete import distributing_spring
 from fem.elements.hex8 import Hex8Formulation, hex8_mass, hex8_stiffness, hex8_stress
-from fem.elements.infinite import infinite_face_matrices, lysmer_damping
+from fem.elements.infinite import infinite_stiffness, lysmer_damping
 from fem.errors import FemError
 from fem.materials import ElasticMaterial, isotropic_D
 
@@ -500,11 +502,10 @@ def build_track3d(
             sel = mesh.material[cells] == mid
             m = materials[mid]
             em = ElasticMaterial(m.E, m.nu, m.density)
+            cp, cs = em.wave_speeds
+            Cf[sel] = lysmer_damping(Xf[sel], m.density, cp, cs)
             if infinite:
-                Kf[sel], _, Cf[sel] = infinite_face_matrices(Xf[sel], _OUTWARD[bnd], em, Ldec)
-            else:
-                cp, cs = em.wave_speeds
-                Cf[sel] = lysmer_damping(Xf[sel], m.density, cp, cs)
+                Kf[sel] = infinite_stiffness(Xf[sel], _OUTWARD[bnd], em.D, Ldec)
         parts.append(GroupMatrices(ElementGroup(dofs, f"far_{bnd.value}"), K=Kf, C=Cf))
     if not infinite:
         nodes = np.unique(np.asarray(mesh.boundary_faces[Boundary.BOTTOM]))

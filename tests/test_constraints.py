@@ -42,3 +42,18 @@ def test_expand_multi_column():
     np.testing.assert_array_equal(full[1], 0.0)
     np.testing.assert_array_equal(el.reduce(full), X)
     assert sp.issparse(el.matrix(sp.identity(4)))
+
+
+def test_rhs_keeps_the_phase_of_a_complex_load():
+    # a harmonic load of phase 90 deg on the free end of a fixed-free chain of 2 springs:
+    # the reduced load must be the complex amplitude, not its real part (which is 0)
+    # and the real factor (CHOLMOD when installed) solves for it
+    k = 1e6
+    K = sp.csc_matrix(np.array([[k, -k, 0.0], [-k, 2 * k, -k], [0.0, -k, k]]))
+    el = Elimination(3, [0])
+    b = np.array([0.0, 0.0, 1j * 1e3])
+    rhs = el.rhs(K, b)
+    np.testing.assert_array_equal(rhs, [0.0, 1j * 1e3])
+    u = el.expand(factorize(el.matrix(K)).solve(rhs))
+    # static flexibility of two springs in series at the tip: 2 / k, times the load
+    assert u[2] == pytest.approx(2e-3j, rel=1e-12)

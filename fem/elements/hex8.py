@@ -40,6 +40,7 @@ import numpy as np
 
 from ..errors import FemError
 from ..quadrature import hex_gauss
+from .kinematics import btdb, inv3, strain_matrix
 
 __all__ = [
     "Hex8Formulation",
@@ -108,28 +109,6 @@ def hex8_shape(xi) -> tuple[np.ndarray, np.ndarray]:
     return N, dN
 
 
-def _inv3(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Batched 3x3 inverse and determinant by cofactors, ``J`` shape (..., 3, 3)."""
-    a, b, c = J[..., 0, 0], J[..., 0, 1], J[..., 0, 2]
-    d, e, f = J[..., 1, 0], J[..., 1, 1], J[..., 1, 2]
-    g, h, i = J[..., 2, 0], J[..., 2, 1], J[..., 2, 2]
-    A = e * i - f * h
-    B = f * g - d * i
-    C = d * h - e * g
-    det = a * A + b * B + c * C
-    inv = np.empty(J.shape)
-    inv[..., 0, 0] = A
-    inv[..., 1, 0] = B
-    inv[..., 2, 0] = C
-    inv[..., 0, 1] = c * h - b * i
-    inv[..., 1, 1] = a * i - c * g
-    inv[..., 2, 1] = b * g - a * h
-    inv[..., 0, 2] = b * f - c * e
-    inv[..., 1, 2] = c * d - a * f
-    inv[..., 2, 2] = a * e - b * d
-    return inv / det[..., None, None], det
-
-
 def _check_X(X) -> np.ndarray:
     X = np.asarray(X, dtype=float)
     if X.ndim != 3 or X.shape[1:] != (8, 3):
@@ -149,7 +128,7 @@ def _check_D(D, n_el: int) -> np.ndarray:
 def _geometry(X: np.ndarray, dN: np.ndarray):
     """Jacobians at the points: ``J[e,q,i,j] = dx_j/dxi_i``; returns invJ, detJ."""
     J = np.einsum("qai,eaj->eqij", dN, X)
-    invJ, det = _inv3(J)
+    invJ, det = inv3(J)
     if np.any(det <= 0):
         bad = np.unique(np.nonzero(det <= 0)[0])
         raise FemError(
@@ -157,26 +136,6 @@ def _geometry(X: np.ndarray, dN: np.ndarray):
             f"wrongly ordered nodes, see VTK_HEXAHEDRON); first: {bad[:5].tolist()}"
         )
     return invJ, det
-
-
-def _B_from_grad(g: np.ndarray) -> np.ndarray:
-    """Strain-displacement matrix from shape-function gradients ``g`` (..., n, 3).
-
-    Returns shape (..., 6, 3 n), node-major columns, Voigt rows (xx,yy,zz,yz,xz,xy).
-    """
-    n = g.shape[-2]
-    B = np.zeros(g.shape[:-2] + (6, 3 * n))
-    gx, gy, gz = g[..., 0], g[..., 1], g[..., 2]
-    B[..., 0, 0::3] = gx
-    B[..., 1, 1::3] = gy
-    B[..., 2, 2::3] = gz
-    B[..., 3, 1::3] = gz
-    B[..., 3, 2::3] = gy
-    B[..., 4, 0::3] = gz
-    B[..., 4, 2::3] = gx
-    B[..., 5, 0::3] = gy
-    B[..., 5, 1::3] = gx
-    return B
 
 
 def hex8_strain_matrix(X, xi) -> tuple[np.ndarray, np.ndarray]:
@@ -200,13 +159,7 @@ def hex8_strain_matrix(X, xi) -> tuple[np.ndarray, np.ndarray]:
     _, dN = hex8_shape(xi)
     invJ, det = _geometry(X, dN)
     g = np.einsum("eqji,qai->eqaj", invJ, dN)
-    return _B_from_grad(g), det
-
-
-def _btdb(A: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """``sum_q A[e,q]^T C[e,q]`` for (e, q, 6, n) arrays as one batched matmul."""
-    e, q, k, n = A.shape
-    return np.swapaxes(A.reshape(e, q * k, n), 1, 2) @ C.reshape(e, q * k, C.shape[-1])
+    return strain_matrix(g), det
 
 
 def _stiffness_chunk(X, D, formulation):
@@ -214,11 +167,11 @@ def _stiffness_chunk(X, D, formulation):
     _, dN = hex8_shape(pts)
     invJ, det = _geometry(X, dN)
     g = np.einsum("eqji,qai->eqaj", invJ, dN)  # (e, q, 8, 3)
-    B = _B_from_grad(g)  # (e, q, 6, 24)
+    B = strain_matrix(g)  # (e, q, 6, 24)
     Dq = D if D.ndim == 2 else D[:, None]
     wdet = det * w  # (e, q)
     DB = Dq @ B
-    Kuu = _btdb(B * wdet[:, :, None, None], DB)
+    Kuu = btdb(B * wdet[:, :, None, None], DB)
     if formulation is Hex8Formulation.FULL:
         return Kuu
     # incompatible modes P_k = 1 - xi_k^2, dP_k/dxi_i = -2 xi_k delta_ik
@@ -228,11 +181,11 @@ def _stiffness_chunk(X, D, formulation):
     _, dN0 = hex8_shape(np.zeros((1, 3)))
     invJ0, det0 = _geometry(X, dN0)  # (e, 1, 3, 3), (e, 1)
     g0 = np.einsum("eji,qki->eqkj", invJ0[:, 0], dP)  # (e, q, 3, 3)
-    G = _B_from_grad(g0)  # (e, q, 6, 9); true strain = (det0/det) G
+    G = strain_matrix(g0)  # (e, q, 6, 9); true strain = (det0/det) G
     w0 = det0 * w  # (e, q): (det0/det) * det * w
     Gw = G * w0[:, :, None, None]
-    Kua = _btdb(DB, Gw)  # (e, 24, 9)
-    Kaa = _btdb(Gw * (det0 / det)[:, :, None, None], Dq @ G)
+    Kua = btdb(DB, Gw)  # (e, 24, 9)
+    Kaa = btdb(Gw * (det0 / det)[:, :, None, None], Dq @ G)
     Kc = Kuu - Kua @ np.linalg.solve(Kaa, np.swapaxes(Kua, 1, 2))
     return 0.5 * (Kc + np.swapaxes(Kc, 1, 2))
 

@@ -76,7 +76,7 @@ import numpy as np
 from ..errors import FemError
 from ..materials import ElasticMaterial
 from ..quadrature import quad_gauss
-from .hex8 import _B_from_grad, _btdb, _inv3
+from .kinematics import btdb, inv3, strain_matrix
 
 __all__ = [
     "quad4_shape",
@@ -164,7 +164,7 @@ def infinite_stiffness(Xface, outward, D, decay_length) -> np.ndarray:
 
 def _stiffness_chunk(X, n, D, L):
     pts, w, N, dN, _, _, J = _face_geometry(X, n)
-    invJ, det = _inv3(J)
+    invJ, det = inv3(J)
     det = np.abs(det)
     if np.any(det <= 1e-12 * np.linalg.norm(J, axis=(-2, -1)) ** 3):
         raise FemError("outward direction lies (nearly) in the infinite-element face plane")
@@ -173,9 +173,9 @@ def _stiffness_chunk(X, n, D, L):
         axis=-1,
     )  # (e, q, 4, 3): reference gradient of N_i e^{-s/L} at s = 0
     g = gref @ np.swapaxes(invJ, -1, -2)  # (e, q, 4, 3) physical gradients
-    B = _B_from_grad(g)  # (e, q, 6, 12)
+    B = strain_matrix(g)  # (e, q, 6, 12)
     wd = det * w * (0.5 * L[:, None])
-    K = _btdb(B * wd[:, :, None, None], D @ B)
+    K = btdb(B * wd[:, :, None, None], D @ B)
     return 0.5 * (K + np.swapaxes(K, 1, 2))
 
 
