@@ -440,6 +440,11 @@ _COUNT_FIELDS = (
 class Track3DMeshOptions:
     """Mesh density: numbers of elements per geometric segment.
 
+    The field defaults are the plainest valid mesh (2 + 2 elements per sleeper bay,
+    extruded along x), the base of the tests; the ``default`` preset is
+    :func:`preset_options` ``("default")`` (4 + 4 per bay, subgrade coarsened
+    along x with depth), and ``fine`` its :meth:`refined`.
+
     Attributes
     ----------
     nx_sleeper : int
@@ -673,6 +678,13 @@ class TrackMesh3D:
     def rail_z(self) -> np.ndarray:
         """Rail-centre lateral positions ``[LEFT, RIGHT]`` (m)."""
         return self.geometry.rail_z
+
+    def rail_seats(self, rail: Rail) -> np.ndarray:
+        """Rail-seat node ids of every sleeper under one rail, shape (n_sleepers, n_seat).
+
+        Row ``i`` is :meth:`rail_seat_nodes` ``(i, rail)``.
+        """
+        return self._rail_seats[:, 0 if Rail(rail) is Rail.LEFT else 1]
 
     def rail_seat_nodes(self, sleeper_index: int, rail: Rail) -> np.ndarray:
         """Node ids on the sleeper top under one rail seat (the railpad footprint).

@@ -397,22 +397,39 @@ class Track3D:
         return T
 
 
-def _seat_weights(points: np.ndarray, nodes: np.ndarray) -> np.ndarray:
-    """Tributary-area weights of the seat nodes on their (x, z) tensor grid (sum 1)."""
-    p = points[nodes]
+def _tributary(v: np.ndarray) -> np.ndarray:
+    """Tributary lengths of points on a line, row-wise: ``v`` shape (S, n) (m).
 
-    def trib(v):
-        u = np.unique(np.round(v, 9))
-        if u.size == 1:
-            return np.ones(v.size)
-        h = np.diff(u)
-        t = np.zeros(u.size)
-        t[:-1] += 0.5 * h
-        t[1:] += 0.5 * h
-        return t[np.searchsorted(u, np.round(v, 9))]
+    Each row holds the coordinates of a tensor grid's nodes along one axis (with
+    repeats); a node gets half of each grid interval beside it.
+    """
+    r = np.round(v, 9)
+    s = np.sort(r, axis=1)
+    new = np.concatenate([np.ones((s.shape[0], 1), bool), s[:, 1:] > s[:, :-1]], axis=1)
+    m = new.sum(axis=1)
+    if np.any(m != m[0]):
+        raise FemError("rail seats with different grids: the seat weights need one layout")
+    u = s[new].reshape(s.shape[0], m[0])  # the grid lines of each row, ascending
+    if m[0] == 1:
+        return np.ones_like(v)
+    h = np.diff(u, axis=1)
+    t = np.zeros_like(u)
+    t[:, :-1] += 0.5 * h
+    t[:, 1:] += 0.5 * h
+    # position of every node's line in its row: u rows are sorted, so count lines below it
+    idx = (u[:, None, :] < r[:, :, None]).sum(axis=2)
+    return np.take_along_axis(t, idx, axis=1)
 
-    w = trib(p[:, 0]) * trib(p[:, 2])
-    return w / w.sum()
+
+def _seat_weights(points: np.ndarray, seats: np.ndarray) -> np.ndarray:
+    """Tributary-area weights of the seat nodes on their (x, z) tensor grid.
+
+    ``seats`` shape (S, n) node ids, one rail seat per row; returns shape (S, n),
+    each row summing to 1.
+    """
+    p = points[seats]
+    w = _tributary(p[..., 0]) * _tributary(p[..., 2])
+    return w / w.sum(axis=1, keepdims=True)
 
 
 def build_track3d(
@@ -473,7 +490,7 @@ def build_track3d(
     a = props["rayleigh_alpha"][:, None, None]
     b = props["rayleigh_beta"][:, None, None]
     Ke, Me, Ce = Ku[inv], Mu[inv], (a * Mu + b * Ku)[inv]
-    timings["hex8_distinct"] = int(rep.size)
+    log.debug("3D track: %d distinct hex8 matrices for %d cells", rep.size, inv.size)
     hex_dofs = soil.dofs(mesh.cells).reshape(-1, 24)
     parts.append(GroupMatrices(ElementGroup(hex_dofs, "hex8"), K=Ke, C=Ce, M=Me))
     timings["hex8_s"] = time.perf_counter() - t0
@@ -532,8 +549,8 @@ def build_track3d(
         raise FemError("every sleeper centre must be a mesh x-plane")
     pad_groups = {}
     for rail, blk in rails.items():
-        seats = np.stack([mesh.rail_seat_nodes(i, rail) for i in range(sx.size)])
-        w = np.stack([_seat_weights(mesh.points, sn) for sn in seats])
+        seats = mesh.rail_seats(rail)
+        w = _seat_weights(mesh.points, seats)
         dz = mesh.points[seats][:, :, 2] - zr[rail]
         for comp, k, c in (("uy", pads.k_vertical, pads.c_vertical),
                            ("ux", pads.k_longitudinal, pads.c_longitudinal),

@@ -254,6 +254,7 @@ def test_rail_seat_nodes(coarse):
                 & (np.abs(p[:, 2] - zr) <= g.rail_seat_width / 2 + TOL)
             )
             assert np.array_equal(nodes, brute)
+            assert np.array_equal(coarse.rail_seats(rail)[s], nodes)
             assert nodes.size >= 9  # at least 3 x 3 nodes under a seat
             centre = np.abs(p[nodes] - [g.sleeper_x[s], 0.0, zr]).sum(axis=1).min()
             assert centre < TOL  # a node right under the rail centre
@@ -373,3 +374,21 @@ def test_subgrade_growth_grades_the_layers_on_its_own():
     assert o.refined().subgrade_growth == pytest.approx(np.sqrt(1.2), rel=1e-15)
     with pytest.raises(FemError, match="subgrade_growth"):
         dataclasses.replace(o, subgrade_growth=0.9)
+
+
+def test_seat_weights_are_tributary_areas(coarse):
+    """The railpad spread: each seat node carries the seat area around it (sum 1 per seat),
+    so the pad's resultant acts at the seat centre; checked against a hand-computed grid."""
+    from mesh.track3d_model import _seat_weights
+
+    seats = coarse.rail_seats(Rail.LEFT)
+    w = _seat_weights(coarse.points, seats)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=1e-14)
+    p = coarse.points[seats]
+    centre = np.column_stack([coarse.sleeper_x, np.zeros(len(seats)),
+                              np.full(len(seats), coarse.rail_z[0])])  # fmt: skip
+    np.testing.assert_allclose(np.einsum("sn,snk->sk", w, p), centre, atol=1e-12)
+    # a 3 x 3 grid of unit spacing: corners 1/16, edges 1/8, centre 1/4
+    g = np.array([[x, 0.0, z] for x in (0.0, 1.0, 2.0) for z in (0.0, 1.0, 2.0)])
+    wg = _seat_weights(g, np.arange(9)[None, :])[0].reshape(3, 3)
+    np.testing.assert_allclose(wg, np.outer([1, 2, 1], [1, 2, 1]) / 16, rtol=1e-14)
