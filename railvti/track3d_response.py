@@ -423,13 +423,13 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
     worst = 0.0
     converged = True
     while intervals:
-        room = max_shifts - len(nodes)
+        room = max(max_shifts - len(nodes), 0)
         if room < len(intervals):
             # every midpoint costs a factorisation: check only what the budget allows
             log.warning("reduced model: max_shifts = %d reached with %d intervals unchecked",
-                        max_shifts, len(intervals) - max(room, 0))  # fmt: skip
+                        max_shifts, len(intervals) - room)  # fmt: skip
             converged = False
-            intervals = intervals[: max(room, 0)]
+            intervals = intervals[:room]
             if not intervals:
                 break
         mids = [np.sqrt(a * b) for a, b in intervals]
