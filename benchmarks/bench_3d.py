@@ -54,9 +54,9 @@ TARGETS = {
 
 def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dict:
     """Benchmark one mesh preset in this process; returns the figures (SI units)."""
-    from fem.solvers import factorize
-    from mesh.track3d import preset_mesh
-    from mesh.track3d_model import build_track3d
+    from railvti.fem.solvers import factorize
+    from railvti.mesh.track3d import preset_mesh
+    from railvti.mesh.track3d_model import build_track3d
 
     t0 = time.perf_counter()
     mesh = preset_mesh(preset, length=length)

@@ -28,7 +28,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fem.errors import FemError
+from railvti.fem.errors import FemError
 
 __all__ = [
     "ContactModel",

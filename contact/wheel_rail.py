@@ -18,7 +18,7 @@ stiffness that oscillates at the element-passing frequency ``V / L_e``. It is
 put back in series with the contact spring: with ``g_j`` the interpolated
 compression, the Hertz approach ``delta`` solves ``delta + f F(delta) = g``.
 
-:class:`WheelRailCoupling` implements :class:`fem.coupling.PointCoupling`, so
+:class:`WheelRailCoupling` implements :class:`railvti.fem.coupling.PointCoupling`, so
 the HHT integrator solves the contact forces by Newton inside each step.
 """
 
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem.coupling import CouplingGeometry
-from fem.errors import FemError
+from railvti.fem.coupling import CouplingGeometry
+from railvti.fem.errors import FemError
 
 from .hertz import ContactLaw
 

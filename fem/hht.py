@@ -30,9 +30,9 @@ With a constant ``dt`` the effective matrix
     A = M / (beta dt^2) + (1+alpha) gamma / (beta dt) C + (1+alpha) K
 
 is factorised once. A step is one solve ``u* = A^{-1} b`` for the linear
-predictor, then, if a :class:`~fem.coupling.PointCoupling` is present, a
+predictor, then, if a :class:`~railvti.fem.coupling.PointCoupling` is present, a
 Newton iteration on its ``nc`` gaps only, using the cached columns
-``Z = A^{-1} G^T`` (:class:`~fem.coupling.InverseColumns`):
+``Z = A^{-1} G^T`` (:class:`~railvti.fem.coupling.InverseColumns`):
 
     g = G u* + r - (1+alpha) W F(g),   W = G Z,
     u_{n+1} = u* - (1+alpha) Z F(g).
@@ -230,7 +230,7 @@ class HHT:
         """State at ``t0``; ``a0`` is computed from equilibrium when omitted.
 
         Without ``a0`` the mass matrix must be non-singular. Starting from a
-        static equilibrium (:func:`fem.static.solve_static`), pass
+        static equilibrium (:func:`railvti.fem.static.solve_static`), pass
         ``a0 = zeros`` instead: then massless DOFs are allowed.
         """
         u0 = np.asarray(u0, dtype=float).copy()

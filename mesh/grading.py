@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from fem.errors import FemError
+from railvti.fem.errors import FemError
 
 __all__ = [
     "uniform_nodes",

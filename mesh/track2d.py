@@ -19,17 +19,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fem.assembly import ElementGroup, GroupMatrices
-from fem.dofs import Block, DofMap
-from fem.elements.beam2d import (
+from railvti.fem.assembly import ElementGroup, GroupMatrices
+from railvti.fem.dofs import Block, DofMap
+from railvti.fem.elements.beam2d import (
     timoshenko2d_local_flexibility,
     timoshenko2d_mass,
     timoshenko2d_shape,
     timoshenko2d_stiffness,
     timoshenko_phi,
 )
-from fem.elements.discrete import point_mass, spring_dashpot
-from fem.errors import FemError
+from railvti.fem.elements.discrete import point_mass, spring_dashpot
+from railvti.fem.errors import FemError
 
 from .params import RailSection, Track2DParams
 
@@ -128,7 +128,7 @@ class Track2D:
     def local_flexibility(self, xq) -> np.ndarray:
         """Rail flexibility under a point load at ``xq`` missed by the nodal interpolation (m/N).
 
-        See :func:`fem.elements.beam2d.timoshenko2d_local_flexibility`; the
+        See :func:`railvti.fem.elements.beam2d.timoshenko2d_local_flexibility`; the
         wheel-rail coupling adds it in series with the Hertz spring.
         """
         e, xi = self.locate(np.atleast_1d(xq))

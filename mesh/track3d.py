@@ -39,7 +39,7 @@ Defaults and their sources
 
 Materials (Table 3; :class:`Materials`)
 --------------------------------------
-Young's moduli and densities come from :data:`mesh.params.NGUYEN2014_TRACK`. The
+Young's moduli and densities come from :data:`railvti.mesh.params.NGUYEN2014_TRACK`. The
 paper gives no Poisson ratios; assumed typical values: concrete sleeper 0.2
 (EN 1992-1-1, 3.1.3, uncracked concrete), ballast 0.2 and subgrade 0.3 (within
 the 0.2-0.35 range used for ballast and soils in 3D track models). Rayleigh
@@ -88,8 +88,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from fem.elements.hex8 import HEX8_FACES
-from fem.errors import FemError
+from railvti.fem.elements.hex8 import HEX8_FACES
+from railvti.fem.errors import FemError
 
 from .grading import geometric_nodes, join_segments, uniform_nodes
 from .params import NGUYEN2014_TRACK, Track2DParams
@@ -170,7 +170,7 @@ class Rail(enum.Enum):
 
 #: local node ids (VTK hexahedron order) of each boundary face, ordered so that
 #: ``(p[b] - p[a]) x (p[d] - p[a])`` points out of the cell: the faces of
-#: :data:`fem.elements.hex8.HEX8_FACES` that the mesh axes (x along the track,
+#: :data:`railvti.fem.elements.hex8.HEX8_FACES` that the mesh axes (x along the track,
 #: y up, z lateral = the reference xi, eta, zeta) put on each boundary
 HEX_FACE_LOCAL_NODES: Mapping[Boundary, tuple[int, ...]] = MappingProxyType(
     {

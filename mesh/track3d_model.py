@@ -2,18 +2,18 @@
 
 Components
 ----------
-* **Continuum**: hex8 bricks of :class:`mesh.track3d.TrackMesh3D`, Wilson
+* **Continuum**: hex8 bricks of :class:`railvti.mesh.track3d.TrackMesh3D`, Wilson
   incompatible-modes stiffness (:attr:`Hex8Formulation.INCOMPATIBLE`),
   consistent mass, materials of :meth:`Materials.from_params` (Table 3 moduli
   and densities, assumed Poisson ratios). Rayleigh damping
   ``C_e = alpha M_e + beta K_e`` (paper: ``alpha = 23.445 1/s``,
   ``beta = 9.9502e-5 s``) on ballast and subgrade cells only; the concrete
   sleepers are undamped.
-* **Far field**: decaying infinite elements (:mod:`fem.elements.infinite`) on
+* **Far field**: decaying infinite elements (:mod:`railvti.fem.elements.infinite`) on
   the LEFT_SIDE, RIGHT_SIDE and BOTTOM faces (the ends ``x = 0, L`` are left
   free by default; pass ``boundaries=`` to add them). Their stiffness ``K``
   and Lysmer--Kuhlemeyer dashpots ``C`` are assembled; their mass is *not*
-  (ABAQUS practice, see the module docstring of :mod:`fem.elements.infinite`:
+  (ABAQUS practice, see the module docstring of :mod:`railvti.fem.elements.infinite`:
   the mass term makes the boundary reflect increasingly at high frequency).
   Decay length ``L`` = distance from the track centre line at the surface to
   the face (``half_width`` for the sides, the depth of the bottom face), and
@@ -22,7 +22,7 @@ Components
   With ``infinite=False`` only the LK dashpots are used and, so that statics
   stays non-singular, the BOTTOM face nodes are held by a stiff penalty spring
   (``1e6`` times the largest diagonal entry of the continuum stiffness).
-* **Rails**: two UIC60 3D Timoshenko beams (:func:`fem.elements.beam3d.timoshenko3d`),
+* **Rails**: two UIC60 3D Timoshenko beams (:func:`railvti.fem.elements.beam3d.timoshenko3d`),
   one node at every mesh x-plane, axis at ``z = -0.75`` (LEFT) and ``+0.75``
   (RIGHT) and at height ``rail_y = 0.01 + 0.081 = 0.091 m`` above the sleeper
   top (10 mm railpad plus the UIC60 neutral-axis height of ~81 mm above the
@@ -37,7 +37,7 @@ Components
   (:meth:`TrackMesh3D.rail_seat_nodes`), spread with *area weights* (the
   tributary area of each seat node on the tensor grid of the seat, i.e. the
   nodal weights of a uniform pressure), via
-  :func:`fem.elements.discrete.distributing_spring`:
+  :func:`railvti.fem.elements.discrete.distributing_spring`:
 
   - vertical: ``k_p = 100 MN/m``, ``c_p = 15 kN s/m`` (Table 3);
   - lateral (z) and longitudinal (x): ``k_p / 2 = 50 MN/m`` each, damping
@@ -52,7 +52,7 @@ Components
     roll of the seat measured by the seat nodes' vertical displacements
     (weighted least-squares slope ``theta = -sum w_i dz_i u_i / sum w_i dz_i^2``).
 
-DOF blocks (:class:`fem.dofs.DofMap`): ``"soil"`` (``ux, uy, uz`` per mesh
+DOF blocks (:class:`railvti.fem.dofs.DofMap`): ``"soil"`` (``ux, uy, uz`` per mesh
 node, mesh node order), ``"rail_left"`` and ``"rail_right"`` (``ux, uy, uz,
 rx, ry, rz`` per rail node, rail node ``i`` at ``mesh.x_planes[i]``).
 """
@@ -66,17 +66,17 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from fem.assembly import ElementGroup, GroupMatrices, assemble_system
-from fem.congruence import unique_elements
-from fem.constraints import apply_ties, tie_matrix
-from fem.dofs import Block, DofMap
-from fem.elements.beam2d import timoshenko2d_shape, timoshenko_phi
-from fem.elements.beam3d import timoshenko3d
-from fem.elements.discrete import distributing_spring
-from fem.elements.hex8 import Hex8Formulation, hex8_mass, hex8_stiffness, hex8_stress
-from fem.elements.infinite import infinite_stiffness, lysmer_damping
-from fem.errors import FemError
-from fem.materials import ElasticMaterial, isotropic_D
+from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
+from railvti.fem.congruence import unique_elements
+from railvti.fem.constraints import apply_ties, tie_matrix
+from railvti.fem.dofs import Block, DofMap
+from railvti.fem.elements.beam2d import timoshenko2d_shape, timoshenko_phi
+from railvti.fem.elements.beam3d import timoshenko3d
+from railvti.fem.elements.discrete import distributing_spring
+from railvti.fem.elements.hex8 import Hex8Formulation, hex8_mass, hex8_stiffness, hex8_stress
+from railvti.fem.elements.infinite import infinite_stiffness, lysmer_damping
+from railvti.fem.errors import FemError
+from railvti.fem.materials import ElasticMaterial, isotropic_D
 
 from .params import UIC60, RailSection, Track2DParams
 from .track3d import Boundary, Materials, MeshPreset, Rail, TrackMesh3D, preset_mesh

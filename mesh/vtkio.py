@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fem.errors import FemError
+from railvti.fem.errors import FemError
 
 __all__ = [
     "field_name",

@@ -8,7 +8,7 @@ Scripting entry points::
     result.to_dir("out")
 """
 
-from mesh.track3d_model import Track3DOptions
+from railvti.mesh.track3d_model import Track3DOptions
 
 from .config import ModelKind, RunConfig, load_config
 from .results import Result

@@ -25,11 +25,11 @@ import enum
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from contact.hertz import ContactModel, HertzParams
-from mesh.params import RailSection, Track2DParams
-from mesh.track2d import Track2DOptions
-from mesh.track3d_model import Track3DOptions
-from vehicle.params import VehicleParams
+from railvti.contact.hertz import ContactModel, HertzParams
+from railvti.mesh.params import RailSection, Track2DParams
+from railvti.mesh.track2d import Track2DOptions
+from railvti.mesh.track3d_model import Track3DOptions
+from railvti.vehicle.params import VehicleParams
 
 from .configio import from_mapping, load_toml, to_mapping
 from .errors import ConfigError

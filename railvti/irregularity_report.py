@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from contact.irregularity import (
+from railvti.contact.irregularity import (
     Profile,
     cross_level_psd,
     estimate_psd,

@@ -1,7 +1,7 @@
 """The paper's 2D vehicle-track system: four 1/8 cars on the Fig. 3 track.
 
 :func:`build_model2d` composes the rooms: the track of ``mesh.track2d``, four
-:class:`vehicle.EighthCar` units at the wheel positions of the full vehicle
+:class:`railvti.vehicle.EighthCar` units at the wheel positions of the full vehicle
 (wheelsets 2.5 m apart, bogie centres 17.375 m apart), the irregularity of
 ``contact.irregularity`` and the Hertz coupling of ``contact.wheel_rail``.
 The vehicle's weight is the only static load: displacements are measured from
@@ -15,13 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from contact.hertz import ContactModel, HertzLaw, LinearHertzLaw, hertz_coefficient
-from contact.irregularity import IrregularityError, Profile, profile_from_name
-from contact.wheel_rail import WheelRailCoupling
-from fem.assembly import ElementGroup, GroupMatrices, assemble_system
-from fem.dofs import Block, DofMap
-from mesh.track2d import Track2D, build_track2d
-from vehicle.eighth_car import COMPONENTS, EighthCar
+from railvti.contact.hertz import ContactModel, HertzLaw, LinearHertzLaw, hertz_coefficient
+from railvti.contact.irregularity import IrregularityError, Profile, profile_from_name
+from railvti.contact.wheel_rail import WheelRailCoupling
+from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
+from railvti.fem.dofs import Block, DofMap
+from railvti.mesh.track2d import Track2D, build_track2d
+from railvti.vehicle.eighth_car import COMPONENTS, EighthCar
 
 from .config import RunConfig
 from .errors import ConfigError

@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from contact.hertz import HertzParams, hertz_coefficient
-from fem.damping import RayleighDamping, rayleigh_coefficients
-from mesh.params import (
+from railvti.contact.hertz import HertzParams, hertz_coefficient
+from railvti.fem.damping import RayleighDamping, rayleigh_coefficients
+from railvti.mesh.params import (
     UIC60,
     RailSection,
     Track2DParams,
@@ -29,8 +29,8 @@ from mesh.params import (
     critical_damping_fraction,
     subgrade_stiffness,
 )
-from mesh.track2d import BallastMass
-from vehicle.params import VehicleParams
+from railvti.mesh.track2d import BallastMass
+from railvti.vehicle.params import VehicleParams
 
 from .errors import ConfigError
 

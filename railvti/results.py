@@ -218,7 +218,7 @@ class Result:
 
 def _write_pvd_series(path: Path, snaps: dict) -> Path:
     """ParaView time series of the track (rail, pads, ballast drawn as lines)."""
-    from mesh.vtkio import PVDWriter
+    from railvti.mesh.vtkio import PVDWriter
 
     with PVDWriter(path, snaps["points"], [("line", snaps["lines"])],
                    cell_data={"part_id": [snaps["part"]]}) as w:

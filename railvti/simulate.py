@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from fem.hht import HHT, HHTParameters
-from fem.solvers import factorize
-from fem.static import solve_static
+from railvti.fem.hht import HHT, HHTParameters
+from railvti.fem.solvers import factorize
+from railvti.fem.static import solve_static
 
 from .config import ModelKind, RunConfig
 from .errors import ConfigError

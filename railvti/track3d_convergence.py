@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mesh.track3d import Boundary, MeshPreset
+from railvti.mesh.track3d import Boundary, MeshPreset
 
 from .config import RunConfig
 from .errors import ConfigError

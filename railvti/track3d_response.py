@@ -48,9 +48,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fem.solvers import Backend, factorize, fill_reducing_ordering
-from mesh.track3d import Rail
-from mesh.track3d_model import Track3D, build_track3d
+from railvti.fem.solvers import Backend, factorize, fill_reducing_ordering
+from railvti.mesh.track3d import Rail
+from railvti.mesh.track3d_model import Track3D, build_track3d
 
 from .config import ModelKind, RunConfig
 from .track_response import LoadPoint, Receptance, StaticResponse, detect_peaks, static2d
@@ -119,7 +119,7 @@ class StaticResponse3D(StaticResponse):
 
     def write_static_vtu(self, path: str | Path) -> Path:
         """Mesh with ``displacement_m`` (point) and ``stress_Pa`` (cell, Voigt) data."""
-        from mesh.vtkio import field_name, write_vtu
+        from railvti.mesh.vtkio import field_name, write_vtu
 
         tr = self.track
         data = tr.mesh.cell_data()
@@ -474,7 +474,7 @@ class Receptance3D(Receptance):
 
     def write_ods(self, out: str | Path) -> list[Path]:
         """One ``.vtu`` per peak with real and imaginary displacement (m/N)."""
-        from mesh.vtkio import write_vtu
+        from railvti.mesh.vtkio import write_vtu
 
         paths = []
         for fp in self.peaks_hz:

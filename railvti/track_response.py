@@ -17,11 +17,11 @@ from types import MappingProxyType
 import numpy as np
 from scipy.signal import find_peaks
 
-from fem.assembly import assemble_system
-from fem.dofs import DofMap
-from fem.frequency import frequency_response
-from fem.solvers import factorize
-from mesh.track2d import Track2D, build_track2d
+from railvti.fem.assembly import assemble_system
+from railvti.fem.dofs import DofMap
+from railvti.fem.frequency import frequency_response
+from railvti.fem.solvers import factorize
+from railvti.mesh.track2d import Track2D, build_track2d
 
 from .config import ModelKind, RunConfig
 

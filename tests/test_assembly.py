@@ -3,7 +3,7 @@
 import numpy as np
 import scipy.sparse as sp
 
-from fem.assembly import ElementGroup, Pattern, _DofPlan, _NodePlan, _plan
+from railvti.fem.assembly import ElementGroup, Pattern, _DofPlan, _NodePlan, _plan
 
 
 def _coo(n, dofs, Ke):

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from fem.assembly import ElementGroup, Pattern
-from fem.elements import (
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.elements import (
     beam3d_frame,
     distributing_spring,
     point_mass,
@@ -19,8 +19,8 @@ from fem.elements import (
     timoshenko_phi,
     winkler2d_stiffness,
 )
-from fem.errors import FemError
-from mesh.params import UIC60
+from railvti.fem.errors import FemError
+from railvti.mesh.params import UIC60
 
 RAIL = dict(E=UIC60.E, G=UIC60.G, A=UIC60.area, I=UIC60.I_vertical, kappa=UIC60.shear_coefficient)
 # round-off level for matrices built from O(1e8..1e12) entries
@@ -319,7 +319,7 @@ def test_distributing_spring_conserves_force_and_work():
 
 
 def test_local_flexibility_matches_clamped_beam_formulas():
-    from fem.elements.beam2d import timoshenko2d_local_flexibility
+    from railvti.fem.elements.beam2d import timoshenko2d_local_flexibility
 
     E, nu, A, I, kappa, L = 2.1e11, 0.3, 7.67e-3, 3.055e-5, 0.4, 0.15
     G = E / (2 * (1 + nu))
@@ -341,15 +341,15 @@ def test_local_flexibility_completes_the_interpolated_deflection():
     # a simply supported span of 8 elements; load inside element 3 at xi = 0.37:
     # interpolated FE deflection + local flexibility * P = deflection of a mesh
     # that has a node at the load point (exact for end-loaded Timoshenko elements)
-    from fem.assembly import ElementGroup, Pattern
-    from fem.constraints import Elimination
-    from fem.elements.beam2d import (
+    from railvti.fem.assembly import ElementGroup, Pattern
+    from railvti.fem.constraints import Elimination
+    from railvti.fem.elements.beam2d import (
         timoshenko2d_local_flexibility,
         timoshenko2d_shape,
         timoshenko2d_stiffness,
         timoshenko_phi,
     )
-    from fem.solvers import factorize
+    from railvti.fem.solvers import factorize
 
     E, G, A, I, kappa, span = 2.1e11, 8.08e10, 7.67e-3, 3.055e-5, 0.4, 1.2
 

@@ -9,10 +9,10 @@ from typing import Optional
 import numpy as np
 import pytest
 
-from mesh.params import Track2DParams
+from railvti.mesh.params import Track2DParams
 from railvti.configio import from_mapping, load_toml, to_mapping
 from railvti.errors import ConfigError
-from vehicle.params import VehicleParams
+from railvti.vehicle.params import VehicleParams
 
 
 class Law(enum.Enum):
@@ -185,7 +185,7 @@ def test_non_dataclass_arguments_are_programming_errors():
 
 
 def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
-    from mesh.track3d import Boundary, MeshPreset
+    from railvti.mesh.track3d import Boundary, MeshPreset
     from railvti.config import RunConfig, load_config
 
     p = tmp_path / "run.toml"

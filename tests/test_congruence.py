@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from fem.congruence import unique_elements
-from fem.elements.hex8 import Hex8Formulation, hex8_stiffness
-from fem.materials import isotropic_D
+from railvti.fem.congruence import unique_elements
+from railvti.fem.elements.hex8 import Hex8Formulation, hex8_stiffness
+from railvti.fem.materials import isotropic_D
 
 
 def test_translated_copies_share_one_matrix_and_others_do_not():

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from fem.assembly import ElementGroup, Pattern
-from fem.constraints import Elimination
-from fem.elements.discrete import spring_dashpot
-from fem.errors import FemError
-from fem.solvers import factorize
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.constraints import Elimination
+from railvti.fem.elements.discrete import spring_dashpot
+from railvti.fem.errors import FemError
+from railvti.fem.solvers import factorize
 
 
 def test_spring_chain_with_prescribed_end_displacements():

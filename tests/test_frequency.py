@@ -7,11 +7,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from test_hex8 import box_mesh
 
-from fem.assembly import ElementGroup, Pattern
-from fem.elements.hex8 import hex8_mass, hex8_stiffness
-from fem.errors import FemError
-from fem.frequency import frequency_response
-from fem.materials import ElasticMaterial
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.elements.hex8 import hex8_mass, hex8_stiffness
+from railvti.fem.errors import FemError
+from railvti.fem.frequency import frequency_response
+from railvti.fem.materials import ElasticMaterial
 
 
 def test_two_dof_damped_receptance_matches_closed_form():
@@ -94,7 +94,7 @@ def test_rejects_non_positive_frequencies():
 def test_symmetric_mode_keeps_the_symmetric_ordering():
     """Fill of the symmetric-mode factor: not above COLAMD's on a 3D block (the point
     of the switch); the solve is accurate to round-off."""
-    from fem.solvers import Backend, factorize
+    from railvti.fem.solvers import Backend, factorize
 
     M, C, K, _ = _damped_block()
     w = 2 * np.pi * 150.0
@@ -113,7 +113,7 @@ def test_given_ordering_solves_accurately_with_less_fill_than_colamd():
     """``factorize(..., ordering=P)`` (the reduced 3D receptance's factor): the permuted
     diagonal-pivot LU solves ``A x = b`` in the original numbering, fills no more than
     COLAMD, and a malformed permutation is rejected with the expected size."""
-    from fem.solvers import Backend, factorize, fill_reducing_ordering
+    from railvti.fem.solvers import Backend, factorize, fill_reducing_ordering
 
     M, C, K, _ = _damped_block()
     perm = fill_reducing_ordering(K)

@@ -3,17 +3,17 @@
 Quarter model (symmetry planes x = 0 and y = 0), surface z = 0, box
 [0, R]^2 x [-R, 0] graded toward the load. The far sides x = R, y = R and the
 bottom z = -R are either fixed or carry decaying infinite elements
-(:mod:`fem.elements.infinite`, decay length L = R, the recommended value).
+(:mod:`railvti.fem.elements.infinite`, decay length L = R, the recommended value).
 """
 
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from fem.assembly import ElementGroup, Pattern
-from fem.elements.hex8 import hex8_boundary_faces, hex8_mass, hex8_stiffness
-from fem.elements.infinite import infinite_face_matrices
-from fem.materials import ElasticMaterial
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.elements.hex8 import hex8_boundary_faces, hex8_mass, hex8_stiffness
+from railvti.fem.elements.infinite import infinite_face_matrices
+from railvti.fem.materials import ElasticMaterial
 
 MAT = ElasticMaterial(E=5.0e7, nu=0.25, density=2000.0)
 P = 1.0e3  # total vertical point load (N)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from contact.hertz import (
+from railvti.contact.hertz import (
     ContactLaw,
     ContactModel,
     HertzLaw,
@@ -14,7 +14,7 @@ from contact.hertz import (
     hertz_coefficient,
     hertz_tangent_stiffness,
 )
-from fem.errors import FemError
+from railvti.fem.errors import FemError
 
 C_H = hertz_coefficient(HertzParams())
 F0 = 83.0e3  # static wheel load order (N)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from fem.assembly import ElementGroup, Pattern
-from fem.elements.hex8 import (
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.elements.hex8 import (
     HEX8_FACES,
     HEX8_NODES_REF,
     Hex8Formulation,
@@ -16,8 +16,8 @@ from fem.elements.hex8 import (
     hex8_stress,
     hex8_volume,
 )
-from fem.materials import isotropic_D
-from fem.quadrature import hex_gauss
+from railvti.fem.materials import isotropic_D
+from railvti.fem.quadrature import hex_gauss
 
 FORMS = list(Hex8Formulation)
 

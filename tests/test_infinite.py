@@ -11,17 +11,17 @@ import pytest
 import scipy.sparse.linalg as spla
 from test_hex8 import box_mesh
 
-from fem.assembly import ElementGroup, Pattern
-from fem.elements.hex8 import hex8_mass, hex8_stiffness
-from fem.elements.infinite import (
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.elements.hex8 import hex8_mass, hex8_stiffness
+from railvti.fem.elements.infinite import (
     infinite_face_matrices,
     infinite_mass,
     infinite_stiffness,
     lysmer_damping,
     quad4_shape,
 )
-from fem.materials import ElasticMaterial
-from fem.quadrature import hex_laguerre
+from railvti.fem.materials import ElasticMaterial
+from railvti.fem.quadrature import hex_laguerre
 
 MAT = ElasticMaterial(E=5.0e7, nu=0.25, density=2000.0)
 CP, CS = MAT.wave_speeds

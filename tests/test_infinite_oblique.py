@@ -34,10 +34,10 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from test_hex8 import box_mesh
 
-from fem.assembly import ElementGroup, Pattern
-from fem.elements.hex8 import hex8_mass, hex8_stiffness
-from fem.elements.infinite import infinite_face_matrices, lysmer_damping
-from fem.materials import ElasticMaterial
+from railvti.fem.assembly import ElementGroup, Pattern
+from railvti.fem.elements.hex8 import hex8_mass, hex8_stiffness
+from railvti.fem.elements.infinite import infinite_face_matrices, lysmer_damping
+from railvti.fem.materials import ElasticMaterial
 
 log = logging.getLogger(__name__)
 

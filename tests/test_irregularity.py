@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.signal import welch
 
-from contact.irregularity import (
+from railvti.contact.irregularity import (
     FRA_PSD,
     PAPER_PSD,
     PRESETS,

@@ -17,19 +17,19 @@ import dataclasses
 import numpy as np
 import pytest
 
-from contact.hertz import ContactModel
-from fem.assembly import assemble_system
-from fem.dofs import DofMap
-from fem.hht import HHT, HHTParameters
-from fem.solvers import factorize
-from fem.static import solve_static
-from mesh.params import UIC60, RailSection, Track2DParams
-from mesh.track2d import Track2DOptions, build_track2d
+from railvti.contact.hertz import ContactModel
+from railvti.fem.assembly import assemble_system
+from railvti.fem.dofs import DofMap
+from railvti.fem.hht import HHT, HHTParameters
+from railvti.fem.solvers import factorize
+from railvti.fem.static import solve_static
+from railvti.mesh.params import UIC60, RailSection, Track2DParams
+from railvti.mesh.track2d import Track2DOptions, build_track2d
 from railvti.config import RunConfig, SimulationOptions
 from railvti.model2d import build_model2d
 from railvti.results import amplitude_spectrum
 from railvti.simulate import run2d
-from vehicle.params import VehicleParams
+from railvti.vehicle.params import VehicleParams
 
 
 def weight_per_wheel(p: VehicleParams) -> float:

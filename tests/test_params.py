@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import railvti.cli
-from fem.damping import RayleighDamping, rayleigh_coefficients, rayleigh_ratio
-from fem.errors import FemError
+from railvti.fem.damping import RayleighDamping, rayleigh_coefficients, rayleigh_ratio
+from railvti.fem.errors import FemError
 from railvti.configio import from_mapping, to_mapping
 from railvti.errors import ConfigError
 from railvti.presets import (

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from mesh.track2d import BallastMass, Track2DOptions
+from railvti.mesh.track2d import BallastMass, Track2DOptions
 from railvti.config import RunConfig
 from railvti.track_response import LoadPoint, receptance2d
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
 
-from mesh.track3d import Boundary
-from mesh.track3d_model import Track3DOptions
+from railvti.mesh.track3d import Boundary
+from railvti.mesh.track3d_model import Track3DOptions
 from railvti.config import RunConfig
 from railvti.track3d_response import axle_load, receptance3d
 from railvti.track_response import LoadPoint

@@ -13,20 +13,20 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from fem.assembly import ElementGroup, GroupMatrices, assemble_system
-from fem.constraints import tie_matrix
-from fem.elements.hex8 import Hex8Formulation, hex8_stiffness
-from fem.errors import FemError
-from fem.materials import isotropic_D
-from fem.solvers import factorize
-from mesh.track3d import (
+from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
+from railvti.fem.constraints import tie_matrix
+from railvti.fem.elements.hex8 import Hex8Formulation, hex8_stiffness
+from railvti.fem.errors import FemError
+from railvti.fem.materials import isotropic_D
+from railvti.fem.solvers import factorize
+from railvti.mesh.track3d import (
     Boundary,
     Rail,
     Track3DMeshOptions,
     build_track_mesh,
     preset_geometry,
 )
-from mesh.track3d_model import build_track3d
+from railvti.mesh.track3d_model import build_track3d
 
 STRIDE = (2, 2, 4, 4, 8)  # the five subgrade layers, formation down
 
@@ -128,7 +128,7 @@ def _on_surface(points, conforming):
     """Points on the outer surface of the solid, found from its conforming (extruded) mesh."""
     from scipy.spatial import cKDTree
 
-    from fem.elements.hex8 import hex8_boundary_faces
+    from railvti.fem.elements.hex8 import hex8_boundary_faces
 
     nodes = np.unique(hex8_boundary_faces(conforming.cells)[0])
     dist, _ = cKDTree(conforming.points[nodes]).query(points)

@@ -8,9 +8,9 @@ import time
 import numpy as np
 import pytest
 
-from fem.errors import FemError
-from mesh.params import NGUYEN2014_TRACK
-from mesh.track3d import (
+from railvti.fem.errors import FemError
+from railvti.mesh.params import NGUYEN2014_TRACK
+from railvti.mesh.track3d import (
     REGION_MATERIAL,
     Boundary,
     MaterialId,
@@ -322,7 +322,7 @@ def test_cli_mesh_writes_vtu(tmp_path, capsys):
 
 
 def test_grading_helpers():
-    from mesh.grading import geometric_nodes, growth_for_first_size, join_segments
+    from railvti.mesh.grading import geometric_nodes, growth_for_first_size, join_segments
 
     x = geometric_nodes(0.0, 7.0, 3, 2.0)  # sizes 1, 2, 4
     np.testing.assert_allclose(x, [0.0, 1.0, 3.0, 7.0], rtol=0, atol=1e-14)  # round-off
@@ -379,7 +379,7 @@ def test_subgrade_growth_grades_the_layers_on_its_own():
 def test_seat_weights_are_tributary_areas(coarse):
     """The railpad spread: each seat node carries the seat area around it (sum 1 per seat),
     so the pad's resultant acts at the seat centre; checked against a hand-computed grid."""
-    from mesh.track3d_model import _seat_weights
+    from railvti.mesh.track3d_model import _seat_weights
 
     seats = coarse.rail_seats(Rail.LEFT)
     w = _seat_weights(coarse.points, seats)

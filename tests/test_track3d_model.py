@@ -7,9 +7,9 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from fem.solvers import Backend, factorize
-from mesh.track3d import MeshPreset, Rail, Region, preset_mesh
-from mesh.track3d_model import Track3DOptions, build_track3d
+from railvti.fem.solvers import Backend, factorize
+from railvti.mesh.track3d import MeshPreset, Rail, Region, preset_mesh
+from railvti.mesh.track3d_model import Track3DOptions, build_track3d
 from railvti.config import RunConfig
 from railvti.track3d_response import axle_load, reduced_model, static3d
 from railvti.track_response import LoadPoint, detect_peaks

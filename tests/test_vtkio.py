@@ -8,9 +8,9 @@ import meshio
 import numpy as np
 import pytest
 
-from fem.errors import FemError
-from mesh.track3d import preset_mesh
-from mesh.vtkio import PVDWriter, field_name, render_mesh_png, write_vtu
+from railvti.fem.errors import FemError
+from railvti.mesh.track3d import preset_mesh
+from railvti.mesh.vtkio import PVDWriter, field_name, render_mesh_png, write_vtu
 
 
 @pytest.fixture(scope="module")
@@ -108,7 +108,7 @@ def test_render_deformed_box_differs_from_undeformed(tmp_path):
     import matplotlib.image as mpimg
     from test_hex8 import box_mesh
 
-    from mesh.vtkio import render_deformed_png
+    from railvti.mesh.vtkio import render_deformed_png
 
     nodes, conn = box_mesh(4, 2, 2, 2.0, 1.0, 1.0)
     # cantilever-like bending: vertical deflection growing with x^2

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from contact.hertz import HertzLaw, LinearHertzLaw
-from contact.wheel_rail import series_force
+from railvti.contact.hertz import HertzLaw, LinearHertzLaw
+from railvti.contact.wheel_rail import series_force
 
 C_H = 9.351e10
 

@@ -23,7 +23,7 @@ Section properties (all ``(E,)`` or scalars, SI):
 - ``Ip``: polar moment of area for torsional inertia, default ``Iy + Iz``.
 
 Each bending plane is the interdependent-interpolation element of
-:mod:`fem.elements.beam2d` (stiffness exact, consistent mass with rotary
+:mod:`railvti.fem.elements.beam2d` (stiffness exact, consistent mass with rotary
 inertia ``rho Iz`` resp. ``rho Iy``); axial and torsion use linear
 interpolation with consistent mass. Global matrices are ``T^T K' T`` with
 ``T = diag(R, R, R, R)`` and ``R`` the rows ``(x', y', z')``.

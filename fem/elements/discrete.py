@@ -1,8 +1,8 @@
 """Discrete elements: spring-dashpots, point masses and distributing springs.
 
 All are scalar (one DOF per end) and vectorised over ``E`` elements. Connect
-them through an :class:`fem.assembly.ElementGroup`; a DOF entry ``< 0`` is a
-fixed (ground) end whose rows and columns :class:`fem.assembly.Pattern` drops,
+them through an :class:`railvti.fem.assembly.ElementGroup`; a DOF entry ``< 0`` is a
+fixed (ground) end whose rows and columns :class:`railvti.fem.assembly.Pattern` drops,
 so ``dofs = [[i, -1]]`` is a spring from DOF ``i`` to ground.
 """
 

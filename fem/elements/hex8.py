@@ -8,7 +8,7 @@ face ``zeta = -1`` counter-clockwise seen from ``+zeta``, nodes 4-7 the face
     4 (-1,-1,+1)  5 (+1,-1,+1)  6 (+1,+1,+1)  7 (-1,+1,+1)
 
 Element DOFs are node-major: ``(ux0, uy0, uz0, ux1, ..., uz7)`` (24 per element).
-Strains and stresses use the Voigt order of :mod:`fem.materials`,
+Strains and stresses use the Voigt order of :mod:`railvti.fem.materials`,
 ``(xx, yy, zz, yz, xz, xy)`` with engineering shear strains.
 
 Two stiffness formulations (:class:`Hex8Formulation`):
@@ -200,7 +200,7 @@ def hex8_stiffness(
     X : array_like, shape (E, 8, 3)
         Nodal coordinates (m), VTK_HEXAHEDRON order.
     D : array_like, shape (6, 6) or (E, 6, 6)
-        Elasticity matrix (Pa), Voigt order of :mod:`fem.materials`.
+        Elasticity matrix (Pa), Voigt order of :mod:`railvti.fem.materials`.
     formulation : Hex8Formulation
         ``INCOMPATIBLE`` (default, C3D8I-like) or ``FULL`` (2x2x2 Gauss, C3D8).
 

@@ -4,7 +4,7 @@ Formulation
 -----------
 An infinite element is attached to a 4-node boundary face of the hex8 mesh
 (nodes ``X_i``, any consistent order, e.g. a row of
-:data:`fem.elements.hex8.HEX8_FACES`) and extends to infinity along a constant
+:data:`railvti.fem.elements.hex8.HEX8_FACES`) and extends to infinity along a constant
 unit *outward* direction ``n`` (normally the face normal; a corner element may
 use a diagonal direction). Its geometry is the semi-infinite prism
 
@@ -145,7 +145,7 @@ def infinite_stiffness(Xface, outward, D, decay_length) -> np.ndarray:
         Direction of extension to infinity (normalised internally); must not
         lie in the face plane.
     D : array_like, shape (6, 6)
-        Elasticity matrix (Pa), :func:`fem.materials.isotropic_D`.
+        Elasticity matrix (Pa), :func:`railvti.fem.materials.isotropic_D`.
     decay_length : float or array_like, shape (E,)
         ``L`` of ``exp(-s / L)`` (m).
     """

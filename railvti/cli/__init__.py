@@ -3,7 +3,7 @@
 Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)`` (adds its parser) and ``run(args) -> int``. The CLI
 is a thin layer over documented Python functions; library errors
-(:class:`railvti.errors.RailvtiError`, :class:`fem.errors.FemError`) become
+(:class:`railvti.errors.RailvtiError`, :class:`railvti.fem.errors.FemError`) become
 one line on stderr and exit code 2.
 """
 
@@ -15,7 +15,7 @@ import logging
 import sys
 from collections.abc import Sequence
 
-from fem.errors import ConvergenceError, FemError, SolverError
+from railvti.fem.errors import ConvergenceError, FemError, SolverError
 
 from ..errors import RailvtiError
 

@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 
-from mesh.track3d import Boundary, MeshPreset
+from railvti.mesh.track3d import Boundary, MeshPreset
 
 from ..config import ModelKind, RunConfig, load_config
 

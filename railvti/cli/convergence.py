@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from mesh.track3d import Boundary, MeshPreset
+from railvti.mesh.track3d import Boundary, MeshPreset
 
 from ..track3d_convergence import receptance_convergence
 from ._common import (

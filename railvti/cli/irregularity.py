@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from contact.irregularity import IrregularityError, preset_names, profile_from_name
+from railvti.contact.irregularity import IrregularityError, preset_names, profile_from_name
 
 from ..errors import ConfigError
 from ..irregularity_report import write_irregularity

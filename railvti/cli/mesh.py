@@ -12,8 +12,8 @@ import json
 import time
 from pathlib import Path
 
-from mesh.track3d import MaterialId, MeshPreset, Region, preset_mesh
-from mesh.vtkio import render_mesh_png, write_vtu
+from railvti.mesh.track3d import MaterialId, MeshPreset, Region, preset_mesh
+from railvti.mesh.vtkio import render_mesh_png, write_vtu
 
 from ._common import add_box_options
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from vehicle.eighth_car import EighthCar
+from railvti.vehicle.eighth_car import EighthCar
 
 from ._common import add_config_options, config_from_args
 
