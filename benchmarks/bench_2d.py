@@ -10,8 +10,8 @@ import argparse
 import dataclasses
 import time
 
+from railvti.analysis.transient import run2d
 from railvti.config import RunConfig
-from railvti.simulate import run2d
 
 from . import RESULTS_DIR, baseline_seconds, machine_info, write_json
 

@@ -56,7 +56,8 @@ def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dic
     """Benchmark one mesh preset in this process; returns the figures (SI units)."""
     from railvti.fem.solvers import factorize
     from railvti.mesh.track3d import preset_mesh
-    from railvti.mesh.track3d_model import build_track3d
+
+    from railvti.track.track3d import build_track3d
 
     t0 = time.perf_counter()
     mesh = preset_mesh(preset, length=length)

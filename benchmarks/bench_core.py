@@ -10,10 +10,10 @@ import argparse
 import time
 
 import numpy as np
-
 from railvti.fem.hht import HHT, HHTParameters
 from railvti.fem.solvers import factorize
 from railvti.fem.static import solve_static
+
 from railvti.config import RunConfig
 from railvti.model2d import build_model2d
 

@@ -27,7 +27,6 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike
-
 from railvti.fem.errors import FemError
 
 __all__ = [

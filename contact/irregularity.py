@@ -470,7 +470,7 @@ def smooth(length: float = 120.0) -> Profile:
 # ---------------------------------------------------------------------------
 
 
-class Preset(str, enum.Enum):
+class Preset(enum.StrEnum):
     """Named irregularity presets (value = the name used on the CLI)."""
 
     D11 = "D11"

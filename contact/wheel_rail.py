@@ -28,7 +28,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-
 from railvti.fem.coupling import CouplingGeometry
 from railvti.fem.errors import FemError
 

@@ -9,9 +9,8 @@ list of node coordinates.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
-
 from railvti.fem.errors import FemError
+from scipy.optimize import brentq
 
 __all__ = [
     "uniform_nodes",

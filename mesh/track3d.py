@@ -37,14 +37,14 @@ Defaults and their sources
   one wavelength deep and wide beyond the ballast toe; the remaining far field is
   left to the infinite elements of the outer faces, as in the paper.
 
-Materials (Table 3; :class:`Materials`)
---------------------------------------
-Young's moduli and densities come from :data:`railvti.mesh.params.NGUYEN2014_TRACK`. The
-paper gives no Poisson ratios; assumed typical values: concrete sleeper 0.2
-(EN 1992-1-1, 3.1.3, uncracked concrete), ballast 0.2 and subgrade 0.3 (within
-the 0.2-0.35 range used for ballast and soils in 3D track models). Rayleigh
-damping ``alpha = 23.445 1/s``, ``beta = 9.9502e-5 s`` (paper, 10 % in
-[125, 1885] rad/s) applies to ballast and subgrade only.
+Material ids
+------------
+Cells carry a :class:`MaterialId` (sleeper, ballast, subgrade) and a finer
+:class:`Region`; what each material *is* (moduli, densities, damping) belongs
+to the track model (:mod:`railvti.track.materials`), not to the mesh.
+Geometry defaults are Table 3's (90 m, l_s = 0.6 m, l_b = 0.3 m, h_b = 0.4 m,
+2 m_t = 320 kg at rho_s = 2400 kg/m^3); :func:`railvti.track.track3d.mesh_geometry`
+takes them from a run's track parameters instead.
 
 Mesh
 ----
@@ -74,7 +74,7 @@ The ``default`` preset spends its nodes where the receptance is sensitive
 Its cost on the 90 m model is 247 881 DOFs (40 050 of them tied), nnz(L) 78 M
 for the HHT matrix, less than the extruded 2 + 2 mesh (92 M). ``fine`` splits
 every ``default`` element in two in each direction
-(:meth:`Track3DMeshOptions.refined`).
+(:meth:`MeshResolution.refined`).
 """
 
 from __future__ import annotations
@@ -87,12 +87,10 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 
 import numpy as np
-
 from railvti.fem.elements.hex8 import HEX8_FACES
 from railvti.fem.errors import FemError
 
 from .grading import geometric_nodes, join_segments, uniform_nodes
-from .params import NGUYEN2014_TRACK, Track2DParams
 
 __all__ = [
     "MaterialId",
@@ -100,10 +98,8 @@ __all__ = [
     "REGION_MATERIAL",
     "Boundary",
     "Rail",
-    "Material",
-    "Materials",
     "Track3DGeometry",
-    "Track3DMeshOptions",
+    "MeshResolution",
     "MeshPreset",
     "preset_geometry",
     "preset_options",
@@ -114,9 +110,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-_P = NGUYEN2014_TRACK
-
 
 class MaterialId(enum.IntEnum):
     """Material ids carried by the cells."""
@@ -184,108 +177,6 @@ HEX_FACE_LOCAL_NODES: Mapping[Boundary, tuple[int, ...]] = MappingProxyType(
 )  # fmt: skip
 
 
-# --------------------------------------------------------------------------- materials
-
-
-@dataclass(frozen=True)
-class Material:
-    """Linear elastic material with optional Rayleigh damping (SI).
-
-    Attributes
-    ----------
-    name : str
-    E : float
-        Young's modulus (Pa).
-    nu : float
-        Poisson's ratio.
-    density : float
-        Mass density (kg/m^3).
-    rayleigh_alpha : float
-        Mass-proportional Rayleigh coefficient (1/s); 0 if undamped.
-    rayleigh_beta : float
-        Stiffness-proportional Rayleigh coefficient (s); 0 if undamped.
-    """
-
-    name: str
-    E: float
-    nu: float
-    density: float
-    rayleigh_alpha: float = 0.0
-    rayleigh_beta: float = 0.0
-
-    @property
-    def damped(self) -> bool:
-        """True if Rayleigh damping applies to this material."""
-        return self.rayleigh_alpha != 0.0 or self.rayleigh_beta != 0.0
-
-
-@dataclass(frozen=True)
-class Materials:
-    """Material table ``MaterialId -> Material`` of the 3D track."""
-
-    table: Mapping[MaterialId, Material]
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "table", MappingProxyType(dict(self.table)))
-
-    def __getitem__(self, material_id: int) -> Material:
-        try:
-            return self.table[MaterialId(int(material_id))]
-        except (KeyError, ValueError):
-            raise FemError(
-                f"no material with id {material_id!r}; ids are {[int(k) for k in self.table]}"
-            ) from None
-
-    @classmethod
-    def from_params(
-        cls,
-        params: Track2DParams = NGUYEN2014_TRACK,
-        *,
-        nu_sleeper: float = 0.2,
-        nu_ballast: float = 0.2,
-        nu_subgrade: float = 0.3,
-        rayleigh_alpha: float = 23.445,
-        rayleigh_beta: float = 9.9502e-5,
-    ) -> Materials:
-        """Table 3 moduli and densities, assumed Poisson ratios, paper's Rayleigh damping."""
-        a, b = rayleigh_alpha, rayleigh_beta
-        return cls(
-            {
-                MaterialId.SLEEPER: Material(
-                    "sleeper", params.sleeper_modulus, nu_sleeper, params.sleeper_density
-                ),
-                MaterialId.BALLAST: Material(
-                    "ballast", params.ballast_modulus, nu_ballast, params.ballast_density, a, b
-                ),
-                MaterialId.SUBGRADE: Material(
-                    "subgrade", params.subgrade_modulus, nu_subgrade, params.subgrade_density, a, b
-                ),
-            }
-        )
-
-    def per_cell(self, material: np.ndarray) -> dict[str, np.ndarray]:
-        """Cell-wise property arrays for an array of material ids.
-
-        Returns
-        -------
-        dict
-            ``E`` (Pa), ``nu``, ``density`` (kg/m^3), ``rayleigh_alpha`` (1/s),
-            ``rayleigh_beta`` (s); each of shape ``material.shape``.
-        """
-        material = np.asarray(material)
-        ids = np.array([int(k) for k in self.table])
-        if not np.isin(material, ids).all():
-            raise FemError(f"material ids {np.setdiff1d(material, ids)} not in the table")
-        lut_size = int(ids.max()) + 1
-        out = {}
-        for attr in ("E", "nu", "density", "rayleigh_alpha", "rayleigh_beta"):
-            lut = np.zeros(lut_size)
-            for k, m in self.table.items():
-                lut[int(k)] = getattr(m, attr)
-            out[attr] = lut[material]
-        return out
-
-
 # --------------------------------------------------------------------------- geometry
 
 
@@ -327,13 +218,13 @@ class Track3DGeometry:
         Lateral width of a rail seat (railpad), centred on the rail.
     """
 
-    length: float = _P.length
-    sleeper_spacing: float = _P.sleeper_spacing
+    length: float = 90.0
+    sleeper_spacing: float = 0.6
     sleeper_length: float = 2.6
-    sleeper_width: float = _P.sleeper_width
-    sleeper_mass: float = 2.0 * _P.half_sleeper_mass
-    sleeper_density: float = _P.sleeper_density
-    ballast_depth: float = _P.ballast_depth
+    sleeper_width: float = 0.3
+    sleeper_mass: float = 320.0
+    sleeper_density: float = 2400.0
+    ballast_depth: float = 0.40
     cribs: bool = True
     shoulder_width: float = 0.5
     slope: float = 1.5
@@ -369,20 +260,6 @@ class Track3DGeometry:
             raise FemError(
                 f"half_width {self.half_width} m must exceed the ballast toe at {self.toe_z:.3f} m"
             )
-
-    @classmethod
-    def from_params(cls, params: Track2DParams = NGUYEN2014_TRACK, **overrides) -> Track3DGeometry:
-        """Geometry taking length, spacing, width, masses and depth from ``params``."""
-        base = dict(
-            length=params.length,
-            sleeper_spacing=params.sleeper_spacing,
-            sleeper_width=params.sleeper_width,
-            sleeper_mass=2.0 * params.half_sleeper_mass,
-            sleeper_density=params.sleeper_density,
-            ballast_depth=params.ballast_depth,
-        )
-        base.update(overrides)
-        return cls(**base)
 
     @property
     def sleeper_height(self) -> float:
@@ -437,7 +314,7 @@ _COUNT_FIELDS = (
 
 
 @dataclass(frozen=True)
-class Track3DMeshOptions:
+class MeshResolution:
     """Mesh density: numbers of elements per geometric segment.
 
     The field defaults are the plainest valid mesh (2 + 2 elements per sleeper bay,
@@ -497,7 +374,7 @@ class Track3DMeshOptions:
     subgrade_x_stride: tuple[int, ...] = ()
     subgrade_growth: float | None = None
 
-    def refined(self) -> Track3DMeshOptions:
+    def refined(self) -> MeshResolution:
         """Every element split in two in each direction (a nested refinement).
 
         All counts are doubled and the growth ratio is replaced by its square
@@ -509,7 +386,7 @@ class Track3DMeshOptions:
         kw = {f: 2 * getattr(self, f) for f in _COUNT_FIELDS}
         stride = tuple(s for s in self.subgrade_x_stride for _ in range(2))
         sg = None if self.subgrade_growth is None else math.sqrt(self.subgrade_growth)
-        return Track3DMeshOptions(growth=math.sqrt(self.growth), subgrade_x_stride=stride,
+        return MeshResolution(growth=math.sqrt(self.growth), subgrade_x_stride=stride,
                                   subgrade_growth=sg, **kw)  # fmt: skip
 
     @property
@@ -526,28 +403,28 @@ class Track3DMeshOptions:
         for name in _COUNT_FIELDS:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise FemError(f"Track3DMeshOptions.{name} must be an integer >= 1, got {v!r}")
+                raise FemError(f"MeshResolution.{name} must be an integer >= 1, got {v!r}")
         for name in ("nx_sleeper", "nx_crib", "nz_seat"):
             if getattr(self, name) % 2:
-                raise FemError(f"Track3DMeshOptions.{name} must be even, got {getattr(self, name)}")
+                raise FemError(f"MeshResolution.{name} must be even, got {getattr(self, name)}")
         if self.ny_sleeper < 2 or self.nx_sleeper < 2:
             raise FemError("need at least 2 elements across and through the sleeper")
         if not (math.isfinite(self.growth) and self.growth >= 1.0):
-            raise FemError(f"Track3DMeshOptions.growth must be >= 1, got {self.growth!r}")
+            raise FemError(f"MeshResolution.growth must be >= 1, got {self.growth!r}")
         sg = self.subgrade_growth
         if sg is not None and not (isinstance(sg, (int, float)) and math.isfinite(sg)
                                    and sg >= 1.0):  # fmt: skip
-            raise FemError(f"Track3DMeshOptions.subgrade_growth must be None or >= 1, got {sg!r}")
+            raise FemError(f"MeshResolution.subgrade_growth must be None or >= 1, got {sg!r}")
         st = tuple(self.subgrade_x_stride)
         object.__setattr__(self, "subgrade_x_stride", st)
         if st and len(st) != self.ny_subgrade:
-            raise FemError(f"Track3DMeshOptions.subgrade_x_stride needs {self.ny_subgrade} "
+            raise FemError(f"MeshResolution.subgrade_x_stride needs {self.ny_subgrade} "
                            f"entries (one per subgrade layer) or none, got {st!r}")  # fmt: skip
         if any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in st):
-            raise FemError(f"Track3DMeshOptions.subgrade_x_stride must hold integers >= 1, "
+            raise FemError(f"MeshResolution.subgrade_x_stride must hold integers >= 1, "
                            f"got {st!r}")  # fmt: skip
         if any(b % a for a, b in zip(st[:-1], st[1:], strict=False)):
-            raise FemError(f"Track3DMeshOptions.subgrade_x_stride: each stride must divide the "
+            raise FemError(f"MeshResolution.subgrade_x_stride: each stride must divide the "
                            f"next one down (coarser with depth), got {st!r}")  # fmt: skip
 
 
@@ -562,10 +439,10 @@ class MeshPreset(enum.Enum):
 #: the ``default`` preset: 4 + 4 elements per sleeper bay along x (0.075 m) in the rails'
 #: supports, sleepers and ballast; the subgrade 0.15 m along x in its top layer, then
 #: 0.3 m and 0.6 m below (hanging-node interfaces)
-_DEFAULT_OPTIONS = Track3DMeshOptions(nx_sleeper=4, nx_crib=4, subgrade_x_stride=(2, 4, 4, 8, 8))
+_DEFAULT_OPTIONS = MeshResolution(nx_sleeper=4, nx_crib=4, subgrade_x_stride=(2, 4, 4, 8, 8))
 
 _PRESET_OPTIONS = {
-    MeshPreset.COARSE: Track3DMeshOptions(
+    MeshPreset.COARSE: MeshResolution(
         nx_sleeper=2, nx_crib=2, nz_centre=1, nz_seat=2, nz_sleeper_end=1, nz_shoulder=1,
         nz_side=1, ny_sleeper=2, ny_ballast=1, ny_subgrade=2, growth=1.5,
     ),
@@ -577,7 +454,7 @@ _PRESET_OPTIONS = {
 _PRESET_LENGTH = {MeshPreset.COARSE: 12.0, MeshPreset.DEFAULT: 90.0, MeshPreset.FINE: 90.0}
 
 
-def preset_options(preset: MeshPreset | str) -> Track3DMeshOptions:
+def preset_options(preset: MeshPreset | str) -> MeshResolution:
     """Mesh options of a named preset (``coarse``, ``default``, ``fine``)."""
     return _PRESET_OPTIONS[_as_preset(preset)]
 
@@ -608,7 +485,7 @@ class TrackMesh3D:
     Attributes
     ----------
     geometry : Track3DGeometry
-    options : Track3DMeshOptions
+    options : MeshResolution
     points : ndarray, shape (N, 3)
         Node coordinates (x, y, z) (m).
     cells : ndarray, shape (E, 8)
@@ -629,7 +506,7 @@ class TrackMesh3D:
         Cell owning each boundary face (e.g. to pick its material).
     hanging : ndarray of int, shape (H,)
         Hanging nodes (where a subgrade layer is coarser along x than the layer
-        above, :attr:`Track3DMeshOptions.subgrade_x_stride`); empty for an
+        above, :attr:`MeshResolution.subgrade_x_stride`); empty for an
         extruded mesh.
     hanging_masters : ndarray of int, shape (H, 2)
         The two nodes along x on either side of each hanging node.
@@ -638,7 +515,7 @@ class TrackMesh3D:
     """
 
     geometry: Track3DGeometry
-    options: Track3DMeshOptions
+    options: MeshResolution
     points: np.ndarray
     cells: np.ndarray
     material: np.ndarray
@@ -721,7 +598,7 @@ class TrackMesh3D:
         }
 
 
-def _x_planes(g: Track3DGeometry, o: Track3DMeshOptions) -> tuple[np.ndarray, np.ndarray]:
+def _x_planes(g: Track3DGeometry, o: MeshResolution) -> tuple[np.ndarray, np.ndarray]:
     """Node planes along x and a per-cell flag 'inside a sleeper'."""
     s, w = g.sleeper_spacing, g.sleeper_width
     c = 0.5 * (s - w)
@@ -737,7 +614,7 @@ def _x_planes(g: Track3DGeometry, o: Track3DMeshOptions) -> tuple[np.ndarray, np
     return x, np.tile(in_bay, nb)
 
 
-def _cross_section(g: Track3DGeometry, o: Track3DMeshOptions):
+def _cross_section(g: Track3DGeometry, o: MeshResolution):
     """Structured (y, z) node grid of the cross-section and index landmarks."""
     q = o.growth
     zr, a, half_l = 0.5 * g.rail_centre_distance, g.rail_seat_width, 0.5 * g.sleeper_length
@@ -777,7 +654,7 @@ def _cross_section(g: Track3DGeometry, o: Track3DMeshOptions):
 
 
 def build_track_mesh(
-    geometry: Track3DGeometry | None = None, options: Track3DMeshOptions | None = None
+    geometry: Track3DGeometry | None = None, options: MeshResolution | None = None
 ) -> TrackMesh3D:
     """Generate the structured hexahedral mesh of the 3D track.
 
@@ -785,7 +662,7 @@ def build_track_mesh(
     ----------
     geometry : Track3DGeometry, optional
         Dimensions; default 90 m track of Table 3.
-    options : Track3DMeshOptions, optional
+    options : MeshResolution, optional
         Mesh density; default :data:`MeshPreset.DEFAULT`.
 
     Returns

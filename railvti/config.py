@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railvti.contact.hertz import ContactModel, HertzParams
-from railvti.mesh.params import RailSection, Track2DParams
-from railvti.mesh.track2d import Track2DOptions
-from railvti.mesh.track3d_model import Track3DOptions
+from railvti.track.params import RailSection, TrackParams
+from railvti.track.track2d import Track2DOptions
+from railvti.track.track3d import Track3DOptions
 from railvti.vehicle.params import VehicleParams
 
 from .configio import from_mapping, load_toml, to_mapping
@@ -159,7 +159,7 @@ class RunConfig:
     irregularity: str = "D11"
     seed: int | None = None
     vehicle: VehicleParams = field(default_factory=VehicleParams)
-    track: Track2DParams = field(default_factory=Track2DParams)
+    track: TrackParams = field(default_factory=TrackParams)
     rail: RailSection = field(default_factory=RailSection)
     hertz: HertzParams = field(default_factory=HertzParams)
     track2d: Track2DOptions = field(default_factory=Track2DOptions)

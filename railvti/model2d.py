@@ -20,7 +20,7 @@ from railvti.contact.irregularity import IrregularityError, Profile, profile_fro
 from railvti.contact.wheel_rail import WheelRailCoupling
 from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
 from railvti.fem.dofs import Block, DofMap
-from railvti.mesh.track2d import Track2D, build_track2d
+from railvti.track.track2d import Track2D, build_track2d
 from railvti.vehicle.eighth_car import COMPONENTS, EighthCar
 
 from .config import RunConfig

@@ -19,17 +19,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railvti.contact.hertz import HertzParams, hertz_coefficient
-from railvti.fem.damping import RayleighDamping, rayleigh_coefficients
-from railvti.mesh.params import (
+from railvti.fem.damping import rayleigh_coefficients
+from railvti.track.params import (
     UIC60,
     RailSection,
-    Track2DParams,
+    TrackParams,
     ballast_modulus,
     ballast_vibrating_mass,
     critical_damping_fraction,
     subgrade_stiffness,
 )
-from railvti.mesh.track2d import BallastMass
+from railvti.track.track2d import BallastMass
 from railvti.vehicle.params import VehicleParams
 
 from .errors import ConfigError
@@ -63,17 +63,15 @@ class Preset:
     name : str
         Preset name.
     vehicle : VehicleParams
-    track : Track2DParams
+    track : TrackParams
     rail : RailSection
     hertz : HertzParams
     dt : float
         Time step (s).
     hht_alpha : float
         HHT numerical damping parameter, in [-1/3, 0].
-    rayleigh : RayleighDamping
-        Rayleigh coefficients of ballast and subgrade (alpha 1/s, beta s).
     damping_ratio : float
-        xi used for :attr:`rayleigh` (Eq. 7).
+        xi of Eq. 7, which gives ``track.rayleigh_alpha`` and ``track.rayleigh_beta``.
     rayleigh_band : tuple of 2 floats
         [omega1, omega2] (rad/s) of Eq. 7.
     speeds_kmh : tuple of floats
@@ -84,12 +82,11 @@ class Preset:
 
     name: str
     vehicle: VehicleParams = field(default_factory=VehicleParams)
-    track: Track2DParams = field(default_factory=Track2DParams)
+    track: TrackParams = field(default_factory=TrackParams)
     rail: RailSection = UIC60
     hertz: HertzParams = field(default_factory=HertzParams)
     dt: float = 0.2e-3
     hht_alpha: float = ABAQUS_DEFAULT_HHT_ALPHA
-    rayleigh: RayleighDamping = field(default_factory=RayleighDamping)
     damping_ratio: float = 0.1
     rayleigh_band: tuple[float, float] = (125.0, 1885.0)
     speeds_kmh: tuple[float, ...] = ()
@@ -114,7 +111,7 @@ class Preset:
 NGUYEN2014 = Preset(
     name="nguyen2014",
     vehicle=VehicleParams(),
-    track=Track2DParams(),
+    track=TrackParams(),
     rail=UIC60,
     hertz=HertzParams(E=2.1e11, nu=0.3, rail_radius=0.3, wheel_radius=0.455),
     # "A constant time step ... dt = 0.2e-3 s"
@@ -124,8 +121,6 @@ NGUYEN2014 = Preset(
     # 6.3.2 "Implicit dynamic analysis using direct integration"; in later
     # releases this is the TRANSIENT FIDELITY application setting).
     hht_alpha=ABAQUS_DEFAULT_HHT_ALPHA,
-    # published, rounded values of Eq. 7 with xi = 0.1 on [125, 1885] rad/s
-    rayleigh=RayleighDamping(alpha=23.445, beta=9.9502e-5),
     damping_ratio=0.1,
     rayleigh_band=(125.0, 1885.0),
     # "different speeds (from 200 km/h to 360 km/h)"; figures show 200, 300,
@@ -279,12 +274,12 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
         Quantity(
             "rayleigh_alpha", "alpha", paper(23.445), alpha, "1/s", "Eq. 7",
             f"xi = {preset.damping_ratio:g} on [{w1:g}, {w2:g}] rad/s; the preset stores "
-            f"alpha = {preset.rayleigh.alpha:g}.",
+            f"alpha = {preset.track.rayleigh_alpha:g}.",
         ),
         Quantity(
             "rayleigh_beta", "beta", paper(9.9502e-5), beta, "s", "Eq. 7",
             f"xi = {preset.damping_ratio:g} on [{w1:g}, {w2:g}] rad/s; the preset stores "
-            f"beta = {preset.rayleigh.beta:g}.",
+            f"beta = {preset.track.rayleigh_beta:g}.",
         ),
         Quantity(
             "hertz_coefficient", "C_H", paper(9.351e10), C_H, "N/m^1.5", "Eq. 15",

@@ -15,59 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Result", "amplitude_spectrum", "signal_stats", "low_pass"]
+from .signals import amplitude_spectrum, low_pass, signal_stats
+
+__all__ = ["Result"]
 
 log = logging.getLogger(__name__)
-
-
-def amplitude_spectrum(signal: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Single-sided amplitude spectrum of the signal's dynamic part.
-
-    The mean is removed and ``|X_k| * 2 / N`` returned, so a sinusoid of
-    amplitude ``a`` at a bin frequency shows as ``a``.
-
-    Parameters
-    ----------
-    signal : ndarray, shape (N,) or (N, m)
-    dt : float
-        Sampling interval (s).
-
-    Returns
-    -------
-    f : ndarray, shape (N//2 + 1,)
-        Frequencies (Hz).
-    amp : ndarray, shape (N//2 + 1,) or (N//2 + 1, m)
-        Amplitudes, in the signal's unit.
-    """
-    x = np.asarray(signal, dtype=float)
-    n = x.shape[0]
-    X = np.fft.rfft(x - x.mean(axis=0), axis=0)
-    amp = np.abs(X) * 2.0 / n
-    amp[0] /= 2.0
-    return np.fft.rfftfreq(n, dt), amp
-
-
-def low_pass(signal: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:
-    """Zero-phase 4th-order Butterworth low-pass along axis 0.
-
-    A cutoff at or above the Nyquist frequency returns the signal unchanged.
-    """
-    from scipy.signal import butter, sosfiltfilt
-
-    x = np.asarray(signal, dtype=float)
-    if cutoff_hz >= 0.5 / dt or x.shape[0] < 30:
-        return x.copy()
-    sos = butter(4, cutoff_hz, fs=1.0 / dt, output="sos")
-    return sosfiltfilt(sos, x, axis=0)
-
-
-def signal_stats(x: np.ndarray, static: float | None = None) -> dict:
-    """max, min, mean (and DAF = max / static, Eq. 16, when ``static`` is given)."""
-    out = {"max": float(np.max(x)), "min": float(np.min(x)), "mean": float(np.mean(x))}
-    if static is not None:
-        out["static"] = float(static)
-        out["daf"] = float(np.max(x) / static)
-    return out
 
 
 @dataclass
@@ -209,7 +161,7 @@ class Result:
         if self.snapshots is not None:
             paths.append(_write_pvd_series(out / "track.pvd", self.snapshots))
         if plots:
-            from .plots import plot_result
+            from .output.plots import plot_result
 
             paths += plot_result(self, out)
         log.info("wrote %d files to %s", len(paths), out)

@@ -1,6 +1,6 @@
 """Parameter studies: DAF envelopes over speeds and irregularity profiles (Fig. 13, 17, 18).
 
-Each case is an independent, pure run (:func:`railvti.simulate.run`) of a
+Each case is an independent, pure run (:func:`railvti.analysis.transient.run`) of a
 configuration derived from a base one, so a study can be distributed case by
 case; here the cases run one after another in the calling process.
 """
@@ -16,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from railvti.signals import amplitude_spectrum
+
+from .analysis.transient import run
 from .config import RunConfig
-from .results import amplitude_spectrum
-from .simulate import run
 
 __all__ = ["EnvelopeStudy", "daf_envelope", "study_cases"]
 
@@ -85,7 +86,7 @@ class EnvelopeStudy:
             "pad_force_daf_envelope": self.pad_envelope.tolist(),
         }, indent=2))
         if plots:
-            from .plots import plot_envelope, plot_spectrum_map
+            from .output.plots import plot_envelope, plot_spectrum_map
 
             paths += plot_envelope(self, out)
             paths += plot_spectrum_map(self, out)

@@ -2,7 +2,6 @@
 
 import numpy as np
 import scipy.sparse as sp
-
 from railvti.fem.assembly import ElementGroup, Pattern, _DofPlan, _NodePlan, _plan
 
 

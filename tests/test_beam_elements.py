@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements import (
     beam3d_frame,
@@ -20,7 +19,8 @@ from railvti.fem.elements import (
     winkler2d_stiffness,
 )
 from railvti.fem.errors import FemError
-from railvti.mesh.params import UIC60
+
+from railvti.track.params import UIC60
 
 RAIL = dict(E=UIC60.E, G=UIC60.G, A=UIC60.area, I=UIC60.I_vertical, kappa=UIC60.shear_coefficient)
 # round-off level for matrices built from O(1e8..1e12) entries

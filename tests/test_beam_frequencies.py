@@ -16,11 +16,11 @@ n = 0 thickness-shear mode w^2 = kGA / (rho I) (w = 0, psi = const).
 import numpy as np
 import pytest
 import scipy.linalg as sl
-
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.dofs import DofMap
 from railvti.fem.elements import timoshenko2d_mass, timoshenko2d_stiffness, timoshenko_phi
-from railvti.mesh.params import UIC60
+
+from railvti.track.params import UIC60
 
 RAIL = dict(Lb=3.0, E=UIC60.E, G=UIC60.G, A=UIC60.area, I=UIC60.I_vertical,
             kappa=UIC60.shear_coefficient, rho=UIC60.density)

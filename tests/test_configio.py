@@ -8,11 +8,11 @@ from typing import Optional
 
 import numpy as np
 import pytest
+from railvti.vehicle.params import VehicleParams
 
-from railvti.mesh.params import Track2DParams
 from railvti.configio import from_mapping, load_toml, to_mapping
 from railvti.errors import ConfigError
-from railvti.vehicle.params import VehicleParams
+from railvti.track.params import TrackParams
 
 
 class Law(enum.Enum):
@@ -32,7 +32,7 @@ class Solver:
 class Run:
     name: str = "run"
     vehicle: VehicleParams = field(default_factory=VehicleParams)
-    track: Track2DParams = field(default_factory=Track2DParams)
+    track: TrackParams = field(default_factory=TrackParams)
     solver: Solver = field(default_factory=Solver)
     speeds: tuple[float, ...] = (200.0, 300.0)
     seed: Optional[int] = None  # noqa: UP045 - Optional[] spelling is under test
@@ -69,7 +69,7 @@ def test_partial_mapping_keeps_defaults_and_accepts_int_for_float():
     run = from_mapping(Run, {"track": {"pad_stiffness": 120_000_000}, "solver": {"law": "linear"}})
     assert run.track.pad_stiffness == 120e6
     assert isinstance(run.track.pad_stiffness, float)
-    assert run.track.ballast_stiffness == Track2DParams().ballast_stiffness
+    assert run.track.ballast_stiffness == TrackParams().ballast_stiffness
     assert run.solver.law is Law.LINEAR
     assert run.vehicle == VehicleParams()
 
@@ -102,7 +102,7 @@ def test_wrong_type_names_key_path_expected_and_got():
         ({"solver": {"verbose": 1}}, "key 'solver.verbose': expected a boolean"),
         ({"solver": {"dt": True}}, "key 'solver.dt': expected a number (float), got bool"),
         ({"name": 3}, "key 'name': expected a string (str), got int 3"),
-        ({"track": 3}, "key 'track': expected a table (Track2DParams), got int 3"),
+        ({"track": 3}, "key 'track': expected a table (TrackParams), got int 3"),
         ({"speeds": 3.0}, "key 'speeds': expected an array"),
         ({"speeds": [1.0, "x"]}, "key 'speeds[1]': expected a number (float), got str 'x'"),
         ({"vehicle": {"car_inertia": [1.0, 2.0]}}, "key 'vehicle.car_inertia': expected an "
@@ -186,6 +186,7 @@ def test_non_dataclass_arguments_are_programming_errors():
 
 def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
     from railvti.mesh.track3d import Boundary, MeshPreset
+
     from railvti.config import RunConfig, load_config
 
     p = tmp_path / "run.toml"

@@ -1,7 +1,6 @@
 """Congruent-element batching reproduces the element-by-element matrices."""
 
 import numpy as np
-
 from railvti.fem.congruence import unique_elements
 from railvti.fem.elements.hex8 import Hex8Formulation, hex8_stiffness
 from railvti.fem.materials import isotropic_D

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.constraints import Elimination
 from railvti.fem.elements.discrete import spring_dashpot

@@ -9,7 +9,6 @@ bottom z = -R are either fixed or carry decaying infinite elements
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import hex8_boundary_faces, hex8_mass, hex8_stiffness
 from railvti.fem.elements.infinite import infinite_face_matrices

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import (
     HEX8_FACES,

@@ -3,12 +3,11 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from scipy.integrate import solve_ivp
-
 from railvti.fem.coupling import CouplingGeometry
 from railvti.fem.errors import FemError
 from railvti.fem.hht import HHT, HHTParameters, HHTState
 from railvti.fem.static import solve_static
+from scipy.integrate import solve_ivp
 
 ALPHAS = [0.0, -0.05, -0.1, -1.0 / 3.0]
 RATIOS = [0.01, 0.05, 0.1, 0.2]

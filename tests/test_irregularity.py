@@ -6,9 +6,6 @@ import csv
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
-from scipy.signal import welch
-
 from railvti.contact.irregularity import (
     FRA_PSD,
     PAPER_PSD,
@@ -26,6 +23,8 @@ from railvti.contact.irregularity import (
     smooth,
     vertical_psd,
 )
+from scipy.integrate import quad
+from scipy.signal import welch
 
 BAND = (2.0 * np.pi / 25.0, 2.0 * np.pi / 3.0)  # rad/m, wavelengths 3-25 m
 

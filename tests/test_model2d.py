@@ -16,20 +16,21 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from railvti.contact.hertz import ContactModel
 from railvti.fem.assembly import assemble_system
 from railvti.fem.dofs import DofMap
 from railvti.fem.hht import HHT, HHTParameters
 from railvti.fem.solvers import factorize
 from railvti.fem.static import solve_static
-from railvti.mesh.params import UIC60, RailSection, Track2DParams
-from railvti.mesh.track2d import Track2DOptions, build_track2d
+from railvti.vehicle.params import VehicleParams
+
+from railvti.analysis.receptance import receptance2d
+from railvti.analysis.transient import run2d
 from railvti.config import RunConfig, SimulationOptions
 from railvti.model2d import build_model2d
-from railvti.results import amplitude_spectrum
-from railvti.simulate import run2d
-from railvti.vehicle.params import VehicleParams
+from railvti.signals import amplitude_spectrum
+from railvti.track.params import UIC60, RailSection, TrackParams
+from railvti.track.track2d import Track2DOptions, build_track2d
 
 
 def weight_per_wheel(p: VehicleParams) -> float:
@@ -158,7 +159,7 @@ def _superpose(xi, neg, pos, c, h):
     return w.real, th.real
 
 
-PAPER = Track2DParams()
+PAPER = TrackParams()
 #: support stiffness per sleeper of the paper's track: pad, ballast, subgrade in series
 K_SUPPORT = 1.0 / (1.0 / PAPER.pad_stiffness + 1.0 / PAPER.ballast_stiffness
                    + 1.0 / PAPER.subgrade_stiffness)
@@ -285,7 +286,7 @@ def test_moving_load_steady_state_on_winkler_track(dense_track, ratio):
 def _undamped_glued_config(alpha: float, speed_kmh: float) -> RunConfig:
     return RunConfig(
         speed_kmh=speed_kmh, irregularity="smooth",
-        track=dataclasses.replace(Track2DParams(), pad_damping=0.0, ballast_damping=0.0,
+        track=dataclasses.replace(TrackParams(), pad_damping=0.0, ballast_damping=0.0,
                                   subgrade_damping=0.0),
         vehicle=dataclasses.replace(VehicleParams(), c1v=0.0, c2v=0.0),
         simulation=SimulationOptions(contact=ContactModel.LINEAR, hht_alpha=alpha),
@@ -376,26 +377,14 @@ def test_energy_balance_detects_numerical_dissipation():
 # ---------------------------------------------------------------------------
 
 
-def _receptance2d():
-    for name in ("railvti.receptance", "railvti.track_response"):
-        try:
-            mod = __import__(name, fromlist=["receptance2d"])
-        except ImportError:
-            continue
-        if hasattr(mod, "receptance2d"):
-            return mod
-    pytest.skip("receptance2d not available")
-
-
 def test_receptance_peaks():
     """Mid-span receptance of the paper's track (Fig. 5b: 74, 290, 1065 Hz).
 
     The peaks are located here as the maxima of |H| in three bands, not with the
     module's own peak detector.
     """
-    mod = _receptance2d()
     f = np.arange(40.0, 1201.0, 1.0)  # 1 Hz steps: 1.4 % of 74 Hz, below the 5 % band
-    rec = mod.receptance2d(RunConfig(), frequencies=f)
+    rec = receptance2d(RunConfig(), frequencies=f)
     amp = np.abs(rec.response)
 
     def peak(lo, hi):
@@ -416,7 +405,7 @@ def test_receptance_peaks():
 # ---------------------------------------------------------------------------
 
 #: 20 sleeper bays (12 m): the sleepers keep their position relative to the wheels
-END_SHIFT = 20 * Track2DParams().sleeper_spacing
+END_SHIFT = 20 * TrackParams().sleeper_spacing
 
 
 class ShiftedProfile:

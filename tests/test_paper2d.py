@@ -16,8 +16,8 @@ between realisations.
 import numpy as np
 import pytest
 
+from railvti.analysis.transient import run2d
 from railvti.config import RunConfig
-from railvti.simulate import run2d
 
 #: approximate reading of the paper's Fig. 17a, 2D envelope (see module docstring)
 DAF_ENVELOPE_READING = (1.2, 1.8)

@@ -12,10 +12,10 @@ import json
 
 import numpy as np
 import pytest
-
-import railvti.cli
 from railvti.fem.damping import RayleighDamping, rayleigh_coefficients, rayleigh_ratio
 from railvti.fem.errors import FemError
+
+import railvti.cli
 from railvti.configio import from_mapping, to_mapping
 from railvti.errors import ConfigError
 from railvti.presets import (
@@ -97,7 +97,7 @@ def test_preset_contents():
     p = get_preset("nguyen2014")
     assert p.dt == 0.2e-3
     assert p.hht_alpha == -0.05
-    assert p.rayleigh == RayleighDamping(alpha=23.445, beta=9.9502e-5)
+    assert (p.track.rayleigh_alpha, p.track.rayleigh_beta) == (23.445, 9.9502e-5)
     assert p.speeds_kmh == tuple(float(v) for v in range(200, 361, 20))
     # SI inside: 360 km/h = 100 m/s; 1e-12 relative: round-off of the 1/3.6 factor
     np.testing.assert_allclose(p.speeds[-1], 100.0, rtol=1e-12)

@@ -2,9 +2,10 @@
 
 import numpy as np
 
-from railvti.mesh.track2d import BallastMass, Track2DOptions
+from railvti.analysis.receptance import receptance2d
+from railvti.analysis.static import LoadPoint
 from railvti.config import RunConfig
-from railvti.track_response import LoadPoint, receptance2d
+from railvti.track.track2d import BallastMass, Track2DOptions
 
 FREQS = np.arange(20.0, 400.0, 1.0)
 

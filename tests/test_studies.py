@@ -4,9 +4,9 @@ import json
 
 import numpy as np
 
+from railvti.analysis.transient import run
 from railvti.cli import main
 from railvti.config import RunConfig
-from railvti.simulate import run
 from railvti.studies import daf_envelope, study_cases
 
 

@@ -7,12 +7,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-
 from railvti.mesh.track3d import Boundary
-from railvti.mesh.track3d_model import Track3DOptions
+
+from railvti.analysis.receptance import receptance3d
+from railvti.analysis.static import LoadPoint, axle_load
 from railvti.config import RunConfig
-from railvti.track3d_response import axle_load, receptance3d
-from railvti.track_response import LoadPoint
+from railvti.track.track3d import Track3DOptions
 
 pytestmark = pytest.mark.slow
 
@@ -60,7 +60,7 @@ def test_static_deflection_converges_from_default_to_fine():
     # `fine` splits every `default` element in two (nested), so the track can only get
     # softer (measured on 6 m with infinite elements on all faces: 1.2714 -> 1.2849 mm,
     # +1.06 %; on 12 m +1.1 %). 2 % is the convergence criterion.
-    from railvti.track3d_response import static3d
+    from railvti.analysis.static import static3d
 
     out = []
     for mesh in ("default", "fine"):

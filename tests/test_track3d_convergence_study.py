@@ -1,4 +1,4 @@
-"""railvti.track3d_convergence: resonance picking and the convergence study (small)."""
+"""railvti.analysis.convergence: resonance picking and the convergence study (small)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from railvti.cli import main as cli_main
-from railvti.track_response import RESONANCE_BANDS, band_peaks
+from railvti.signals import RESONANCE_BANDS, band_peaks
 
 
 def _sdof_sum(f, modes):
@@ -70,7 +70,7 @@ def test_convergence_cli_writes_table_and_curves(tmp_path, capsys):
 
 
 def test_study_changes_table_and_strict_json(tmp_path):
-    from railvti.track3d_convergence import ConvergenceStudy
+    from railvti.analysis.convergence import ConvergenceStudy
 
     f = np.arange(20.0, 1400.0, 0.5)
     base = [(74.0, 0.1, 1e8), (273.0, 0.1, 2e8), (1050.0, 0.02, 2e9)]
@@ -103,8 +103,8 @@ def test_study_changes_table_and_strict_json(tmp_path):
 def test_unknown_mesh_or_face_is_a_config_error_naming_the_argument(kw, key):
     """Checked before any model is built: the message names the argument, the bad value
     and the accepted ones."""
+    from railvti.analysis.convergence import receptance_convergence
     from railvti.errors import ConfigError
-    from railvti.track3d_convergence import receptance_convergence
 
     with pytest.raises(ConfigError, match=rf"^{key}: expected one of .*got '(finest|top)'"):
         receptance_convergence(**kw)

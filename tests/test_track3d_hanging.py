@@ -12,7 +12,6 @@ import dataclasses
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
 from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
 from railvti.fem.constraints import tie_matrix
 from railvti.fem.elements.hex8 import Hex8Formulation, hex8_stiffness
@@ -21,19 +20,20 @@ from railvti.fem.materials import isotropic_D
 from railvti.fem.solvers import factorize
 from railvti.mesh.track3d import (
     Boundary,
+    MeshResolution,
     Rail,
-    Track3DMeshOptions,
     build_track_mesh,
     preset_geometry,
 )
-from railvti.mesh.track3d_model import build_track3d
+
+from railvti.track.track3d import build_track3d
 
 STRIDE = (2, 2, 4, 4, 8)  # the five subgrade layers, formation down
 
 
-def _options(stride=STRIDE, **kw) -> Track3DMeshOptions:
+def _options(stride=STRIDE, **kw) -> MeshResolution:
     """The extruded mesh of 2 + 2 elements per bay (0.15 m planes), subgrade coarsened."""
-    return dataclasses.replace(Track3DMeshOptions(), subgrade_x_stride=stride, **kw)
+    return dataclasses.replace(MeshResolution(), subgrade_x_stride=stride, **kw)
 
 
 @pytest.fixture(scope="module")
@@ -126,9 +126,8 @@ def test_patch_test_across_hanging_interfaces(pair, formulation):
 
 def _on_surface(points, conforming):
     """Points on the outer surface of the solid, found from its conforming (extruded) mesh."""
-    from scipy.spatial import cKDTree
-
     from railvti.fem.elements.hex8 import hex8_boundary_faces
+    from scipy.spatial import cKDTree
 
     nodes = np.unique(hex8_boundary_faces(conforming.cells)[0])
     dist, _ = cKDTree(conforming.points[nodes]).query(points)
@@ -204,7 +203,7 @@ def test_invalid_strides_raise():
 def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
     import scipy.sparse.linalg as spla
 
-    from railvti.track3d_response import LoadPoint, axle_load
+    from railvti.analysis.static import LoadPoint, axle_load
 
     tr = build_track3d(build_track_mesh(preset_geometry("default", length=2.4), _options()))
     T = tr.symmetric_basis()

@@ -7,24 +7,24 @@ import time
 
 import numpy as np
 import pytest
-
 from railvti.fem.errors import FemError
-from railvti.mesh.params import NGUYEN2014_TRACK
 from railvti.mesh.track3d import (
     REGION_MATERIAL,
     Boundary,
     MaterialId,
-    Materials,
     MeshPreset,
+    MeshResolution,
     Rail,
     Region,
     Track3DGeometry,
-    Track3DMeshOptions,
     build_track_mesh,
     preset_geometry,
     preset_mesh,
     preset_options,
 )
+
+from railvti.track.materials import Materials
+from railvti.track.params import NGUYEN2014_TRACK
 
 # geometric tolerance: coordinates are sums of a few float64 numbers of O(10 m)
 TOL = 1e-9
@@ -266,12 +266,12 @@ def test_rail_seat_nodes(coarse):
 def test_materials_table():
     p = NGUYEN2014_TRACK
     mats = Materials.from_params()
-    assert mats[MaterialId.SLEEPER].E == p.sleeper_modulus
-    assert mats[MaterialId.BALLAST].E == p.ballast_modulus
-    assert mats[MaterialId.SUBGRADE].density == p.subgrade_density
+    assert mats[MaterialId.SLEEPER].solid.E == p.sleeper_modulus
+    assert mats[MaterialId.BALLAST].solid.E == p.ballast_modulus
+    assert mats[MaterialId.SUBGRADE].solid.density == p.subgrade_density
     assert not mats[MaterialId.SLEEPER].damped
-    assert mats[MaterialId.BALLAST].rayleigh_alpha == 23.445
-    assert mats[MaterialId.SUBGRADE].rayleigh_beta == 9.9502e-5
+    assert mats[MaterialId.BALLAST].damping.alpha == p.rayleigh_alpha == 23.445
+    assert mats[MaterialId.SUBGRADE].damping.beta == p.rayleigh_beta == 9.9502e-5
     pc = mats.per_cell(np.array([1, 2, 3, 2]))
     assert np.array_equal(pc["density"], [p.sleeper_density, p.ballast_density,
                                           p.subgrade_density, p.ballast_density])  # fmt: skip
@@ -283,9 +283,9 @@ def test_invalid_inputs_raise():
     with pytest.raises(FemError):
         Track3DGeometry(length=10.0)  # not a whole number of 0.6 m bays
     with pytest.raises(FemError):
-        Track3DMeshOptions(nx_crib=3)  # mid-span would not be a node plane
+        MeshResolution(nx_crib=3)  # mid-span would not be a node plane
     with pytest.raises(FemError):
-        Track3DMeshOptions(ny_sleeper=1)
+        MeshResolution(ny_sleeper=1)
     with pytest.raises(FemError):
         Track3DGeometry(half_width=2.0)  # inside the ballast toe
     with pytest.raises(FemError):
@@ -379,7 +379,7 @@ def test_subgrade_growth_grades_the_layers_on_its_own():
 def test_seat_weights_are_tributary_areas(coarse):
     """The railpad spread: each seat node carries the seat area around it (sum 1 per seat),
     so the pad's resultant acts at the seat centre; checked against a hand-computed grid."""
-    from railvti.mesh.track3d_model import _seat_weights
+    from railvti.track.track3d import _seat_weights
 
     seats = coarse.rail_seats(Rail.LEFT)
     w = _seat_weights(coarse.points, seats)

@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
-
 from railvti.fem.solvers import Backend, factorize
 from railvti.mesh.track3d import MeshPreset, Rail, Region, preset_mesh
-from railvti.mesh.track3d_model import Track3DOptions, build_track3d
+
+from railvti.analysis.receptance import reduced_model
+from railvti.analysis.static import LoadPoint, axle_load, static3d
 from railvti.config import RunConfig
-from railvti.track3d_response import axle_load, reduced_model, static3d
-from railvti.track_response import LoadPoint, detect_peaks
+from railvti.signals import detect_peaks
+from railvti.track.track3d import Track3DOptions, build_track3d
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,6 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 import pytest
-
 from railvti.fem.errors import FemError
 from railvti.mesh.track3d import preset_mesh
 from railvti.mesh.vtkio import PVDWriter, field_name, render_mesh_png, write_vtu
@@ -106,9 +105,8 @@ def test_render_png_is_not_blank(coarse, tmp_path):
 def test_render_deformed_box_differs_from_undeformed(tmp_path):
     pytest.importorskip("pyvista", reason="pyvista (extra 'viz') not installed")
     import matplotlib.image as mpimg
-    from test_hex8 import box_mesh
-
     from railvti.mesh.vtkio import render_deformed_png
+    from test_hex8 import box_mesh
 
     nodes, conn = box_mesh(4, 2, 2, 2.0, 1.0, 1.0)
     # cantilever-like bending: vertical deflection growing with x^2

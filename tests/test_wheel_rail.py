@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-
 from railvti.contact.hertz import HertzLaw, LinearHertzLaw
 from railvti.contact.wheel_rail import series_force
 

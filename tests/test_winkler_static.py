@@ -19,12 +19,12 @@ As kGA -> inf, s -> 0, a = b = beta and the solution becomes Hetenyi's.
 
 import numpy as np
 import pytest
-
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.dofs import DofMap
 from railvti.fem.elements import timoshenko2d_stiffness, timoshenko_phi, winkler2d_stiffness
 from railvti.fem.solvers import factorize
-from railvti.mesh.params import UIC60
+
+from railvti.track.params import UIC60
 
 EI = UIC60.E * UIC60.I_vertical
 KGA = UIC60.shear_coefficient * UIC60.G * UIC60.area

@@ -6,7 +6,7 @@ import argparse
 
 from railvti.mesh.track3d import Boundary, MeshPreset
 
-from ..track3d_convergence import receptance_convergence
+from ..analysis.convergence import receptance_convergence
 from ._common import (
     add_box_options,
     add_config_options,

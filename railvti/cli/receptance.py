@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 
+from railvti.analysis.receptance import receptance2d
+from railvti.analysis.static import LoadPoint
+
 from ..config import ModelKind
-from ..track_response import LoadPoint, receptance2d
 from ._common import (
     add_config_options,
     add_frequency_options,
@@ -36,7 +38,7 @@ def run(args) -> int:
     freqs = frequencies_from_args(args)
     point = LoadPoint(args.point)
     if cfg.model is ModelKind.THREE_D:
-        from ..track3d_response import receptance3d
+        from railvti.analysis.receptance import receptance3d
 
         res = receptance3d(cfg, point=point, frequencies=freqs)
     else:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ..simulate import run as run_simulation
+from ..analysis.transient import run as run_simulation
 from ._common import add_config_options, add_model_option, config_from_args
 
 __all__ = ["register", "run"]

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from railvti.analysis.static import LoadPoint, static2d
+
 from ..config import ModelKind
-from ..track_response import LoadPoint, static2d
 from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
@@ -28,7 +29,7 @@ def run(args) -> int:
     cfg = config_from_args(args)
     point = LoadPoint(args.point)
     if cfg.model is ModelKind.THREE_D:
-        from ..track3d_response import static3d
+        from railvti.analysis.static import static3d
 
         res = static3d(cfg, load=args.load, point=point)
     else:

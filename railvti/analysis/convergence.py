@@ -35,12 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
+from railvti.analysis.receptance import receptance3d
+from railvti.analysis.static import LoadPoint
 from railvti.mesh.track3d import Boundary, MeshPreset
+from railvti.output.tables import null_nan
+from railvti.signals import RESONANCE_BANDS, band_peaks
 
-from .config import RunConfig
-from .errors import ConfigError
-from .track3d_response import receptance3d
-from .track_response import RESONANCE_BANDS, LoadPoint, _null_nan, band_peaks
+from ..config import RunConfig
+from ..errors import ConfigError
 
 __all__ = [
     "ConvergenceStudy",
@@ -100,7 +102,7 @@ class ConvergenceStudy:
 
     def summary(self) -> dict:
         """JSON-ready results (a missing resonance is ``null``)."""
-        return _null_nan({
+        return null_nan({
             "meshes": list(self.meshes),
             "length_m": self.length,
             "peaks_hz": {m: p for m, p in zip(self.meshes, self.peaks, strict=True)},
@@ -143,7 +145,7 @@ class ConvergenceStudy:
                    header=header, comments="", fmt="%.9g")  # fmt: skip
         paths[2].write_text(self.markdown_table())
         if plots:
-            from .plots import plot_convergence
+            from ..output.plots import plot_convergence
 
             paths.append(plot_convergence(self, out / "convergence.png"))
         return paths

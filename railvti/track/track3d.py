@@ -6,8 +6,8 @@ Components
   incompatible-modes stiffness (:attr:`Hex8Formulation.INCOMPATIBLE`),
   consistent mass, materials of :meth:`Materials.from_params` (Table 3 moduli
   and densities, assumed Poisson ratios). Rayleigh damping
-  ``C_e = alpha M_e + beta K_e`` (paper: ``alpha = 23.445 1/s``,
-  ``beta = 9.9502e-5 s``) on ballast and subgrade cells only; the concrete
+  ``C_e = alpha M_e + beta K_e`` (``TrackParams.rayleigh_alpha``/``rayleigh_beta``,
+  the paper's 23.445 1/s and 9.9502e-5 s) on ballast and subgrade cells only; the concrete
   sleepers are undamped.
 * **Far field**: decaying infinite elements (:mod:`railvti.fem.elements.infinite`) on
   the LEFT_SIDE, RIGHT_SIDE and BOTTOM faces (the ends ``x = 0, L`` are left
@@ -76,10 +76,17 @@ from railvti.fem.elements.discrete import distributing_spring
 from railvti.fem.elements.hex8 import Hex8Formulation, hex8_mass, hex8_stiffness, hex8_stress
 from railvti.fem.elements.infinite import infinite_stiffness, lysmer_damping
 from railvti.fem.errors import FemError
-from railvti.fem.materials import ElasticMaterial, isotropic_D
+from railvti.fem.materials import isotropic_D
+from railvti.mesh.track3d import (
+    Boundary,
+    MeshPreset,
+    Rail,
+    TrackMesh3D,
+    preset_mesh,
+)
 
-from .params import UIC60, RailSection, Track2DParams
-from .track3d import Boundary, Materials, MeshPreset, Rail, TrackMesh3D, preset_mesh
+from .materials import Materials
+from .params import UIC60, RailSection, TrackParams
 
 __all__ = [
     "RAIL_HEIGHT",
@@ -173,7 +180,7 @@ class PadProperties:
     k_roll: float
 
     @classmethod
-    def from_params(cls, params: Track2DParams, seat_width: float) -> PadProperties:
+    def from_params(cls, params: TrackParams, seat_width: float) -> PadProperties:
         kp, cp = params.pad_stiffness, params.pad_damping
         return cls(kp, cp, 0.5 * kp, 0.5 * cp, 0.5 * kp, 0.5 * cp, kp * seat_width**2 / 12.0)
 
@@ -434,11 +441,10 @@ def _seat_weights(points: np.ndarray, seats: np.ndarray) -> np.ndarray:
 
 def build_track3d(
     mesh: TrackMesh3D,
-    params: Track2DParams | None = None,
+    params: TrackParams | None = None,
     section: RailSection = UIC60,
     *,
     infinite: bool = True,
-    rayleigh: tuple[float, float] = (23.445, 9.9502e-5),
     boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES,
     rail_height: float = RAIL_HEIGHT,
 ) -> Track3D:
@@ -448,15 +454,13 @@ def build_track3d(
     ----------
     mesh : TrackMesh3D
         E.g. ``preset_mesh("coarse")``.
-    params : Track2DParams, optional
-        Table 3 values (pads, moduli, densities); default :class:`Track2DParams`.
+    params : TrackParams, optional
+        Table 3 values (pads, moduli, densities); default :class:`TrackParams`.
     section : RailSection
         Rail (UIC60).
     infinite : bool
         Infinite elements (K + LK dashpots) on ``boundaries``; if False only LK
         dashpots, with the BOTTOM nodes held by a penalty spring.
-    rayleigh : (alpha, beta)
-        Rayleigh coefficients (1/s, s) of ballast and subgrade.
     boundaries : tuple of Boundary
         Faces with far-field elements.
     rail_height : float
@@ -466,10 +470,9 @@ def build_track3d(
     -------
     Track3D
     """
-    params = Track2DParams() if params is None else params
+    params = TrackParams() if params is None else params
     t0 = time.perf_counter()
-    alpha, beta = rayleigh
-    materials = Materials.from_params(params, rayleigh_alpha=alpha, rayleigh_beta=beta)
+    materials = Materials.from_params(params)
     dm = DofMap()
     soil = dm.add("soil", mesh.n_nodes, ("ux", "uy", "uz"))
     comps = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -517,10 +520,9 @@ def build_track3d(
         Cf = np.zeros_like(Kf)
         for mid in np.unique(mesh.material[cells]):
             sel = mesh.material[cells] == mid
-            m = materials[mid]
-            em = ElasticMaterial(m.E, m.nu, m.density)
+            em = materials[mid].solid
             cp, cs = em.wave_speeds
-            Cf[sel] = lysmer_damping(Xf[sel], m.density, cp, cs)
+            Cf[sel] = lysmer_damping(Xf[sel], em.density, cp, cs)
             if infinite:
                 Kf[sel] = infinite_stiffness(Xf[sel], _OUTWARD[bnd], em.D, Ldec)
         parts.append(GroupMatrices(ElementGroup(dofs, f"far_{bnd.value}"), K=Kf, C=Cf))

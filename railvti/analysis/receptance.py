@@ -1,4 +1,4 @@
-"""Track characterisation of Fig. 5 with the 3D model: static deflection and receptance.
+"""Track receptance (Fig. 5b): direct sweep of the 2D track, reduced model of the 3D track.
 
 Loading: an *axle*, i.e. the same vertical load on both rails at the mid-span
 (or sleeper) nearest the centre ``x = L/2`` of the mesh. By symmetry each rail
@@ -41,6 +41,7 @@ coarse 1.2028 mm (18 468 DOFs), default 1.1882 mm (247 881 DOFs), against
 
 from __future__ import annotations
 
+import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -48,24 +49,18 @@ from pathlib import Path
 
 import numpy as np
 
+from railvti.fem.frequency import frequency_response
 from railvti.fem.solvers import Backend, factorize, fill_reducing_ordering
-from railvti.mesh.track3d import Rail
-from railvti.mesh.track3d_model import Track3D, build_track3d
+from railvti.track.track3d import Track3D
 
-from .config import ModelKind, RunConfig
-from .track_response import LoadPoint, Receptance, StaticResponse, detect_peaks, static2d
+from ..config import ModelKind, RunConfig
+from ..output.tables import null_nan
+from ..signals import band_peaks, detect_peaks
+from .static import LoadPoint, _load_node, axle_load, build_track3d_model, track2d_matrices
 
 __all__ = [
-    "StaticResponse3D",
-    "Receptance3D",
-    "build_model",
-    "axle_load",
-    "static3d",
-    "receptance3d",
-    "ReducedModel",
-    "ReductionStats",
-    "reduced_model",
-    "PEAK_PROMINENCE",
+    "Receptance", "Receptance3D", "receptance2d", "receptance3d", "ReducedModel",
+    "ReductionStats", "reduced_model", "PEAK_PROMINENCE",
 ]
 
 log = logging.getLogger(__name__)
@@ -74,105 +69,90 @@ log = logging.getLogger(__name__)
 PEAK_PROMINENCE = 0.05
 
 
-def build_model(config: RunConfig) -> Track3D:
-    """The assembled 3D track of ``config`` (mesh of ``config.track3d``, Table 3 parameters
-    of ``config.track`` and ``config.rail``)."""
-    t0 = time.perf_counter()
-    o = config.track3d
-    mesh = o.build_mesh()
-    track = build_track3d(mesh, config.track, config.rail, boundaries=o.infinite_boundaries)
-    track.timings["mesh_and_build_s"] = time.perf_counter() - t0
-    return track
-
-
-def axle_load(track: Track3D, point: LoadPoint, load: float = 1.0) -> tuple[np.ndarray, float,
-                                                                          int]:  # fmt: skip
-    """Vertical load vector (N, downward ``load`` on both rails) at the centre.
-
-    Returns
-    -------
-    f : ndarray, shape (n,)
-    x : float
-        Load position (m).
-    dof : int
-        The left-rail ``uy`` DOF under the load.
-    """
-    g = track.mesh.geometry
-    centre = 0.5 * g.length
-    xs = track.mesh.mid_span_x if point is LoadPoint.MIDSPAN else track.mesh.sleeper_x
-    x = float(xs[np.abs(np.asarray(xs) - centre).argmin()])
-    f = np.zeros(track.n_dofs)
-    for r in Rail:
-        f[track.rail_block(r).dof(track.rail_node(r, x), "uy")] = -load
-    return f, x, int(track.rail_block(Rail.LEFT).dof(track.rail_node(Rail.LEFT, x), "uy"))
-
-
-# --------------------------------------------------------------------------- static
-
-
 @dataclass
-class StaticResponse3D(StaticResponse):
-    """:class:`StaticResponse` plus the 3D field, written as ``static.vtu`` by :meth:`to_dir`."""
+class Receptance:
+    """Receptance |u/F| of the rail at a point, over frequency (Fig. 5b).
 
-    track: Track3D | None = field(default=None, repr=False)
-    u: np.ndarray | None = field(default=None, repr=False)
+    Attributes
+    ----------
+    frequency : ndarray, shape (nf,)
+        Frequencies (Hz).
+    response : ndarray, complex, shape (nf,)
+        Displacement per unit force (m/N).
+    peaks_hz : ndarray
+        Detected resonances (Hz).
+    load_x : float
+        Load and response position (m).
+    point : LoadPoint
+        Mid-span or above a sleeper.
+    model : ModelKind
+        The track model that computed it.
+    extra : dict
+        Model-specific figures for ``summary.json`` (JSON-ready values).
+    """
 
-    def write_static_vtu(self, path: str | Path) -> Path:
-        """Mesh with ``displacement_m`` (point) and ``stress_Pa`` (cell, Voigt) data."""
-        from railvti.mesh.vtkio import field_name, write_vtu
+    frequency: np.ndarray
+    response: np.ndarray
+    peaks_hz: np.ndarray
+    load_x: float
+    point: LoadPoint
+    model: ModelKind = ModelKind.TWO_D
+    extra: dict = field(default_factory=dict)
 
-        tr = self.track
-        data = tr.mesh.cell_data()
-        data[field_name("stress", "Pa")] = tr.cell_stress(self.u)
-        return write_vtu(path, tr.mesh.points, tr.mesh.cells, cell_data=data,
-                         point_data={field_name("displacement", "m"):
-                                     tr.soil_displacement(self.u)})  # fmt: skip
+    @property
+    def amplitude(self) -> np.ndarray:
+        return np.abs(self.response)
+
+    @property
+    def resonances_hz(self) -> dict[str, float]:
+        """The three resonances of Fig. 5b: most prominent peak per band (:func:`band_peaks`),
+        ``nan`` where the sweep has no maximum in a band."""
+        return band_peaks(self.frequency, self.amplitude)
+
+    def summary(self) -> dict:
+        return {
+            "model": self.model.value,
+            "point": self.point.value,
+            "load_x_m": self.load_x,
+            "peaks_hz": [float(p) for p in self.peaks_hz],
+            "resonances_hz": null_nan(self.resonances_hz),
+            "frequency_range_hz": [float(self.frequency[0]), float(self.frequency[-1])],
+            **self.extra,
+        }
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
-        paths = super().to_dir(out, plots=plots)
-        if self.track is not None and self.u is not None:
-            paths.append(self.write_static_vtu(Path(out) / "static.vtu"))
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = [out / "receptance.csv", out / "summary.json"]
+        np.savetxt(
+            paths[0],
+            np.column_stack([self.frequency, self.amplitude, np.angle(self.response)]),
+            delimiter=",", header="frequency_hz,receptance_m_per_n,phase_rad", comments="",
+            fmt="%.9g",
+        )
+        paths[1].write_text(json.dumps(self.summary(), indent=2))
+        if plots:
+            from ..output.plots import plot_receptance
+
+            paths.append(plot_receptance([self], out / "receptance.png"))
         return paths
 
 
-def static3d(config: RunConfig | None = None, load: float = 85e3,
-             point: LoadPoint = LoadPoint.MIDSPAN,
-             out_fields: bool = True) -> StaticResponse3D:  # fmt: skip
-    """Static deflection of the 3D track under ``load`` (N) on *each* rail (an axle).
-
-    ``extra`` holds ``deflection_2d_m`` (2D model, ``load`` on its single rail),
-    ``ratio_3d_2d``, ``dofs``, ``factor_time_s`` and the build time.
-    With ``out_fields`` the displacement vector is kept for ``static.vtu``.
-    """
+def receptance2d(
+    config: RunConfig | None = None,
+    point: LoadPoint = LoadPoint.MIDSPAN,
+    frequencies=None,
+) -> Receptance:
+    """Direct-sweep receptance of the 2D track (default 1-2000 Hz every 1 Hz)."""
     config = RunConfig() if config is None else config
-    track = build_model(config)
-    f, x, d = axle_load(track, point, load)
-    F = factorize(track.K)
-    u = F.solve(f)
-    w = track.rail_vertical(u, Rail.LEFT)
-    d2 = static2d(config, load=load, point=point).max_deflection
-    wmax = float(-u[d])
-    extra = {
-        "mesh_preset": config.track3d.mesh.value,
-        "length_m": track.mesh.geometry.length,
-        "load_per_rail_N": load,
-        "deflection_right_rail_m": float(-track.rail_vertical(u, Rail.RIGHT)[
-            track.rail_node(Rail.RIGHT, x)]),
-        "deflection_2d_m": float(d2),
-        "ratio_3d_2d": wmax / float(d2),
-        "dofs": track.n_dofs,
-        "factor_time_s": F.factor_time,
-        "build_time_s": track.timings.get("mesh_and_build_s"),
-    }
-    log.info("3D static: %.4f mm (2D %.4f mm), %d DOFs, factor %.2f s", wmax * 1e3, d2 * 1e3,
-             track.n_dofs, F.factor_time)  # fmt: skip
-    return StaticResponse3D(track.rail_x, w, load, x, wmax, track.pad_forces(u, Rail.LEFT),
-                            np.asarray(track.mesh.sleeper_x), model=ModelKind.THREE_D, extra=extra,
-                            track=track if out_fields else None,
-                            u=u if out_fields else None)  # fmt: skip
-
-
-# --------------------------------------------------------------------------- reduced model
+    freqs = np.arange(1.0, 2001.0) if frequencies is None else np.asarray(frequencies, float)
+    track, M, C, K = track2d_matrices(config)
+    node, x = _load_node(track, point)
+    d = track.rail.dof(node, "v")
+    f = np.zeros(K.shape[0])
+    f[d] = 1.0
+    H = frequency_response(M, C, K, f, freqs, [d])[:, 0]
+    return Receptance(freqs, H, detect_peaks(freqs, np.abs(H)), x, point)
 
 
 @dataclass
@@ -462,9 +442,6 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
     return ReducedModel(Vfull, Mr, Cr, Kr, fr_, stats)
 
 
-# --------------------------------------------------------------------------- receptance
-
-
 @dataclass
 class Receptance3D(Receptance):
     """:class:`Receptance` plus operating deflection shapes at the peaks (``ods_*.vtu``)."""
@@ -513,7 +490,7 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
         freqs = np.concatenate([np.arange(1.0, 501.0), np.arange(502.0, 2001.0, 2.0)])
     else:
         freqs = np.asarray(frequencies, float)
-    track = build_model(config)
+    track = build_track3d_model(config)
     f, x, d = axle_load(track, point, -1.0)  # upward unit force: H = u/F directly
     red = reduced_model(track, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol,
                         output_dof=d)

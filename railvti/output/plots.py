@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .results import Result, amplitude_spectrum
+from railvti.signals import amplitude_spectrum
 
 __all__ = [
     "plot_result", "plot_receptance", "plot_static", "plot_history_and_spectrum",
@@ -51,7 +51,7 @@ def plot_history_and_spectrum(t, signals, labels, dt, ylabel, title, path, *,
     return Path(path)
 
 
-def plot_result(r: Result, out: Path) -> list[Path]:
+def plot_result(r, out: Path) -> list[Path]:
     """The run's figures (cf. the paper's Fig. 9-12, 14, 15); returns the PNG paths."""
     out = Path(out)
     t, dt = r.time, r.dt
@@ -112,7 +112,7 @@ def plot_receptance(curves, path) -> Path:
 
 
 def plot_convergence(study, path) -> Path:
-    """Receptance of each mesh of a :class:`~railvti.track3d_convergence.ConvergenceStudy`,
+    """Receptance of each mesh of a :class:`~railvti.analysis.convergence.ConvergenceStudy`,
     with the resonance picked in each band marked."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5))

@@ -17,11 +17,11 @@ import numpy as np
 from railvti.fem.hht import HHT, HHTParameters
 from railvti.fem.solvers import factorize
 from railvti.fem.static import solve_static
+from railvti.results import Result
 
-from .config import ModelKind, RunConfig
-from .errors import ConfigError
-from .model2d import Model2D, build_model2d
-from .results import Result
+from ..config import ModelKind, RunConfig
+from ..errors import ConfigError
+from ..model2d import Model2D, build_model2d
 
 __all__ = ["run", "run2d", "static_pad_force"]
 

@@ -31,7 +31,7 @@ from railvti.fem.elements.beam2d import (
 from railvti.fem.elements.discrete import point_mass, spring_dashpot
 from railvti.fem.errors import FemError
 
-from .params import RailSection, Track2DParams
+from .params import RailSection, TrackParams
 
 __all__ = ["BallastMass", "Track2DOptions", "Track2D", "build_track2d"]
 
@@ -90,7 +90,7 @@ class Track2D:
         Element matrices to assemble.
     """
 
-    params: Track2DParams
+    params: TrackParams
     section: RailSection
     options: Track2DOptions
     x: np.ndarray
@@ -164,7 +164,7 @@ class Track2D:
 
 def build_track2d(
     dofmap: DofMap,
-    params: Track2DParams,
+    params: TrackParams,
     section: RailSection,
     options: Track2DOptions = Track2DOptions(),
 ) -> Track2D:
@@ -174,7 +174,7 @@ def build_track2d(
     ----------
     dofmap : DofMap
         Receives blocks ``rail``, ``sleeper`` and ``ballast``.
-    params : Track2DParams
+    params : TrackParams
         Track data (Table 3).
     section : RailSection
         Rail section (UIC60).

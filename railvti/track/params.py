@@ -1,4 +1,4 @@
-"""Track parameter sets and Zhai's derived track quantities (Eq. 3-6).
+"""Track parameter sets (Table 3, UIC60) and Zhai's derived track quantities (Eq. 3-6).
 
 Values of :data:`UIC60` are the nominal section properties of the UIC60
 (60E1-family) rail as tabulated in EN 13674-1 and used by Knothe & Grassie
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 __all__ = [
     "RailSection",
     "UIC60",
-    "Track2DParams",
+    "TrackParams",
     "NGUYEN2014_TRACK",
     "ballast_vibrating_mass",
     "subgrade_stiffness",
@@ -76,8 +76,8 @@ UIC60 = RailSection()
 
 
 @dataclass(frozen=True)
-class Track2DParams:
-    """Discretely supported ballasted track (Table 3; one rail, half sleepers).
+class TrackParams:
+    """Ballasted track data of Table 3 (per rail and half sleeper), for the 2D and 3D models.
 
     Attributes
     ----------
@@ -107,6 +107,9 @@ class Track2DParams:
         rho_b, rho_f, rho_s (kg/m^3).
     ballast_modulus, subgrade_modulus, sleeper_modulus : float
         E_b, E_f, E_s (Pa).
+    rayleigh_alpha, rayleigh_beta : float
+        Rayleigh damping of ballast and subgrade in the 3D model (1/s, s): the
+        paper's published, rounded values of Eq. 7 (xi = 0.1 on [125, 1885] rad/s).
     """
 
     length: float = 90.0
@@ -129,16 +132,18 @@ class Track2DParams:
     ballast_modulus: float = 68.44e6
     subgrade_modulus: float = 90e6
     sleeper_modulus: float = 38.45e9
+    rayleigh_alpha: float = 23.445
+    rayleigh_beta: float = 9.9502e-5
 
 
-NGUYEN2014_TRACK = Track2DParams()
+NGUYEN2014_TRACK = TrackParams()
 
 
-def _tan(p: Track2DParams) -> float:
+def _tan(p: TrackParams) -> float:
     return math.tan(math.radians(p.stress_angle_deg))
 
 
-def ballast_vibrating_mass(p: Track2DParams) -> float:
+def ballast_vibrating_mass(p: TrackParams) -> float:
     """Eq. 3: ballast vibrating mass under one half sleeper (kg).
 
     m_ba = rho_b [l_b h_b (l_e + h_b t) + l_e (h_b^2 - h_0^2) t + 4/3 (h_b^3 - h_0^3) t^2]
@@ -154,7 +159,7 @@ def ballast_vibrating_mass(p: Track2DParams) -> float:
     )
 
 
-def subgrade_stiffness(p: Track2DParams) -> float:
+def subgrade_stiffness(p: TrackParams) -> float:
     """Eq. 4: k_c = l_s (l_e + 2 h_b tan phi_b) E_f (N/m)."""
     return p.sleeper_spacing * (
         p.effective_half_sleeper_length + 2 * p.ballast_depth * _tan(p)
@@ -166,7 +171,7 @@ def critical_damping_fraction(k: float, m: float, ratio: float = 0.1) -> float:
     return ratio * 2.0 * math.sqrt(k * m)
 
 
-def ballast_modulus(p: Track2DParams) -> float:
+def ballast_modulus(p: TrackParams) -> float:
     """Eq. 6: E_b = (a1 + a2) / (a1 a2) k_b (Pa), Zhai's pyramid model.
 
     a1 = 2 (l_e - l_b) t / ln[l_e l_s / (l_b (l_e + l_s - l_b))]

@@ -1,0 +1,3 @@
+"""Analyses of a track or a coupled model: static, receptance, transient, mesh convergence."""
+
+__all__: list[str] = []

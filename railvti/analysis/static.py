@@ -1,0 +1,232 @@
+"""Static track response (Fig. 5a): rail deflection under a point load, 2D and 3D.
+
+The load acts on the rail alone, with no vehicle: at the mid-span between two
+sleepers (the paper's case) or above a sleeper. The 3D model is loaded by an
+*axle*, the same vertical load on both rails at the mid-span (or sleeper)
+nearest the centre ``x = L/2``; by symmetry each rail then carries its wheel
+load as in the 2D model (one rail, half sleepers), so the left-rail deflection
+under 85 kN per rail is compared with the 2D deflection under 85 kN.
+
+Measured (85 kN per rail at the centre mid-span): coarse 1.2028 mm (18 468
+DOFs), default 1.1882 mm (247 881 DOFs), against 1.0546 mm of the 2D model.
+"""
+
+from __future__ import annotations
+
+import enum
+import json
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from railvti.fem.assembly import assemble_system
+from railvti.fem.dofs import DofMap
+from railvti.fem.solvers import factorize
+from railvti.mesh.track3d import Rail
+from railvti.track.track2d import Track2D, build_track2d
+from railvti.track.track3d import Track3D, build_track3d
+
+from ..config import ModelKind, RunConfig
+
+__all__ = ["LoadPoint", "StaticResponse", "StaticResponse3D", "static2d", "static3d",
+           "build_track3d_model", "axle_load", "track2d_matrices"]
+
+log = logging.getLogger(__name__)
+
+
+class LoadPoint(enum.Enum):
+    """Where the rail is loaded."""
+
+    MIDSPAN = "midspan"
+    SLEEPER = "sleeper"
+
+
+def track2d_matrices(config: RunConfig):
+    """The 2D track of ``config`` alone and its assembled M, C, K."""
+    dm = DofMap()
+    track = build_track2d(dm, config.track, config.rail, config.track2d)
+    M, C, K, _ = assemble_system(dm.ndofs, track.parts)
+    return track, M, C, K
+
+
+def _load_node(track: Track2D, point: LoadPoint) -> tuple[int, float]:
+    centre = 0.5 * track.params.length
+    x = track.midspan_x(centre) if point is LoadPoint.MIDSPAN else float(
+        track.sleeper_x[track.nearest_sleeper(centre)]
+    )
+    return track.node_at(x), x
+
+
+@dataclass
+class StaticResponse:
+    """Static rail deflection under a point load (Fig. 5a).
+
+    Attributes
+    ----------
+    x : ndarray, shape (n,)
+        Rail node positions (m).
+    deflection : ndarray, shape (n,)
+        Vertical rail displacement (m, upward positive).
+    load : float
+        Load (N, downward).
+    load_x : float
+        Load position (m).
+    max_deflection : float
+        Deflection under the load (m, positive downward).
+    pad_forces : ndarray, shape (n_sleepers,)
+        Railpad forces (N).
+    sleeper_x : ndarray, shape (n_sleepers,)
+        Sleeper positions (m).
+    model : ModelKind
+        The track model that computed it.
+    extra : dict
+        Model-specific figures for ``summary.json`` (JSON-ready values).
+    """
+
+    x: np.ndarray
+    deflection: np.ndarray
+    load: float
+    load_x: float
+    max_deflection: float
+    pad_forces: np.ndarray
+    sleeper_x: np.ndarray
+    model: ModelKind = ModelKind.TWO_D
+    extra: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        return {
+            "model": self.model.value,
+            "load_N": self.load,
+            "load_x_m": self.load_x,
+            "deflection_under_load_m": self.max_deflection,
+            "max_pad_force_N": float(self.pad_forces.max()),
+            **self.extra,
+        }
+
+    def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        paths = [out / "summary.json", out / "static.csv"]
+        paths[0].write_text(json.dumps(self.summary(), indent=2))
+        np.savetxt(paths[1], np.column_stack([self.x, self.deflection]), delimiter=",",
+                   header="x_m,deflection_m", comments="", fmt="%.9g")
+        if plots:
+            from ..output.plots import plot_static
+
+            paths.append(plot_static(self, out / "static.png"))
+        return paths
+
+
+def static2d(config: RunConfig | None = None, load: float = 85e3,
+             point: LoadPoint = LoadPoint.MIDSPAN) -> StaticResponse:
+    """Static deflection of the 2D track under ``load`` (N) at the centre of the track."""
+    config = RunConfig() if config is None else config
+    track, M, C, K = track2d_matrices(config)
+    node, x = _load_node(track, point)
+    f = np.zeros(K.shape[0])
+    f[track.rail.dof(node, "v")] = -load
+    u = factorize(K).solve(f)
+    w = u[track.rail.all("v")]
+    return StaticResponse(track.x, w, load, x, float(-w[node]),
+                          track.pad_forces(u, np.zeros_like(u)), track.sleeper_x)
+
+
+def build_track3d_model(config: RunConfig) -> Track3D:
+    """The assembled 3D track of ``config`` (mesh of ``config.track3d``, Table 3 parameters
+    of ``config.track`` and ``config.rail``)."""
+    t0 = time.perf_counter()
+    o = config.track3d
+    mesh = o.build_mesh()
+    track = build_track3d(mesh, config.track, config.rail, boundaries=o.infinite_boundaries)
+    track.timings["mesh_and_build_s"] = time.perf_counter() - t0
+    return track
+
+
+def axle_load(track: Track3D, point: LoadPoint, load: float = 1.0) -> tuple[np.ndarray, float,
+                                                                          int]:  # fmt: skip
+    """Vertical load vector (N, downward ``load`` on both rails) at the centre.
+
+    Returns
+    -------
+    f : ndarray, shape (n,)
+    x : float
+        Load position (m).
+    dof : int
+        The left-rail ``uy`` DOF under the load.
+    """
+    g = track.mesh.geometry
+    centre = 0.5 * g.length
+    xs = track.mesh.mid_span_x if point is LoadPoint.MIDSPAN else track.mesh.sleeper_x
+    x = float(xs[np.abs(np.asarray(xs) - centre).argmin()])
+    f = np.zeros(track.n_dofs)
+    for r in Rail:
+        f[track.rail_block(r).dof(track.rail_node(r, x), "uy")] = -load
+    return f, x, int(track.rail_block(Rail.LEFT).dof(track.rail_node(Rail.LEFT, x), "uy"))
+
+
+# --------------------------------------------------------------------------- static
+
+
+@dataclass
+class StaticResponse3D(StaticResponse):
+    """:class:`StaticResponse` plus the 3D field, written as ``static.vtu`` by :meth:`to_dir`."""
+
+    track: Track3D | None = field(default=None, repr=False)
+    u: np.ndarray | None = field(default=None, repr=False)
+
+    def write_static_vtu(self, path: str | Path) -> Path:
+        """Mesh with ``displacement_m`` (point) and ``stress_Pa`` (cell, Voigt) data."""
+        from railvti.mesh.vtkio import field_name, write_vtu
+
+        tr = self.track
+        data = tr.mesh.cell_data()
+        data[field_name("stress", "Pa")] = tr.cell_stress(self.u)
+        return write_vtu(path, tr.mesh.points, tr.mesh.cells, cell_data=data,
+                         point_data={field_name("displacement", "m"):
+                                     tr.soil_displacement(self.u)})  # fmt: skip
+
+    def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
+        paths = super().to_dir(out, plots=plots)
+        if self.track is not None and self.u is not None:
+            paths.append(self.write_static_vtu(Path(out) / "static.vtu"))
+        return paths
+
+
+def static3d(config: RunConfig | None = None, load: float = 85e3,
+             point: LoadPoint = LoadPoint.MIDSPAN,
+             out_fields: bool = True) -> StaticResponse3D:  # fmt: skip
+    """Static deflection of the 3D track under ``load`` (N) on *each* rail (an axle).
+
+    ``extra`` holds ``deflection_2d_m`` (2D model, ``load`` on its single rail),
+    ``ratio_3d_2d``, ``dofs``, ``factor_time_s`` and the build time.
+    With ``out_fields`` the displacement vector is kept for ``static.vtu``.
+    """
+    config = RunConfig() if config is None else config
+    track = build_track3d_model(config)
+    f, x, d = axle_load(track, point, load)
+    F = factorize(track.K)
+    u = F.solve(f)
+    w = track.rail_vertical(u, Rail.LEFT)
+    d2 = static2d(config, load=load, point=point).max_deflection
+    wmax = float(-u[d])
+    extra = {
+        "mesh_preset": config.track3d.mesh.value,
+        "length_m": track.mesh.geometry.length,
+        "load_per_rail_N": load,
+        "deflection_right_rail_m": float(-track.rail_vertical(u, Rail.RIGHT)[
+            track.rail_node(Rail.RIGHT, x)]),
+        "deflection_2d_m": float(d2),
+        "ratio_3d_2d": wmax / float(d2),
+        "dofs": track.n_dofs,
+        "factor_time_s": F.factor_time,
+        "build_time_s": track.timings.get("mesh_and_build_s"),
+    }
+    log.info("3D static: %.4f mm (2D %.4f mm), %d DOFs, factor %.2f s", wmax * 1e3, d2 * 1e3,
+             track.n_dofs, F.factor_time)  # fmt: skip
+    return StaticResponse3D(track.rail_x, w, load, x, wmax, track.pad_forces(u, Rail.LEFT),
+                            np.asarray(track.mesh.sleeper_x), model=ModelKind.THREE_D, extra=extra,
+                            track=track if out_fields else None,
+                            u=u if out_fields else None)  # fmt: skip
