@@ -3,8 +3,8 @@
 :class:`Pattern` maps a batch of element matrices ``(E, nd, nd)`` with their
 DOF arrays ``(E, nd)`` onto the ``data`` array of a CSC matrix. The index map
 is computed once; :meth:`Pattern.assemble` then costs one ``np.bincount``.
-Several element groups (rail beams, pads, hexahedra, ...) are combined with
-:func:`pattern_union`, so M, C and K of a model share one pattern and can be
+One :class:`Pattern` takes several element groups (rail beams, pads,
+hexahedra, ...), so M, C and K of a model share one pattern and can be
 added by adding their ``data`` arrays.
 """
 
@@ -18,8 +18,7 @@ import scipy.sparse as sp
 from .errors import FemError
 
 __all__ = [
-    "Pattern", "ElementGroup", "GroupMatrices", "pattern_union", "assemble_vector",
-    "assemble_system",
+    "Pattern", "ElementGroup", "GroupMatrices", "assemble_system",
 ]
 
 
@@ -210,19 +209,6 @@ def _plan(g: ElementGroup, n: int):
                 if np.array_equal(blk, blk[:, :, :1] + np.arange(nc)):
                     return _NodePlan(g, n, nc)
     return _DofPlan(g, n)
-
-
-def pattern_union(ndofs: int, groups: Sequence[ElementGroup], extra=None) -> Pattern:
-    """Build the shared pattern of several element groups (alias of :class:`Pattern`)."""
-    return Pattern(ndofs, groups, extra)
-
-
-def assemble_vector(ndofs: int, dofs, fe) -> np.ndarray:
-    """Scatter element vectors ``fe`` (E, nd) at ``dofs`` (E, nd) into a global vector."""
-    dofs = np.asarray(dofs, dtype=np.int64)
-    fe = np.asarray(fe, dtype=float)
-    valid = dofs >= 0
-    return np.bincount(dofs[valid], weights=fe[valid], minlength=ndofs)
 
 
 class GroupMatrices:

@@ -103,12 +103,3 @@ class DofMap:
             raise FemError(
                 f"no DOF block {name!r}; blocks are {sorted(self.blocks)}"
             ) from None
-
-    def describe(self, dof: int) -> tuple[str, int, str]:
-        """Inverse lookup: ``(block, entity, component)`` of a global DOF."""
-        for b in self.blocks.values():
-            if b.offset <= dof < b.offset + b.size:
-                k = dof - b.offset
-                nc = len(b.components)
-                return b.name, k // nc, b.components[k % nc]
-        raise FemError(f"DOF {dof} is outside [0, {self.ndofs})")

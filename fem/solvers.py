@@ -21,7 +21,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import FemError, SolverError
 
-__all__ = ["Backend", "Factor", "factorize", "fill_reducing_ordering", "cholmod_available"]
+__all__ = ["Backend", "Factor", "factorize", "fill_reducing_ordering"]
 
 log = logging.getLogger(__name__)
 
@@ -29,11 +29,6 @@ try:  # pragma: no cover - depends on the machine
     from sksparse import cholmod as _cholmod
 except ImportError:  # pragma: no cover
     _cholmod = None
-
-
-def cholmod_available() -> bool:
-    """True when scikit-sparse's CHOLMOD can be imported."""
-    return _cholmod is not None
 
 
 class Backend(enum.Enum):

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .coupling import PointCoupling, check_geometry, scatter_coupling_force, solve_gaps
+from .coupling import PointCoupling, check_geometry, solve_gaps
 from .errors import FemError
 from .solvers import Backend, factorize
 
@@ -98,10 +98,3 @@ def solve_static(
     )
     u = uf - Z @ (F - kref * (g - r))
     return StaticSolution(u, F, g, it)
-
-
-def coupling_force_vector(n: int, coupling: PointCoupling, u: np.ndarray, t: float) -> np.ndarray:
-    """``G^T F(G u + r)`` at time ``t`` (helper for residual checks)."""
-    geom = coupling.geometry(t)
-    F, _ = coupling.force(geom.gaps(u))
-    return scatter_coupling_force(n, geom, F)

@@ -27,7 +27,7 @@ from .hex8 import (
     hex8_stress,
     hex8_volume,
 )
-from .infinite import infinite_face_matrices, lysmer_damping, recommended_decay_length
+from .infinite import infinite_face_matrices, lysmer_damping
 
 __all__ = [
     # beam2d
@@ -60,5 +60,4 @@ __all__ = [
     # infinite
     "infinite_face_matrices",
     "lysmer_damping",
-    "recommended_decay_length",
 ]

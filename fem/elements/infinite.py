@@ -40,7 +40,7 @@ exponentially decaying far field instead of a fixed boundary. Choose ``L``
 comparable to the distance from the loaded region to the boundary (for a
 point load on a half-space the exact field decays like ``r0 / r``, whose
 initial decay length at radius ``r0`` is ``r0``): ``L = 1 x`` to ``2 x`` the
-source-to-boundary distance is recommended (see :func:`recommended_decay_length`).
+source-to-boundary distance is recommended.
 
 *Dynamics*: add ``C`` and ``K`` (the static far-field support, so that the
 model does not drift under the train's weight); with ``L`` as above ``K``
@@ -84,7 +84,6 @@ __all__ = [
     "infinite_stiffness",
     "infinite_mass",
     "lysmer_damping",
-    "recommended_decay_length",
 ]
 
 #: Elements per vectorised chunk.
@@ -229,7 +228,7 @@ def infinite_face_matrices(
     material : ElasticMaterial
         The far-field medium (the material of the adjacent bricks).
     decay_length : float or array_like, shape (E,)
-        ``L`` (m); see :func:`recommended_decay_length`.
+        ``L`` (m); see the module docstring for its choice.
 
     Returns
     -------
@@ -245,16 +244,3 @@ def infinite_face_matrices(
     M = infinite_mass(Xface, outward, material.density, decay_length)
     C = lysmer_damping(Xface, material.density, c_p, c_s)
     return K, M, C
-
-
-def recommended_decay_length(source_distance, factor: float = 1.0):
-    """Recommended decay length ``L = factor * source_distance`` (m).
-
-    ``source_distance`` is the distance from the loaded region (track centre
-    line at the surface) to the boundary face; ``factor`` 1-2 (1 matches the
-    initial slope of a ``1/r`` far field at the boundary).
-    """
-    d = np.asarray(source_distance, dtype=float)
-    if np.any(d <= 0) or not factor > 0:
-        raise FemError("source distance and factor must be > 0")
-    return factor * d
