@@ -34,6 +34,7 @@ from railvti.vehicle.params import VehicleParams
 from .configio import from_mapping, load_toml, to_mapping
 from .errors import ConfigError
 from .presets import get_preset
+from .units import KMH
 
 __all__ = [
     "ModelKind",
@@ -41,11 +42,7 @@ __all__ = [
     "OutputOptions",
     "RunConfig",
     "load_config",
-    "KMH",
 ]
-
-#: 1 km/h in m/s
-KMH = 1.0 / 3.6
 
 
 class ModelKind(enum.Enum):

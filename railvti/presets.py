@@ -33,6 +33,7 @@ from railvti.track.track2d import BallastMass
 from railvti.vehicle.params import VehicleParams
 
 from .errors import ConfigError
+from .units import KMH
 
 __all__ = [
     "BallastMass",
@@ -42,13 +43,9 @@ __all__ = [
     "Quantity",
     "derived_quantities",
     "eighth_car_frequencies",
-    "KMH",
     "NGUYEN2014",
     "ABAQUS_DEFAULT_HHT_ALPHA",
 ]
-
-#: one km/h in m/s
-KMH = 1.0 / 3.6
 
 #: ABAQUS/Standard *DYNAMIC default HHT parameter (the paper does not state its value)
 ABAQUS_DEFAULT_HHT_ALPHA = -0.05
