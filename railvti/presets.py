@@ -13,10 +13,7 @@ on every difference.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
-
-import numpy as np
 
 from railvti.contact.hertz import HertzParams, hertz_coefficient
 from railvti.fem.damping import rayleigh_coefficients
@@ -30,6 +27,7 @@ from railvti.track.params import (
     subgrade_stiffness,
 )
 from railvti.track.track2d import BallastMass
+from railvti.vehicle.eighth_car import EighthCar
 from railvti.vehicle.params import VehicleParams
 
 from .errors import ConfigError
@@ -42,7 +40,6 @@ __all__ = [
     "get_preset",
     "Quantity",
     "derived_quantities",
-    "eighth_car_frequencies",
     "NGUYEN2014",
     "ABAQUS_DEFAULT_HHT_ALPHA",
 ]
@@ -145,27 +142,6 @@ def get_preset(name: str) -> Preset:
         raise ConfigError(f"unknown preset {name!r}; valid presets: {valid}") from None
 
 
-def eighth_car_frequencies(vehicle: VehicleParams) -> tuple[float, float]:
-    """Natural frequencies (Hz) of the 1/8 car of Eq. 1 with the wheelset fixed.
-
-    Two DOF: m_c = M_c/8 on k2v/2 above m_b = M_b/4 on k1v to the (fixed)
-    wheelset; solves K x = omega^2 M x.
-
-    Returns
-    -------
-    (f_car, f_bogie) : tuple of float
-        Ascending frequencies (Hz): car body and bogie bounce.
-    """
-    mc, mb = vehicle.car_mass / 8.0, vehicle.bogie_mass / 4.0
-    k2, k1 = vehicle.k2v / 2.0, vehicle.k1v
-    # M^-1/2 K M^-1/2 is symmetric: eigvalsh gives omega^2 in ascending order
-    s = 1.0 / np.sqrt([mc, mb])
-    K = np.array([[k2, -k2], [-k2, k2 + k1]])
-    w2 = np.linalg.eigvalsh(s[:, None] * K * s[None, :])
-    f = np.sqrt(w2) / (2.0 * math.pi)
-    return float(f[0]), float(f[1])
-
-
 @dataclass(frozen=True)
 class Quantity:
     """A quantity given by the paper and recomputed from its formula.
@@ -225,7 +201,8 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
     alpha, beta = rayleigh_coefficients(preset.damping_ratio, w1, w2)
     C_H = hertz_coefficient(preset.hertz)
     P = v.static_wheel_load
-    f_car, f_bogie = eighth_car_frequencies(v)
+    # Table 1: car body and bogie bounce (ascending) of the 1/8 car on a fixed wheelset
+    f_car, f_bogie = (float(f) for f in EighthCar(v).fixed_wheel_frequencies())
     is_paper = preset.name == "nguyen2014"
 
     def paper(value: float) -> float | None:

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from railvti.fem.damping import RayleighDamping, rayleigh_coefficients, rayleigh_ratio
 from railvti.fem.errors import FemError
+from railvti.vehicle.eighth_car import EighthCar
 
 import railvti.cli
 from railvti.configio import from_mapping, to_mapping
@@ -22,7 +23,6 @@ from railvti.presets import (
     BallastMass,
     Preset,
     derived_quantities,
-    eighth_car_frequencies,
     get_preset,
 )
 
@@ -83,14 +83,21 @@ def test_table_values_and_honest_notes(quantities):
             assert abs(q.relative_difference) < 0.26
 
 
-def test_eighth_car_frequencies_against_closed_form():
+def test_eighth_car_frequencies_against_closed_form(quantities):
     v = get_preset("nguyen2014").vehicle
     mc, mb, k2, k1 = v.car_mass / 8, v.bogie_mass / 4, v.k2v / 2, v.k1v
-    # independent reference: roots of det(K - w^2 M) = 0, a quadratic in w^2
+    # independent reference: det(K - w^2 M) = 0 with K = [[k2, -k2], [-k2, k1 + k2]],
+    # M = diag(mc, mb) is the quadratic a w^4 + b w^2 + c = 0, solved in closed form
     a, b, c = mc * mb, -(mc * (k1 + k2) + mb * k2), k1 * k2
-    w2 = np.sort(np.roots([a, b, c]))
-    # 1e-10 relative: both are direct double-precision solutions
-    np.testing.assert_allclose(eighth_car_frequencies(v), np.sqrt(w2) / (2 * np.pi), rtol=1e-10)
+    root = np.sqrt(b * b - 4 * a * c)
+    w2 = np.array([(-b - root) / (2 * a), (-b + root) / (2 * a)])
+    f = np.sqrt(w2) / (2 * np.pi)
+    # 1e-10 relative: both are direct double-precision solutions of a well-separated
+    # pair of eigenvalues (w2[1] / w2[0] ~ 50, no cancellation in either root)
+    np.testing.assert_allclose(EighthCar(v).fixed_wheel_frequencies(), f, rtol=1e-10)
+    # the preset's Table 1 values come from the vehicle's method
+    derived = [quantities["car_body_frequency"].derived, quantities["bogie_frequency"].derived]
+    np.testing.assert_allclose(derived, f, rtol=1e-10)
 
 
 def test_preset_contents():
