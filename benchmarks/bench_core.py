@@ -10,7 +10,7 @@ import argparse
 import time
 
 import numpy as np
-from railvti.fem.hht import HHT, HHTParameters
+from railvti.fem.hht import HHT, HHTParameters, effective_matrix
 from railvti.fem.solvers import factorize
 from railvti.fem.static import solve_static
 
@@ -44,8 +44,7 @@ def main(argv=None, small: bool = False) -> dict:
     t_build = time.perf_counter() - t0
     sim = config.simulation
     p = HHTParameters(sim.hht_alpha)
-    c0, c1 = 1 / (p.beta * sim.dt**2), p.gamma / (p.beta * sim.dt)
-    A = (c0 * m.M + (1 + p.alpha) * c1 * m.C + (1 + p.alpha) * m.K).tocsc()
+    A = effective_matrix(m.M, m.C, m.K, sim.dt, p)
     t_factor = best_time(lambda: factorize(A), repeat)
     fac = factorize(A)
     b = np.random.default_rng(0).standard_normal(A.shape[0])

@@ -25,7 +25,7 @@ so high-frequency noise is damped while the low modes barely are.
 
 Implementation
 --------------
-With a constant ``dt`` the effective matrix
+With a constant ``dt`` the effective matrix (:func:`effective_matrix`)
 
     A = M / (beta dt^2) + (1+alpha) gamma / (beta dt) C + (1+alpha) K
 
@@ -68,7 +68,7 @@ from .coupling import (
 from .errors import ConvergenceError, FemError
 from .solvers import Backend, factorize
 
-__all__ = ["HHTParameters", "HHTState", "HHT", "LoadFunction"]
+__all__ = ["HHTParameters", "HHTState", "HHT", "LoadFunction", "effective_matrix", "validate_dt"]
 
 log = logging.getLogger(__name__)
 
@@ -104,6 +104,61 @@ class HHTParameters:
     def spectral_radius_infinity(self) -> float:
         """(1 + alpha) / (1 - alpha)."""
         return (1.0 + self.alpha) / (1.0 - self.alpha)
+
+
+def validate_dt(dt: float) -> float:
+    """The time step ``dt`` (s) as a float.
+
+    This and :class:`HHTParameters` are the one check of the integration
+    parameters; configuration layers call them and re-word the error.
+
+    Raises
+    ------
+    FemError
+        Unless ``dt > 0`` (NaN is rejected too).
+    """
+    if not dt > 0:
+        raise FemError(f"time step must be positive, got {dt}")
+    return float(dt)
+
+
+def _newmark_coefficients(dt: float, params: HHTParameters) -> tuple[float, float]:
+    """``(1 / (beta dt^2), gamma / (beta dt))``."""
+    be = params.beta
+    return 1.0 / (be * dt * dt), params.gamma / (be * dt)
+
+
+def _csc_system(M, C, K) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
+    M, C, K = (sp.csc_matrix(X) for X in (M, C, K))
+    n = K.shape[0]
+    if K.shape != (n, n) or M.shape != (n, n) or C.shape != (n, n):
+        raise FemError(f"M, C, K shapes differ: {M.shape}, {C.shape}, {K.shape}")
+    return M, C, K
+
+
+def effective_matrix(M, C, K, dt: float, params: HHTParameters = HHTParameters()) -> sp.csc_matrix:
+    """The HHT effective matrix that :class:`HHT` factorises.
+
+    ``A = M / (beta dt^2) + (1+alpha) gamma / (beta dt) C + (1+alpha) K``.
+
+    Parameters
+    ----------
+    M, C, K : sparse matrices, shape (n, n)
+        Mass, damping and stiffness.
+    dt : float
+        Time step (s).
+    params : HHTParameters
+        Integration parameters.
+
+    Returns
+    -------
+    A : scipy.sparse.csc_matrix, shape (n, n)
+    """
+    dt = validate_dt(dt)
+    M, C, K = _csc_system(M, C, K)
+    c0, c1 = _newmark_coefficients(dt, params)
+    al = params.alpha
+    return (c0 * M + (1 + al) * c1 * C + (1 + al) * K).tocsc()
 
 
 @dataclass
@@ -199,22 +254,15 @@ class HHT:
         newton_max_iter: int = 50,
         cache_bytes: float = 2e9,
     ):
-        if dt <= 0:
-            raise FemError(f"time step must be positive, got {dt}")
-        self.M, self.C, self.K = (sp.csc_matrix(X) for X in (M, C, K))
-        n = self.K.shape[0]
-        if self.M.shape != (n, n) or self.C.shape != (n, n):
-            raise FemError(f"M, C, K shapes differ: {self.M.shape}, {self.C.shape}, {self.K.shape}")
-        self.n = n
-        self.dt = float(dt)
+        self.dt = validate_dt(dt)
+        self.M, self.C, self.K = _csc_system(M, C, K)
+        self.n = self.K.shape[0]
         self.params = params
         self.coupling = coupling
         self.newton_tol = newton_tol
         self.newton_max_iter = newton_max_iter
-        al, be, ga = params.alpha, params.beta, params.gamma
-        self._c0 = 1.0 / (be * dt * dt)
-        self._c1 = ga / (be * dt)
-        A = self._c0 * self.M + (1 + al) * self._c1 * self.C + (1 + al) * self.K
+        self._c0, self._c1 = _newmark_coefficients(self.dt, params)
+        A = effective_matrix(self.M, self.C, self.K, self.dt, params)
         self.factor = factorize(A, backend)
         self.cache = InverseColumns(self.factor, cache_bytes) if coupling is not None else None
 

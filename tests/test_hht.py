@@ -5,7 +5,7 @@ import pytest
 import scipy.sparse as sp
 from railvti.fem.coupling import CouplingGeometry
 from railvti.fem.errors import FemError
-from railvti.fem.hht import HHT, HHTParameters, HHTState
+from railvti.fem.hht import HHT, HHTParameters, HHTState, effective_matrix, validate_dt
 from railvti.fem.static import solve_static
 from scipy.integrate import solve_ivp
 
@@ -113,6 +113,43 @@ def test_second_order_convergence(alpha):
 def test_alpha_out_of_range_rejected():
     with pytest.raises(FemError, match="alpha"):
         HHTParameters(-0.5)
+    with pytest.raises(FemError, match=r"alpha must lie in \[-1/3, 0\], got 0.1"):
+        HHTParameters(0.1)
+    with pytest.raises(FemError, match="alpha"):
+        HHTParameters(float("nan"))
+
+
+@pytest.mark.parametrize("dt", [0.0, -1e-4, float("nan")])
+def test_non_positive_time_step_rejected(dt):
+    with pytest.raises(FemError, match="time step must be positive"):
+        validate_dt(dt)
+    one = sp.identity(1, format="csc")
+    with pytest.raises(FemError, match="time step must be positive"):
+        HHT(one, one, one, dt)
+    with pytest.raises(FemError, match="time step must be positive"):
+        effective_matrix(one, one, one, dt)
+    assert validate_dt(2e-4) == 2e-4
+
+
+def test_effective_matrix_is_the_factorised_one():
+    rng = np.random.default_rng(1)
+    M, C, K = (sp.csc_matrix(X @ X.T + 3 * np.eye(3)) for X in rng.random((3, 3, 3)))
+    alpha, dt = -0.1, 1e-3
+    # independent reference: the formula of the module docstring, with
+    # beta = (1 - alpha)^2 / 4 and gamma = (1 - 2 alpha) / 2 written out
+    beta, gamma = (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2
+    A_ref = (M.toarray() / (beta * dt**2) + (1 + alpha) * gamma / (beta * dt) * C.toarray()
+             + (1 + alpha) * K.toarray())  # fmt: skip
+    A = effective_matrix(M, C, K, dt, HHTParameters(alpha))
+    assert sp.issparse(A) and A.format == "csc"
+    # 1e-14 relative: three scaled additions, only round-off differs
+    np.testing.assert_allclose(A.toarray(), A_ref, rtol=1e-14)
+    # HHT factorises that matrix: A^{-1} A b = b
+    b = rng.random(3)
+    integ = HHT(M, C, K, dt, HHTParameters(alpha))
+    np.testing.assert_allclose(integ.factor.solve(A_ref @ b), b, rtol=1e-10)
+    with pytest.raises(FemError, match="shapes differ"):
+        effective_matrix(M, C, sp.identity(2, format="csc"), dt)
 
 
 class HertzOnGround:
