@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railvti.contact.hertz import ContactModel, HertzParams
+from railvti.fem.errors import FemError
+from railvti.fem.hht import HHTParameters, validate_dt
 from railvti.track.params import RailSection, TrackParams
 from railvti.track.track2d import Track2DOptions
 from railvti.track.track3d import Track3DOptions
@@ -79,12 +81,19 @@ class SimulationOptions:
     contact: ContactModel = ContactModel.HERTZ
 
     def __post_init__(self):
-        if not self.dt > 0:
-            raise ConfigError(f"key 'simulation.dt': expected a positive time step, got {self.dt}")
-        if not -1 / 3 <= self.hht_alpha <= 0:
+        # the checks are those of the integrator (railvti.fem.hht), re-worded with the key
+        try:
+            validate_dt(self.dt)
+        except FemError as exc:
+            raise ConfigError(
+                f"key 'simulation.dt': expected a positive time step, got {self.dt}"
+            ) from exc
+        try:
+            HHTParameters(self.hht_alpha)
+        except FemError as exc:
             raise ConfigError(
                 f"key 'simulation.hht_alpha': expected a value in [-1/3, 0], got {self.hht_alpha}"
-            )
+            ) from exc
         if self.end_margin < 0:
             raise ConfigError(f"key 'simulation.end_margin': expected >= 0, got {self.end_margin}")
 

@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 from railvti.contact.hertz import HertzParams, hertz_coefficient
 from railvti.fem.damping import rayleigh_coefficients
+from railvti.fem.errors import FemError
+from railvti.fem.hht import HHTParameters, validate_dt
 from railvti.track.params import (
     UIC60,
     RailSection,
@@ -87,12 +89,17 @@ class Preset:
     ballast_mass: BallastMass = BallastMass.NONE
 
     def __post_init__(self):
-        if not self.dt > 0:
-            raise ConfigError(f"preset {self.name!r}: dt must be > 0, got {self.dt}")
-        if not -1.0 / 3.0 <= self.hht_alpha <= 0.0:
+        # the checks are those of the integrator (railvti.fem.hht), re-worded with the key
+        try:
+            validate_dt(self.dt)
+        except FemError as exc:
+            raise ConfigError(f"preset {self.name!r}: dt must be > 0, got {self.dt}") from exc
+        try:
+            HHTParameters(self.hht_alpha)
+        except FemError as exc:
             raise ConfigError(
                 f"preset {self.name!r}: hht_alpha must lie in [-1/3, 0], got {self.hht_alpha}"
-            )
+            ) from exc
         if any(not v > 0 for v in self.speeds_kmh):
             raise ConfigError(f"preset {self.name!r}: speeds must be > 0 km/h")
 

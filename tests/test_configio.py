@@ -217,3 +217,34 @@ def test_track3d_box_size_reaches_the_mesh(tmp_path):
     assert g.subgrade_depth == 2.0 and g.half_width == 4.0
     assert m.points[:, 1].min() == pytest.approx(g.formation_y - 2.0, abs=1e-12)
     assert np.abs(m.points[:, 2]).max() == pytest.approx(4.0, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("toml", "message"),
+    [
+        ("dt = 0.0", "key 'simulation.dt': expected a positive time step, got 0.0"),
+        ("dt = -1e-4", "key 'simulation.dt': expected a positive time step, got -0.0001"),
+        ("dt = nan", "key 'simulation.dt': expected a positive time step, got nan"),
+        ("hht_alpha = -0.5", "key 'simulation.hht_alpha': expected a value in [-1/3, 0], got -0.5"),
+        ("hht_alpha = 0.1", "key 'simulation.hht_alpha': expected a value in [-1/3, 0], got 0.1"),
+    ],
+)
+def test_simulation_dt_and_alpha_name_the_key(tmp_path, toml, message):
+    from railvti.fem.errors import FemError
+
+    from railvti.config import load_config
+
+    p = tmp_path / "run.toml"
+    p.write_text(f"[simulation]\n{toml}\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(p)
+    assert message in str(info.value)
+    # the check itself is the integrator's (railvti.fem.hht), re-worded with the key
+    assert isinstance(info.value.__cause__, FemError)
+
+
+def test_simulation_accepts_the_alpha_range_ends():
+    from railvti.config import SimulationOptions
+
+    assert SimulationOptions(hht_alpha=0.0).hht_alpha == 0.0
+    assert SimulationOptions(hht_alpha=-1 / 3).hht_alpha == -1 / 3

@@ -116,6 +116,24 @@ def test_preset_round_trips_through_configio():
     assert from_mapping(Preset, to_mapping(p)) == p
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"dt": 0.0}, "preset 'x': dt must be > 0, got 0.0"),
+        ({"dt": float("nan")}, "preset 'x': dt must be > 0, got nan"),
+        ({"hht_alpha": -0.4}, r"preset 'x': hht_alpha must lie in \[-1/3, 0\], got -0.4"),
+        ({"hht_alpha": 0.05}, r"preset 'x': hht_alpha must lie in \[-1/3, 0\], got 0.05"),
+        ({"speeds_kmh": (200.0, 0.0)}, "preset 'x': speeds must be > 0 km/h"),
+    ],
+)
+def test_preset_rejects_bad_integration_parameters(kwargs, message):
+    with pytest.raises(ConfigError, match=message) as info:
+        Preset(name="x", **kwargs)
+    if "speeds_kmh" not in kwargs:
+        # the check itself is the integrator's (railvti.fem.hht)
+        assert isinstance(info.value.__cause__, FemError)
+
+
 def test_unknown_preset_names_valid_ones():
     with pytest.raises(ConfigError, match="unknown preset 'nguyen'.*'nguyen2014'"):
         get_preset("nguyen")
