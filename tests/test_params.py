@@ -3,12 +3,16 @@
 The derived values are computed from the Table 3 inputs by the paper's
 formulas; the references are the numbers the paper publishes (Table 1,
 Table 3, text), so each comparison is an independent check of both the
-formula implementation and the stored inputs.
+formula implementation and the stored inputs. Where the paper publishes no
+formula value (Eq. 3, 4 and the wheel load; Table 3 lists other values for
+m_ba and k_c), the reference is the formula written out below with the
+Table 3 inputs, independently of :mod:`railvti.track.params`.
 """
 
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -26,12 +30,53 @@ from railvti.presets import (
     get_preset,
 )
 
+# Table 3 inputs of Eq. 3, 4 and 6 (SI), typed from the paper
+RHO_B, H_B, L_S, L_B, L_E, PHI_B = 1800.0, 0.4, 0.6, 0.3, 0.95, math.radians(35.0)
+E_F, K_B = 90e6, 100e6
+# Table 3 masses (kg) of the static wheel load, and the vehicle's g (m/s^2)
+M_C, M_B, M_W, GRAVITY = 53_500.0, 3_500.0, 1_800.0, 9.81
+
+
+def eq3_ballast_mass() -> float:
+    """Eq. 3, ballast vibrating mass under one half sleeper (kg).
+
+    m_ba = rho_b [l_b h_b (l_e + h_b t) + l_e (h_b^2 - h_0^2) t + 4/3 (h_b^3 - h_0^3) t^2]
+    with t = tan(phi_b), h_0 = h_b - (l_s - l_b) / (2 t).
+    """
+    t = math.tan(PHI_B)
+    h0 = H_B - (L_S - L_B) / (2 * t)
+    return RHO_B * (
+        L_B * H_B * (L_E + H_B * t)
+        + L_E * (H_B**2 - h0**2) * t
+        + 4 / 3 * (H_B**3 - h0**3) * t**2
+    )
+
+
+def eq4_subgrade_stiffness() -> float:
+    """Eq. 4: k_c = l_s (l_e + 2 h_b t) E_f."""
+    return L_S * (L_E + 2 * H_B * math.tan(PHI_B)) * E_F
+
+
+def eq6_ballast_modulus() -> float:
+    """Eq. 6: E_b = (a1 + a2) / (a1 a2) k_b."""
+    t = math.tan(PHI_B)
+    a1 = 2 * (L_E - L_B) * t / math.log((L_E * L_S) / (L_B * (L_E + L_S - L_B)))
+    a2 = L_S * (L_S - L_B + 2 * L_E + 2 * H_B * t) * t / (L_B - L_S + 2 * H_B * t)
+    return (a1 + a2) / (a1 * a2) * K_B
+
+
+#: 1e-12 relative: the same closed form evaluated in double precision in another
+#: order; no subtraction loses more than a digit (h_0 = 0.19 m against h_b = 0.4 m,
+#: the logarithm's argument is 1.52), so only a few ulps of round-off can differ
+FORMULA_RTOL = 1e-12
+
 # Published facts: name -> (value in SI, relative tolerance, justification)
 FACTS = {
     # Eq. 15, text: "9.351e10 N/m^3/2", 4 significant digits -> half a unit of the 4th digit
     "hertz_coefficient": (9.351e10, 0.0005e10 / 9.351e10),
-    # Eq. 6, Table 3 gives 68.44 but the formula gives 68.43(4) MN/m^2: check the 4 digits
-    "ballast_modulus": (68.43e6, 0.005e6 / 68.43e6),
+    # Eq. 6, Table 3: E_b = 68.44 MN/m^2; the formula gives 68.434, 0.6 of a unit of the
+    # last printed digit below it (the paper's rounding): one unit of that digit
+    "ballast_modulus": (68.44e6, 0.01e6 / 68.44e6),
     # Eq. 7, text: alpha = 23.445 (5 digits) -> half a unit of the last digit
     "rayleigh_alpha": (23.445, 0.0005 / 23.445),
     # Eq. 7, text: beta = 9.9502e-5 (5 digits) -> half a unit of the last digit
@@ -40,16 +85,25 @@ FACTS = {
     "ballast_damping": (25.3e3, 0.05e3 / 25.3e3),
     # Eq. 5, Table 3: c_c = 0.0455 MN s/m (3 digits) -> half a unit of the last digit
     "subgrade_damping": (45.5e3, 0.05e3 / 45.5e3),
-    # Eq. 3 with Table 3 inputs: 483.7 kg (4 digits; Table 3 itself lists 646 kg)
-    "ballast_mass": (483.7, 0.05 / 483.7),
-    # Eq. 4 with Table 3 inputs: 81.5 MN/m (3 digits; Table 3 lists 80 MN/m)
-    "subgrade_stiffness": (81.5e6, 0.05e6 / 81.5e6),
-    # (M_c + 2 M_b + 4 M_w) g / 8 = 83.0 kN (3 digits)
-    "static_wheel_load": (83.0e3, 0.05e3 / 83.0e3),
     # Table 1 (5 digits); 0.1 %: the paper's eigen-solver and rounding are unknown
     "car_body_frequency": (0.79107, 1e-3),
     "bogie_frequency": (5.59980, 1e-3),
 }
+
+# Formula values the paper does not publish: name -> (independent evaluation, rtol)
+FORMULAS = {
+    # Eq. 3 (Table 3 itself lists 646 kg)
+    "ballast_mass": (eq3_ballast_mass(), FORMULA_RTOL),
+    # Eq. 4 (Table 3 itself lists 80 MN/m)
+    "subgrade_stiffness": (eq4_subgrade_stiffness(), FORMULA_RTOL),
+    # Eq. 6 (Table 3 prints it rounded, see FACTS)
+    "ballast_modulus": (eq6_ballast_modulus(), FORMULA_RTOL),
+    # (M_c + 2 M_b + 4 M_w) g / 8 (the paper quotes other loads, see the note)
+    "static_wheel_load": ((M_C + 2 * M_B + 4 * M_W) * GRAVITY / 8, FORMULA_RTOL),
+}
+
+#: every checked value: (name, reference, rtol)
+CHECKS = [(n, v, r) for n, (v, r) in FACTS.items()] + [(n, v, r) for n, (v, r) in FORMULAS.items()]
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +112,7 @@ def quantities():
 
 
 def test_all_facts_are_reported(quantities):
-    assert set(FACTS) <= set(quantities)
+    assert set(FACTS) | set(FORMULAS) <= set(quantities)
 
 
 @pytest.mark.parametrize("name", sorted(FACTS))
@@ -68,10 +122,17 @@ def test_derived_value_matches_published(quantities, name):
     np.testing.assert_allclose(quantities[name].derived, value, rtol=rtol)
 
 
+@pytest.mark.parametrize("name", sorted(FORMULAS))
+def test_derived_value_matches_independent_formula(quantities, name):
+    value, rtol = FORMULAS[name]
+    # tolerance: FORMULA_RTOL, round-off of two evaluations of one closed form
+    np.testing.assert_allclose(quantities[name].derived, value, rtol=rtol)
+
+
 def test_table_values_and_honest_notes(quantities):
     q = quantities["ballast_mass"]
     assert q.table == 646.0
-    assert "483.7 kg" in q.note and "646 kg" in q.note
+    assert f"{eq3_ballast_mass():.1f} kg" in q.note and "646 kg" in q.note
     assert "ballast_mass='none'" in q.note and "74/290/1065 Hz" in q.note
     assert quantities["subgrade_stiffness"].table == 80e6
     assert quantities["static_wheel_load"].table is None
@@ -167,10 +228,10 @@ def test_rayleigh_matrix_data_on_element_and_assembled_arrays():
 def test_cli_params_json_reproduces_facts(capsys):
     assert railvti.cli.main(["params", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
-    for name, (value, rtol) in FACTS.items():
+    for name, value, rtol in CHECKS:
         entry = data[name]
         assert set(entry) >= {"table", "derived", "unit"}
-        # same tolerances as test_derived_value_matches_published (JSON is SI, full precision)
+        # same tolerances as the FACTS and FORMULAS tests (JSON is SI, full precision)
         np.testing.assert_allclose(entry["derived"], value, rtol=rtol)
     assert data["ballast_mass"]["table"] == 646.0
     assert data["static_wheel_load"]["table"] is None
@@ -182,7 +243,7 @@ def test_cli_params_table(capsys):
     out = capsys.readouterr().out
     header = out.splitlines()[1].split()
     assert header == ["quantity", "symbol", "table", "formula", "unit", "equation"]
-    assert "Notes:" in out and "483.71" in out and "MN/m" in out
+    assert "Notes:" in out and f"{eq3_ballast_mass():.2f}" in out and "MN/m" in out
 
 
 def test_cli_params_unknown_preset_exits_2(capsys):
