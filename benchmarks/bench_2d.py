@@ -10,7 +10,7 @@ import argparse
 import dataclasses
 import time
 
-from railvti.analysis.transient import run2d
+from railvti.analysis.transient import run
 from railvti.config import RunConfig
 
 from . import RESULTS_DIR, baseline_seconds, machine_info, write_json
@@ -36,7 +36,7 @@ def main(argv=None, small: bool = False) -> dict:
         )
     base = baseline_seconds(repeat=2 if small else 5)
     t0 = time.perf_counter()
-    r = run2d(config)
+    r = run(config)
     wall = time.perf_counter() - t0
     ex = r.extra
     out = {

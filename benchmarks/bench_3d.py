@@ -54,16 +54,19 @@ TARGETS = {
 
 def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dict:
     """Benchmark one mesh preset in this process; returns the figures (SI units)."""
+    from railvti.fem.dofs import DofMap
     from railvti.fem.solvers import factorize
     from railvti.mesh.track3d import preset_mesh
 
+    from railvti.model import assemble_track
     from railvti.track.track3d import build_track3d
 
     t0 = time.perf_counter()
     mesh = preset_mesh(preset, length=length)
     t_mesh = time.perf_counter() - t0
     t0 = time.perf_counter()
-    track = build_track3d(mesh)
+    dm = DofMap()
+    track = assemble_track(build_track3d(dm, mesh), dm)
     t_asm = time.perf_counter() - t0
 
     beta = (1.0 - ALPHA) ** 2 / 4.0

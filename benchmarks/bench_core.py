@@ -15,7 +15,7 @@ from railvti.fem.solvers import factorize
 from railvti.fem.static import solve_static
 
 from railvti.config import RunConfig
-from railvti.model2d import build_model2d
+from railvti.model import build_model
 
 from . import RESULTS_DIR, baseline_seconds, best_time, machine_info, write_json
 
@@ -40,7 +40,7 @@ def main(argv=None, small: bool = False) -> dict:
     config = RunConfig()
     base = baseline_seconds(repeat=2 if small else 5)
     t0 = time.perf_counter()
-    m = build_model2d(config)
+    m = build_model(config)
     t_build = time.perf_counter() - t0
     sim = config.simulation
     p = HHTParameters(sim.hht_alpha)

@@ -7,8 +7,12 @@ shape functions, ``w_r = N(x_j) . u_e``, and the Hertz compression is
     delta_j = w_r(x_j) + z(x_j) - y_wj,
 
 with ``z`` the rail irregularity (height of the running surface, upward
-positive) and ``y_wj`` the wheel's vertical displacement (upward positive),
-both measured from the unloaded state where wheel and rail just touch. The
+positive) and ``y_wj`` the wheel's vertical displacement at the contact point
+(upward positive), both measured from the unloaded state where wheel and rail
+just touch. The vehicle gives ``y_wj`` as a linear combination of its DOFs,
+``y_wj = c_j . u[d_j]`` (a 1/8 car: its wheel DOF with coefficient 1; a
+wheelset with roll: ``y_w -/+ l theta_x``), so the coupling works for any
+vehicle on any rail. The
 contact force ``F_j = F(delta_j) >= 0`` pushes the wheel up and the rail down.
 
 Local rail flexibility: the nodal interpolation misses the deflection of the
@@ -47,8 +51,11 @@ class WheelRailCoupling:
     ----------
     rails : sequence of RailInterpolation
         One interpolation per wheel (the same callable for wheels on one rail).
-    wheel_dofs : ndarray of int, shape (nw,)
-        Vertical DOF of each wheel.
+    wheel_dofs : ndarray of int, shape (nw, k) or (nw,)
+        DOFs of each wheel's vertical displacement at its contact point.
+    wheel_coeffs : ndarray, shape (nw, k), optional
+        Their coefficients, ``y_w = wheel_coeffs . u[wheel_dofs]`` (default 1:
+        ``wheel_dofs`` are the wheels' vertical DOFs).
     x0 : ndarray, shape (nw,)
         Wheel positions along the track at ``t = 0`` (m).
     speed : float
@@ -68,11 +75,18 @@ class WheelRailCoupling:
     irregularity: tuple
     law: ContactLaw
     flexibility: tuple | None = None
+    wheel_coeffs: np.ndarray | None = None
 
     def __post_init__(self):
-        self.wheel_dofs = np.asarray(self.wheel_dofs, dtype=np.int64)
+        d = np.asarray(self.wheel_dofs, dtype=np.int64)
+        self.wheel_dofs = d[:, None] if d.ndim == 1 else d
+        c = np.ones(self.wheel_dofs.shape) if self.wheel_coeffs is None else self.wheel_coeffs
+        self.wheel_coeffs = np.asarray(c, dtype=float)
         self.x0 = np.asarray(self.x0, dtype=float)
-        nw = self.wheel_dofs.size
+        nw = self.wheel_dofs.shape[0]
+        if self.wheel_coeffs.shape != self.wheel_dofs.shape:
+            raise FemError(f"wheel-rail coupling: wheel_coeffs shape {self.wheel_coeffs.shape} "
+                           f"!= wheel_dofs shape {self.wheel_dofs.shape}")  # fmt: skip
         if not (self.x0.shape == (nw,) and len(self.rails) == nw and len(self.irregularity) == nw):
             raise FemError(
                 f"wheel-rail coupling: {nw} wheel DOFs but {self.x0.size} positions, "
@@ -87,7 +101,7 @@ class WheelRailCoupling:
 
     @property
     def n_wheels(self) -> int:
-        return self.wheel_dofs.size
+        return self.wheel_dofs.shape[0]
 
     def positions(self, t: float) -> np.ndarray:
         """Wheel positions x_j(t) (m), shape (nw,)."""
@@ -96,11 +110,12 @@ class WheelRailCoupling:
     def geometry(self, t: float) -> CouplingGeometry:
         x = self.positions(t)
         nw = self.n_wheels
-        dofs = np.empty((nw, 5), dtype=np.int64)
-        coeffs = np.empty((nw, 5))
+        k = 4 + self.wheel_dofs.shape[1]
+        dofs = np.empty((nw, k), dtype=np.int64)
+        coeffs = np.empty((nw, k))
         offset = np.empty(nw)
-        dofs[:, 4] = self.wheel_dofs
-        coeffs[:, 4] = -1.0
+        dofs[:, 4:] = self.wheel_dofs
+        coeffs[:, 4:] = -self.wheel_coeffs
         for idx, rail in self._rail_groups:
             d, N = rail(x[idx])
             dofs[idx, :4] = d

@@ -218,13 +218,28 @@ class GroupMatrices:
     ----------
     group : ElementGroup
         Connectivity.
-    K, C, M : ndarray, shape (E, nd, nd), optional
+    K, C, M : ndarray, shape (E, nd, nd) or (U, nd, nd), optional
         Element matrices (SI).
+    index : ndarray of int, shape (E,), optional
+        Element ``e`` uses matrix ``index[e]`` of ``K``, ``C``, ``M``, which then hold
+        only the ``U`` distinct matrices of a mesh with congruent elements
+        (:func:`railvti.fem.congruence.unique_elements`).
     """
 
-    def __init__(self, group: ElementGroup, K=None, C=None, M=None):
+    def __init__(self, group: ElementGroup, K=None, C=None, M=None, index=None):
         self.group = group
         self.K, self.C, self.M = K, C, M
+        self.index = None if index is None else np.asarray(index, dtype=np.int64)
+        if self.index is not None and self.index.shape != (group.n_elements,):
+            raise FemError(f"group {group.name!r}: index must have shape "
+                           f"({group.n_elements},), got {self.index.shape}")  # fmt: skip
+
+    def element_matrices(self, name: str) -> np.ndarray | None:
+        """The ``(E, nd, nd)`` matrices ``name`` (``"K"``, ``"C"`` or ``"M"``), or None."""
+        Ke = getattr(self, name)
+        if Ke is None or self.index is None:
+            return Ke
+        return np.asarray(Ke)[self.index]
 
 
 def assemble_system(ndofs: int, parts: Sequence[GroupMatrices]):
@@ -239,7 +254,8 @@ def assemble_system(ndofs: int, parts: Sequence[GroupMatrices]):
     data = {name: np.zeros(pattern.nnz) for name in ("M", "C", "K")}
     for p in parts:
         for name in ("M", "C", "K"):
-            Ke = getattr(p, name)
+            Ke = p.element_matrices(name)
             if Ke is not None:
                 pattern.scatter(p.group, Ke, out=data[name])
+                del Ke  # one (E, nd, nd) array at a time
     return pattern.matrix(data["M"]), pattern.matrix(data["C"]), pattern.matrix(data["K"]), pattern

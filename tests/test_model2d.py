@@ -25,9 +25,9 @@ from railvti.fem.static import solve_static
 from railvti.vehicle.params import VehicleParams
 
 from railvti.analysis.receptance import receptance2d
-from railvti.analysis.transient import run2d
+from railvti.analysis.transient import run, simulate
 from railvti.config import RunConfig, SimulationOptions
-from railvti.model2d import build_model2d
+from railvti.model import build_model
 from railvti.signals import amplitude_spectrum
 from railvti.track.params import UIC60, RailSection, TrackParams
 from railvti.track.track2d import Track2DOptions, build_track2d
@@ -48,7 +48,7 @@ def test_smooth_low_speed_mean_contact_force_is_the_weight():
     # sleeper passage, 5.56 / 0.6 = 9.3 Hz: ~100 steps per period; HHT is
     # unconditionally stable and the mean is a quasi-static quantity.
     cfg = RunConfig(speed_kmh=20, irregularity="smooth", simulation=SimulationOptions(dt=1e-3))
-    r = run2d(cfg)
+    r = run(cfg)
     F0 = weight_per_wheel(cfg.vehicle)
     assert abs(F0 - 83.0e3) < 0.05e3  # the issue's 83.0 kN: guards the formula itself
     mean = r.contact_force.mean(axis=0)
@@ -76,7 +76,7 @@ def test_smooth_340kmh_contact_force_peaks_at_sleeper_passing():
     # line 4 v / l_s = 630 Hz that otherwise dominates (it was 7.0 kN against
     # 4.0 kN at the sleeper-passing frequency without the correction)
     cfg = RunConfig(speed_kmh=340, irregularity="smooth")
-    r = run2d(cfg)
+    r = run(cfg)
     f_sleeper = cfg.speed / cfg.track.sleeper_spacing  # 157.4 Hz
     T = r.time[-1] - r.time[0]
     fpk = _peak_frequency_above(r, 60.0)  # 60 Hz: above the P2 / vehicle band
@@ -186,14 +186,14 @@ def dense_track():
 
 
 def _point_load(n, tr, x, P):
-    d, N = tr.rail_interpolation(x)
+    d, N = tr.rails[0].interpolation(x)
     f = np.zeros(n)
     np.add.at(f, d[0], -P * N[0])  # consistent nodal loads of P downward at x
     return f
 
 
 def _rail_w(tr, u, x):
-    d, N = tr.rail_interpolation(x)
+    d, N = tr.rails[0].interpolation(x)
     return float(N[0] @ u[d[0]])
 
 
@@ -312,7 +312,7 @@ def _energy_balance(alpha: float, speed_kmh: float, n_steps: int):
     counterpart of the power sum_j F_j v dw_r/dx(x_j) of the moving contacts.
     """
     cfg = _undamped_glued_config(alpha, speed_kmh)
-    m = build_model2d(cfg)
+    m = build_model(cfg)
     # the identity below uses the plain linear contact spring: leave the local
     # rail flexibility (a position-dependent series compliance) out of this check
     m.coupling.flexibility = None
@@ -324,8 +324,8 @@ def _energy_balance(alpha: float, speed_kmh: float, n_steps: int):
     integ = HHT(m.M, m.C, m.K, dt, HHTParameters(alpha), m.coupling, newton_tol=1e-12)
     nw = m.coupling.n_wheels
     v0 = np.zeros(m.ndofs)
-    v0[m.vehicle.dof(np.arange(nw), "car")] = 0.05
-    v0[m.vehicle.dof(np.arange(nw), "wheel")] = -0.05
+    v0[m.dofmap["vehicle"].dof(np.arange(nw), "car")] = 0.05
+    v0[m.dofmap["vehicle"].dof(np.arange(nw), "wheel")] = -0.05
     # static equilibrium, undamped: a0 = 0 is consistent (massless ballast nodes allowed)
     s = integ.initial_state(st.u, v0, np.zeros(m.ndofs), load=m.gravity)
 
@@ -427,9 +427,9 @@ def _end_pair(irregularity: str):
         simulation=dataclasses.replace(base.simulation,
                                        end_margin=base.simulation.end_margin + END_SHIFT),
     )
-    m_base = build_model2d(base)
-    m_far = build_model2d(far, profile=ShiftedProfile(m_base.profile, END_SHIFT))
-    r_base, r_far = run2d(base, model=m_base), run2d(far, model=m_far)
+    m_base = build_model(base)
+    m_far = build_model(far, profile=ShiftedProfile(m_base.profile, END_SHIFT))
+    r_base, r_far = simulate(m_base), simulate(m_far)
     # same relative geometry: positions differ by exactly the shift
     np.testing.assert_allclose(r_far.position - r_base.position, END_SHIFT, atol=1e-9)
     return r_base, r_far
@@ -455,7 +455,7 @@ def test_peak_contact_force_converges_in_dt_and_mesh():
         for dt in (0.4e-3, 0.2e-3, 0.1e-3):
             cfg = RunConfig(track2d=Track2DOptions(elements_per_bay=epb),
                             simulation=SimulationOptions(dt=dt))
-            peaks[epb, dt] = run2d(cfg).contact_force.max()
+            peaks[epb, dt] = run(cfg).contact_force.max()
     finest = peaks[8, 0.1e-3]
     spread = max(abs(p / finest - 1) for p in peaks.values())
     # measured: all six within 0.15 % of the finest (134.0 kN); at that level the
@@ -472,7 +472,7 @@ def test_peak_contact_force_mesh_refinement_to_32_elements_per_bay():
     # measured: 134.16 / 134.01 / 133.95 / 133.93 kN for 4 / 8 / 16 / 32 elements
     # per bay at dt = 0.1 ms (without the local rail flexibility the sequence was
     # 140.4 / 139.2 / 136.7 / 135.2 kN: first-order, through the shear bubble)
-    peaks = [run2d(RunConfig(track2d=Track2DOptions(elements_per_bay=epb),
+    peaks = [run(RunConfig(track2d=Track2DOptions(elements_per_bay=epb),
                              simulation=SimulationOptions(dt=0.1e-3))).contact_force.max()
              for epb in (4, 8, 16, 32)]
     d = np.abs(np.diff(peaks))
@@ -492,7 +492,7 @@ def test_band_limited_rail_acceleration_converges():
         cfg = RunConfig(speed_kmh=200, irregularity="D13",
                         track2d=Track2DOptions(elements_per_bay=epb),
                         simulation=SimulationOptions(dt=dt))
-        vals.append(run2d(cfg).summary()["rail_acceleration_peak_m_s2"])
+        vals.append(run(cfg).summary()["rail_acceleration_peak_m_s2"])
     # 2 %: the two finest agree to the filter's edge effects; 10 % for the default
     assert abs(vals[2] / vals[1] - 1) < 0.02, vals
     assert abs(vals[0] / vals[2] - 1) < 0.10, vals

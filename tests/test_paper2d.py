@@ -16,7 +16,7 @@ between realisations.
 import numpy as np
 import pytest
 
-from railvti.analysis.transient import run2d
+from railvti.analysis.transient import run
 from railvti.config import RunConfig
 
 #: approximate reading of the paper's Fig. 17a, 2D envelope (see module docstring)
@@ -27,7 +27,7 @@ RAIL_ACCELERATION_PAPER = {200: 167.0, 360: 306.0}
 
 
 def test_contact_force_daf_300kmh_d11_in_paper_envelope():
-    r = run2d(RunConfig(speed_kmh=300, irregularity="D11"))
+    r = run(RunConfig(speed_kmh=300, irregularity="D11"))
     daf = r.contact_force.max() / r.static_wheel_load  # Eq. 16
     lo, hi = DAF_ENVELOPE_READING
     # band: the envelope read off Fig. 17a (approximate), no finer claim possible
@@ -39,7 +39,7 @@ def test_contact_force_daf_300kmh_d11_in_paper_envelope():
 
 @pytest.fixture(scope="module")
 def d13_runs():
-    return {v: run2d(RunConfig(speed_kmh=v, irregularity="D13")) for v in (200, 360)}
+    return {v: run(RunConfig(speed_kmh=v, irregularity="D13")) for v in (200, 360)}
 
 
 def test_rail_acceleration_grows_with_speed(d13_runs):

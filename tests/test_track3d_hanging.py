@@ -14,6 +14,7 @@ import pytest
 import scipy.sparse as sp
 from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
 from railvti.fem.constraints import tie_matrix
+from railvti.fem.dofs import DofMap
 from railvti.fem.elements.hex8 import Hex8Formulation, hex8_stiffness
 from railvti.fem.errors import FemError
 from railvti.fem.materials import isotropic_D
@@ -26,9 +27,15 @@ from railvti.mesh.track3d import (
     preset_geometry,
 )
 
+from railvti.model import assemble_track
 from railvti.track.track3d import build_track3d
 
 STRIDE = (2, 2, 4, 4, 8)  # the five subgrade layers, formation down
+
+
+def _assembled(mesh):
+    dm = DofMap()
+    return assemble_track(build_track3d(dm, mesh), dm)
 
 
 def _options(stride=STRIDE, **kw) -> MeshResolution:
@@ -136,7 +143,7 @@ def _on_surface(points, conforming):
 
 def test_tied_model_decouples_hanging_dofs_and_fills_them_in():
     m = build_track_mesh(preset_geometry("default", length=2.4), _options())
-    tr = build_track3d(m)
+    tr = _assembled(m)
     hd = tr.soil.dofs(m.hanging).ravel()
     for A in (tr.M, tr.C):
         assert sp.csc_matrix(A)[:, hd].nnz == 0
@@ -158,7 +165,7 @@ def test_static_deflection_close_to_extruded_mesh():
     g = preset_geometry("default", length=12.0)
     out = []
     for stride in ((), STRIDE):
-        tr = build_track3d(build_track_mesh(g, _options(stride)))
+        tr = _assembled(build_track_mesh(g, _options(stride)))
         f = np.zeros(tr.n_dofs)
         i = tr.rail_node(Rail.LEFT, 6.0)
         for rail in Rail:
@@ -205,7 +212,7 @@ def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
 
     from railvti.analysis.static import LoadPoint, axle_load
 
-    tr = build_track3d(build_track_mesh(preset_geometry("default", length=2.4), _options()))
+    tr = _assembled(build_track_mesh(preset_geometry("default", length=2.4), _options()))
     T = tr.symmetric_basis()
     hd = tr.soil.dofs(tr.mesh.hanging).ravel()
     assert sp.csr_matrix(T)[hd].nnz == 0

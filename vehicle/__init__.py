@@ -1,6 +1,8 @@
-"""Vehicle models: parameters, the 1/8-car unit and their modes."""
+"""Vehicle models: parameters (``params``), the 1/8-car unit and vehicle (``eighth_car``),
+and the form a vehicle takes in a coupled model (``parts``).
 
-from .eighth_car import EighthCar
-from .params import NGUYEN2014_VEHICLE, VehicleParams
+Import from the modules; the package itself imports nothing, so that reading a
+configuration does not load the numerics.
+"""
 
-__all__ = ["EighthCar", "VehicleParams", "NGUYEN2014_VEHICLE"]
+__all__: list[str] = []

@@ -15,9 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .params import VehicleParams
+from railvti.fem.assembly import ElementGroup, GroupMatrices
+from railvti.fem.dofs import DofMap
 
-__all__ = ["EighthCar", "COMPONENTS"]
+from .params import VehicleParams
+from .parts import VehicleParts
+
+__all__ = ["EighthCar", "EighthCarVehicle", "COMPONENTS"]
 
 #: DOF names of one unit, in block order
 COMPONENTS = ("car", "bogie", "wheel")
@@ -72,8 +76,50 @@ class EighthCar:
         w2 = sla.eigh(K, M, eigvals_only=True)
         return np.sqrt(w2) / (2 * np.pi)
 
-    def fixed_wheel_modes(self) -> tuple[np.ndarray, np.ndarray]:
-        """Frequencies (Hz, shape (2,)) and mass-normalised shapes (2, 2) of car and bogie."""
-        K, M = self.stiffness()[:2, :2], self.mass()[:2, :2]
-        w2, phi = sla.eigh(K, M)
-        return np.sqrt(w2) / (2 * np.pi), phi
+
+@dataclass(frozen=True)
+class EighthCarVehicle:
+    """The paper's 2D vehicle: one uncoupled 1/8 car under each wheel (Fig. 3).
+
+    A unit stands at each of the four wheelset positions of the full vehicle
+    (:meth:`VehicleParams.wheel_positions`), on each rail it is given: four
+    units on a 2D track, eight (four per rail) on a 3D one.
+
+    Parameters
+    ----------
+    params : VehicleParams
+    """
+
+    params: VehicleParams
+
+    def add_to(self, dofmap: DofMap, rails: tuple[str, ...]) -> VehicleParts:
+        """Add block ``vehicle`` (components ``car``, ``bogie``, ``wheel`` per unit).
+
+        Units are numbered wheelset-major, front first, then by rail.
+        """
+        car = EighthCar(self.params)
+        x = np.asarray(self.params.wheel_positions(), dtype=float)
+        nr = len(rails)
+        nw = x.size * nr
+        veh = dofmap.add("vehicle", nw, COMPONENTS)
+        unit_dofs = veh.dofs(np.arange(nw))  # (nw, 3)
+        part = GroupMatrices(
+            ElementGroup(unit_dofs, "vehicle"),
+            K=np.broadcast_to(car.stiffness(), (nw, 3, 3)),
+            C=np.broadcast_to(car.damping(), (nw, 3, 3)),
+            M=np.broadcast_to(car.mass(), (nw, 3, 3)),
+        )
+        names = tuple(f"{j + 1}" if nr == 1 else f"{j + 1}_{r}"
+                      for j in range(x.size) for r in rails)  # fmt: skip
+        return VehicleParts(
+            parts=[part],
+            gravity_dofs=unit_dofs.ravel(),
+            gravity_values=np.tile(car.gravity_load(), nw),
+            wheel_dofs=veh.dof(np.arange(nw), "wheel")[:, None],
+            wheel_coeffs=np.ones((nw, 1)),
+            wheel_x=np.repeat(x, nr),
+            wheel_rail=np.tile(np.arange(nr), x.size),
+            wheel_names=names,
+            static_wheel_loads=np.full(nw, car.static_wheel_load),
+            bodies={"bogie": int(veh.dof(0, "bogie"))},
+        )

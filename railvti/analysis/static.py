@@ -22,7 +22,6 @@ from pathlib import Path
 
 import numpy as np
 
-from railvti.fem.assembly import assemble_system
 from railvti.fem.dofs import DofMap
 from railvti.fem.solvers import factorize
 from railvti.mesh.track3d import Rail
@@ -30,6 +29,7 @@ from railvti.track.track2d import Track2D, build_track2d
 from railvti.track.track3d import Track3D, build_track3d
 
 from ..config import ModelKind, RunConfig
+from ..model import TrackModel, assemble, assemble_track
 
 __all__ = ["LoadPoint", "StaticResponse", "StaticResponse3D", "static2d", "static3d",
            "build_track3d_model", "axle_load", "track2d_matrices"]
@@ -48,8 +48,8 @@ def track2d_matrices(config: RunConfig):
     """The 2D track of ``config`` alone and its assembled M, C, K."""
     dm = DofMap()
     track = build_track2d(dm, config.track, config.rail, config.track2d)
-    M, C, K, _ = assemble_system(dm.ndofs, track.parts)
-    return track, M, C, K
+    sys = assemble(dm.ndofs, track.parts, track.ties)
+    return track, sys.M, sys.C, sys.K
 
 
 def _load_node(track: Track2D, point: LoadPoint) -> tuple[int, float]:
@@ -131,18 +131,20 @@ def static2d(config: RunConfig | None = None, load: float = 85e3,
     u = factorize(K).solve(f)
     w = u[track.rail.all("v")]
     return StaticResponse(track.x, w, load, x, float(-w[node]),
-                          track.pad_forces(u, np.zeros_like(u)), track.sleeper_x)
+                          track.pads[0].forces(u, np.zeros_like(u)), track.sleeper_x)
 
 
-def build_track3d_model(config: RunConfig) -> Track3D:
+def build_track3d_model(config: RunConfig) -> TrackModel:
     """The assembled 3D track of ``config`` (mesh of ``config.track3d``, Table 3 parameters
     of ``config.track`` and ``config.rail``)."""
     t0 = time.perf_counter()
     o = config.track3d
-    mesh = o.build_mesh()
-    track = build_track3d(mesh, config.track, config.rail, boundaries=o.infinite_boundaries)
+    dm = DofMap()
+    track = build_track3d(dm, o.build_mesh(), config.track, config.rail,
+                          boundaries=o.infinite_boundaries)  # fmt: skip
+    model = assemble_track(track, dm)
     track.timings["mesh_and_build_s"] = time.perf_counter() - t0
-    return track
+    return model
 
 
 def axle_load(track: Track3D, point: LoadPoint, load: float = 1.0) -> tuple[np.ndarray, float,

@@ -1,40 +1,53 @@
-"""Vehicle-track runs: ``railvti.run(config) -> Result``.
+"""The one transient driver: ``railvti.run(config) -> Result`` for any coupled model.
 
-A run is a pure function of its :class:`~railvti.config.RunConfig`: the model
-is assembled, put in static equilibrium under the vehicle's weight, and
-integrated with HHT-alpha while the vehicle travels from its start to its end
-position (one factorisation per run; Newton on the contact forces inside each
-step).
+A run is a pure function of its :class:`~railvti.config.RunConfig`:
+:func:`run` builds the coupled model (:func:`railvti.model.build_model`) and
+:func:`simulate` integrates it. :func:`simulate` asks the model only for what
+every model has: its matrices ``M, C, K``, its load ``f(t)``, its nonlinear
+point coupling (the wheel-rail contacts, if any), its output probes (named
+channels, linear in the state) and its VTK frames. It
+
+1. solves the static equilibrium under the load at ``t = 0`` (with the contacts);
+2. factorises the HHT-alpha effective matrix once (:class:`railvti.fem.hht.HHT`;
+   Newton on the contact forces inside each step);
+3. records every channel at every step, and streams VTK frames of the track to
+   ``<out>/track.pvd`` every ``output.vtk_every`` steps as it goes (nothing of
+   the full field is held in memory);
+4. returns a :class:`~railvti.results.Result` with the named channels.
 """
 
 from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 
 import numpy as np
 
 from railvti.fem.hht import HHT, HHTParameters
-from railvti.fem.solvers import factorize
 from railvti.fem.static import solve_static
-from railvti.results import Result
 
 from ..config import ModelKind, RunConfig
 from ..errors import ConfigError
-from ..model2d import Model2D, build_model2d
+from ..model import CoupledModel, build_model
+from ..results import Result
 
-__all__ = ["run", "run2d", "static_pad_force"]
+__all__ = ["run", "simulate"]
 
 log = logging.getLogger(__name__)
 
 
-def run(config: RunConfig | None = None, *, progress: bool = False) -> Result:
+def run(config: RunConfig | None = None, *, out: str | Path | None = None,
+        progress: bool = False) -> Result:  # fmt: skip
     """Simulate one vehicle passage.
 
     Parameters
     ----------
     config : RunConfig, optional
         The run (default: the paper's 2D case at 300 km/h on profile D11).
+    out : path, optional
+        Folder for the files written during the run (VTK frames with
+        ``output.vtk_every``); required when frames are asked for.
     progress : bool
         Show a tqdm progress bar on stderr for runs longer than a second.
 
@@ -43,134 +56,109 @@ def run(config: RunConfig | None = None, *, progress: bool = False) -> Result:
     Result
     """
     config = RunConfig() if config is None else config
-    if config.model is ModelKind.TWO_D:
-        return run2d(config, progress=progress)
-    raise ConfigError(
-        "key 'model': the 3D vehicle-track time integration is not available yet; "
-        "use model = \"2d\" (3D static and receptance: `railvti static/receptance --model 3d`)"
-    )
+    if config.model is not ModelKind.TWO_D:
+        raise ConfigError(
+            "key 'model': the 3D vehicle-track time integration is not available yet; "
+            "use model = \"2d\" (3D static and receptance: `railvti static/receptance --model 3d`)"
+        )
+    return simulate(build_model(config), out=out, progress=progress)
 
 
-def static_pad_force(model: Model2D, sleeper: int) -> float:
-    """Pad force (N) under ``sleeper`` when the static wheel load stands on it alone."""
-    nt = model.vehicle.offset  # the vehicle block comes last
-    K = model.K[:nt, :nt]
-    f = np.zeros(nt)
-    node = model.track.sleeper_node[sleeper]
-    f[model.track.rail.dof(node, "v")] = -model.static_wheel_load
-    u = factorize(K).solve(f)
-    return float(model.track.pad_forces(u, np.zeros_like(u), [sleeper])[0])
+def simulate(model: CoupledModel, *, out: str | Path | None = None,
+             progress: bool = False) -> Result:  # fmt: skip
+    """Integrate a coupled model from static equilibrium over ``model.n_steps`` steps.
 
-
-def run2d(config: RunConfig, *, progress: bool = False, model: Model2D | None = None) -> Result:
-    """2D run (see :func:`run`); ``model`` may be passed to reuse an assembled one."""
-    m = build_model2d(config) if model is None else model
-    sim = config.simulation
-    tr = m.track
-    x_mon = 0.5 * config.track.length if config.output.monitor_x is None else (
-        config.output.monitor_x
-    )
-    centre = tr.nearest_sleeper(x_mon)
-    half = config.output.n_pads // 2
-    pads = np.arange(centre - half, centre - half + config.output.n_pads)
-    pads = pads[(pads >= 0) & (pads < tr.sleeper.n)]
-    rail_x = tr.midspan_x(x_mon)
-    rail_dof = tr.rail.dof(tr.node_at(rail_x), "v")
-    bogie_dof = m.vehicle.dof(0, "bogie")
-
-    static = solve_static(m.K, m.gravity, m.coupling)
+    Parameters
+    ----------
+    model : CoupledModel
+        Any track with a vehicle or with moving loads
+        (:func:`railvti.model.build_model`).
+    out : path, optional
+        Folder of the VTK frames (``model.config.output.vtk_every > 0``).
+    progress : bool
+        tqdm progress bar on stderr.
+    """
+    config = model.config
+    sim, opts = config.simulation, config.output
+    every = opts.vtk_every
+    if every and out is None:
+        raise ConfigError("key 'output.vtk_every': VTK frames need an output folder "
+                          "(run(config, out=...) or --out)")  # fmt: skip
+    probes = model.probes()
+    coupling = model.coupling
+    load = model.load
+    static = solve_static(model.K, load(0.0), coupling)
     t_start = time.perf_counter()
-    integ = HHT(m.M, m.C, m.K, sim.dt, HHTParameters(sim.hht_alpha), m.coupling,
-                newton_tol=sim.newton_tol)
-    s = integ.initial_state(static.u, a0=np.zeros(m.ndofs), load=m.gravity)
+    integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
+                newton_tol=sim.newton_tol)  # fmt: skip
+    s = integ.initial_state(static.u, a0=np.zeros(model.ndofs), load=load)
 
-    n = m.n_steps + 1
-    nw = m.coupling.n_wheels
-    F = np.empty((n, nw))
-    P = np.empty((n, pads.size))
-    acc = np.empty(n)
-    bd = np.empty(n)
-    ba = np.empty(n)
+    n = model.n_steps + 1
+    data = np.empty((n, len(probes.channels)))
     iters = np.zeros(n, dtype=np.int64)
-
-    every = config.output.vtk_every
-    n_track = m.vehicle.offset  # the track's DOFs come first
-    snaps: list[tuple[float, np.ndarray]] = []
+    frames = _FrameWriter(model, Path(out) / "track.pvd") if every else None
 
     def record(i, st):
-        if every and i % every == 0:
-            snaps.append((st.t, st.u[:n_track].copy()))
-        F[i] = st.coupling_force
-        P[i] = tr.pad_forces(st.u, st.v, pads)
-        acc[i] = st.a[rail_dof]
-        bd[i] = st.u[bogie_dof]
-        ba[i] = st.a[bogie_dof]
+        data[i] = probes(st)
         iters[i] = st.newton_iterations
+        if frames is not None and i % every == 0:
+            frames.write(st)
 
     record(0, s)
     from tqdm import tqdm
 
-    with tqdm(total=m.n_steps, disable=not progress, delay=1.0, unit="step",
-              desc=f"2D {config.speed_kmh:g} km/h") as bar:
+    with tqdm(total=model.n_steps, disable=not progress, delay=1.0, unit="step",
+              desc=f"{config.model.value} {config.speed_kmh:g} km/h") as bar:  # fmt: skip
         for i in range(1, n):
-            s = integ.step(s, m.gravity)
+            s = integ.step(s, load)
             record(i, s)
             bar.update()
     runtime = time.perf_counter() - t_start
     t = sim.dt * np.arange(n)
+    F = data[:, :probes.n_contact]
     in_contact = F > 0
     losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
     extra = {
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": integ.factor.solve_time,
         "n_solves": integ.factor.n_solves,
-        "solves_per_step": integ.factor.n_solves / m.n_steps,
-        "newton_iterations_mean": float(iters[1:].mean()),
+        "solves_per_step": integ.factor.n_solves / max(model.n_steps, 1),
+        "newton_iterations_mean": float(iters[1:].mean()) if n > 1 else 0.0,
         "speed_kmh": config.speed_kmh,
         "irregularity": config.irregularity,
     }
-    log.info("2D run: %d DOFs, %d steps in %.2f s", m.ndofs, m.n_steps, runtime)
+    log.info("%s run: %d DOFs, %d steps in %.2f s", config.model.value, model.ndofs,
+             model.n_steps, runtime)  # fmt: skip
     return Result(
         config=config.to_mapping(),
         time=t,
-        position=m.coupling.positions(t[:, None])[:, 0] if nw else t,
-        contact_force=F,
-        pad_force=P,
-        pad_x=tr.sleeper_x[pads],
-        rail_acceleration=acc,
-        rail_x=rail_x,
-        bogie_displacement=bd,
-        bogie_acceleration=ba,
-        static_wheel_load=float(static.coupling_force.mean()),
-        static_pad_force=static_pad_force(m, centre),
+        position=model.positions(t),
+        channels=probes.channels,
+        data=data,
         contact_losses=losses,
-        dofs=m.ndofs,
-        steps=m.n_steps,
+        dofs=model.ndofs,
+        steps=model.n_steps,
         runtime_s=runtime,
         extra=extra,
-        acceleration_band_hz=config.output.acceleration_band_hz,
-        snapshots=_track_snapshots(tr, snaps) if snaps else None,
+        acceleration_band_hz=opts.acceleration_band_hz,
+        files=frames.close() if frames is not None else [],
     )
 
 
-def _track_snapshots(tr, snaps) -> dict:
-    """Geometry and displacement history of the 2D track for VTK output."""
-    nr, ns = tr.rail.n, tr.sleeper.n
-    # drawn in the x-y plane: rail at y = 0, sleepers 0.2 m and ballast 0.6 m below
-    points = np.zeros((nr + 2 * ns, 3))
-    points[:nr, 0] = tr.x
-    points[nr:nr + ns, 0] = tr.sleeper_x
-    points[nr:nr + ns, 1] = -0.2
-    points[nr + ns:, 0] = tr.sleeper_x
-    points[nr + ns:, 1] = -0.6
-    rail = np.stack([np.arange(nr - 1), np.arange(1, nr)], axis=1)
-    pads = np.stack([tr.sleeper_node, nr + np.arange(ns)], axis=1)
-    ballast = np.stack([nr + np.arange(ns), nr + ns + np.arange(ns)], axis=1)
-    lines = np.concatenate([rail, pads, ballast])
-    part = np.concatenate([np.zeros(len(rail)), np.ones(ns), 2 * np.ones(ns)]).astype(int)
-    vdofs = np.concatenate([tr.rail.all("v"), tr.sleeper.all("v"), tr.ballast.all("v")])
-    times = np.array([t for t, _ in snaps])
-    disp = np.zeros((len(snaps), points.shape[0], 3))
-    disp[:, :, 1] = np.array([u[vdofs] for _, u in snaps])
-    return {"points": points, "lines": lines, "part": part, "time": times,
-            "displacement": disp}
+class _FrameWriter:
+    """Streams the track's state to a ParaView ``.pvd`` series, one ``.vtu`` per frame."""
+
+    def __init__(self, model: CoupledModel, path: Path):
+        from railvti.mesh.vtkio import PVDWriter
+
+        self.spec = model.track.frames()
+        self.writer = PVDWriter(path, self.spec.points, self.spec.cells, self.spec.cell_data)
+        self.path = path
+
+    def write(self, state) -> None:
+        u, v = state.u, state.v
+        cell = self.spec.cell_fields(u) if self.spec.cell_fields is not None else None
+        self.writer.write(state.t, point_data=self.spec.fields(u, v), cell_data=cell)
+
+    def close(self) -> list[Path]:
+        return [self.path] + [self.path.parent / name for _, name in self.writer.steps]

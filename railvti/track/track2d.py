@@ -22,9 +22,7 @@ import numpy as np
 from railvti.fem.assembly import ElementGroup, GroupMatrices
 from railvti.fem.dofs import Block, DofMap
 from railvti.fem.elements.beam2d import (
-    timoshenko2d_local_flexibility,
     timoshenko2d_mass,
-    timoshenko2d_shape,
     timoshenko2d_stiffness,
     timoshenko_phi,
 )
@@ -32,6 +30,8 @@ from railvti.fem.elements.discrete import point_mass, spring_dashpot
 from railvti.fem.errors import FemError
 
 from .params import RailSection, TrackParams
+from .parts import Frames
+from .rail import Pads, TimoshenkoRail
 
 __all__ = ["BallastMass", "Track2DOptions", "Track2D", "build_track2d"]
 
@@ -82,12 +82,14 @@ class Track2D:
         Rail node above each sleeper.
     rail, sleeper, ballast : Block
         DOF blocks.
-    element_dofs : ndarray of int, shape (n_elements, 4)
-        Rail element DOFs (v1, rz1, v2, rz2).
-    phi : ndarray, shape (n_elements,)
-        Shear parameter of each rail element.
     parts : list of GroupMatrices
         Element matrices to assemble.
+    rails : (TimoshenkoRail,)
+        The rail (vertical interpolation and local flexibility for the wheels).
+    pads : (Pads,)
+        The railpads under it (compression ``u_sleeper - u_rail``).
+    ties : None
+        The 2D track has no tied DOFs (:class:`railvti.track.parts.Track` protocol).
     """
 
     params: TrackParams
@@ -99,53 +101,15 @@ class Track2D:
     rail: Block
     sleeper: Block
     ballast: Block
-    element_dofs: np.ndarray
-    phi: np.ndarray
     parts: list
+    rails: tuple[TimoshenkoRail, ...]
+    pads: tuple[Pads, ...]
+    ties: None = None
 
     @property
-    def element_length(self) -> np.ndarray:
-        return np.diff(self.x)
-
-    def locate(self, xq) -> tuple[np.ndarray, np.ndarray]:
-        """Rail element index and natural coordinate xi in [0, 1] of points ``xq`` (m)."""
-        xq = np.asarray(xq, dtype=float)
-        if np.any(xq < self.x[0]) or np.any(xq > self.x[-1]):
-            raise FemError(
-                f"point(s) outside the rail [{self.x[0]}, {self.x[-1]}] m: "
-                f"min {xq.min():.3f}, max {xq.max():.3f}"
-            )
-        e = np.clip(np.searchsorted(self.x, xq, side="right") - 1, 0, len(self.x) - 2)
-        xi = (xq - self.x[e]) / (self.x[e + 1] - self.x[e])
-        return e, xi
-
-    def rail_interpolation(self, xq) -> tuple[np.ndarray, np.ndarray]:
-        """DOFs (m, 4) and coefficients (m, 4) giving the rail's vertical displacement at ``xq``."""
-        e, xi = self.locate(np.atleast_1d(xq))
-        L = self.x[e + 1] - self.x[e]
-        return self.element_dofs[e], timoshenko2d_shape(xi, L, self.phi[e])
-
-    def local_flexibility(self, xq) -> np.ndarray:
-        """Rail flexibility under a point load at ``xq`` missed by the nodal interpolation (m/N).
-
-        See :func:`railvti.fem.elements.beam2d.timoshenko2d_local_flexibility`; the
-        wheel-rail coupling adds it in series with the Hertz spring.
-        """
-        e, xi = self.locate(np.atleast_1d(xq))
-        s = self.section
-        return timoshenko2d_local_flexibility(
-            xi, self.x[e + 1] - self.x[e], s.E, s.G, s.area, s.I_vertical, s.shear_coefficient
-        )
-
-    def pad_forces(self, u: np.ndarray, v: np.ndarray, sleepers=None) -> np.ndarray:
-        """Railpad forces (N, compression positive) under the given sleepers (default all)."""
-        s = np.arange(self.sleeper.n) if sleepers is None else np.asarray(sleepers)
-        dr = self.rail.dof(self.sleeper_node[s], "v")
-        ds = self.sleeper.dof(s, "v")
-        p = self.params
-        return p.pad_stiffness * (u[..., ds] - u[..., dr]) + p.pad_damping * (
-            v[..., ds] - v[..., dr]
-        )
+    def length(self) -> float:
+        """Track length (m)."""
+        return float(self.x[-1] - self.x[0])
 
     def midspan_x(self, near: float) -> float:
         """Position of the mid-span between the two sleepers around ``near`` (m)."""
@@ -156,10 +120,34 @@ class Track2D:
         return int(np.argmin(np.abs(self.sleeper_x - near)))
 
     def node_at(self, xq: float) -> int:
-        i = int(np.argmin(np.abs(self.x - xq)))
-        if abs(self.x[i] - xq) > 1e-9:
-            raise FemError(f"no rail node at x = {xq} m (nearest {self.x[i]} m)")
-        return i
+        """Index of the rail node at ``xq`` (m)."""
+        return self.rails[0].node_at(xq)
+
+    def frames(self) -> Frames:
+        """The rail, pads and ballast drawn as lines in the x-y plane (rail at y = 0,
+        sleepers 0.2 m and ballast 0.6 m below), with their vertical displacement."""
+        nr, ns = self.x.size, self.sleeper_x.size
+        points = np.zeros((nr + 2 * ns, 3))
+        points[:nr, 0] = self.x
+        points[nr:nr + ns, 0] = self.sleeper_x
+        points[nr:nr + ns, 1] = -0.2
+        points[nr + ns:, 0] = self.sleeper_x
+        points[nr + ns:, 1] = -0.6
+        rail = np.stack([np.arange(nr - 1), np.arange(1, nr)], axis=1)
+        pads = np.stack([self.sleeper_node, nr + np.arange(ns)], axis=1)
+        ballast = np.stack([nr + np.arange(ns), nr + ns + np.arange(ns)], axis=1)
+        lines = np.concatenate([rail, pads, ballast])
+        part = np.repeat([0, 1, 2], [len(rail), ns, ns])
+        vdofs = np.concatenate([self.rail.all("v"), self.sleeper.all("v"), self.ballast.all("v")])
+
+        def fields(u, v):
+            d = np.zeros((vdofs.size, 3))
+            d[:, 1] = u[vdofs]
+            w = np.zeros((vdofs.size, 3))
+            w[:, 1] = v[vdofs]
+            return {"displacement_m": d, "velocity_m_s": w}
+
+        return Frames(points, [("line", lines)], {"part_id": [part]}, fields)
 
 
 def build_track2d(
@@ -232,7 +220,8 @@ def build_track2d(
         np.full(n_bays, params.subgrade_stiffness), params.subgrade_damping
     )
     parts.append(GroupMatrices(ElementGroup(sub_dofs, "subgrade"), K=Ksg, C=Csg))
-    return Track2D(
-        params, section, options, x, sleeper_x, sleeper_node, rail, sleeper, ballast,
-        element_dofs, phi, parts,
-    )
+    rails = (TimoshenkoRail("rail", x, rail.all("v"), rail.all("rz"), section),)
+    pads = (Pads("rail", sleeper_x, pad_dofs, np.tile([-1.0, 1.0], (n_bays, 1)),
+                 params.pad_stiffness, params.pad_damping),)  # fmt: skip
+    return Track2D(params, section, options, x, sleeper_x, sleeper_node, rail, sleeper,
+                   ballast, parts, rails, pads)  # fmt: skip

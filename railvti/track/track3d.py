@@ -66,11 +66,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
+from railvti.fem.assembly import ElementGroup, GroupMatrices
 from railvti.fem.congruence import unique_elements
-from railvti.fem.constraints import apply_ties, tie_matrix
 from railvti.fem.dofs import Block, DofMap
-from railvti.fem.elements.beam2d import timoshenko2d_shape, timoshenko_phi
 from railvti.fem.elements.beam3d import timoshenko3d
 from railvti.fem.elements.discrete import distributing_spring
 from railvti.fem.elements.hex8 import Hex8Formulation, hex8_mass, hex8_stiffness, hex8_stress
@@ -82,11 +80,14 @@ from railvti.mesh.track3d import (
     MeshPreset,
     Rail,
     TrackMesh3D,
+    preset_geometry,
     preset_mesh,
 )
 
 from .materials import Materials
-from .params import UIC60, RailSection, TrackParams
+from .params import NGUYEN2014_TRACK, UIC60, RailSection, TrackParams
+from .parts import Frames, Ties
+from .rail import Pads, TimoshenkoRail
 
 __all__ = [
     "RAIL_HEIGHT",
@@ -152,6 +153,10 @@ class Track3DOptions:
             raise FemError("Track3DOptions.infinite_boundaries lists a face twice: "
                            f"{[b.value for b in self.infinite_boundaries]}")  # fmt: skip
 
+    def resolved_length(self) -> float:
+        """Track length (m): :attr:`length`, or the preset's when it is None."""
+        return self.length if self.length is not None else preset_geometry(self.mesh).length
+
     def build_mesh(self) -> TrackMesh3D:
         """The mesh these options describe."""
         return preset_mesh(self.mesh, length=self.length, subgrade_depth=self.subgrade_depth,
@@ -187,54 +192,56 @@ class PadProperties:
 
 @dataclass(eq=False)
 class Track3D:
-    """Assembled 3D track.
+    """The 3D track's parts on a caller's DOF map (:class:`railvti.track.parts.Track`).
 
     Attributes
     ----------
     mesh : TrackMesh3D
     dofmap : DofMap
-        Blocks ``soil``, ``rail_left``, ``rail_right``.
-    M, C, K : scipy.sparse.csc_matrix, shape (n, n)
-        Mass (kg), damping (N s/m), stiffness (N/m). With hanging nodes
-        (:attr:`TrackMesh3D.hanging`) these are ``Q^T A Q`` of the assembled
-        matrices (:attr:`ties`); the rows and columns of the hanging DOFs are
-        then empty but for a positive diagonal in ``K``, so that a hanging DOF
-        is decoupled and carries zero for zero load. Use :meth:`complete` (or
-        :meth:`soil_displacement`) to fill them in.
+        The caller's DOF map; the track added blocks ``soil``, ``rail_left``,
+        ``rail_right`` to it.
+    parts : list of GroupMatrices
+        Element matrices: hex8 continuum (Rayleigh damped), far-field elements,
+        rails, railpads.
+    ties : Ties or None
+        Hanging nodes of the mesh (:attr:`TrackMesh3D.hanging`) tied to their
+        masters; a coupled model applies them as ``Q^T A Q``, after which a
+        hanging DOF is decoupled and carries zero: :meth:`complete` fills it in.
+    rails : (TimoshenkoRail, TimoshenkoRail)
+        LEFT and RIGHT running rails (vertical DOFs ``uy``, bending rotation ``rz``).
+    pads : (Pads, Pads)
+        The railpads under each rail (compression = seat minus rail, vertical).
     materials : Materials
     section : RailSection
     rail_x : ndarray, shape (nr,)
         Rail node positions (m) (= ``mesh.x_planes``).
     rail_y : float
         Rail axis height above the sleeper top (m).
-    pads : PadProperties
+    pad_properties : PadProperties
     cell_D : ndarray, shape (E, 6, 6)
         Elasticity matrix of each cell (Pa), for stresses.
     timings : dict
-        Wall times of the assembly steps (s).
-    ties : scipy.sparse.csr_matrix or None, shape (n, n)
-        ``Q``: ``u_complete = Q u``, identity but on the hanging DOFs, which it
-        interpolates linearly from their masters; ``None`` without hanging nodes.
+        Wall times of the build steps (s).
     """
 
     mesh: TrackMesh3D
     dofmap: DofMap
-    M: sp.csc_matrix
-    C: sp.csc_matrix
-    K: sp.csc_matrix
+    parts: list = field(repr=False)
+    ties: Ties | None
+    rails: tuple[TimoshenkoRail, TimoshenkoRail]
+    pads: tuple[Pads, Pads]
     materials: Materials
     section: RailSection
     rail_x: np.ndarray
     rail_y: float
-    pads: PadProperties
+    pad_properties: PadProperties
     cell_D: np.ndarray = field(repr=False)
-    pad_groups: dict = field(default_factory=dict, repr=False)
     timings: dict = field(default_factory=dict)
-    ties: sp.csr_matrix | None = field(default=None, repr=False)
 
     @property
-    def n_dofs(self) -> int:
-        return self.dofmap.ndofs
+    def length(self) -> float:
+        """Track length (m)."""
+        return float(self.mesh.geometry.length)
 
     @property
     def soil(self) -> Block:
@@ -244,6 +251,10 @@ class Track3D:
         """DOF block of a rail."""
         return self.dofmap["rail_left" if Rail(rail) is Rail.LEFT else "rail_right"]
 
+    def rail(self, rail: Rail) -> TimoshenkoRail:
+        """The running rail ``rail`` (its interpolation and local flexibility)."""
+        return self.rails[0 if Rail(rail) is Rail.LEFT else 1]
+
     def rail_node(self, rail: Rail, x) -> np.ndarray:
         """Index of the rail node nearest to ``x`` (m) (int or int array; ``rail`` unused
         apart from validation: both rails share the node positions)."""
@@ -252,48 +263,13 @@ class Track3D:
         i = np.abs(self.rail_x[None, :] - x.reshape(-1, 1)).argmin(axis=1)
         return int(i[0]) if x.ndim == 0 else i
 
-    def rail_interpolation(self, rail: Rail, x) -> tuple[np.ndarray, np.ndarray]:
-        """Vertical rail displacement interpolation at points ``x``.
-
-        ``u_y(x_j) = sum_k N[j, k] u[dofs[j, k]]`` with the interdependent
-        Timoshenko shape functions of the element containing ``x_j`` (its own
-        shear parameter ``phi``).
-
-        Parameters
-        ----------
-        rail : Rail
-        x : array_like, shape (m,)
-            Positions along the track (m), within ``[rail_x[0], rail_x[-1]]``.
-
-        Returns
-        -------
-        dofs : ndarray of int, shape (m, 4)
-            Global DOFs ``(uy_i, rz_i, uy_i+1, rz_i+1)``.
-        N : ndarray, shape (m, 4)
-            Shape function values (-, m, -, m).
-        """
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        xr = self.rail_x
-        if np.any(x < xr[0] - 1e-9) or np.any(x > xr[-1] + 1e-9):
-            raise FemError(f"rail positions must lie in [{xr[0]}, {xr[-1]}] m")
-        e = np.clip(np.searchsorted(xr, x, side="right") - 1, 0, xr.size - 2)
-        L = xr[e + 1] - xr[e]
-        s = self.section
-        phi = timoshenko_phi(s.E, s.G, s.area, s.I_vertical, s.shear_coefficient, L)
-        N = timoshenko2d_shape((x - xr[e]) / L, L, phi)
-        b = self.rail_block(rail)
-        dofs = np.stack(
-            [b.dof(e, "uy"), b.dof(e, "rz"), b.dof(e + 1, "uy"), b.dof(e + 1, "rz")], axis=1
-        )
-        return dofs, N
-
     def rail_vertical(self, u: np.ndarray, rail: Rail) -> np.ndarray:
         """Vertical displacement of the rail nodes (m) from a global vector ``u``."""
         return u[self.rail_block(rail).all("uy")]
 
     def complete(self, u: np.ndarray) -> np.ndarray:
-        """``Q u``: a solution with its hanging DOFs interpolated (shape of ``u``)."""
-        return u if self.ties is None else self.ties @ u
+        """``u`` with its hanging DOFs interpolated from their masters (shape of ``u``)."""
+        return u if self.ties is None else self.ties.complete(u)
 
     def soil_displacement(self, u: np.ndarray) -> np.ndarray:
         """Mesh node displacements, shape (N, 3) (m), hanging nodes included; complex ``u``
@@ -306,11 +282,39 @@ class Track3D:
         ue = self.soil_displacement(u)[self.mesh.cells].reshape(-1, 24)
         return hex8_stress(X, self.cell_D, ue)
 
-    def pad_forces(self, u: np.ndarray, rail: Rail) -> np.ndarray:
-        """Vertical railpad compression forces (N, positive in compression), per sleeper."""
-        dofs, w = self.pad_groups[Rail(rail)]
-        B = np.concatenate([-np.ones((w.shape[0], 1)), w], axis=1)
-        return self.pads.k_vertical * np.einsum("ej,ej->e", B, u[dofs])
+    def pad_forces(self, u: np.ndarray, rail: Rail, v: np.ndarray | None = None) -> np.ndarray:
+        """Vertical railpad compression forces (N, positive in compression), per sleeper;
+        elastic part only unless the velocity ``v`` is given."""
+        pads = self.pads[0 if Rail(rail) is Rail.LEFT else 1]
+        return pads.forces(u, np.zeros_like(u) if v is None else v)
+
+    def frames(self) -> Frames:
+        """The solid mesh (material and region ids) and both rails as lines, with
+        displacement and velocity at the points and the stress in the cells."""
+        m = self.mesh
+        N, nr = m.n_nodes, self.rail_x.size
+        rail_pts = [np.column_stack([self.rail_x, np.full(nr, self.rail_y), np.full(nr, z)])
+                    for z in np.asarray(m.rail_z, dtype=float)]  # fmt: skip
+        points = np.concatenate([m.points, *rail_pts])
+        seg = np.stack([np.arange(nr - 1), np.arange(1, nr)], axis=1)
+        lines = np.concatenate([N + seg, N + nr + seg])
+        cd = m.cell_data()
+        cell_data = {k: [np.asarray(v), np.full(len(lines), -1, dtype=np.asarray(v).dtype)]
+                     for k, v in cd.items()}  # fmt: skip
+        rail_dofs = np.concatenate(
+            [self.rail_block(r).dofs(np.arange(nr))[:, :3] for r in (Rail.LEFT, Rail.RIGHT)])
+
+        def point_field(x):
+            return np.concatenate([self.soil_displacement(x), x[rail_dofs]])
+
+        def fields(u, v):
+            return {"displacement_m": point_field(u), "velocity_m_s": point_field(v)}
+
+        def cell_fields(u):
+            return {"stress_Pa": [self.cell_stress(u), np.zeros((len(lines), 6))]}
+
+        return Frames(points, [("hexahedron", m.cells), ("line", lines)], cell_data, fields,
+                      cell_fields)  # fmt: skip
 
     def symmetric_basis(self) -> sp.csc_matrix:
         """Orthonormal basis of the fields symmetric about ``z = 0`` and ``x = L/2``.
@@ -326,7 +330,8 @@ class Track3D:
         ``ux, ry, rz`` change sign.
 
         Tied (hanging) DOFs are left out: they are decoupled and carry zero, and
-        :meth:`complete` fills them in from ``T u_s``.
+        :meth:`complete` fills them in from ``T u_s``. The basis spans the DOFs of
+        :attr:`dofmap` at call time, i.e. the track's alone in a track-only model.
 
         Returns
         -------
@@ -358,7 +363,7 @@ class Track3D:
         rl, rr = self.rail_block(Rail.LEFT), self.rail_block(Rail.RIGHT)
         nr = self.rail_x.size
         rail_mirror_x = np.abs(self.rail_x[None, :] - (L - self.rail_x)[:, None]).argmin(axis=1)
-        n = self.n_dofs
+        n = self.dofmap.ndofs
         maps, signs = [], []
         for mz in (False, True):
             for mx in (False, True):
@@ -440,6 +445,7 @@ def _seat_weights(points: np.ndarray, seats: np.ndarray) -> np.ndarray:
 
 
 def build_track3d(
+    dofmap: DofMap,
     mesh: TrackMesh3D,
     params: TrackParams | None = None,
     section: RailSection = UIC60,
@@ -448,10 +454,13 @@ def build_track3d(
     boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES,
     rail_height: float = RAIL_HEIGHT,
 ) -> Track3D:
-    """Assemble M, C, K of the 3D track.
+    """Add the 3D track's DOF blocks to ``dofmap`` and build its element matrices.
 
     Parameters
     ----------
+    dofmap : DofMap
+        Receives blocks ``soil`` (``ux, uy, uz`` per mesh node), ``rail_left`` and
+        ``rail_right`` (``ux, uy, uz, rx, ry, rz`` per rail node).
     mesh : TrackMesh3D
         E.g. ``preset_mesh("coarse")``.
     params : TrackParams, optional
@@ -469,11 +478,13 @@ def build_track3d(
     Returns
     -------
     Track3D
+        Its parts, ties, rails and pads; assemble them with
+        :func:`railvti.model.assemble` (alone or with a vehicle).
     """
-    params = TrackParams() if params is None else params
+    params = NGUYEN2014_TRACK if params is None else params
     t0 = time.perf_counter()
     materials = Materials.from_params(params)
-    dm = DofMap()
+    dm = dofmap
     soil = dm.add("soil", mesh.n_nodes, ("ux", "uy", "uz"))
     comps = ("ux", "uy", "uz", "rx", "ry", "rz")
     xr = np.asarray(mesh.x_planes, dtype=float)
@@ -492,13 +503,14 @@ def build_track3d(
     Mu = hex8_mass(X[rep], props["density"])
     a = props["rayleigh_alpha"][:, None, None]
     b = props["rayleigh_beta"][:, None, None]
-    Ke, Me, Ce = Ku[inv], Mu[inv], (a * Mu + b * Ku)[inv]
+    # congruent cells share their matrices: the group keeps the distinct ones and the
+    # index, so the E x 24 x 24 arrays exist only one at a time, during assembly
     log.debug("3D track: %d distinct hex8 matrices for %d cells", rep.size, inv.size)
     hex_dofs = soil.dofs(mesh.cells).reshape(-1, 24)
-    parts.append(GroupMatrices(ElementGroup(hex_dofs, "hex8"), K=Ke, C=Ce, M=Me))
+    parts.append(GroupMatrices(ElementGroup(hex_dofs, "hex8"), K=Ku, C=a * Mu + b * Ku, M=Mu,
+                               index=inv))  # fmt: skip
     timings["hex8_s"] = time.perf_counter() - t0
-    kmax = float(np.max(np.einsum("eii->ei", Ke)))
-    del Ke, Me, Ce
+    kmax = float(np.max(np.einsum("eii->ei", Ku)))
 
     # ---- far field
     g = mesh.geometry
@@ -571,21 +583,21 @@ def build_track3d(
         dofs = np.concatenate([blk.dof(rail_nodes, "rx")[:, None], soil.dof(seats, "uy")], axis=1)
         parts.append(GroupMatrices(ElementGroup(dofs, f"pad_rx_{rail.name.lower()}"), K=Kr))
 
-    t1 = time.perf_counter()
-    M, C, K, _ = assemble_system(dm.ndofs, parts)
-    Q = None
+    ties = None
     if mesh.hanging.size:
-        hd = soil.dofs(mesh.hanging).ravel()
-        md = soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2)  # (3H, 2)
-        w = np.repeat(mesh.hanging_weights, 3, axis=0)
-        Q = tie_matrix(dm.ndofs, hd, md, w)
-        M, C = (apply_ties(Q, A, hd) for A in (M, C))
-        # any positive value decouples a hanging DOF; the mean diagonal keeps the scale of K
-        K = apply_ties(Q, K, hd, diagonal=float(K.diagonal()[hd].mean()))
-    timings["assembly_s"] = time.perf_counter() - t1
+        ties = Ties(soil.dofs(mesh.hanging).ravel(),
+                    soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2),
+                    np.repeat(mesh.hanging_weights, 3, axis=0))  # fmt: skip
     timings["total_s"] = time.perf_counter() - t0
-    log.info("3D track: %d DOFs, nnz(K) = %d, built in %.2f s", dm.ndofs, K.nnz,
+    log.info("3D track: %d DOFs, element matrices in %.2f s", soil.size + 2 * 6 * nr,
              timings["total_s"])  # fmt: skip
-    return Track3D(mesh, dm, M, C, K, materials, section, xr, float(rail_height), pads,
-                   cell_D[inv], pad_groups, timings, Q)  # fmt: skip
-
+    vert = {r: (blk.all("uy"), blk.all("rz")) for r, blk in rails.items()}
+    rail_lines = tuple(TimoshenkoRail(r.name.lower(), xr, *vert[r], section)
+                       for r in (Rail.LEFT, Rail.RIGHT))  # fmt: skip
+    pad_lines = tuple(
+        Pads(r.name.lower(), sx, pad_groups[r][0],
+             np.concatenate([-np.ones((sx.size, 1)), pad_groups[r][1]], axis=1),
+             pads.k_vertical, pads.c_vertical)
+        for r in (Rail.LEFT, Rail.RIGHT))  # fmt: skip
+    return Track3D(mesh, dm, parts, ties, rail_lines, pad_lines, materials, section, xr,
+                   float(rail_height), pads, cell_D[inv], timings)  # fmt: skip

@@ -1,0 +1,443 @@
+"""The coupled model: a track, a vehicle (or moving loads) and their contacts on one DOF map.
+
+:func:`build_model` composes the rooms for a :class:`~railvti.config.RunConfig`:
+
+1. the track model (:func:`railvti.track.track2d.build_track2d` or
+   :func:`railvti.track.track3d.build_track3d`) adds its blocks to a fresh
+   :class:`~railvti.fem.dofs.DofMap` and returns its parts;
+2. the vehicle (:class:`railvti.vehicle.eighth_car.EighthCarVehicle`) adds its
+   blocks after the track's and returns its parts, weight and wheels;
+3. :func:`assemble` assembles all parts on one pattern and applies the track's
+   ties;
+4. the wheel-rail coupling (:class:`railvti.contact.wheel_rail.WheelRailCoupling`)
+   joins each wheel ``(dofs, coeffs)`` to the interpolation of its rail, with the
+   rail's own profile and local flexibility;
+5. :meth:`CoupledModel.probes` turns the output options into named channels, each
+   a linear function of the state.
+
+The same model without a vehicle carries :class:`MovingLoad` s instead (the
+classic moving-load problem; the check that the 3D track runs in the one
+transient driver, :func:`railvti.analysis.transient.simulate`).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from railvti.contact.hertz import ContactModel, HertzLaw, LinearHertzLaw, hertz_coefficient
+from railvti.contact.irregularity import IrregularityError, Profile, profile_from_name
+from railvti.contact.wheel_rail import WheelRailCoupling
+from railvti.fem.assembly import assemble_system
+from railvti.fem.constraints import apply_ties, tie_matrix
+from railvti.fem.dofs import DofMap
+from railvti.fem.solvers import factorize
+from railvti.track.parts import Track
+from railvti.vehicle.eighth_car import EighthCarVehicle
+from railvti.vehicle.parts import VehicleParts
+
+from .config import ModelKind, RunConfig
+from .errors import ConfigError
+from .results import Channel, Quantity
+
+__all__ = [
+    "AssembledSystem", "assemble", "TrackModel", "assemble_track", "CoupledModel",
+    "MovingLoad", "Probes", "build_model", "build_track", "vehicle_travel",
+]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(eq=False)
+class AssembledSystem:
+    """M, C, K of a set of parts on one DOF map, with the track's ties applied.
+
+    Attributes
+    ----------
+    M, C, K : scipy.sparse.csc_matrix, shape (n, n)
+        ``Q^T A Q`` when there are ties: the rows and columns of a tied DOF are
+        then empty but for a positive diagonal in ``K``, so that it is decoupled
+        and carries zero for zero load (complete it with the track).
+    Q : scipy.sparse.csr_matrix or None, shape (n, n)
+        ``u_complete = Q u``.
+    """
+
+    M: sp.csc_matrix
+    C: sp.csc_matrix
+    K: sp.csc_matrix
+    Q: sp.csr_matrix | None = None
+
+    @property
+    def n_dofs(self) -> int:
+        return self.K.shape[0]
+
+
+def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
+    """Assemble ``parts`` (:class:`~railvti.fem.assembly.GroupMatrices`) and apply ``ties``
+    (:class:`~railvti.track.parts.Ties` or None)."""
+    M, C, K, _ = assemble_system(ndofs, parts)
+    if ties is None:
+        return AssembledSystem(M, C, K)
+    hd = ties.dofs
+    Q = tie_matrix(ndofs, hd, ties.masters, ties.weights)
+    M, C = (apply_ties(Q, A, hd) for A in (M, C))
+    # any positive value decouples a tied DOF; the mean diagonal keeps the scale of K
+    K = apply_ties(Q, K, hd, diagonal=float(K.diagonal()[hd].mean()))
+    return AssembledSystem(M, C, K, Q)
+
+
+@dataclass(eq=False)
+class TrackModel:
+    """A track alone on its DOF map, assembled (static and receptance analyses).
+
+    Attributes
+    ----------
+    track : Track
+    dofmap : DofMap
+    system : AssembledSystem
+    """
+
+    track: Track
+    dofmap: DofMap
+    system: AssembledSystem
+
+    @property
+    def K(self) -> sp.csc_matrix:
+        return self.system.K
+
+    @property
+    def M(self) -> sp.csc_matrix:
+        return self.system.M
+
+    @property
+    def C(self) -> sp.csc_matrix:
+        return self.system.C
+
+    @property
+    def n_dofs(self) -> int:
+        return self.system.n_dofs
+
+    def __getattr__(self, name):
+        # transitional: the receptance analysis still reads track attributes here
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return getattr(self.track, name)
+
+
+def assemble_track(track: Track, dofmap: DofMap) -> TrackModel:
+    """Assemble a track built on ``dofmap`` alone (its ties applied)."""
+    t0 = time.perf_counter()
+    system = assemble(dofmap.ndofs, track.parts, track.ties)
+    timings = getattr(track, "timings", None)
+    if timings is not None:
+        timings["assembly_s"] = time.perf_counter() - t0
+    return TrackModel(track, dofmap, system)
+
+
+def build_track(config: RunConfig, dofmap: DofMap) -> Track:
+    """The track model of ``config`` on ``dofmap``."""
+    if config.model is ModelKind.TWO_D:
+        from railvti.track.track2d import build_track2d
+
+        return build_track2d(dofmap, config.track, config.rail, config.track2d)
+    from railvti.track.track3d import build_track3d
+
+    o = config.track3d
+    return build_track3d(dofmap, o.build_mesh(), config.track, config.rail,
+                         boundaries=o.infinite_boundaries)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class MovingLoad:
+    """A constant vertical force travelling along a rail.
+
+    Attributes
+    ----------
+    force : float
+        Downward force (N).
+    x0 : float
+        Position at ``t = 0`` (m).
+    rail : int
+        Index of the track rail it acts on.
+    """
+
+    force: float
+    x0: float
+    rail: int = 0
+
+
+@dataclass(eq=False)
+class Probes:
+    """Named output channels of a model, each linear in the state.
+
+    ``values = [F_contact, Pu @ u + Pv @ v + Pa @ a]``: the first
+    ``n_contact`` channels are the coupling forces, the rest rows of the
+    sparse operators.
+    """
+
+    channels: tuple[Channel, ...]
+    n_contact: int
+    Pu: sp.csr_matrix
+    Pv: sp.csr_matrix
+    Pa: sp.csr_matrix
+
+    def __call__(self, state) -> np.ndarray:
+        """Channel values of an :class:`~railvti.fem.hht.HHTState`, shape (n_channels,)."""
+        out = self.Pu @ state.u + self.Pv @ state.v + self.Pa @ state.a
+        if self.n_contact:
+            return np.concatenate([state.coupling_force, out])
+        return out
+
+
+@dataclass(eq=False)
+class CoupledModel:
+    """A track with a vehicle (or moving loads) on one DOF map, assembled.
+
+    Attributes
+    ----------
+    config : RunConfig
+    dofmap : DofMap
+    track : Track
+    system : AssembledSystem
+    n_track : int
+        The track's DOFs come first: ``[0, n_track)``.
+    gravity : ndarray, shape (n,)
+        Constant load: the vehicle's weight (N).
+    vehicle : VehicleParts or None
+    coupling : WheelRailCoupling or None
+    profile : Profile or None
+        The irregularity the wheels run on.
+    loads : tuple of MovingLoad
+    speed : float
+        Speed of the vehicle or of the loads (m/s).
+    n_steps : int
+        Steps of ``config.simulation.dt`` from start to end position.
+    """
+
+    config: RunConfig
+    dofmap: DofMap
+    track: Track
+    system: AssembledSystem
+    n_track: int
+    gravity: np.ndarray
+    vehicle: VehicleParts | None = None
+    coupling: WheelRailCoupling | None = None
+    profile: Profile | None = None
+    loads: tuple[MovingLoad, ...] = ()
+    speed: float = 0.0
+    n_steps: int = 0
+    _static_pad: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def ndofs(self) -> int:
+        return self.dofmap.ndofs
+
+    @property
+    def M(self) -> sp.csc_matrix:
+        return self.system.M
+
+    @property
+    def C(self) -> sp.csc_matrix:
+        return self.system.C
+
+    @property
+    def K(self) -> sp.csc_matrix:
+        return self.system.K
+
+    def load(self, t: float) -> np.ndarray:
+        """External load at ``t`` (s): gravity plus the moving loads, shape (n,)."""
+        if not self.loads:
+            return self.gravity
+        f = self.gravity.copy()
+        for ld in self.loads:
+            d, N = self.track.rails[ld.rail].interpolation(ld.x0 + self.speed * t)
+            np.add.at(f, d[0], -ld.force * N[0])
+        return f
+
+    def positions(self, t) -> np.ndarray:
+        """Position of the leading wheel (or first load) at times ``t`` (m), shape of ``t``."""
+        t = np.asarray(t, dtype=float)
+        if self.coupling is not None and self.coupling.n_wheels:
+            return self.coupling.x0[0] + self.coupling.speed * t
+        x0 = self.loads[0].x0 if self.loads else 0.0
+        return x0 + self.speed * t
+
+    # ------------------------------------------------------------------ outputs
+    def static_pad_force(self, rail: int, sleeper: int, load: float) -> float:
+        """Pad force (N) under ``sleeper`` of ``rail`` when ``load`` (N) stands on the rail
+        node above it, on the track alone (the reference of the railpad DAF)."""
+        key = (rail, sleeper, load)
+        if key not in self._static_pad:
+            nt = self.n_track
+            if "factor" not in self._static_pad:  # the track alone, factorised once
+                self._static_pad["factor"] = factorize(self.K[:nt, :nt])
+            pads = self.track.pads[rail]
+            rl = self.track.rails[rail]
+            f = np.zeros(nt)
+            f[rl.v_dofs[rl.node_at(pads.x[sleeper])]] = -load
+            u = self._static_pad["factor"].solve(f)
+            self._static_pad[key] = float(pads.forces(u, np.zeros_like(u), [sleeper])[0])
+        return self._static_pad[key]
+
+    def probes(self) -> Probes:
+        """The channels of ``config.output``: contact force per wheel, the ``n_pads``
+        railpads nearest ``monitor_x`` and the rail displacement and acceleration at the
+        mid-span there, on every rail, and the vehicle's reported bodies."""
+        out = self.config.output
+        tr = self.track
+        x_mon = 0.5 * tr.length if out.monitor_x is None else out.monitor_x
+        channels: list[Channel] = []
+        # (state, row, dof, coefficient) of every linear channel; state 0/1/2 = u/v/a
+        entries: list[tuple[np.ndarray, ...]] = []
+        wheel_load = 0.0
+        n_contact = 0
+        if self.vehicle is not None:
+            v = self.vehicle
+            wheel_load = float(v.static_wheel_loads.mean())
+            channels += [Channel(Quantity.CONTACT_FORCE, f"wheel_{name}", f"w{name}",
+                                 static=float(f0))
+                         for name, f0 in zip(v.wheel_names, v.static_wheel_loads, strict=True)]
+            n_contact = v.n_wheels
+        elif self.loads:
+            wheel_load = self.loads[0].force
+        multi = len(tr.rails) > 1
+
+        def select(state: int, dof: int, channel: Channel) -> None:
+            row = len(channels) - n_contact
+            entries.append((np.array([state]), np.array([row]), np.array([dof]), np.ones(1)))
+            channels.append(channel)
+
+        for r, pads in enumerate(tr.pads):
+            centre = pads.nearest(x_mon)
+            first = centre - out.n_pads // 2
+            sl = np.arange(first, first + out.n_pads)
+            sl = sl[(sl >= 0) & (sl < pads.n)]
+            k, c = pads.stiffness, pads.damping
+            for s in sl:
+                row = len(channels) - n_contact
+                d, w = pads.dofs[s], pads.coeffs[s]
+                for state, scale in ((0, k), (1, c)):
+                    entries.append((np.full(d.size, state), np.full(d.size, row), d, scale * w))
+                at = f"{pads.x[s]:.2f}m"
+                static = self.static_pad_force(r, int(s), wheel_load) if wheel_load else None
+                channels.append(Channel(
+                    Quantity.PAD_FORCE, f"{pads.rail}_sleeper_at_{at}" if multi else
+                    f"sleeper_at_{at}", f"{pads.rail}_at_{at}" if multi else f"at_{at}",
+                    static=static, x=float(pads.x[s])))  # fmt: skip
+        x_rail = _midspan(tr.pads[0].x, x_mon)
+        for rl in tr.rails:
+            d = int(rl.v_dofs[rl.node_at(x_rail)])
+            tag = rl.name if multi else ""
+            select(2, d, Channel(Quantity.RAIL_ACCELERATION, tag, tag, x=float(x_rail)))
+            select(0, d, Channel(Quantity.RAIL_DISPLACEMENT, tag, tag, x=float(x_rail)))
+        if self.vehicle is not None:
+            for body, d in self.vehicle.bodies.items():
+                select(0, d, Channel(Quantity.BODY_DISPLACEMENT, body, body))
+                select(2, d, Channel(Quantity.BODY_ACCELERATION, body, body))
+        state, rows, cols, vals = (np.concatenate(e) for e in zip(*entries, strict=True))
+        shape = (len(channels) - n_contact, self.ndofs)
+        P = [sp.csr_matrix((vals[state == i], (rows[state == i], cols[state == i])), shape=shape)
+             for i in range(3)]  # fmt: skip
+        return Probes(tuple(channels), n_contact, *P)
+
+
+def _midspan(sleeper_x: np.ndarray, near: float) -> float:
+    """Mid-span between the two sleepers around ``near`` (m)."""
+    i = int(np.clip(np.searchsorted(sleeper_x, near) - 1, 0, len(sleeper_x) - 2))
+    return 0.5 * (sleeper_x[i] + sleeper_x[i + 1])
+
+
+def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, float]:
+    """Initial wheel positions (m, same order as ``wheel_x``) and travel distance (m).
+
+    The rear wheel starts ``end_margin`` from the rail's start; the front wheel
+    stops ``end_margin`` before the rail's end.
+    """
+    rel = np.asarray(wheel_x, dtype=float)
+    span = rel.max() - rel.min()
+    margin = config.simulation.end_margin
+    length = _track_length(config)
+    travel = length - 2 * margin - span
+    if travel <= 0:
+        raise ConfigError(
+            f"key 'track.length': {length} m leaves no travel for a "
+            f"{span:.3f} m wheel base with end_margin {margin} m on both sides"
+        )
+    return margin + (rel - rel.min()), travel
+
+
+def _track_length(config: RunConfig) -> float:
+    if config.model is ModelKind.TWO_D:
+        return config.track.length
+    return config.track3d.resolved_length()
+
+
+def _profile(config: RunConfig) -> Profile:
+    try:
+        return profile_from_name(config.irregularity, length=_track_length(config),
+                                 seed=config.seed)  # fmt: skip
+    except IrregularityError as exc:
+        raise ConfigError(f"key 'irregularity': {exc}") from exc
+
+
+def build_model(config: RunConfig, *, profile: Profile | None = None,
+                loads: tuple[MovingLoad, ...] = ()) -> CoupledModel:  # fmt: skip
+    """Assemble the coupled model of ``config``, vehicle at its start position.
+
+    Parameters
+    ----------
+    config : RunConfig
+    profile : Profile, optional
+        Irregularity (default: ``config.irregularity`` generated for the track).
+    loads : tuple of MovingLoad, optional
+        Run these loads at ``config.speed`` instead of the vehicle; the run then
+        ends when the first load has travelled ``track length - 2 end_margin``
+        from its start.
+    """
+    dm = DofMap()
+    track = build_track(config, dm)
+    n_track = dm.ndofs
+    rail_names = tuple(r.name for r in track.rails)
+    vehicle = None if loads else EighthCarVehicle(config.vehicle).add_to(dm, rail_names)
+    parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)
+    system = assemble(dm.ndofs, parts, track.ties)
+    dt = config.simulation.dt
+    if vehicle is None:
+        x0 = np.array([ld.x0 for ld in loads])
+        travel = _track_length(config) - 2 * config.simulation.end_margin
+        n_steps = int(np.ceil(max(travel - (x0.max() - x0.min()), 0.0) / (config.speed * dt)))
+        return CoupledModel(config, dm, track, system, n_track, np.zeros(dm.ndofs),
+                            loads=tuple(loads), speed=config.speed, n_steps=n_steps)  # fmt: skip
+    gravity = vehicle.gravity(dm.ndofs)
+    profile = _profile(config) if profile is None else profile
+    x0, travel = vehicle_travel(config, vehicle.wheel_x)
+    F0 = float(vehicle.static_wheel_loads.mean())
+    C_H = hertz_coefficient(config.hertz)
+    if config.simulation.contact is ContactModel.HERTZ:
+        law = HertzLaw(C_H, nominal_load=F0)
+    else:
+        law = LinearHertzLaw.about(C_H, F0)
+    # one callable per rail: the coupling evaluates the wheels of a rail in one call
+    interp = [r.interpolation for r in track.rails]
+    flex = [r.local_flexibility for r in track.rails]
+    surface = profile.vertical
+    wr = vehicle.wheel_rail
+    coupling = WheelRailCoupling(
+        rails=tuple(interp[r] for r in wr),
+        wheel_dofs=vehicle.wheel_dofs,
+        wheel_coeffs=vehicle.wheel_coeffs,
+        x0=x0,
+        speed=config.speed,
+        irregularity=(surface,) * len(wr),
+        law=law,
+        flexibility=tuple(flex[r] for r in wr),
+    )
+    n_steps = int(np.ceil(travel / (config.speed * dt)))
+    log.info("coupled model: %d DOFs (%d track), %d wheels, %d steps", dm.ndofs, n_track,
+             vehicle.n_wheels, n_steps)  # fmt: skip
+    return CoupledModel(config, dm, track, system, n_track, gravity, vehicle, coupling,
+                        profile, speed=config.speed, n_steps=n_steps)  # fmt: skip

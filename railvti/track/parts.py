@@ -1,0 +1,89 @@
+"""The form in which a track model hands itself to a coupled model.
+
+A track builder adds its DOF blocks to the caller's
+:class:`~railvti.fem.dofs.DofMap` and returns an object with
+
+* ``parts``: element matrices per group (:class:`~railvti.fem.assembly.GroupMatrices`),
+  not yet assembled, so that a vehicle's blocks can join the same numbering;
+* ``ties``: linear ties of hanging DOFs (:class:`Ties`) or ``None``;
+* ``rails``: the running rails (:class:`~railvti.track.rail.TimoshenkoRail`);
+* ``pads``: the railpads under each rail (:class:`~railvti.track.rail.Pads`);
+* ``length`` (m) and :meth:`frames`, what a VTK frame of the track shows (:class:`Frames`).
+
+:class:`Track` states this as a protocol; :mod:`railvti.track.track2d` and
+:mod:`railvti.track.track3d` implement it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from railvti.fem.assembly import GroupMatrices
+
+from .rail import Pads, TimoshenkoRail
+
+__all__ = ["Ties", "Frames", "Track"]
+
+
+@dataclass(frozen=True)
+class Ties:
+    """Hanging DOFs tied to masters: ``u[dofs[t]] = weights[t] . u[masters[t]]``.
+
+    Attributes
+    ----------
+    dofs : ndarray of int, shape (T,)
+    masters : ndarray of int, shape (T, k)
+    weights : ndarray, shape (T, k)
+    """
+
+    dofs: np.ndarray
+    masters: np.ndarray
+    weights: np.ndarray
+
+    def complete(self, u: np.ndarray) -> np.ndarray:
+        """``u`` (shape (n,), real or complex) with the tied entries filled in."""
+        out = np.array(u, copy=True)
+        out[self.dofs] = np.einsum("tk,tk->t", self.weights, u[self.masters])
+        return out
+
+
+@dataclass(frozen=True)
+class Frames:
+    """What one VTK frame of a model part shows.
+
+    Attributes
+    ----------
+    points : ndarray, shape (P, 3)
+        Reference geometry (m).
+    cells : list of (meshio cell type, ndarray of int (E_i, k))
+    cell_data : mapping name -> list of arrays (one per cell block)
+        Constant data (material, region, part ids).
+    fields : callable ``(u, v) -> mapping name -> ndarray (P, ...)``
+        Point data of a state (displacement ``u`` and velocity ``v``, shape (n,)).
+    cell_fields : callable ``u -> mapping name -> list of arrays`` or None
+        Cell data of a state (e.g. stresses).
+    """
+
+    points: np.ndarray
+    cells: list
+    cell_data: Mapping[str, list]
+    fields: Callable[[np.ndarray, np.ndarray], Mapping[str, np.ndarray]]
+    cell_fields: Callable[[np.ndarray], Mapping[str, list]] | None = None
+
+
+class Track(Protocol):
+    """What a coupled model needs from a track model."""
+
+    length: float
+    parts: list[GroupMatrices]
+    ties: Ties | None
+    rails: tuple[TimoshenkoRail, ...]
+    pads: tuple[Pads, ...]
+
+    def frames(self) -> Frames:
+        """Geometry and fields of the track's VTK frames."""
+        ...

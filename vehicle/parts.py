@@ -1,0 +1,76 @@
+"""The form in which a vehicle hands itself to a coupled model.
+
+A vehicle adds its DOF blocks to the caller's :class:`~railvti.fem.dofs.DofMap`
+and returns :class:`VehicleParts`: its element matrices (M, C, K per group),
+its weight as a load, and, per wheel, the wheel's vertical displacement at the
+contact as a linear combination ``y_w = coeffs . u[dofs]``. A 1/8 car gives
+``(wheel DOF, 1)``; a rigid wheelset with roll gives ``(y_w, theta_x)`` with
+``(1, -/+ l)``. The wheel-rail coupling (:mod:`railvti.contact.wheel_rail`) only
+sees these pairs, so any vehicle runs on any track.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from railvti.fem.dofs import DofMap
+
+__all__ = ["VehicleParts", "Vehicle"]
+
+
+@dataclass(eq=False)
+class VehicleParts:
+    """A vehicle on a DOF map.
+
+    Attributes
+    ----------
+    parts : list of GroupMatrices
+        Element matrices (suspensions, masses).
+    gravity_dofs : ndarray of int, shape (m,)
+    gravity_values : ndarray, shape (m,)
+        The weight as nodal loads (N, downward negative).
+    wheel_dofs : ndarray of int, shape (nw, k)
+    wheel_coeffs : ndarray, shape (nw, k)
+        Vertical displacement of each wheel at its contact point (m, upward).
+    wheel_x : ndarray, shape (nw,)
+        Longitudinal wheel positions relative to the vehicle's centre (m, front positive).
+    wheel_rail : ndarray of int, shape (nw,)
+        Index of the track rail each wheel runs on.
+    wheel_names : tuple of str
+        Labels of the wheels in outputs (``"1"`` .. ``"4"``, ``"1_left"``, ...).
+    static_wheel_loads : ndarray, shape (nw,)
+        Static contact force of each wheel on a level track (N).
+    bodies : dict name -> int
+        Vertical DOF of the bodies whose motion is reported (e.g. ``"bogie"``).
+    """
+
+    parts: list
+    gravity_dofs: np.ndarray
+    gravity_values: np.ndarray
+    wheel_dofs: np.ndarray
+    wheel_coeffs: np.ndarray
+    wheel_x: np.ndarray
+    wheel_rail: np.ndarray
+    wheel_names: tuple[str, ...]
+    static_wheel_loads: np.ndarray
+    bodies: dict = field(default_factory=dict)
+
+    @property
+    def n_wheels(self) -> int:
+        return self.wheel_dofs.shape[0]
+
+    def gravity(self, ndofs: int) -> np.ndarray:
+        """The weight as a global load vector, shape (ndofs,)."""
+        return np.bincount(self.gravity_dofs, weights=self.gravity_values, minlength=ndofs)
+
+
+class Vehicle(Protocol):
+    """What a coupled model needs from a vehicle model."""
+
+    def add_to(self, dofmap: DofMap, rails: tuple[int, ...]) -> VehicleParts:
+        """Add the vehicle's blocks to ``dofmap``; ``rails`` are the indices of the
+        track rails it may run on (one for a 2D track, two for a 3D one)."""
+        ...
