@@ -55,6 +55,7 @@ TARGETS = {
 def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dict:
     """Benchmark one mesh preset in this process; returns the figures (SI units)."""
     from railvti.fem.dofs import DofMap
+    from railvti.fem.hht import HHTParameters, effective_matrix
     from railvti.fem.solvers import factorize
     from railvti.mesh.track3d import preset_mesh
 
@@ -69,10 +70,7 @@ def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dic
     track = assemble_track(build_track3d(dm, mesh), dm)
     t_asm = time.perf_counter() - t0
 
-    beta = (1.0 - ALPHA) ** 2 / 4.0
-    gamma = (1.0 - 2.0 * ALPHA) / 2.0
-    A = (track.M / (beta * DT**2) + ((1 + ALPHA) * gamma / (beta * DT)) * track.C
-         + (1 + ALPHA) * track.K).tocsc()  # fmt: skip
+    A = effective_matrix(track.M, track.C, track.K, DT, HHTParameters(ALPHA))
     # one factorisation is timed (the 90 m meshes take seconds each; repeats
     # would only trim the noise of a shared machine)
     t0 = time.perf_counter()
