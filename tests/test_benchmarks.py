@@ -1,54 +1,94 @@
-"""Smoke runs of the benchmarks (small=True): the JSON files and keys, no timing asserts."""
+"""Smoke test of the benchmark code: ``python -m benchmarks --small`` only.
 
+The benchmarks themselves (``make bench``) are not part of the test suite: here
+every benchmark runs once in its small mode (a few seconds in all), and the test
+checks the files and keys it writes, not its timings. A guard refuses the 3D
+presets of the full run (minutes each) should the small mode get lost.
+"""
+
+import importlib
+import inspect
 import json
 
 import pytest
 
+import benchmarks
 from benchmarks import __main__ as bench_cli
-from benchmarks import bench_2d, bench_3d, bench_core
+from benchmarks import bench_3d, bench_core
+from railvti.config import RunConfig
 
 COMMON = {"benchmark", "small", "dofs", "baseline_s", "machine"}
 
+#: keys of each benchmark's JSON besides COMMON
+KEYS = {
+    "bench_core": {"nnz_A", "factor_s", "solve_s", "hht_steps", "hht_step_s",
+                   "hht_solves_per_step", "factor_ratio", "solve_ratio", "hht_step_ratio"},
+    "bench_2d": {"steps", "wall_s", "s_per_step", "factor_s", "solve_s", "solve_share",
+                 "solves_per_step", "wall_ratio", "step_ratio", "case"},
+    "bench_3d": {"presets", "targets", "targets_preset", "factor_s", "solve_s", "dt_s",
+                 "hht_alpha"},
+}
 
-@pytest.mark.parametrize("module, name, keys", [
-    (bench_core, "core", {"nnz_A", "factor_s", "solve_s", "hht_step_s", "hht_solves_per_step",
-                          "factor_ratio", "solve_ratio", "hht_step_ratio"}),
-    (bench_2d, "2d", {"steps", "wall_s", "s_per_step", "factor_s", "solve_s", "solve_share",
-                      "solves_per_step", "wall_ratio", "step_ratio", "case"}),
-    (bench_3d, "3d", {"presets", "targets", "targets_preset", "factor_s", "solve_s", "dt_s",
-                      "hht_alpha"}),
-])
-def test_benchmark_writes_json(tmp_path, module, name, keys):
-    out = module.main(["--out", str(tmp_path)], small=True)
-    path = tmp_path / f"{name}.json"
-    assert path.is_file()
-    data = json.loads(path.read_text())
-    assert COMMON | keys <= set(data)
-    assert data["small"] is True and data["benchmark"] == name
-    assert set(out) == set(data)
-    assert data["dofs"] > 0 and data["baseline_s"] > 0
+PRESET_KEYS = {"dofs", "nnz_K", "nnz_L", "mesh_s", "assembly_s", "factor_s", "solve_s",
+               "solve9_s", "peak_rss_gb", "factor_ratio", "solve_ratio", "solve_residual"}
 
 
-def test_benchmarks_main_writes_summary(tmp_path):
-    res = bench_cli.main(["--small", "--out", str(tmp_path), "bench_core"])
-    assert set(res) == {"bench_core"}
-    md = (tmp_path / "summary.md").read_text().splitlines()
-    assert md[0].startswith("| benchmark |") and md[2].startswith("| bench_core |")
-    assert (tmp_path / "core.json").is_file()
+@pytest.fixture
+def small_3d_only(monkeypatch):
+    """Fail at once if bench_3d starts a preset other than ``coarse``."""
+    run = bench_3d._run_in_subprocess
+
+    def guarded(preset, length):
+        assert (preset, length) == ("coarse", None), f"full 3D benchmark {preset} in the tests"
+        return run(preset, length)
+
+    monkeypatch.setattr(bench_3d, "_run_in_subprocess", guarded)
 
 
-def test_bench_3d_small_runs_coarse_in_a_subprocess(tmp_path):
-    out = bench_3d.main(["--out", str(tmp_path)], small=True)
-    assert set(out["presets"]) == {"coarse"}
-    r = out["presets"]["coarse"]
-    keys = {"dofs", "nnz_K", "nnz_L", "mesh_s", "assembly_s", "factor_s", "solve_s", "solve9_s",
-            "peak_rss_gb", "factor_ratio", "solve_ratio", "solve_residual"}
-    assert keys <= set(r)
-    # the subprocess measured its own peak: a positive, finite size
+def test_every_benchmark_is_a_module_with_main():
+    assert set(benchmarks.BENCHMARKS) == set(KEYS)
+    for name in benchmarks.BENCHMARKS:
+        mod = importlib.import_module(f"benchmarks.{name}")
+        assert callable(mod.main) and isinstance(mod.NAME, str)
+        params = inspect.signature(mod.main).parameters
+        assert list(params)[:2] == ["argv", "small"] and params["small"].default is False
+
+
+def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d_only):
+    res = bench_cli.main(["--small", "--out", str(tmp_path)])
+    assert list(res) == list(benchmarks.BENCHMARKS)
+    for name, out in res.items():
+        mod = importlib.import_module(f"benchmarks.{name}")
+        data = json.loads((tmp_path / f"{mod.NAME}.json").read_text())
+        assert COMMON | KEYS[name] <= set(data), name
+        assert data["small"] is True and data["benchmark"] == mod.NAME
+        assert set(out) == set(data)
+        assert data["dofs"] > 0 and data["baseline_s"] > 0
+
+    # the small modes are small
+    assert res["bench_core"]["hht_steps"] < 100
+    assert res["bench_2d"]["case"]["length_m"] < RunConfig().track.length
+    r3 = res["bench_3d"]
+    assert set(r3["presets"]) == {"coarse"} and r3["targets_preset"] == "coarse"
+    r = r3["presets"]["coarse"]
+    assert PRESET_KEYS <= set(r)
+    # the worker subprocess measured its own peak: a positive, finite size
     assert 0 < r["peak_rss_gb"] < 1e3
     # CHOLMOD solve of the HHT matrix (SPD, well conditioned at dt = 0.2 ms): round-off
     assert r["solve_residual"] < 1e-10
     assert r["nnz_L"] >= r["dofs"]  # L holds at least its diagonal
-    assert set(out["targets"]) == set(bench_3d.TARGETS)
-    md = (tmp_path / "3d.md").read_text()
-    assert md.startswith("| preset |") and "| coarse |" in md
+    assert set(r3["targets"]) == set(bench_3d.TARGETS)
+
+    md = (tmp_path / "summary.md").read_text()
+    lines = md.splitlines()
+    assert lines[0].startswith("| benchmark |")
+    assert [ln.split(" |")[0] for ln in lines[2:5]] == [f"| {n}" for n in benchmarks.BENCHMARKS]
+    assert "## 3D track (bench_3d)" in md and "| coarse |" in md
+    md3 = (tmp_path / "3d.md").read_text()
+    assert md3.startswith("| preset |") and "| coarse |" in md3
+
+
+def test_small_flag_of_a_module_cli(tmp_path):
+    out = bench_core.main(["--small", "--out", str(tmp_path)])
+    assert out["small"] is True
+    assert json.loads((tmp_path / "core.json").read_text())["small"] is True

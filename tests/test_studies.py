@@ -1,13 +1,29 @@
 """The speed x profile study: cases, envelopes and files."""
 
+import dataclasses
 import json
 
 import numpy as np
 
-from railvti.analysis.transient import run
+import railvti
 from railvti.cli import main
 from railvti.config import RunConfig
 from railvti.studies import daf_envelope, study_cases
+
+
+def short_config() -> RunConfig:
+    """A 36 m track with 6 m end margins (a few hundred steps per case).
+
+    The leading wheel then travels from about 26 m to 30 m, so the monitored
+    pads sit around 27 m instead of the middle of the track (18 m), which no
+    wheel reaches: there the pad DAF would be a few per cent, not a DAF.
+    """
+    base = RunConfig()
+    return RunConfig(
+        track=dataclasses.replace(base.track, length=36.0),
+        simulation=dataclasses.replace(base.simulation, end_margin=6.0),
+        output=dataclasses.replace(base.output, monitor_x=27.0),
+    )
 
 
 def test_cases_are_independent_configs():
@@ -17,21 +33,39 @@ def test_cases_are_independent_configs():
     assert all(c.track == RunConfig().track for c in cases)
 
 
-def test_envelope_equals_single_runs_and_bounds_every_profile(tmp_path):
-    study = daf_envelope(RunConfig(), [250, 330], ["D11", "smooth"])
-    assert study.contact_daf.shape == (2, 2)
-    # each entry is exactly the single run of that case (runs are pure functions)
-    single = run(RunConfig(speed_kmh=330, irregularity="smooth")).summary()
-    assert study.contact_daf[1, 1] == single["contact_force_daf_max"]
-    np.testing.assert_array_equal(study.contact_envelope, study.contact_daf.max(axis=0))
-    # irregularities amplify more than the smooth track's sleeper passing alone
-    assert np.all(study.contact_daf[0] > study.contact_daf[1])
+def test_envelope_is_the_maximum_of_separate_single_runs(tmp_path):
+    base = short_config()
+    speeds, profiles = [250.0, 330.0], ["D11", "smooth"]
+    study = daf_envelope(base, speeds, profiles)
+    assert study.contact_daf.shape == study.pad_daf.shape == (2, 2)
+    # the same cases, each run on its own through the public entry point
+    single = {(p, v): railvti.run(base.replace(speed_kmh=v, irregularity=p)).summary()
+              for p in profiles for v in speeds}
+    for key, study_daf, envelope in (
+        ("contact_force_daf_max", study.contact_daf, study.contact_envelope),
+        ("pad_force_daf_max", study.pad_daf, study.pad_envelope),
+    ):
+        runs = np.array([[single[p, v][key] for v in speeds] for p in profiles])
+        assert np.all(runs > 0.5), key  # a DAF around 1: the wheels pass the monitored pads
+        # row i, column j is the single run of (profiles[i], speeds[j]): runs are pure
+        np.testing.assert_allclose(study_daf, runs, rtol=1e-12, atol=0, err_msg=key)
+        # the envelope is, per speed, the largest single-run DAF over the profiles
+        assert envelope.shape == (len(speeds),)
+        np.testing.assert_allclose(envelope, [max(single[p, v][key] for p in profiles)
+                                              for v in speeds], rtol=1e-12, atol=0, err_msg=key)
+        assert np.all(envelope >= runs), key
+    # irregularities amplify more than the smooth track's sleeper passing alone, so
+    # the contact envelope is D11's row and lies above the smooth track's DAFs
+    runs = np.array([[single[p, v]["contact_force_daf_max"] for v in speeds] for p in profiles])
+    assert np.all(runs[0] > runs[1])
+    assert np.all(study.contact_envelope > runs[1])
     paths = study.to_dir(tmp_path)
     names = {p.name for p in paths}
     assert {"envelope.csv", "envelope.json", "envelope_contact_force.png",
             "spectrum_map_D11.png"} <= names
     data = json.loads((tmp_path / "envelope.json").read_text())
-    assert data["speeds_kmh"] == [250.0, 330.0]
+    assert data["speeds_kmh"] == speeds
+    np.testing.assert_allclose(data["contact_force_daf_envelope"], study.contact_envelope)
 
 
 def test_envelope_cli(tmp_path, capsys):
