@@ -45,15 +45,16 @@ def _write_csv(profile: Profile, path: Path) -> None:
 
 
 def _write_png(profile: Profile, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # the object-oriented part of matplotlib only: no pyplot import, no backend switch
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
     from matplotlib.ticker import NullFormatter
 
     x = profile.x
     mm = 1e3
-    fig, axes = plt.subplots(2, 2, figsize=(11.0, 7.5), constrained_layout=True)
+    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, 2)
     ax = axes[0, 0]
     ax.plot(x, profile.left(x) * mm, lw=0.6, label="left rail")
     ax.plot(x, profile.right(x) * mm, lw=0.6, label="right rail")
@@ -109,7 +110,6 @@ def _write_png(profile: Profile, path: Path) -> None:
             ax.legend(fontsize="small")
     fig.suptitle(f"Track irregularity {profile.name or ''}".strip())
     fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def write_irregularity(profile: Profile, out_dir: str | Path) -> list[Path]:

@@ -5,6 +5,12 @@ Each subcommand lives in its own module of this package and exposes
 is a thin layer over documented Python functions; library errors
 (:class:`railvti.errors.RailvtiError`, :class:`railvti.fem.errors.FemError`) become
 one line on stderr and exit code 2.
+
+Building the parser imports every subcommand module, so ``register`` uses
+argparse and plain data only (choice lists from :mod:`railvti.choices`); numpy,
+scipy, matplotlib and the models are imported inside ``run``. ``railvti --help``
+then starts in a few hundredths of a second; ``tests/test_cli_imports.py``
+checks that it imports none of them.
 """
 
 from __future__ import annotations

@@ -1,15 +1,22 @@
-"""Options shared by several subcommands."""
+"""Options shared by several subcommands.
+
+The ``add_*`` functions only use argparse and :mod:`railvti.choices`, so that
+building the parser (``railvti --help``) imports neither numpy nor the models;
+the functions that turn parsed arguments into objects import them when called.
+"""
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+from typing import TYPE_CHECKING
 
-import numpy as np
+from ..choices import BOUNDARIES, MESH_PRESETS, MODEL_KINDS
 
-from railvti.mesh.track3d import Boundary, MeshPreset
+if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
 
-from ..config import ModelKind, RunConfig, load_config
+    from ..config import RunConfig
 
 __all__ = ["add_config_options", "add_model_option", "add_track3d_options", "add_box_options",
            "add_frequency_options", "frequencies_from_args", "config_from_args"]
@@ -22,19 +29,19 @@ def add_config_options(p: argparse.ArgumentParser) -> None:
 
 def add_model_option(p: argparse.ArgumentParser) -> None:
     """``--model {2d,3d}``, for the commands that run either track model."""
-    p.add_argument("--model", choices=[m.value for m in ModelKind], help="model (default 2d)")
+    p.add_argument("--model", choices=MODEL_KINDS, help="model (default 2d)")
 
 
 def add_track3d_options(p: argparse.ArgumentParser) -> None:
     """``--mesh``, ``--length``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``:
     overrides of the ``[track3d]`` section."""
-    p.add_argument("--mesh", choices=[m.value for m in MeshPreset],
+    p.add_argument("--mesh", choices=MESH_PRESETS,
                    help="3D mesh density preset (default: the config's, 'default')")
     p.add_argument("--length", type=float, metavar="M",
                    help="3D track length in m, whole sleeper bays (default: the preset's)")
-    p.add_argument("--infinite", nargs="+", choices=[b.value for b in Boundary],
+    p.add_argument("--infinite", nargs="+", choices=BOUNDARIES,
                    metavar="FACE", help="faces with infinite elements (default: left_side "
-                   f"right_side bottom; choices: {' '.join(b.value for b in Boundary)})")
+                   f"right_side bottom; choices: {' '.join(BOUNDARIES)})")
     add_box_options(p)
 
 
@@ -56,10 +63,17 @@ def add_frequency_options(p: argparse.ArgumentParser, fmin: float, fmax: float,
 
 def frequencies_from_args(args) -> np.ndarray:
     """The sweep of :func:`add_frequency_options`: ``fmin, fmin + df, ..., fmax`` (Hz)."""
+    import numpy as np
+
     return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
 
 
 def config_from_args(args, **overrides) -> RunConfig:
+    """The run configuration of ``--config`` (or the preset) with the options given."""
+    from railvti.mesh.track3d import Boundary, MeshPreset
+
+    from ..config import ModelKind, RunConfig, load_config
+
     cfg = load_config(args.config) if getattr(args, "config", None) else RunConfig.from_preset()
     if getattr(args, "model", None):
         overrides["model"] = ModelKind(args.model)

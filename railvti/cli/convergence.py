@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railvti.mesh.track3d import Boundary, MeshPreset
-
-from ..analysis.convergence import receptance_convergence
+from ..choices import MESH_PRESETS
 from ._common import (
     add_box_options,
     add_config_options,
@@ -27,7 +25,7 @@ def register(sub) -> argparse.ArgumentParser:
         "convergence.png.",
     )
     add_config_options(p)
-    p.add_argument("--meshes", nargs="+", choices=[m.value for m in MeshPreset],
+    p.add_argument("--meshes", nargs="+", choices=MESH_PRESETS,
                    default=["default", "fine"], help="mesh presets, coarsest first "
                    "(default: default fine)")
     p.add_argument("--length", type=float, default=30.0, metavar="M",
@@ -39,6 +37,10 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from railvti.mesh.track3d import Boundary
+
+    from ..analysis.convergence import receptance_convergence
+
     freqs = frequencies_from_args(args)
     study = receptance_convergence(config_from_args(args), args.meshes, length=args.length,
                                    frequencies=freqs, boundaries=tuple(Boundary))  # fmt: skip

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..studies import daf_envelope
 from ._common import add_config_options, add_model_option, config_from_args
 
 __all__ = ["register", "run"]
@@ -28,6 +27,8 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from ..studies import daf_envelope
+
     study = daf_envelope(config_from_args(args), args.speeds, args.profiles,
                          progress=not args.quiet)
     for v, c, p in zip(study.speeds_kmh, study.contact_envelope, study.pad_envelope):

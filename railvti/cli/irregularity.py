@@ -4,17 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from railvti.contact.irregularity import IrregularityError, preset_names, profile_from_name
-
+from ..choices import IRREGULARITY_PRESETS
 from ..errors import ConfigError
-from ..irregularity_report import write_irregularity
 
 __all__ = ["register", "run"]
 
 
 def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add the ``irregularity`` subcommand to ``subparsers`` and return its parser."""
-    names = (*preset_names(), "smooth")
+    names = (*IRREGULARITY_PRESETS, "smooth")
     p = subparsers.add_parser(
         "irregularity",
         help="generate a track irregularity profile (CSV + PSD plot)",
@@ -41,6 +39,10 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Generate the profile and write the report; prints the files written."""
+    from railvti.contact.irregularity import IrregularityError, profile_from_name
+
+    from ..irregularity_report import write_irregularity
+
     try:
         profile = profile_from_name(args.profile, length=args.length, seed=args.seed)
     except IrregularityError as exc:

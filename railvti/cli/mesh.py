@@ -12,9 +12,7 @@ import json
 import time
 from pathlib import Path
 
-from railvti.mesh.track3d import MaterialId, MeshPreset, Region, preset_mesh
-from railvti.mesh.vtkio import render_mesh_png, write_vtu
-
+from ..choices import DEFAULT_MESH_PRESET, MESH_PRESETS
 from ._common import add_box_options
 
 __all__ = ["register", "run"]
@@ -32,8 +30,8 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--preset",
-        default=MeshPreset.DEFAULT.value,
-        choices=[m.value for m in MeshPreset],
+        default=DEFAULT_MESH_PRESET,
+        choices=MESH_PRESETS,
         help="mesh density preset (coarse: 12 m test mesh; default and fine: 90 m)",
     )
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
@@ -49,6 +47,9 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    from railvti.mesh.track3d import MaterialId, Region, preset_mesh
+    from railvti.mesh.vtkio import render_mesh_png, write_vtu
+
     # the same box options as `static`/`receptance --model 3d`: this writes the mesh they solve
     overrides = {"subgrade_depth": args.subgrade_depth, "half_width": args.half_width}
     if args.no_cribs:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 
-from railvti.vehicle.eighth_car import EighthCar
-
 from ._common import add_config_options, config_from_args
 
 __all__ = ["register", "run"]
@@ -24,6 +22,8 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from railvti.vehicle.eighth_car import EighthCar
+
     cfg = config_from_args(args)
     f = EighthCar(cfg.vehicle).fixed_wheel_frequencies()
     names = ["vertical movement of 1/8 car body", "vertical movement of 1/4 bogie"]

@@ -11,8 +11,12 @@ import argparse
 import json
 import math
 import textwrap
+from typing import TYPE_CHECKING
 
-from ..presets import PRESETS, Quantity, derived_quantities, get_preset
+from ..choices import DEFAULT_PARAMETER_PRESET, PARAMETER_PRESETS
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ..presets import Quantity
 
 __all__ = ["register", "run", "format_table", "as_json"]
 
@@ -32,9 +36,10 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--preset",
-        default="nguyen2014",
+        default=DEFAULT_PARAMETER_PRESET,
         metavar="NAME",
-        help=f"parameter preset (available: {', '.join(sorted(PRESETS))}; default nguyen2014)",
+        help=f"parameter preset (available: {', '.join(sorted(PARAMETER_PRESETS))}; "
+        f"default {DEFAULT_PARAMETER_PRESET})",
     )
     p.add_argument("--json", action="store_true", help="print JSON (SI units) instead of a table")
     return p
@@ -106,6 +111,8 @@ def as_json(quantities: list[Quantity]) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..presets import derived_quantities, get_preset
+
     quantities = derived_quantities(get_preset(args.preset))
     if args.json:
         print(json.dumps(as_json(quantities), indent=2))

@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railvti.analysis.receptance import receptance2d
-from railvti.analysis.static import LoadPoint
-
-from ..config import ModelKind
+from ..choices import LOAD_POINTS
 from ._common import (
     add_config_options,
     add_frequency_options,
@@ -27,19 +24,22 @@ def register(sub) -> argparse.ArgumentParser:
     add_config_options(p)
     add_model_option(p)
     add_track3d_options(p)
-    p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
+    p.add_argument("--point", choices=LOAD_POINTS, default="midspan")
     add_frequency_options(p, fmin=1.0, fmax=2000.0, df=1.0)
     p.add_argument("--out", required=True, help="output directory")
     return p
 
 
 def run(args) -> int:
+    from railvti.analysis.receptance import receptance2d, receptance3d
+    from railvti.analysis.static import LoadPoint
+
+    from ..config import ModelKind
+
     cfg = config_from_args(args)
     freqs = frequencies_from_args(args)
     point = LoadPoint(args.point)
     if cfg.model is ModelKind.THREE_D:
-        from railvti.analysis.receptance import receptance3d
-
         res = receptance3d(cfg, point=point, frequencies=freqs)
     else:
         res = receptance2d(cfg, point=point, frequencies=freqs)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ..analysis.transient import run as run_simulation
+from ..choices import IRREGULARITY_PRESETS
 from ._common import add_config_options, add_model_option, config_from_args
 
 __all__ = ["register", "run"]
@@ -22,7 +22,8 @@ def register(sub) -> argparse.ArgumentParser:
     add_model_option(p)
     p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--profile", help="irregularity preset: D11, D12, D13, german-low, ...")
+    g.add_argument("--profile", metavar="NAME",
+                   help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
     g.add_argument("--smooth", action="store_true", help="no irregularity")
     p.add_argument("--seed", type=int, help="override the irregularity seed")
     p.add_argument("--out", required=True, help="output directory")
@@ -34,6 +35,8 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    from ..analysis.transient import run as run_simulation
+
     over = {}
     if args.speed is not None:
         over["speed_kmh"] = args.speed
@@ -46,7 +49,7 @@ def run(args) -> int:
     cfg = config_from_args(args, **over)
     if args.vtk_every is not None:
         cfg = cfg.replace(output=dataclasses.replace(cfg.output, vtk_every=args.vtk_every))
-    result = run_simulation(cfg, progress=not args.quiet)
+    result = run_simulation(cfg, out=args.out, progress=not args.quiet)
     paths = result.to_dir(args.out, plots=not args.no_plots)
     s = result.summary()
     print(

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from railvti.analysis.static import LoadPoint, static2d
-
-from ..config import ModelKind
+from ..choices import LOAD_POINTS
 from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
@@ -20,17 +18,19 @@ def register(sub) -> argparse.ArgumentParser:
     add_model_option(p)
     add_track3d_options(p)
     p.add_argument("--load", type=float, default=85e3, help="load in N (default 85e3)")
-    p.add_argument("--point", choices=[x.value for x in LoadPoint], default="midspan")
+    p.add_argument("--point", choices=LOAD_POINTS, default="midspan")
     p.add_argument("--out", help="output directory (summary.json, static.csv, static.png)")
     return p
 
 
 def run(args) -> int:
+    from railvti.analysis.static import LoadPoint, static2d, static3d
+
+    from ..config import ModelKind
+
     cfg = config_from_args(args)
     point = LoadPoint(args.point)
     if cfg.model is ModelKind.THREE_D:
-        from railvti.analysis.static import static3d
-
         res = static3d(cfg, load=args.load, point=point)
     else:
         res = static2d(cfg, load=args.load, point=point)

@@ -1,0 +1,42 @@
+"""Names the command line offers as choices, without importing the models.
+
+``railvti --help`` builds every subcommand's parser; the enums these names
+come from live in modules that import numpy and scipy (about a second of
+start-up). This module is standard-library only and holds the enums' values
+as plain tuples; ``tests/test_cli_imports.py`` checks that each tuple equals
+its enum, so a new member cannot be forgotten here.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MODEL_KINDS", "MESH_PRESETS", "DEFAULT_MESH_PRESET", "BOUNDARIES", "LOAD_POINTS",
+    "IRREGULARITY_PRESETS", "PARAMETER_PRESETS", "DEFAULT_PARAMETER_PRESET",
+]
+
+#: :class:`railvti.config.ModelKind` values
+MODEL_KINDS: tuple[str, ...] = ("2d", "3d")
+
+#: :class:`railvti.mesh.track3d.MeshPreset` values, coarsest first
+MESH_PRESETS: tuple[str, ...] = ("coarse", "default", "fine")
+
+#: ``MeshPreset.DEFAULT.value``
+DEFAULT_MESH_PRESET = "default"
+
+#: :class:`railvti.mesh.track3d.Boundary` values (faces that can carry infinite elements)
+BOUNDARIES: tuple[str, ...] = ("left_side", "right_side", "bottom", "start_end", "finish_end")
+
+#: :class:`railvti.analysis.static.LoadPoint` values
+LOAD_POINTS: tuple[str, ...] = ("midspan", "sleeper")
+
+#: :func:`railvti.contact.irregularity.preset_names` (``Preset`` values, in order)
+IRREGULARITY_PRESETS: tuple[str, ...] = (
+    "D11", "D12", "D13", "german-low", "german-high",
+    "fra-1", "fra-2", "fra-3", "fra-4", "fra-5", "fra-6",
+)
+
+#: keys of :data:`railvti.presets.PRESETS` (parameter sets of published studies)
+PARAMETER_PRESETS: tuple[str, ...] = ("nguyen2014",)
+
+#: the parameter preset a run uses unless told otherwise
+DEFAULT_PARAMETER_PRESET = "nguyen2014"
