@@ -1,7 +1,7 @@
 """The paper's 2D case end to end: 90 m track, 300 km/h, dt = 0.2 ms, D11, four wheels.
 
 ``python -m benchmarks.bench_2d [--small] [--out DIR]``; ``--small`` shortens
-the track to 60 m (and the end margins to 15 m) for a smoke run.
+the track to 60 m (end margins 5 m, no lead-in) for a smoke run.
 """
 
 from __future__ import annotations
@@ -32,7 +32,9 @@ def main(argv=None, small: bool = False) -> dict:
     if small:
         config = config.replace(
             track=dataclasses.replace(config.track, length=60.0),
-            simulation=dataclasses.replace(config.simulation, end_margin=15.0),
+            simulation=dataclasses.replace(config.simulation, end_margin=5.0),
+            # no lead-in, so that every wheel passes the mid-track pads of this short run
+            output=dataclasses.replace(config.output, lead_in=0.0),
         )
     base = baseline_seconds(repeat=2 if small else 5)
     t0 = time.perf_counter()

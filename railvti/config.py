@@ -69,7 +69,10 @@ class SimulationOptions:
         ~1e-8 of the static compression (~0.1 mm).
     end_margin : float
         Distance (m) between each rail end and the nearest wheel at the start
-        and at the end of the run.
+        and at the end of the run. 12 m: the contact-force peaks change by less
+        than 0.1 % when the rail is 10 m longer at both ends (tested), and a 90 m
+        track leaves every wheel a lead-in (``output.lead_in``) before the
+        monitored railpads at the middle, up to 360 km/h.
     contact : ContactModel
         Nonlinear Hertz (Eq. 15) or the Hertz law linearised about the static load.
     """
@@ -77,7 +80,7 @@ class SimulationOptions:
     dt: float = 0.2e-3
     hht_alpha: float = -0.05
     newton_tol: float = 1e-12
-    end_margin: float = 20.0
+    end_margin: float = 12.0
     contact: ContactModel = ContactModel.HERTZ
 
     def __post_init__(self):
@@ -115,6 +118,13 @@ class OutputOptions:
         paper's evaluation band (dt = 0.2 ms gives dt/T <= 0.1 up to it); the
         unfiltered peak, dominated by content near and above the pinned-pinned
         resonance that the time step does not resolve, is reported beside it.
+    lead_in : float
+        Time (s) from the start left out of the statistics (maxima, DAF) in
+        ``summary.json``; the histories keep it. The run starts from the static
+        equilibrium on the irregular rail moving quasi-statically; the dynamic
+        wake of each wheel in the track takes ~0.1 s to build up (smooth track,
+        300 km/h: the peak contact force is 0.8 % above its steady value at
+        0.03-0.09 s and within 0.2 % after 0.1 s).
     vtk_every : int
         Write the track's displacement to ``track.pvd`` every this many steps
         (0: no VTK time series).
@@ -122,12 +132,15 @@ class OutputOptions:
 
     monitor_x: float | None = None
     n_pads: int = 5
+    lead_in: float = 0.1
     acceleration_band_hz: float = 500.0
     vtk_every: int = 0
 
     def __post_init__(self):
         if self.n_pads < 1:
             raise ConfigError(f"key 'output.n_pads': expected >= 1, got {self.n_pads}")
+        if not 0 <= self.lead_in < float("inf"):
+            raise ConfigError(f"key 'output.lead_in': expected a time >= 0 s, got {self.lead_in}")
         if self.vtk_every < 0:
             raise ConfigError(f"key 'output.vtk_every': expected >= 0, got {self.vtk_every}")
         if not self.acceleration_band_hz > 0:

@@ -248,6 +248,14 @@ class CoupledModel:
     def K(self) -> sp.csc_matrix:
         return self.system.K
 
+    @property
+    def sprung_dofs(self) -> np.ndarray:
+        """The vehicle's DOFs that no wheel's displacement involves (car bodies, bogies)."""
+        if self.vehicle is None:
+            return np.zeros(0, dtype=np.int64)
+        veh = np.arange(self.n_track, self.ndofs)
+        return np.setdiff1d(veh, self.vehicle.wheel_dofs.ravel())
+
     def load(self, t: float) -> np.ndarray:
         """External load at ``t`` (s): gravity plus the moving loads, shape (n,)."""
         if not self.loads:
@@ -316,6 +324,8 @@ class CoupledModel:
             first = centre - out.n_pads // 2
             sl = np.arange(first, first + out.n_pads)
             sl = sl[(sl >= 0) & (sl < pads.n)]
+            if r == 0:
+                self._check_monitored(pads.x[sl])
             k, c = pads.stiffness, pads.damping
             for s in sl:
                 row = len(channels) - n_contact
@@ -343,6 +353,23 @@ class CoupledModel:
         P = [sp.csr_matrix((vals[state == i], (rows[state == i], cols[state == i])), shape=shape)
              for i in range(3)]  # fmt: skip
         return Probes(tuple(channels), n_contact, *P)
+
+
+    def _check_monitored(self, x: np.ndarray) -> None:
+        """Every wheel must pass the monitored pads between the lead-in and the end."""
+        if self.coupling is None or self.speed == 0.0:
+            return
+        x0 = self.coupling.x0
+        lead = self.config.output.lead_in * self.speed
+        first = x0.max() + lead
+        last = x0.min() + self.speed * self.n_steps * self.config.simulation.dt
+        if x.min() < first or x.max() > last:
+            raise ConfigError(
+                f"key 'output.monitor_x': the monitored railpads at {x.min():.2f}-{x.max():.2f} m "
+                f"are not passed by every wheel between the lead-in and the end of the run "
+                f"(front wheel at {first:.2f} m after output.lead_in, rear wheel ends at "
+                f"{last:.2f} m); move monitor_x into [{first:.2f}, {last:.2f}] m, or shorten "
+                f"output.lead_in or simulation.end_margin")
 
 
 def _midspan(sleeper_x: np.ndarray, near: float) -> float:

@@ -7,13 +7,16 @@ import pytest
 
 from railvti.cli import main
 
+# every wheel passes the monitored pads (34.8-37.2 m) after the 0.1 s lead-in
 SHORT = """
 speed_kmh = 300
 irregularity = "D12"
 [track]
-length = 48.0
+length = 66.0
 [simulation]
 end_margin = 5.0
+[output]
+monitor_x = 36.0
 """
 
 

@@ -12,17 +12,17 @@ from railvti.studies import daf_envelope, study_cases
 
 
 def short_config() -> RunConfig:
-    """A 36 m track with 6 m end margins (a few hundred steps per case).
+    """A 50.4 m track with 4 m end margins and no lead-in (a few hundred steps per case).
 
-    The leading wheel then travels from about 26 m to 30 m, so the monitored
-    pads sit around 27 m instead of the middle of the track (18 m), which no
-    wheel reaches: there the pad DAF would be a few per cent, not a DAF.
+    The rear wheel ends at 26.5 m and the front wheel starts at 23.9 m, so every
+    wheel passes the one monitored pad at 24.3 m (the run refuses pads that not
+    every wheel passes).
     """
     base = RunConfig()
     return RunConfig(
-        track=dataclasses.replace(base.track, length=36.0),
-        simulation=dataclasses.replace(base.simulation, end_margin=6.0),
-        output=dataclasses.replace(base.output, monitor_x=27.0),
+        track=dataclasses.replace(base.track, length=50.4),
+        simulation=dataclasses.replace(base.simulation, end_margin=4.0),
+        output=dataclasses.replace(base.output, monitor_x=24.3, n_pads=1, lead_in=0.0),
     )
 
 

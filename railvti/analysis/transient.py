@@ -7,7 +7,9 @@ every model has: its matrices ``M, C, K``, its load ``f(t)``, its nonlinear
 point coupling (the wheel-rail contacts, if any), its output probes (named
 channels, linear in the state) and its VTK frames. It
 
-1. solves the static equilibrium under the load at ``t = 0`` (with the contacts);
+1. solves the static equilibrium under the load at ``t = 0`` (with the contacts,
+   on the irregular rail) and starts from the quasi-static moving state there
+   (:func:`moving_start`);
 2. factorises the HHT-alpha effective matrix once (:class:`railvti.fem.hht.HHT`;
    Newton on the contact forces inside each step);
 3. records every channel at every step, and streams VTK frames of the track to
@@ -32,7 +34,7 @@ from ..errors import ConfigError
 from ..model import CoupledModel, build_model
 from ..results import Result
 
-__all__ = ["run", "simulate"]
+__all__ = ["run", "simulate", "moving_start"]
 
 log = logging.getLogger(__name__)
 
@@ -88,10 +90,11 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     coupling = model.coupling
     load = model.load
     static = solve_static(model.K, load(0.0), coupling)
+    v0, a0 = moving_start(model, static.u, sim.dt)
     t_start = time.perf_counter()
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
                 newton_tol=sim.newton_tol)  # fmt: skip
-    s = integ.initial_state(static.u, a0=np.zeros(model.ndofs), load=load)
+    s = integ.initial_state(static.u, v0, a0, load=load)
 
     n = model.n_steps + 1
     data = np.empty((n, len(probes.channels)))
@@ -141,8 +144,46 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         runtime_s=runtime,
         extra=extra,
         acceleration_band_hz=opts.acceleration_band_hz,
+        stats_start=min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1),
         files=frames.close() if frames is not None else [],
     )
+
+
+def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.ndarray,
+                                                                          np.ndarray]:  # fmt: skip
+    """Velocity and acceleration of the quasi-static moving state at ``t = 0``.
+
+    Released from rest, a static equilibrium rings: the deflection basin under
+    the wheels must start moving at the speed ``V``, and a wheel on an
+    irregular rail must rise at ``V dz/dx`` at once (a jump of ~30 kN in the
+    first step of the paper's D11 case). The static solutions at ``-dt`` and
+    ``+dt`` give the moving state's ``v0 = (u(+dt) - u(-dt)) / 2 dt`` and
+    ``a0 = (u(+dt) - 2 u(0) + u(-dt)) / dt^2`` for the track and the wheels.
+    The vehicle's sprung bodies start at rest: their quasi-static motion
+    (following the profile) is not their dynamic state above a suspension.
+
+    Parameters
+    ----------
+    model : CoupledModel
+    u0 : ndarray, shape (n,)
+        Static equilibrium at ``t = 0``.
+    dt : float
+        Time step (s).
+
+    Returns
+    -------
+    v0, a0 : ndarray, shape (n,)
+    """
+    n = model.ndofs
+    if model.speed == 0.0:
+        return np.zeros(n), np.zeros(n)
+    um, up = (solve_static(model.K, model.load(t), model.coupling, t=t).u for t in (-dt, dt))
+    v0 = (up - um) / (2.0 * dt)
+    a0 = (up - 2.0 * u0 + um) / (dt * dt)
+    sprung = model.sprung_dofs
+    v0[sprung] = 0.0
+    a0[sprung] = 0.0
+    return v0, a0
 
 
 class _FrameWriter:
