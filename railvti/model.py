@@ -421,9 +421,8 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     profile : Profile, optional
         Irregularity (default: ``config.irregularity`` generated for the track).
     loads : tuple of MovingLoad, optional
-        Run these loads at ``config.speed`` instead of the vehicle; the run then
-        ends when the first load has travelled ``track length - 2 end_margin``
-        from its start.
+        Run these loads at ``config.speed`` instead of the vehicle, from their
+        ``x0`` until the leading one is ``simulation.end_margin`` from the rail's end.
     """
     dm = DofMap()
     track = build_track(config, dm)
@@ -434,9 +433,14 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     system = assemble(dm.ndofs, parts, track.ties)
     dt = config.simulation.dt
     if vehicle is None:
+        # the loads run from their x0 until the leading one is end_margin from the rail's end
         x0 = np.array([ld.x0 for ld in loads])
-        travel = _track_length(config) - 2 * config.simulation.end_margin
-        n_steps = int(np.ceil(max(travel - (x0.max() - x0.min()), 0.0) / (config.speed * dt)))
+        travel = _track_length(config) - config.simulation.end_margin - x0.max()
+        if travel <= 0:
+            raise ConfigError(f"key 'simulation.end_margin': loads starting at up to "
+                              f"{x0.max():.2f} m have no travel left on a "
+                              f"{_track_length(config):g} m track")  # fmt: skip
+        n_steps = int(np.ceil(travel / (config.speed * dt)))
         return CoupledModel(config, dm, track, system, n_track, np.zeros(dm.ndofs),
                             loads=tuple(loads), speed=config.speed, n_steps=n_steps)  # fmt: skip
     gravity = vehicle.gravity(dm.ndofs)
