@@ -7,18 +7,24 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from railvti.fem.solvers import Backend, factorize
-from railvti.mesh.track3d import MeshPreset, Rail, Region, preset_mesh
+from railvti.mesh.track3d import MeshPreset, Rail, Region
 
 from railvti.analysis.receptance import reduced_model
-from railvti.analysis.static import LoadPoint, axle_load, static3d
+from railvti.analysis.static import LoadPoint, axle_load, build_track3d_model, static3d
 from railvti.config import RunConfig
 from railvti.signals import detect_peaks
-from railvti.track.track3d import Track3DOptions, build_track3d
+from railvti.track.track3d import Track3DOptions
+
+COARSE = RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE))
+
+#: 3D/2D static deflection ratio on the 90 m ``default`` mesh (1.18816 / 1.05465 mm, measured;
+#: railvti.analysis.receptance)
+RATIO_DEFAULT = 1.1266
 
 
 @pytest.fixture(scope="module")
 def track():
-    return build_track3d(preset_mesh("coarse"))
+    return build_track3d_model(COARSE)
 
 
 def test_matrices_symmetric(track):
@@ -36,21 +42,25 @@ def test_stiffness_positive_definite(track):
 
 def test_rail_interpolation_reproduces_nodes(track):
     u = np.random.default_rng(0).standard_normal(track.n_dofs)
-    x = track.rail_x[1:-1]
-    dofs, N = track.rail_interpolation(Rail.LEFT, x)
+    t3 = track.track  # the Track3D of the assembled model
+    x = t3.rail_x[1:-1]
+    dofs, N = t3.rail(Rail.LEFT).interpolation(x)
     # shape functions are interpolating at nodes: exact up to round-off
     np.testing.assert_allclose(np.einsum("mk,mk->m", N, u[dofs]),
-                               track.rail_vertical(u, Rail.LEFT)[1:-1], rtol=1e-12, atol=1e-12)
+                               t3.rail_vertical(u, Rail.LEFT)[1:-1], rtol=1e-12, atol=1e-12)
 
 
-def test_static_deflection_same_order_as_2d():
-    cfg = RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE))
-    res = static3d(cfg, load=85e3, point=LoadPoint.MIDSPAN, out_fields=False)
+def test_static_deflection_close_to_2d():
+    res = static3d(COARSE, load=85e3, point=LoadPoint.MIDSPAN, out_fields=False)
     ratio = res.max_deflection / res.extra["deflection_2d_m"]
     print(f"3D {res.max_deflection * 1e3:.4f} mm, 2D {res.extra['deflection_2d_m'] * 1e3:.4f} mm,"
-          f" ratio {ratio:.3f}")
-    # paper: 2D and 3D "very close"; the models differ (continuum vs springs), +-50 % band
-    assert 0.5 < ratio < 1.5
+          f" ratio {ratio:.4f}")
+    # paper: 2D and 3D "very close"; the 3D continuum is 13 % softer than the 2D springs.
+    # Reference: the ratio computed on the finer 90 m default mesh; the 12 m coarse mesh
+    # differs from it by its discretisation (and length) error, measured +1.2 % (1.2028
+    # against 1.1882 mm): 2 % (the issue's mesh-convergence criterion) covers it and
+    # still catches any change of the model's stiffness above that size
+    assert ratio == pytest.approx(RATIO_DEFAULT, rel=2e-2)
     # symmetric axle load: both rails deflect equally (round-off of the direct solve)
     assert res.extra["deflection_right_rail_m"] == pytest.approx(res.max_deflection, rel=1e-8)
     # vertical equilibrium: the pads carry the wheel load (pads' share, 1e-6 round-off)
@@ -66,6 +76,9 @@ def _direct(track, f, d, fr):
     return lu.solve(f.astype(complex))[d]
 
 
+# slow on a busy machine: 20 s measured with other jobs on the 2 cores (2.5 s with
+# OPENBLAS_NUM_THREADS=1: SuperLU's BLAS threads contend with the other jobs)
+@pytest.mark.slow
 def test_symmetric_subspace_is_exact(track):
     T = track.symmetric_basis()
     # orthonormal columns, up to round-off
@@ -106,8 +119,7 @@ def test_reduced_receptance_vs_direct(track):
 def test_static_stress_field_carries_the_axle_load(tmp_path):
     # the stress written to static.vtu: every horizontal subgrade layer carries the axle
     # (2 x 85 kN); the side infinite elements take a little by shear
-    cfg = RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE))
-    res = static3d(cfg, load=85e3)
+    res = static3d(COARSE, load=85e3)
     tr, m = res.track, res.track.mesh
     s = tr.cell_stress(res.u)
     assert s.shape == (m.n_cells, 6)
@@ -128,6 +140,9 @@ def test_static_stress_field_carries_the_axle_load(tmp_path):
     np.testing.assert_allclose(back.cell_data[key][0], s, rtol=1e-6, atol=1e-3)
 
 
+# slow on a busy machine: 56 s measured with other jobs on the 2 cores (1.2 s with
+# OPENBLAS_NUM_THREADS=1), six complex factorisations
+@pytest.mark.slow
 def test_reduced_model_keeps_to_its_shift_budget(track):
     """``max_shifts`` bounds the factorisations even when a refinement round would
     double them; the model then says it did not converge (``max_error`` None, which
@@ -139,3 +154,12 @@ def test_reduced_model_keeps_to_its_shift_budget(track):
     assert red.stats.shifts == 6, red.stats.shift_hz
     assert not red.stats.converged and red.stats.max_error is None
     assert len(red.stats.midpoint_errors) == 2
+    # the model keeps the basis of the symmetric part and the sparse T, not the dense T V
+    assert red.V.shape == (red.stats.reduced_dofs, red.basis_size)
+    assert red.n_dofs == track.n_dofs and red.stats.reduced_dofs < track.n_dofs / 3
+    y = red.solve(273.0)
+    u = red.field(y)
+    assert u.shape == (track.n_dofs,) and np.iscomplexobj(u)
+    # the full field at the output DOF is its row of T V times y (round-off)
+    assert red.row(d) @ y == pytest.approx(u[d], rel=1e-12)
+    assert red.response([273.0], d)[0] == pytest.approx(u[d], rel=1e-9)

@@ -181,7 +181,7 @@ def receptance_convergence(config: RunConfig | None = None,
     frequencies : array_like, optional
         Default 20-1400 Hz every 0.5 Hz (the three bands of :data:`RESONANCE_BANDS`).
     tol : float
-        Output error of each reduced model (:func:`~railvti.track3d_response.reduced_model`).
+        Output error of each reduced model (:func:`~railvti.analysis.receptance.reduced_model`).
     boundaries : sequence of Boundary
         Faces with infinite elements (default all five: a short model needs its ends).
 

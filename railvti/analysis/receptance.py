@@ -17,16 +17,21 @@ with SuperLU's own).
 
 1. restricts the system *exactly* to the fields symmetric about ``z = 0`` and
    ``x = L/2`` (the centred axle load has both symmetries;
-   :meth:`Track3D.symmetric_basis`; tied DOFs left out): 53 301 DOFs on
+   :meth:`Track3D.symmetric_basis` ``T``; tied DOFs left out): 53 301 DOFs on
    ``default``, one complex factorisation ~2.5 s, 27M nonzeros;
-2. builds a real orthonormal basis from complex shifts ``w_j``: at each shift
-   ``A(w_j)`` is factorised once and the first ``n_moments`` Taylor
-   coefficients of ``u(w) = A(w)^-1 f`` (one solve each) are added (real and
-   imaginary parts), so the Galerkin model matches ``u`` and its first
-   derivatives at every shift;
-3. refines adaptively: the exact response at the midpoint of every
+2. reduces that system by adaptive complex-shift rational Krylov
+   (:func:`railvti.fem.reduction.rational_krylov_model`, where the theory and
+   references are): at each complex shift ``w_j`` one factorisation of
+   ``A(w_j)`` and the first ``n_moments`` Taylor coefficients of
+   ``u(w) = A(w)^-1 f`` join a real orthonormal basis (Hermite interpolation
+   of ``u`` at every shift); the exact response at the midpoint of every
    unconverged interval is compared with the reduced one *before* it is
-   added; intervals with output error ``> tol`` are split.
+   added, and intervals with output error ``> tol`` are split.
+
+The model keeps the basis of the symmetric part and the sparse ``T``, never the
+dense ``T V`` (n x k, ~1.6 GB on ``default``): full fields and single DOFs are
+computed from them (:meth:`~railvti.fem.reduction.ReducedModel.field`,
+:meth:`~railvti.fem.reduction.ReducedModel.row`).
 
 The small dense model is swept through a complex Schur form (one triangular
 solve per frequency). Measured on the 90 m ``default`` mesh (alone on 2 cores):
@@ -41,6 +46,7 @@ coarse 1.2028 mm (18 468 DOFs), default 1.1882 mm (247 881 DOFs), against
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import time
@@ -50,7 +56,7 @@ from pathlib import Path
 import numpy as np
 
 from railvti.fem.frequency import frequency_response
-from railvti.fem.solvers import Backend, factorize, fill_reducing_ordering
+from railvti.fem.reduction import ReducedModel, ReductionStats, rational_krylov_model
 from railvti.track.track3d import Track3D
 
 from ..config import ModelKind, RunConfig
@@ -155,164 +161,24 @@ def receptance2d(
     return Receptance(freqs, H, detect_peaks(freqs, np.abs(H)), x, point)
 
 
-@dataclass
-class ReductionStats:
-    """What :func:`reduced_model` did and measured.
-
-    Attributes
-    ----------
-    reduced_dofs : int
-        Size of the system the shifts factorise (the symmetric part, or all DOFs).
-    shifts : int
-        Complex factorisations (initial shifts plus accepted midpoints).
-    shift_hz : list of float
-        Their frequencies (Hz), ascending.
-    midpoint_errors : list of (float, float)
-        ``(f, error)`` of every midpoint check (Hz, relative output error).
-    max_error : float or None
-        Largest error at the accepted midpoints; ``None`` when ``max_shifts``
-        stopped the refinement with intervals left unchecked.
-    nnz_lu : int
-        Nonzeros of L + U of the largest complex factor.
-    symmetry_time_s, factor_time_s, total_time_s : float
-        Wall time of the symmetric restriction, of all factorisations, and of
-        the whole reduction (s; the total includes the other two).
-    """
-
-    reduced_dofs: int
-    shifts: int
-    shift_hz: list
-    midpoint_errors: list
-    max_error: float | None
-    nnz_lu: int
-    symmetry_time_s: float
-    factor_time_s: float
-    total_time_s: float
-
-    @property
-    def converged(self) -> bool:
-        """Whether every interval met the tolerance within ``max_shifts``."""
-        return self.max_error is not None
-
-
-@dataclass
-class ReducedModel:
-    """Galerkin projection ``V^T (M, C, K) V`` of the track for frequency sweeps.
-
-    Attributes
-    ----------
-    V : ndarray, shape (n, k)
-        Orthonormal real basis.
-    Mr, Cr, Kr : ndarray, shape (k, k)
-    fr : ndarray, shape (k,)
-        Projected load.
-    stats : ReductionStats
-        Shifts, measured midpoint errors and times of the reduction.
-    """
-
-    V: np.ndarray
-    Mr: np.ndarray
-    Cr: np.ndarray
-    Kr: np.ndarray
-    fr: np.ndarray
-    stats: ReductionStats
-
-    def solve(self, frequency: float) -> np.ndarray:
-        """Reduced coordinates ``y`` at ``frequency`` (Hz); full field ``V @ y``."""
-        w = 2.0 * np.pi * frequency
-        return np.linalg.solve(self.Kr - w * w * self.Mr + 1j * w * self.Cr, self.fr)
-
-    def response(self, frequencies, dof: int) -> np.ndarray:
-        """Complex displacement at one DOF (m per unit load) over ``frequencies`` (Hz)."""
-        return _ReducedSweep(self.Kr, self.Mr, self.Cr, self.fr).output(
-            self.V[dof], np.asarray(frequencies, float))
-
-
-class _ReducedSweep:
-    """Fast sweep of ``(Kr - w^2 Mr + i w Cr) y = fr`` via a complex Schur form.
-
-    With ``Mr = L L^T`` and ``q = L^T y`` the first-order form
-    ``s x = A x + b``, ``x = (q, s q)``, ``A = [[0, I], [-Kt, -Ct]]``,
-    ``Kt = L^-1 Kr L^-T``, ``Ct = L^-1 Cr L^-T``, ``b = (0, L^-1 fr)``, ``s = i w``,
-    is reduced once to ``A = Z T Z^H`` (``T`` upper triangular); each frequency
-    is then one triangular solve, O(k^2) instead of O(k^3).
-    """
-
-    def __init__(self, Kr, Mr, Cr, fr):
-        import scipy.linalg as sla
-
-        k = Kr.shape[0]
-        L = np.linalg.cholesky(0.5 * (Mr + Mr.T))
-        Li = sla.solve_triangular(L, np.eye(k), lower=True)
-        Kt, Ct = Li @ Kr @ Li.T, Li @ Cr @ Li.T
-        A = np.block([[np.zeros((k, k)), np.eye(k)], [-Kt, -Ct]])
-        self.T, self.Z = sla.schur(A, output="complex")
-        self.b = self.Z.conj().T @ np.concatenate([np.zeros(k), Li @ fr])
-        self.Li, self.k = Li, k
-
-    def _z(self, frequencies):
-        import scipy.linalg as sla
-
-        n = self.T.shape[0]
-        out = np.empty((n, len(frequencies)), complex)
-        # s I - T differs between frequencies on the diagonal only: one matrix, refilled
-        S = -self.T
-        diag = np.diag_indices(n)
-        t = np.diag(self.T).copy()
-        for i, f in enumerate(frequencies):
-            S[diag] = 2j * np.pi * f - t
-            out[:, i] = sla.solve_triangular(S, self.b, check_finite=False)
-        return out
-
-    def output(self, c: np.ndarray, frequencies) -> np.ndarray:
-        """``c^T y`` at each frequency, shape (nf,)."""
-        cz = (self.Li @ c) @ self.Z[: self.k]
-        return cz @ self._z(frequencies)
-
-
-def _orth(V: list[np.ndarray], W: np.ndarray, drop: float = 1e-10) -> np.ndarray:
-    """Columns of ``W`` orthonormalised against the blocks ``V`` and each other."""
-    W = np.array(W, dtype=float, copy=True)
-    if W.ndim == 1:
-        W = W[:, None]
-    nrm0 = np.linalg.norm(W, axis=0)
-    W /= np.maximum(nrm0, 1e-300)
-    for _ in range(2):
-        for Q in V:
-            W -= Q @ (Q.T @ W)
-    Q, R = np.linalg.qr(W)
-    keep = np.abs(np.diag(R)) > drop
-    Q = Q[:, keep]
-    for _ in range(2):  # re-orthogonalise the kept columns
-        for B in V:
-            Q -= B @ (B.T @ Q)
-        Q, _ = np.linalg.qr(Q)
-    return Q
-
-
 def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: float = 2000.0,
                   n_initial: int = 12, n_moments: int = 6, tol: float = 1e-3,
                   max_shifts: int = 80,
                   symmetric: bool = True,
                   output_dof: int | None = None) -> ReducedModel:  # fmt: skip
-    """Reduced model by adaptive complex-shift rational Krylov (Hermite interpolation).
+    """Reduced model of the 3D track for a frequency sweep.
 
     1. If ``symmetric`` and the load is symmetric about ``z = 0`` and
        ``x = L/2``, the system is restricted exactly to the symmetric subspace
-       (:meth:`Track3D.symmetric_basis`, ~n/4 DOFs).
-    2. Shifts: ``n_initial`` frequencies uniform in ``sqrt(f)`` on
-       ``[fmin, fmax]``. At each shift ``w_j`` the complex dynamic stiffness
-       ``A_j = K - w_j^2 M + i w_j C`` is factorised once, and the first
-       ``n_moments`` Taylor coefficients of ``u(w)`` about ``w_j``
-       (``A_j u_m = (2 w_j M - i C) u_{m-1} + M u_{m-2}``, ``u_0 = A_j^-1 f``;
-       one solve each, cheap next to the factorisation) join the basis (real
-       and imaginary parts): the Galerkin reduced model then matches ``u`` and
-       its first ``n_moments - 1`` frequency derivatives at every shift.
-    3. Adaptive refinement: at the geometric midpoint of every interval not yet
-       converged, the exact response (one more factorisation) is compared with
-       the reduced one *before* that solution is added; intervals whose
-       output error exceeds ``tol`` are split. This error is measured, not
-       estimated, at the points where an interpolant is worst (between nodes).
+       ``T`` (:meth:`Track3D.symmetric_basis`, ~n/4 DOFs): ``T^T (K, M, C) T``.
+    2. That system is reduced by adaptive complex-shift rational Krylov
+       (:func:`railvti.fem.reduction.rational_krylov_model`: Hermite
+       interpolation of ``u`` at complex shifts, midpoint refinement by the
+       measured output error, Schur sweep).
+
+    The returned model keeps the reduced-space basis ``V`` and the sparse
+    ``T`` (:attr:`ReducedModel.T`), not the dense ``T V``: full fields by
+    :meth:`ReducedModel.field`, single DOFs by :meth:`ReducedModel.row`.
 
     Parameters
     ----------
@@ -333,6 +199,11 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
         Use the symmetric subspace when the load allows it.
     output_dof : int, optional
         DOF of the output for the error test (default: the DOF of ``|f|`` max).
+
+    Returns
+    -------
+    ReducedModel
+        ``stats.restriction_time_s``: the symmetric restriction (s).
     """
     t0 = time.perf_counter()
     K, M, C = track.K, track.M, track.C
@@ -351,95 +222,12 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
         fs = f
         cs = np.zeros(f.size)
         cs[d] = 1.0
-    perm = fill_reducing_ordering(K)
     t_sym = time.perf_counter() - t0
-    blocks: list[np.ndarray] = []
-    t_fac = 0.0
-    nnz_lu = 0
-
-    def exact(fr):
-        nonlocal t_fac, nnz_lu
-        w = 2 * np.pi * fr
-        t1 = time.perf_counter()
-        F = factorize(K - (w * w) * M + (1j * w) * C, Backend.SUPERLU, ordering=perm)
-        t_fac += time.perf_counter() - t1
-        nnz_lu = max(nnz_lu, F.nnz_factor())
-        # Taylor coefficients of u(w) about w_j: A_j u_m = (2 w_j M - i C) u_{m-1} + M u_{m-2}
-        us = [F.solve(fs)]
-        prev = np.zeros_like(us[0])
-        for _ in range(n_moments - 1):
-            nxt = F.solve((2 * w) * (M @ us[-1]) - 1j * (C @ us[-1]) + M @ prev)
-            prev = us[-1]
-            us.append(nxt)
-        return us
-
-    proj = {"V": np.zeros((fs.size, 0)), "r": [np.zeros((0, 0))] * 3}
-
-    def add(us):
-        U = np.column_stack(us)
-        q = _orth(blocks, np.concatenate([U.real, U.imag], axis=1))
-        if not q.shape[1]:
-            return
-        blocks.append(q)
-        # incremental projection: only the new columns are multiplied
-        V0 = proj["V"]
-        for i, B in enumerate((K, M, C)):
-            Bq = B @ q
-            R0, c = proj["r"][i], V0.T @ Bq
-            proj["r"][i] = np.block([[R0, c], [c.T, q.T @ Bq]])
-        proj["V"] = np.hstack([V0, q])
-
-    def reduced_output(freqs):
-        V = proj["V"]
-        Kr, Mr, Cr = (0.5 * (B + B.T) for B in proj["r"])
-        sw = _ReducedSweep(Kr, Mr, Cr, V.T @ fs)
-        return sw.output(V.T @ cs, np.atleast_1d(freqs))
-
-    nodes = list(np.linspace(np.sqrt(fmin), np.sqrt(fmax), n_initial) ** 2)
-    for fr in nodes:
-        add(exact(fr))
-    intervals = list(zip(nodes[:-1], nodes[1:], strict=True))
-    errors: list[tuple[float, float]] = []
-    worst = 0.0
-    converged = True
-    while intervals:
-        room = max(max_shifts - len(nodes), 0)
-        if room < len(intervals):
-            # every midpoint costs a factorisation: check only what the budget allows
-            log.warning("reduced model: max_shifts = %d reached with %d intervals unchecked",
-                        max_shifts, len(intervals) - room)  # fmt: skip
-            converged = False
-            intervals = intervals[:room]
-            if not intervals:
-                break
-        mids = [np.sqrt(a * b) for a, b in intervals]
-        Hr = reduced_output(mids)
-        nxt = []
-        for (a, b), fm, hr in zip(intervals, mids, Hr, strict=True):
-            us = exact(fm)
-            he = cs @ us[0]
-            err = float(abs(hr - he) / abs(he))
-            errors.append((float(fm), err))
-            worst = max(worst, err) if err < tol else worst
-            log.info("reduced model: %.1f Hz, output error %.2e (%d shifts)", fm, err,
-                     len(nodes) + 1)  # fmt: skip
-            add(us)
-            nodes.append(fm)
-            if err >= tol:
-                nxt += [(a, fm), (fm, b)]
-        intervals = nxt if converged else []
-    V = proj["V"]
-    blocks.clear()
-    Kr, Mr, Cr = (0.5 * (B + B.T) for B in proj["r"])
-    fr_ = V.T @ fs
-    Vfull = np.asarray(T @ V) if T is not None else V
-    stats = ReductionStats(reduced_dofs=int(K.shape[0]), shifts=len(nodes),
-                           shift_hz=sorted(float(x) for x in nodes),
-                           midpoint_errors=sorted(errors),
-                           max_error=float(worst) if converged else None, nnz_lu=nnz_lu,
-                           symmetry_time_s=t_sym, factor_time_s=t_fac,
-                           total_time_s=time.perf_counter() - t0)  # fmt: skip
-    return ReducedModel(Vfull, Mr, Cr, Kr, fr_, stats)
+    red = rational_krylov_model(K, M, C, fs, cs, fmin=fmin, fmax=fmax, n_initial=n_initial,
+                                n_moments=n_moments, tol=tol, max_shifts=max_shifts)
+    stats = dataclasses.replace(red.stats, restriction_time_s=t_sym,
+                                total_time_s=time.perf_counter() - t0)
+    return dataclasses.replace(red, stats=stats, T=T)
 
 
 @dataclass
@@ -455,7 +243,7 @@ class Receptance3D(Receptance):
 
         paths = []
         for fp in self.peaks_hz:
-            u = self.reduced.V @ self.reduced.solve(float(fp))
+            u = self.reduced.field(self.reduced.solve(float(fp)))
             ud = self.track.soil_displacement(u)
             paths.append(write_vtu(Path(out) / f"ods_{fp:.0f}Hz.vtu", self.track.mesh.points,
                                    self.track.mesh.cells, cell_data=self.track.mesh.cell_data(),
@@ -502,7 +290,7 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
         "mesh_preset": config.track3d.mesh.value,
         "length_m": track.mesh.geometry.length,
         "dofs": track.n_dofs,
-        "basis_size": int(red.V.shape[1]),
+        "basis_size": red.basis_size,
         "reduced_dofs": st.reduced_dofs,
         "shifts": st.shifts,
         "reduction_converged": st.converged,
@@ -515,7 +303,7 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
     }
     log.info("3D receptance: %d DOFs (%d symmetric), %d shifts, basis %d, max midpoint error "
              "%s, factorisations %.1f s, reduction %.1f s", track.n_dofs, st.reduced_dofs,
-             st.shifts, red.V.shape[1], st.max_error, st.factor_time_s,
+             st.shifts, red.basis_size, st.max_error, st.factor_time_s,
              st.total_time_s)  # fmt: skip
     # the first (track-on-ballast) resonance of the 3D model is flattened by radiation into
     # the continuum: log-prominence 0.09 on the 90 m mesh, below the 2D default of 0.1
