@@ -28,8 +28,8 @@ the HHT integrator solves the contact forces by Newton inside each step.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from railvti.fem.coupling import CouplingGeometry
@@ -37,20 +37,28 @@ from railvti.fem.errors import FemError
 
 from .hertz import ContactLaw
 
-__all__ = ["WheelRailCoupling", "RailInterpolation", "series_force"]
+__all__ = ["WheelRailCoupling", "RunningRail", "series_force"]
 
-#: ``x (m,) -> (dofs (m, k), coefficients (m, k))`` for the rail's vertical displacement
-RailInterpolation = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+class RunningRail(Protocol):
+    """A rail a wheel runs on (e.g. :class:`railvti.track.rail.TimoshenkoRail`)."""
+
+    def under(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """At wheel positions ``x`` (m, shape (m,)): the DOFs (m, k) and coefficients (m, k)
+        of the rail's vertical displacement, and the local flexibility (m/N, shape (m,))
+        the interpolation misses."""
+        ...
 
 
 @dataclass
 class WheelRailCoupling:
-    """Moving Hertz contacts between wheels and a rail (or one rail per wheel).
+    """Moving Hertz contacts between wheels and rails.
 
     Parameters
     ----------
-    rails : sequence of RailInterpolation
-        One interpolation per wheel (the same callable for wheels on one rail).
+    rails : sequence of RunningRail
+        The rail under each wheel (the same object for wheels on one rail: they
+        are evaluated in one call).
     wheel_dofs : ndarray of int, shape (nw, k) or (nw,)
         DOFs of each wheel's vertical displacement at its contact point.
     wheel_coeffs : ndarray, shape (nw, k), optional
@@ -64,8 +72,9 @@ class WheelRailCoupling:
         Running-surface height under each wheel.
     law : ContactLaw
         Normal contact law F(delta).
-    flexibility : sequence of callables ``x -> f`` (m -> m/N), optional
-        Local rail flexibility under each wheel; ``None`` neglects it.
+    local_flexibility : bool
+        Put the rail's local flexibility in series with the contact law
+        (default); False neglects it.
     """
 
     rails: tuple
@@ -74,8 +83,8 @@ class WheelRailCoupling:
     speed: float
     irregularity: tuple
     law: ContactLaw
-    flexibility: tuple | None = None
     wheel_coeffs: np.ndarray | None = None
+    local_flexibility: bool = True
 
     def __post_init__(self):
         d = np.asarray(self.wheel_dofs, dtype=np.int64)
@@ -92,12 +101,12 @@ class WheelRailCoupling:
                 f"wheel-rail coupling: {nw} wheel DOFs but {self.x0.size} positions, "
                 f"{len(self.rails)} rails and {len(self.irregularity)} irregularities"
             )
-
         self._f = np.zeros(nw)
+        # the approach delta of the last force evaluation: the series solve starts there
+        self._delta: np.ndarray | None = None
         # wheels sharing one rail (or profile) are evaluated in one vectorised call
         self._rail_groups = self._groups(self.rails)
         self._irr_groups = self._groups(self.irregularity)
-        self._flex_key, self._flex_groups = None, ()
 
     @property
     def n_wheels(self) -> int:
@@ -117,18 +126,14 @@ class WheelRailCoupling:
         dofs[:, 4:] = self.wheel_dofs
         coeffs[:, 4:] = -self.wheel_coeffs
         for idx, rail in self._rail_groups:
-            d, N = rail(x[idx])
+            d, N, f = rail.under(x[idx])
             dofs[idx, :4] = d
             coeffs[idx, :4] = N
+            self._f[idx] = f
+        if not self.local_flexibility:
+            self._f[:] = 0.0
         for idx, irr in self._irr_groups:
             offset[idx] = irr(x[idx])
-        if self.flexibility is None:
-            self._f[:] = 0.0
-        else:
-            if self._flex_key is not self.flexibility:  # set or replaced after construction
-                self._flex_key, self._flex_groups = self.flexibility, self._groups(self.flexibility)
-            for idx, fl in self._flex_groups:
-                self._f[idx] = fl(x[idx])
         return CouplingGeometry(dofs, coeffs, offset)
 
     @staticmethod
@@ -140,20 +145,25 @@ class WheelRailCoupling:
 
     def force(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Contact force and dF/dg at the compressions ``g`` of the last :meth:`geometry`."""
-        return series_force(self.law, self._f, g)
+        d0 = self._delta if self._delta is not None and self._delta.shape == g.shape else None
+        F, dF, self._delta = series_force(self.law, self._f, g, start=d0, approach=True)
+        return F, dF
 
     def reference_stiffness(self) -> np.ndarray:
         return np.full(self.n_wheels, float(self.law.reference_stiffness))
 
 
 def series_force(law: ContactLaw, f: np.ndarray, g: np.ndarray, *, tol: float = 1e-15,
-                 max_iter: int = 50) -> tuple[np.ndarray, np.ndarray]:
+                 max_iter: int = 50, start: np.ndarray | None = None,
+                 approach: bool = False):  # fmt: skip
     """Force of a contact law in series with a linear compliance ``f`` (m/N).
 
-    Solves ``delta + f F(delta) = g`` for the approach ``delta`` by Newton
-    (the residual is increasing and, for Hertz, convex; starting at
-    ``delta = g`` the iterates decrease monotonically to the root) and returns
-    ``F(delta)`` and ``dF/dg = F' / (1 + f F')``.
+    Solves ``delta + f F(delta) = g`` for the approach ``delta`` by Newton and
+    returns ``F(delta)`` and ``dF/dg = F' / (1 + f F')``. The residual is
+    increasing and, for Hertz, convex, so Newton converges from any start: from
+    ``delta = g`` (the default) the iterates decrease monotonically to the root;
+    from a start below the root the first iterate lands above it. A start near
+    the root (the previous step's approach) saves most iterations.
 
     Parameters
     ----------
@@ -162,11 +172,23 @@ def series_force(law: ContactLaw, f: np.ndarray, g: np.ndarray, *, tol: float = 
         Compliance in series (m/N), >= 0.
     g : ndarray, shape (nc,)
         Total compression (m).
+    start : ndarray, shape (nc,), optional
+        First guess of ``delta`` (m).
+    approach : bool
+        Also return ``delta``.
+
+    Returns
+    -------
+    F, dF : ndarray, shape (nc,)
+        Force (N) and ``dF/dg`` (N/m).
+    delta : ndarray, shape (nc,)
+        The approach (m), only with ``approach=True``.
     """
     g = np.asarray(g, dtype=float)
     if not np.any(f):
-        return law.force(g)
-    d = g.copy()
+        F, dF = law.force(g)
+        return (F, dF, g) if approach else (F, dF)
+    d = g.copy() if start is None else np.array(start, dtype=float)
     for _ in range(max_iter):
         F, dF = law.force(d)
         r = d + f * F - g
@@ -175,5 +197,5 @@ def series_force(law: ContactLaw, f: np.ndarray, g: np.ndarray, *, tol: float = 
         d = d - r / (1.0 + f * dF)
     else:
         raise FemError(f"series contact compliance: no convergence, residual {np.abs(r).max():.2e}")
-    F, dF = law.force(d)
-    return F, dF / (1.0 + f * dF)
+    dF = dF / (1.0 + f * dF)
+    return (F, dF, d) if approach else (F, dF)

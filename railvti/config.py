@@ -41,6 +41,7 @@ from .units import KMH
 __all__ = [
     "ModelKind",
     "SimulationOptions",
+    "StartState",
     "OutputOptions",
     "RunConfig",
     "load_config",
@@ -52,6 +53,17 @@ class ModelKind(enum.Enum):
 
     TWO_D = "2d"
     THREE_D = "3d"
+
+
+class StartState(enum.Enum):
+    """How a run leaves its static equilibrium at ``t = 0``."""
+
+    #: track and wheels in the quasi-static moving state, sprung bodies at rest
+    #: (:func:`railvti.analysis.transient.moving_start`)
+    MOVING = "moving"
+    #: everything at rest (ABAQUS's *STATIC step followed by *DYNAMIC): the wheels
+    #: must follow the profile's slope at once, the first steps jump
+    REST = "rest"
 
 
 @dataclass(frozen=True)
@@ -75,6 +87,8 @@ class SimulationOptions:
         monitored railpads at the middle, up to 360 km/h.
     contact : ContactModel
         Nonlinear Hertz (Eq. 15) or the Hertz law linearised about the static load.
+    start : StartState
+        Leave the static equilibrium moving (default) or at rest.
     """
 
     dt: float = 0.2e-3
@@ -82,6 +96,7 @@ class SimulationOptions:
     newton_tol: float = 1e-12
     end_margin: float = 12.0
     contact: ContactModel = ContactModel.HERTZ
+    start: StartState = StartState.MOVING
 
     def __post_init__(self):
         # the checks are those of the integrator (railvti.fem.hht), re-worded with the key

@@ -452,20 +452,16 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
         law = HertzLaw(C_H, nominal_load=F0)
     else:
         law = LinearHertzLaw.about(C_H, F0)
-    # one callable per rail: the coupling evaluates the wheels of a rail in one call
-    interp = [r.interpolation for r in track.rails]
-    flex = [r.local_flexibility for r in track.rails]
-    surface = profile.vertical
+    surface = profile.vertical  # one callable: the coupling evaluates it in one call
     wr = vehicle.wheel_rail
     coupling = WheelRailCoupling(
-        rails=tuple(interp[r] for r in wr),
+        rails=tuple(track.rails[r] for r in wr),
         wheel_dofs=vehicle.wheel_dofs,
         wheel_coeffs=vehicle.wheel_coeffs,
         x0=x0,
         speed=config.speed,
         irregularity=(surface,) * len(wr),
         law=law,
-        flexibility=tuple(flex[r] for r in wr),
     )
     n_steps = int(np.ceil(travel / (config.speed * dt)))
     log.info("coupled model: %d DOFs (%d track), %d wheels, %d steps", dm.ndofs, n_track,

@@ -315,7 +315,7 @@ def _energy_balance(alpha: float, speed_kmh: float, n_steps: int):
     m = build_model(cfg)
     # the identity below uses the plain linear contact spring: leave the local
     # rail flexibility (a position-dependent series compliance) out of this check
-    m.coupling.flexibility = None
+    m.coupling.local_flexibility = False
     assert m.C.nnz == 0 or abs(m.C).max() == 0.0
     law = m.coupling.law
     c_aff = law.F0 - law.k_H * law.delta0

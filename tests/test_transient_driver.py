@@ -5,25 +5,39 @@ recorded at commit e58f918, before the driver, the coupled model and the
 named channels replaced ``simulate.run2d`` (issue 10). The driver must give
 the same numbers to round-off: the operations are the same, only the order of
 a few sums changed (e.g. a pad force ``k u_s - k u_r`` instead of
-``k (u_s - u_r)``), so agreement to 1e-9 of each signal's range is asked.
+``k (u_s - u_r)``) and the series contact solve starts from the last approach
+(converged to 1e-15 m either way), so agreement to 1e-9 of each signal's range
+is asked. The runs of then are reproduced with the start and margins of then:
+released at rest (``simulation.start = "rest"``), 20 m end margins; the moving
+start and the lead-in that replaced them are tested in ``test_start.py``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 import pytest
+from railvti.fem.hht import HHTParameters
 
-from railvti.config import RunConfig
+from railvti.config import RunConfig, StartState
 from railvti.track.track2d import BallastMass, Track2DOptions
 
 DATA = Path(__file__).parent / "data" / "run2d_before_relayering.npz"
 
+def _then(cfg: RunConfig) -> RunConfig:
+    """``cfg`` with the start of e58f918: at rest, 20 m end margins."""
+    return cfg.replace(simulation=dataclasses.replace(cfg.simulation, start=StartState.REST,
+                                                      end_margin=20.0),
+                       output=dataclasses.replace(cfg.output, lead_in=0.0))
+
+
 CASES = {
-    "d11_300": RunConfig(),
-    "smooth_340_discrete": RunConfig(speed_kmh=340, irregularity="smooth",
-                                     track2d=Track2DOptions(ballast_mass=BallastMass.DISCRETE)),
+    "d11_300": _then(RunConfig()),
+    "smooth_340_discrete": _then(RunConfig(
+        speed_kmh=340, irregularity="smooth",
+        track2d=Track2DOptions(ballast_mass=BallastMass.DISCRETE))),
 }
 
 
@@ -38,8 +52,16 @@ def test_driver_reproduces_the_recorded_2d_run(name):
         want = ref[f"{name}/{key}"]
         got = getattr(r, key)
         assert got.shape == want.shape, key
-        scale = np.ptp(want) if np.ptp(want) > 0 else np.max(np.abs(want))
-        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9 * scale, err_msg=key)
+        # 1e-9 of the signal's range; displacements also to the contact Newton's
+        # tolerance on the gaps (simulation.newton_tol = 1e-12 m): two iterates converged
+        # to it may differ by that much (the bogie on a smooth track varies by 50 um only),
+        # and accelerations, a = (u_n+1 - u_pred) / (beta dt^2), by that over beta dt^2
+        sim = CASES[name].simulation
+        floor = {"displacement": sim.newton_tol,
+                 "acceleration": sim.newton_tol / (HHTParameters(sim.hht_alpha).beta
+                                                   * sim.dt**2)}  # fmt: skip
+        atol = max(1e-9 * np.ptp(want), floor.get(key.rsplit("_", 1)[-1], 0.0))
+        np.testing.assert_allclose(got, want, rtol=0, atol=atol, err_msg=key)
     assert r.static_wheel_load == pytest.approx(float(ref[f"{name}/static_wheel_load"]),
                                                 rel=1e-12)
     assert r.static_pad_force == pytest.approx(float(ref[f"{name}/static_pad_force"]), rel=1e-9)

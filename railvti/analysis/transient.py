@@ -29,7 +29,7 @@ import numpy as np
 from railvti.fem.hht import HHT, HHTParameters
 from railvti.fem.static import solve_static
 
-from ..config import ModelKind, RunConfig
+from ..config import ModelKind, RunConfig, StartState
 from ..errors import ConfigError
 from ..model import CoupledModel, build_model
 from ..results import Result
@@ -90,7 +90,10 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     coupling = model.coupling
     load = model.load
     static = solve_static(model.K, load(0.0), coupling)
-    v0, a0 = moving_start(model, static.u, sim.dt)
+    if sim.start is StartState.MOVING:
+        v0, a0 = moving_start(model, static.u, sim.dt)
+    else:
+        v0, a0 = np.zeros(model.ndofs), np.zeros(model.ndofs)
     t_start = time.perf_counter()
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
                 newton_tol=sim.newton_tol)  # fmt: skip

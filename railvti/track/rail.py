@@ -111,6 +111,18 @@ class TimoshenkoRail:
             xi, self.x[e + 1] - self.x[e], s.E, s.G, s.area, s.I_vertical, s.shear_coefficient
         )
 
+    def under(self, xq) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`interpolation` and :meth:`local_flexibility` at ``xq`` in one search
+        (what a wheel running on the rail needs; :class:`railvti.contact.wheel_rail.RunningRail`)."""
+        e, xi = self.locate(xq)
+        L = self.x[e + 1] - self.x[e]
+        v, r = self.v_dofs, self.r_dofs
+        dofs = np.stack([v[e], r[e], v[e + 1], r[e + 1]], axis=1)
+        s = self.section
+        f = timoshenko2d_local_flexibility(xi, L, s.E, s.G, s.area, s.I_vertical,
+                                           s.shear_coefficient)  # fmt: skip
+        return dofs, timoshenko2d_shape(xi, L, self.phi[e]), f
+
     def node_at(self, xq: float) -> int:
         """Index of the node at ``xq`` (m); :class:`FemError` if there is none."""
         i = int(np.argmin(np.abs(self.x - xq)))
