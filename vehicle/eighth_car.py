@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-
 from railvti.fem.assembly import ElementGroup, GroupMatrices
 from railvti.fem.dofs import DofMap
 

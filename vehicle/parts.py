@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
-
 from railvti.fem.dofs import DofMap
 
 __all__ = ["VehicleParts", "Vehicle"]
@@ -70,7 +69,8 @@ class VehicleParts:
 class Vehicle(Protocol):
     """What a coupled model needs from a vehicle model."""
 
-    def add_to(self, dofmap: DofMap, rails: tuple[int, ...]) -> VehicleParts:
-        """Add the vehicle's blocks to ``dofmap``; ``rails`` are the indices of the
-        track rails it may run on (one for a 2D track, two for a 3D one)."""
+    def add_to(self, dofmap: DofMap, rails: tuple[str, ...]) -> VehicleParts:
+        """Add the vehicle's blocks to ``dofmap``; ``rails`` names the track rails it runs
+        on, in track order (one for a 2D track, two for a 3D one); the parts'
+        ``wheel_rail`` indexes this tuple."""
         ...

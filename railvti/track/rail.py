@@ -113,7 +113,8 @@ class TimoshenkoRail:
 
     def under(self, xq) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`interpolation` and :meth:`local_flexibility` at ``xq`` in one search
-        (what a wheel running on the rail needs; :class:`railvti.contact.wheel_rail.RunningRail`)."""
+        (what a wheel running on the rail needs:
+        :class:`railvti.contact.wheel_rail.RunningRail`)."""
         e, xi = self.locate(xq)
         L = self.x[e + 1] - self.x[e]
         v, r = self.v_dofs, self.r_dofs
