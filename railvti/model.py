@@ -121,12 +121,6 @@ class TrackModel:
     def n_dofs(self) -> int:
         return self.system.n_dofs
 
-    def __getattr__(self, name):
-        # transitional: the receptance analysis still reads track attributes here
-        if name.startswith("_"):
-            raise AttributeError(name)
-        return getattr(self.track, name)
-
 
 def assemble_track(track: Track, dofmap: DofMap) -> TrackModel:
     """Assemble a track built on ``dofmap`` alone (its ties applied)."""

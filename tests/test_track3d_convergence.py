@@ -27,7 +27,7 @@ def short_default():
 
 def test_reduced_matches_full_direct_solves(short_default):
     res = short_default
-    tr = res.track
+    tr = res.track_model
     f, _, d = axle_load(tr, LoadPoint.MIDSPAN, -1.0)
     freqs = [20.0, 74.0, 238.0, 600.0, 1050.0]
     Hr = res.reduced.response(freqs, d)

@@ -144,7 +144,7 @@ def _on_surface(points, conforming):
 def test_tied_model_decouples_hanging_dofs_and_fills_them_in():
     m = build_track_mesh(preset_geometry("default", length=2.4), _options())
     tr = _assembled(m)
-    hd = tr.soil.dofs(m.hanging).ravel()
+    hd = tr.track.soil.dofs(m.hanging).ravel()
     for A in (tr.M, tr.C):
         assert sp.csc_matrix(A)[:, hd].nnz == 0
     Kh = sp.csc_matrix(tr.K)[:, hd]
@@ -152,7 +152,7 @@ def test_tied_model_decouples_hanging_dofs_and_fills_them_in():
     assert Kh.nnz == hd.size and np.all(coo.data > 0)  # a positive diagonal, nothing else
     assert np.all(coo.row == hd[coo.col])
     u = np.random.default_rng(1).standard_normal(tr.n_dofs)
-    ud = tr.soil_displacement(u)
+    ud = tr.track.soil_displacement(u)
     w, ms = m.hanging_weights, m.hanging_masters
     np.testing.assert_allclose(ud[m.hanging], w[:, :1] * ud[ms[:, 0]] + w[:, 1:] * ud[ms[:, 1]])
 
@@ -167,11 +167,11 @@ def test_static_deflection_close_to_extruded_mesh():
     for stride in ((), STRIDE):
         tr = _assembled(build_track_mesh(g, _options(stride)))
         f = np.zeros(tr.n_dofs)
-        i = tr.rail_node(Rail.LEFT, 6.0)
+        i = tr.track.rail_node(Rail.LEFT, 6.0)
         for rail in Rail:
-            f[tr.rail_block(rail).dof(i, "uy")] = -85e3
+            f[tr.track.rail_block(rail).dof(i, "uy")] = -85e3
         u = factorize(tr.K).solve(f)
-        out.append(-u[tr.rail_block(Rail.LEFT).dof(i, "uy")])
+        out.append(-u[tr.track.rail_block(Rail.LEFT).dof(i, "uy")])
     assert out[1] == pytest.approx(out[0], rel=0.01)
     assert out[1] < out[0]  # fewer DOFs in the subgrade: stiffer
 
@@ -213,8 +213,8 @@ def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
     from railvti.analysis.static import LoadPoint, axle_load
 
     tr = _assembled(build_track_mesh(preset_geometry("default", length=2.4), _options()))
-    T = tr.symmetric_basis()
-    hd = tr.soil.dofs(tr.mesh.hanging).ravel()
+    T = tr.track.symmetric_basis()
+    hd = tr.track.soil.dofs(tr.track.mesh.hanging).ravel()
     assert sp.csr_matrix(T)[hd].nnz == 0
     assert abs(T.T @ T - sp.eye(T.shape[1])).max() < 1e-12
     f, _, d = axle_load(tr, LoadPoint.MIDSPAN, -1.0)
@@ -224,5 +224,5 @@ def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
     u = spla.spsolve(A, f.astype(complex))
     # an exact restriction: round-off of two direct solves
     assert abs(us[d] - u[d]) < 1e-9 * abs(u[d])
-    np.testing.assert_allclose(tr.soil_displacement(us), tr.soil_displacement(u),
+    np.testing.assert_allclose(tr.track.soil_displacement(us), tr.track.soil_displacement(u),
                                atol=1e-9 * np.abs(u).max())  # fmt: skip

@@ -80,7 +80,7 @@ def _direct(track, f, d, fr):
 # OPENBLAS_NUM_THREADS=1: SuperLU's BLAS threads contend with the other jobs)
 @pytest.mark.slow
 def test_symmetric_subspace_is_exact(track):
-    T = track.symmetric_basis()
+    T = track.track.symmetric_basis()
     # orthonormal columns, up to round-off
     assert abs(T.T @ T - sp.eye(T.shape[1])).max() < 1e-12
     # both mirror planes: about a quarter of the DOFs

@@ -57,9 +57,9 @@ import numpy as np
 
 from railvti.fem.frequency import frequency_response
 from railvti.fem.reduction import ReducedModel, ReductionStats, rational_krylov_model
-from railvti.track.track3d import Track3D
 
 from ..config import ModelKind, RunConfig
+from ..model import TrackModel
 from ..output.tables import null_nan
 from ..signals import band_peaks, detect_peaks
 from .static import LoadPoint, _load_node, axle_load, build_track3d_model, track2d_matrices
@@ -161,7 +161,7 @@ def receptance2d(
     return Receptance(freqs, H, detect_peaks(freqs, np.abs(H)), x, point)
 
 
-def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: float = 2000.0,
+def reduced_model(model: TrackModel, f: np.ndarray, *, fmin: float = 1.0, fmax: float = 2000.0,
                   n_initial: int = 12, n_moments: int = 6, tol: float = 1e-3,
                   max_shifts: int = 80,
                   symmetric: bool = True,
@@ -182,7 +182,8 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
 
     Parameters
     ----------
-    track : Track3D
+    model : TrackModel
+        The 3D track alone, assembled (:func:`railvti.analysis.static.build_track3d_model`).
     f : ndarray, shape (n,)
         Load vector (N).
     fmin, fmax : float
@@ -206,11 +207,11 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
         ``stats.restriction_time_s``: the symmetric restriction (s).
     """
     t0 = time.perf_counter()
-    K, M, C = track.K, track.M, track.C
+    K, M, C = model.K, model.M, model.C
     d = int(np.argmax(np.abs(f))) if output_dof is None else int(output_dof)
     T = None
     if symmetric:
-        T = track.symmetric_basis()
+        T = model.track.symmetric_basis()
         if np.linalg.norm(f - T @ (T.T @ f)) > 1e-12 * np.linalg.norm(f):
             log.info("reduced model: load not symmetric, full system used")
             T = None
@@ -234,7 +235,7 @@ def reduced_model(track: Track3D, f: np.ndarray, *, fmin: float = 1.0, fmax: flo
 class Receptance3D(Receptance):
     """:class:`Receptance` plus operating deflection shapes at the peaks (``ods_*.vtu``)."""
 
-    track: Track3D | None = field(default=None, repr=False)
+    track_model: TrackModel | None = field(default=None, repr=False)
     reduced: ReducedModel | None = field(default=None, repr=False)
 
     def write_ods(self, out: str | Path) -> list[Path]:
@@ -244,16 +245,17 @@ class Receptance3D(Receptance):
         paths = []
         for fp in self.peaks_hz:
             u = self.reduced.field(self.reduced.solve(float(fp)))
-            ud = self.track.soil_displacement(u)
-            paths.append(write_vtu(Path(out) / f"ods_{fp:.0f}Hz.vtu", self.track.mesh.points,
-                                   self.track.mesh.cells, cell_data=self.track.mesh.cell_data(),
+            track = self.track_model.track
+            ud = track.soil_displacement(u)
+            paths.append(write_vtu(Path(out) / f"ods_{fp:.0f}Hz.vtu", track.mesh.points,
+                                   track.mesh.cells, cell_data=track.mesh.cell_data(),
                                    point_data={"displacement_real_m_N": ud.real,
                                                "displacement_imag_m_N": ud.imag}))  # fmt: skip
         return paths
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
         paths = super().to_dir(out, plots=plots)
-        if self.track is not None and self.reduced is not None:
+        if self.track_model is not None and self.reduced is not None:
             paths += self.write_ods(out)
         return paths
 
@@ -278,9 +280,10 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
         freqs = np.concatenate([np.arange(1.0, 501.0), np.arange(502.0, 2001.0, 2.0)])
     else:
         freqs = np.asarray(frequencies, float)
-    track = build_track3d_model(config)
-    f, x, d = axle_load(track, point, -1.0)  # upward unit force: H = u/F directly
-    red = reduced_model(track, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol,
+    model = build_track3d_model(config)
+    track = model.track
+    f, x, d = axle_load(model, point, -1.0)  # upward unit force: H = u/F directly
+    red = reduced_model(model, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol,
                         output_dof=d)
     t0 = time.perf_counter()
     H = red.response(freqs, d)
@@ -289,7 +292,7 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
     extra = {
         "mesh_preset": config.track3d.mesh.value,
         "length_m": track.mesh.geometry.length,
-        "dofs": track.n_dofs,
+        "dofs": model.n_dofs,
         "basis_size": red.basis_size,
         "reduced_dofs": st.reduced_dofs,
         "shifts": st.shifts,
@@ -302,11 +305,11 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
         "sweep_time_s": t_sweep,
     }
     log.info("3D receptance: %d DOFs (%d symmetric), %d shifts, basis %d, max midpoint error "
-             "%s, factorisations %.1f s, reduction %.1f s", track.n_dofs, st.reduced_dofs,
+             "%s, factorisations %.1f s, reduction %.1f s", model.n_dofs, st.reduced_dofs,
              st.shifts, red.basis_size, st.max_error, st.factor_time_s,
              st.total_time_s)  # fmt: skip
     # the first (track-on-ballast) resonance of the 3D model is flattened by radiation into
     # the continuum: log-prominence 0.09 on the 90 m mesh, below the 2D default of 0.1
     peaks = detect_peaks(freqs, np.abs(H), prominence=PEAK_PROMINENCE)
     return Receptance3D(freqs, H, peaks, x, point, model=ModelKind.THREE_D,
-                        extra=extra, track=track, reduced=red)  # fmt: skip
+                        extra=extra, track_model=model, reduced=red)  # fmt: skip

@@ -147,9 +147,9 @@ def build_track3d_model(config: RunConfig) -> TrackModel:
     return model
 
 
-def axle_load(track: Track3D, point: LoadPoint, load: float = 1.0) -> tuple[np.ndarray, float,
-                                                                          int]:  # fmt: skip
-    """Vertical load vector (N, downward ``load`` on both rails) at the centre.
+def axle_load(model: TrackModel, point: LoadPoint, load: float = 1.0) -> tuple[np.ndarray, float,
+                                                                             int]:  # fmt: skip
+    """Vertical load vector (N, downward ``load`` on both rails) at the centre of the 3D track.
 
     Returns
     -------
@@ -159,11 +159,12 @@ def axle_load(track: Track3D, point: LoadPoint, load: float = 1.0) -> tuple[np.n
     dof : int
         The left-rail ``uy`` DOF under the load.
     """
+    track = model.track
     g = track.mesh.geometry
     centre = 0.5 * g.length
     xs = track.mesh.mid_span_x if point is LoadPoint.MIDSPAN else track.mesh.sleeper_x
     x = float(xs[np.abs(np.asarray(xs) - centre).argmin()])
-    f = np.zeros(track.n_dofs)
+    f = np.zeros(model.n_dofs)
     for r in Rail:
         f[track.rail_block(r).dof(track.rail_node(r, x), "uy")] = -load
     return f, x, int(track.rail_block(Rail.LEFT).dof(track.rail_node(Rail.LEFT, x), "uy"))
@@ -207,9 +208,10 @@ def static3d(config: RunConfig | None = None, load: float = 85e3,
     With ``out_fields`` the displacement vector is kept for ``static.vtu``.
     """
     config = RunConfig() if config is None else config
-    track = build_track3d_model(config)
-    f, x, d = axle_load(track, point, load)
-    F = factorize(track.K)
+    model = build_track3d_model(config)
+    track = model.track
+    f, x, d = axle_load(model, point, load)
+    F = factorize(model.K)
     u = F.solve(f)
     w = track.rail_vertical(u, Rail.LEFT)
     d2 = static2d(config, load=load, point=point).max_deflection
@@ -222,12 +224,12 @@ def static3d(config: RunConfig | None = None, load: float = 85e3,
             track.rail_node(Rail.RIGHT, x)]),
         "deflection_2d_m": float(d2),
         "ratio_3d_2d": wmax / float(d2),
-        "dofs": track.n_dofs,
+        "dofs": model.n_dofs,
         "factor_time_s": F.factor_time,
         "build_time_s": track.timings.get("mesh_and_build_s"),
     }
     log.info("3D static: %.4f mm (2D %.4f mm), %d DOFs, factor %.2f s", wmax * 1e3, d2 * 1e3,
-             track.n_dofs, F.factor_time)  # fmt: skip
+             model.n_dofs, F.factor_time)  # fmt: skip
     return StaticResponse3D(track.rail_x, w, load, x, wmax, track.pad_forces(u, Rail.LEFT),
                             np.asarray(track.mesh.sleeper_x), model=ModelKind.THREE_D, extra=extra,
                             track=track if out_fields else None,
