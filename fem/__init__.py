@@ -4,7 +4,8 @@ Modules: ``dofs`` (named DOF blocks), ``assembly`` (pattern built once,
 refilled), ``elements`` (vectorised element routines), ``materials``,
 ``damping`` (Rayleigh), ``constraints`` (Dirichlet elimination), ``solvers``
 (CHOLMOD / SuperLU behind one interface), ``static``, ``hht`` (HHT-alpha with
-Newton point couplings), ``coupling`` and ``frequency`` (harmonic sweeps).
+Newton point couplings), ``coupling``, ``frequency`` (harmonic sweeps) and
+``reduction`` (rational-Krylov reduced models for frequency sweeps).
 """
 
 __all__: list[str] = []

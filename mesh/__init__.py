@@ -1,8 +1,9 @@
-"""mesh: track geometry, the 2D/3D track meshes and VTK/meshio I/O.
+"""mesh (installed as ``railvti.mesh``): geometry, topology and mesh I/O only.
 
-Modules: ``params`` (track and rail parameter sets, Eq. 3-6), ``track2d``
-(Fig. 3), ``track3d`` (graded hexahedral mesh of Fig. 4), ``grading``,
-``vtkio`` (``.vtu``/``.pvd`` writers and off-screen PNG rendering).
+Modules: ``track3d`` (graded hexahedral mesh of the 3D track, Fig. 4: geometry,
+material and region ids, boundary faces, hanging nodes), ``grading`` (graded node
+lines), ``vtkio`` (``.vtu``/``.pvd`` writers and off-screen PNG rendering). What
+the materials are and how the track is assembled belongs to ``railvti.track``.
 """
 
 __all__: list[str] = []

@@ -1,9 +1,9 @@
 """Mesh convergence of the 3D track receptance: the resonances of Fig. 5b per mesh density.
 
 The same track (config, length, faces with infinite elements) is solved with
-several mesh presets by :func:`railvti.track3d_response.receptance3d`, and in
+several mesh presets by :func:`railvti.analysis.receptance.receptance3d`, and in
 each of the three resonance bands of Fig. 5b the most prominent peak of
-``log |H|`` is taken (:func:`railvti.track_response.band_peaks`):
+``log |H|`` is taken (:func:`railvti.signals.band_peaks`):
 
 * ``first`` (40-150 Hz): rail and sleepers on the ballast (paper: 74 Hz);
 * ``second`` (150-600 Hz): rail on the pads over the sleepers (paper: 273 Hz);
@@ -69,7 +69,7 @@ class ConvergenceStudy:
     peaks : list of dict
         :func:`band_peaks` per mesh (Hz).
     info : list of dict
-        ``extra`` of each :class:`~railvti.track3d_response.Receptance3D` (DOFs, timings).
+        ``extra`` of each :class:`~railvti.analysis.receptance.Receptance3D` (DOFs, timings).
     """
 
     meshes: tuple[str, ...]

@@ -1,3 +1,7 @@
-"""Outputs: tables and strict JSON, figures, VTK files for ParaView."""
+"""Outputs: CSV tables and strict JSON (``tables``), figures (``plots``).
+
+They format the data they are given; the VTK writers are mesh I/O
+(:mod:`railvti.mesh.vtkio`).
+"""
 
 __all__: list[str] = []
