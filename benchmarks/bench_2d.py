@@ -2,13 +2,25 @@
 
 ``python -m benchmarks.bench_2d [--small] [--out DIR]``; ``--small`` shortens
 the track to 60 m (end margins 5 m, no lead-in) for a smoke run.
+
+Besides the run in this process, the case runs once more as the command
+``railvti run --out DIR`` in a child process (imports, model, run,
+``summary.json``, CSVs and the five PNGs): ``process_cpu_s`` is its user +
+system CPU time and ``process_cpu_ratio`` that over the baseline workload timed
+here.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
+import resource
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from railvti.analysis.transient import run
 from railvti.config import RunConfig
@@ -27,19 +39,12 @@ def main(argv=None, small: bool = False) -> dict:
     ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
     args = ap.parse_args([] if argv is None else argv)
     small = small or args.small
-
-    config = RunConfig()
-    if small:
-        config = config.replace(
-            track=dataclasses.replace(config.track, length=60.0),
-            simulation=dataclasses.replace(config.simulation, end_margin=5.0),
-            # no lead-in, so that every wheel passes the mid-track pads of this short run
-            output=dataclasses.replace(config.output, lead_in=0.0),
-        )
+    config = _config(small)
     base = baseline_seconds(repeat=2 if small else 5)
     t0 = time.perf_counter()
     r = run(config)
     wall = time.perf_counter() - t0
+    cpu = _process_cpu(small)
     ex = r.extra
     out = {
         "benchmark": NAME,
@@ -60,11 +65,45 @@ def main(argv=None, small: bool = False) -> dict:
         "baseline_s": base,
         "wall_ratio": wall / base,
         "step_ratio": r.runtime_s / r.steps / base,
+        "process_cpu_s": cpu,
+        "process_cpu_ratio": cpu / base,
         "contact_force_daf_max": float(r.contact_force.max() / r.static_wheel_load),
         "machine": machine_info(),
     }
     write_json(f"{args.out}/{NAME}.json", out)
     return out
+
+
+def _config(small: bool) -> RunConfig:
+    config = RunConfig()
+    if small:
+        config = config.replace(
+            track=dataclasses.replace(config.track, length=60.0),
+            simulation=dataclasses.replace(config.simulation, end_margin=5.0),
+            # no lead-in, so that every wheel passes the mid-track pads of this short run
+            output=dataclasses.replace(config.output, lead_in=0.0),
+        )
+    return config
+
+
+#: the small case as a ``railvti run --config`` file
+_SMALL_TOML = "[track]\nlength = 60.0\n[simulation]\nend_margin = 5.0\n[output]\nlead_in = 0.0\n"
+
+
+def _process_cpu(small: bool) -> float:
+    """User + system CPU (s) of ``railvti run`` on the case as a child process."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-c", "import sys; from railvti.cli import main; "
+               "sys.exit(main(sys.argv[1:]))", "run", "--model", "2d", "--speed", "300",
+               "--profile", "D11", "--out", f"{tmp}/out", "--quiet"]  # fmt: skip
+        if small:
+            Path(tmp, "small.toml").write_text(_SMALL_TOML)
+            cmd += ["--config", f"{tmp}/small.toml"]
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL,
+                       env={**os.environ, "MPLBACKEND": "Agg"})  # fmt: skip
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 if __name__ == "__main__":  # pragma: no cover
