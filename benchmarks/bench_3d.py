@@ -67,10 +67,10 @@ def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dic
     t_mesh = time.perf_counter() - t0
     t0 = time.perf_counter()
     dm = DofMap()
-    track = assemble_track(build_track3d(dm, mesh), dm)
+    model = assemble_track(build_track3d(dm, mesh), dm)
     t_asm = time.perf_counter() - t0
 
-    A = effective_matrix(track.M, track.C, track.K, DT, HHTParameters(ALPHA))
+    A = effective_matrix(model.M, model.C, model.K, DT, HHTParameters(ALPHA))
     # one factorisation is timed (the 90 m meshes take seconds each; repeats
     # would only trim the noise of a shared machine)
     t0 = time.perf_counter()
@@ -89,14 +89,14 @@ def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dic
         "length_m": float(mesh.geometry.length),
         "nodes": int(mesh.n_nodes),
         "cells": int(mesh.n_cells),
-        "dofs": int(track.n_dofs),
-        "nnz_K": int(track.K.nnz),
+        "dofs": int(model.n_dofs),
+        "nnz_K": int(model.K.nnz),
         "nnz_A": int(A.nnz),
         "nnz_L": int(fac.nnz_factor()),
         "backend": fac.backend.value,
         "mesh_s": t_mesh,
         "assembly_s": t_asm,
-        "assembly_timings": {k: float(v) for k, v in track.timings.items()},
+        "assembly_timings": {k: float(v) for k, v in model.track.timings.items()},
         "mesh_and_assembly_s": t_mesh + t_asm,
         "factor_s": t_fac,
         "solve_s": t_solve,
