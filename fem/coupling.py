@@ -89,7 +89,10 @@ class InverseColumns:
     """Cache of columns ``A^{-1} e_d`` of a factorised matrix.
 
     Columns are computed on demand, several at once (one multi-RHS solve), and
-    kept in least-recently-used order within a memory budget.
+    kept in least-recently-used order within a memory budget. The columns of the
+    last DOF set asked for are also kept side by side as a matrix ``Z`` (n, m):
+    coupling points stay in one element for several steps, and then
+    :meth:`block` and :meth:`combine` are one gather and one matrix-vector product.
 
     Parameters
     ----------
@@ -104,6 +107,9 @@ class InverseColumns:
         self.capacity = max(64, int(max_bytes // (8 * factor.n)))
         self._cols: OrderedDict[int, np.ndarray] = OrderedDict()
         self.misses = 0
+        self._key: bytes | None = None
+        self._Z = np.zeros((factor.n, 0))
+        self._B = np.zeros((0, 0))
 
     def _ensure(self, flat: list[int]) -> list[np.ndarray]:
         """The cached columns of ``flat`` (computing missing ones in one solve)."""
@@ -123,21 +129,23 @@ class InverseColumns:
             self._cols.popitem(last=False)
         return cols
 
-    def block(self, dofs: np.ndarray) -> np.ndarray:
-        """``A^{-1}[d_i, d_j]`` for the flat DOF list ``dofs``, shape (m, m).
-
-        Only ``m^2`` entries are gathered, not the ``n x m`` columns.
-        """
+    def _gather(self, dofs) -> tuple[np.ndarray, np.ndarray]:
+        """``(B, Z)`` of the flat DOF list: ``Z[:, j] = A^{-1} e_{d_j}``, ``B = Z[d]``."""
         d = np.asarray(dofs, dtype=np.int64).ravel()
-        return np.stack([c[d] for c in self._ensure(d.tolist())], axis=1)
+        key = d.tobytes()
+        if key != self._key:
+            self._Z = np.column_stack(self._ensure(d.tolist()))
+            self._B = self._Z[d]
+            self._key = key
+        return self._B, self._Z
+
+    def block(self, dofs: np.ndarray) -> np.ndarray:
+        """``A^{-1}[d_i, d_j]`` for the flat DOF list ``dofs``, shape (m, m)."""
+        return self._gather(dofs)[0]
 
     def combine(self, dofs: np.ndarray, weights: np.ndarray) -> np.ndarray:
-        """``sum_j w_j A^{-1} e_{d_j}``, shape (n,): one pass over the needed columns."""
-        d = np.asarray(dofs, dtype=np.int64).ravel()
-        out = np.zeros(self.factor.n)
-        for c, w in zip(self._ensure(d.tolist()), np.ravel(weights)):
-            out += w * c
-        return out
+        """``sum_j w_j A^{-1} e_{d_j}``, shape (n,)."""
+        return self._gather(dofs)[1] @ np.ravel(weights)
 
 
 def solve_gaps(

@@ -52,15 +52,19 @@ def test_driver_reproduces_the_recorded_2d_run(name):
         want = ref[f"{name}/{key}"]
         got = getattr(r, key)
         assert got.shape == want.shape, key
-        # 1e-9 of the signal's range; displacements also to the contact Newton's
-        # tolerance on the gaps (simulation.newton_tol = 1e-12 m): two iterates converged
-        # to it may differ by that much (the bogie on a smooth track varies by 50 um only),
-        # and accelerations, a = (u_n+1 - u_pred) / (beta dt^2), by that over beta dt^2
+        # 1e-9 of the signal's range, or 1e-10 of its size where it hardly varies (the
+        # bogie on a smooth track: 0.086 m static deflection, 50 um range, where round-off
+        # of a changed summation order accumulates over the steps in the lightly damped
+        # body modes); displacements also to the contact Newton's tolerance on the gaps
+        # (simulation.newton_tol = 1e-12 m): two iterates converged to it may differ by
+        # that much, and accelerations, a = (u_n+1 - u_pred) / (beta dt^2), by that over
+        # beta dt^2
         sim = CASES[name].simulation
         floor = {"displacement": sim.newton_tol,
                  "acceleration": sim.newton_tol / (HHTParameters(sim.hht_alpha).beta
                                                    * sim.dt**2)}  # fmt: skip
-        atol = max(1e-9 * np.ptp(want), floor.get(key.rsplit("_", 1)[-1], 0.0))
+        atol = max(1e-9 * np.ptp(want), 1e-10 * np.max(np.abs(want)),
+                   floor.get(key.rsplit("_", 1)[-1], 0.0))  # fmt: skip
         np.testing.assert_allclose(got, want, rtol=0, atol=atol, err_msg=key)
     assert r.static_wheel_load == pytest.approx(float(ref[f"{name}/static_wheel_load"]),
                                                 rel=1e-12)

@@ -1,0 +1,110 @@
+"""Unit checks of the point-coupling machinery: InverseColumns, solve_gaps and the
+wheel-rail geometry (issue 10: they had no tests of their own)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from railvti.contact.hertz import HertzLaw
+from railvti.contact.wheel_rail import WheelRailCoupling
+from railvti.fem.coupling import InverseColumns, solve_gaps
+from railvti.fem.errors import ConvergenceError
+from railvti.fem.solvers import factorize
+
+from railvti.track.params import UIC60
+from railvti.track.rail import TimoshenkoRail
+
+
+def _spd(n: int, seed: int = 0) -> sp.csc_matrix:
+    rng = np.random.default_rng(seed)
+    B = sp.random(n, n, density=0.2, random_state=rng)
+    return sp.csc_matrix(B @ B.T + n * sp.eye(n))
+
+
+def test_inverse_columns_block_and_combine_equal_the_dense_inverse():
+    A = _spd(80)
+    Ainv = np.linalg.inv(A.toarray())
+    cache = InverseColumns(factorize(A), max_bytes=0)  # capacity: the 64-column minimum
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        d = rng.choice(80, size=12, replace=False)
+        w = rng.standard_normal(12)
+        np.testing.assert_allclose(cache.block(d), Ainv[np.ix_(d, d)], rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(cache.combine(d, w), Ainv[:, d] @ w, rtol=1e-10, atol=1e-14)
+    assert cache.capacity == 64
+    assert len(cache._cols) <= cache.capacity  # least recently used columns were evicted
+
+
+def test_inverse_columns_are_solved_once_per_dof():
+    A = _spd(40)
+    cache = InverseColumns(factorize(A))
+    cache.block([3, 7, 9])
+    cache.block([7, 9, 11])
+    cache.combine([3, 11], [1.0, 2.0])
+    assert cache.misses == 4  # 3, 7, 9, then 11 only
+
+
+def test_solve_gaps_linear_law_is_the_closed_form():
+    rng = np.random.default_rng(2)
+    M = rng.standard_normal((4, 4))
+    W = M @ M.T + 4 * np.eye(4)  # a Schur complement is SPD
+    k = np.array([1.0, 2.0, 3.0, 4.0])
+    g0 = rng.standard_normal(4)
+
+    def law(g):
+        return k * g, k
+
+    g, F, it = solve_gaps(g0, W, 0.95, law, g0, tol=1e-14)
+    np.testing.assert_allclose(g, np.linalg.solve(np.eye(4) + 0.95 * W * k, g0), rtol=1e-12)
+    np.testing.assert_allclose(F, k * g)
+    assert it == 1  # Newton is exact on a linear problem
+
+
+def test_solve_gaps_hertz_with_loss_of_contact():
+    law = HertzLaw(9.351e10)
+    W = np.array([[1e-8, 2e-9], [2e-9, 1e-8]])  # m/N
+    g0 = np.array([2e-4, -1e-5])  # the second point would lose contact
+    g, F, _ = solve_gaps(g0, W, 1.0, law.force, g0, tol=1e-15)
+    np.testing.assert_allclose(g - g0 + W @ F, 0.0, atol=1e-15)
+    assert F[1] == 0.0 and F[0] > 0.0
+    with pytest.raises(ConvergenceError, match="did not converge"):
+        solve_gaps(g0, W, 1.0, law.force, np.zeros(2), tol=1e-15, max_iter=1)
+
+
+def _rail(dof0: int = 0) -> TimoshenkoRail:
+    x = np.linspace(0.0, 6.0, 41)  # 0.15 m elements
+    v = dof0 + 2 * np.arange(x.size)
+    return TimoshenkoRail("rail", x, v, v + 1, UIC60)
+
+
+def test_wheel_rail_geometry_gap_and_local_flexibility():
+    left, right = _rail(0), _rail(82)
+    wheel = np.array([[164, 165], [164, 165]])  # a wheelset's (y_w, theta_x)
+    coeffs = np.array([[1.0, -0.75], [1.0, 0.75]])  # y_w -/+ l theta_x
+
+    def z(x):
+        return 1e-3 * np.sin(x)
+
+    c = WheelRailCoupling(rails=(left, right), wheel_dofs=wheel, wheel_coeffs=coeffs,
+                          x0=np.array([2.0, 2.0]), speed=10.0, irregularity=(z, z),
+                          law=HertzLaw(9.351e10, nominal_load=83e3))  # fmt: skip
+    t = 0.0123  # wheels at 2.123 m, inside an element
+    geom = c.geometry(t)
+    assert geom.dofs.shape == (2, 6)
+    np.testing.assert_array_equal(geom.dofs[:, 4:], wheel)
+    np.testing.assert_array_equal(geom.coeffs[:, 4:], -coeffs)
+    np.testing.assert_allclose(geom.offset, z(2.123))
+    # rails lowered 0.1 mm (rigidly), wheelset 0.3 mm down and rolled 1e-4 rad
+    u = np.zeros(166)
+    u[left.v_dofs] = u[right.v_dofs] = -1e-4
+    u[164], u[165] = -3e-4, 1e-4
+    y = np.array([-3e-4 - 0.75e-4, -3e-4 + 0.75e-4])
+    np.testing.assert_allclose(geom.gaps(u), -1e-4 + z(2.123) - y, rtol=1e-12)
+    # the series compliance is the element's, zero at a node, and can be switched off
+    assert c._f[0] == pytest.approx(left.local_flexibility(2.123)[0]) and c._f[0] > 0
+    c.geometry((2.1 - 2.0) / 10.0)  # wheels on the node at 2.1 m
+    assert np.all(c._f == 0.0)
+    c.local_flexibility = False
+    c.geometry(t)
+    assert np.all(c._f == 0.0)
