@@ -53,7 +53,7 @@ def main(argv=None, small: bool = False) -> dict:
 
     static = solve_static(m.K, m.gravity, m.coupling)
     integ = HHT(m.M, m.C, m.K, sim.dt, p, m.coupling, newton_tol=sim.newton_tol)
-    s = integ.initial_state(static.u, a0=np.zeros(m.ndofs), load=m.gravity)
+    s = integ.initial_state(static.u, a0=np.zeros(m.n_dofs), load=m.gravity)
     t0 = time.perf_counter()
     s = integ.run(s, n_steps, load=m.gravity)
     t_steps = time.perf_counter() - t0
@@ -61,7 +61,7 @@ def main(argv=None, small: bool = False) -> dict:
     out = {
         "benchmark": NAME,
         "small": small,
-        "dofs": int(m.ndofs),
+        "dofs": int(m.n_dofs),
         "nnz_A": int(A.nnz),
         "nnz_factor": int(fac.nnz_factor()),
         "backend": fac.backend.value,

@@ -90,8 +90,30 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
     return AssembledSystem(M, C, K, Q)
 
 
+class _Assembled:
+    """``M, C, K`` and ``n_dofs`` of a model holding an :class:`AssembledSystem` ``system``."""
+
+    system: AssembledSystem
+
+    @property
+    def M(self) -> sp.csc_matrix:
+        return self.system.M
+
+    @property
+    def C(self) -> sp.csc_matrix:
+        return self.system.C
+
+    @property
+    def K(self) -> sp.csc_matrix:
+        return self.system.K
+
+    @property
+    def n_dofs(self) -> int:
+        return self.system.n_dofs
+
+
 @dataclass(eq=False)
-class TrackModel:
+class TrackModel(_Assembled):
     """A track alone on its DOF map, assembled (static and receptance analyses).
 
     Attributes
@@ -104,22 +126,6 @@ class TrackModel:
     track: Track
     dofmap: DofMap
     system: AssembledSystem
-
-    @property
-    def K(self) -> sp.csc_matrix:
-        return self.system.K
-
-    @property
-    def M(self) -> sp.csc_matrix:
-        return self.system.M
-
-    @property
-    def C(self) -> sp.csc_matrix:
-        return self.system.C
-
-    @property
-    def n_dofs(self) -> int:
-        return self.system.n_dofs
 
 
 def assemble_track(track: Track, dofmap: DofMap) -> TrackModel:
@@ -188,7 +194,7 @@ class Probes:
 
 
 @dataclass(eq=False)
-class CoupledModel:
+class CoupledModel(_Assembled):
     """A track with a vehicle (or moving loads) on one DOF map, assembled.
 
     Attributes
@@ -227,27 +233,11 @@ class CoupledModel:
     _static_pad: dict = field(default_factory=dict, repr=False)
 
     @property
-    def ndofs(self) -> int:
-        return self.dofmap.ndofs
-
-    @property
-    def M(self) -> sp.csc_matrix:
-        return self.system.M
-
-    @property
-    def C(self) -> sp.csc_matrix:
-        return self.system.C
-
-    @property
-    def K(self) -> sp.csc_matrix:
-        return self.system.K
-
-    @property
     def sprung_dofs(self) -> np.ndarray:
         """The vehicle's DOFs that no wheel's displacement involves (car bodies, bogies)."""
         if self.vehicle is None:
             return np.zeros(0, dtype=np.int64)
-        veh = np.arange(self.n_track, self.ndofs)
+        veh = np.arange(self.n_track, self.n_dofs)
         return np.setdiff1d(veh, self.vehicle.wheel_dofs.ravel())
 
     def load(self, t: float) -> np.ndarray:
@@ -343,7 +333,7 @@ class CoupledModel:
                 select(0, d, Channel(Quantity.BODY_DISPLACEMENT, body, body))
                 select(2, d, Channel(Quantity.BODY_ACCELERATION, body, body))
         state, rows, cols, vals = (np.concatenate(e) for e in zip(*entries, strict=True))
-        shape = (len(channels) - n_contact, self.ndofs)
+        shape = (len(channels) - n_contact, self.n_dofs)
         P = [sp.csr_matrix((vals[state == i], (rows[state == i], cols[state == i])), shape=shape)
              for i in range(3)]  # fmt: skip
         return Probes(tuple(channels), n_contact, *P)

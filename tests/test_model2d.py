@@ -323,11 +323,11 @@ def _energy_balance(alpha: float, speed_kmh: float, n_steps: int):
     dt = cfg.simulation.dt
     integ = HHT(m.M, m.C, m.K, dt, HHTParameters(alpha), m.coupling, newton_tol=1e-12)
     nw = m.coupling.n_wheels
-    v0 = np.zeros(m.ndofs)
+    v0 = np.zeros(m.n_dofs)
     v0[m.dofmap["vehicle"].dof(np.arange(nw), "car")] = 0.05
     v0[m.dofmap["vehicle"].dof(np.arange(nw), "wheel")] = -0.05
     # static equilibrium, undamped: a0 = 0 is consistent (massless ballast nodes allowed)
-    s = integ.initial_state(st.u, v0, np.zeros(m.ndofs), load=m.gravity)
+    s = integ.initial_state(st.u, v0, np.zeros(m.n_dofs), load=m.gravity)
 
     def energy(u, vel, t):
         g = m.coupling.geometry(t).gaps(u)
@@ -335,7 +335,7 @@ def _energy_balance(alpha: float, speed_kmh: float, n_steps: int):
                 + np.sum(0.5 * law.k_H * g**2 + c_aff * g) - m.gravity @ u)
 
     E0 = energy(s.u, s.v, s.t)
-    E_osc = E0 - energy(s.u, np.zeros(m.ndofs), s.t)
+    E_osc = E0 - energy(s.u, np.zeros(m.n_dofs), s.t)
     dE, W = np.empty(n_steps), np.empty(n_steps)
     work = 0.0
     for i in range(n_steps):

@@ -93,7 +93,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     if sim.start is StartState.MOVING:
         v0, a0 = moving_start(model, static.u, sim.dt)
     else:
-        v0, a0 = np.zeros(model.ndofs), np.zeros(model.ndofs)
+        v0, a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
     t_start = time.perf_counter()
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
                 newton_tol=sim.newton_tol)  # fmt: skip
@@ -133,7 +133,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         "speed_kmh": config.speed_kmh,
         "irregularity": config.irregularity,
     }
-    log.info("%s run: %d DOFs, %d steps in %.2f s", config.model.value, model.ndofs,
+    log.info("%s run: %d DOFs, %d steps in %.2f s", config.model.value, model.n_dofs,
              model.n_steps, runtime)  # fmt: skip
     return Result(
         config=config.to_mapping(),
@@ -142,7 +142,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         channels=probes.channels,
         data=data,
         contact_losses=losses,
-        dofs=model.ndofs,
+        dofs=model.n_dofs,
         steps=model.n_steps,
         runtime_s=runtime,
         extra=extra,
@@ -177,7 +177,7 @@ def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.nda
     -------
     v0, a0 : ndarray, shape (n,)
     """
-    n = model.ndofs
+    n = model.n_dofs
     if model.speed == 0.0:
         return np.zeros(n), np.zeros(n)
     um, up = (solve_static(model.K, model.load(t), model.coupling, t=t).u for t in (-dt, dt))
