@@ -26,8 +26,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railvti.contact.hertz import ContactModel, HertzParams
-from railvti.fem.errors import FemError
-from railvti.fem.hht import HHTParameters, validate_dt
 from railvti.track.params import RailSection, TrackParams
 from railvti.track.track2d import Track2DOptions
 from railvti.track.track3d import Track3DOptions
@@ -35,7 +33,7 @@ from railvti.vehicle.params import VehicleParams
 
 from .configio import from_mapping, load_toml, to_mapping
 from .errors import ConfigError
-from .presets import get_preset
+from .presets import check_integration, get_preset
 from .units import KMH
 
 __all__ = [
@@ -99,19 +97,8 @@ class SimulationOptions:
     start: StartState = StartState.MOVING
 
     def __post_init__(self):
-        # the checks are those of the integrator (railvti.fem.hht), re-worded with the key
-        try:
-            validate_dt(self.dt)
-        except FemError as exc:
-            raise ConfigError(
-                f"key 'simulation.dt': expected a positive time step, got {self.dt}"
-            ) from exc
-        try:
-            HHTParameters(self.hht_alpha)
-        except FemError as exc:
-            raise ConfigError(
-                f"key 'simulation.hht_alpha': expected a value in [-1/3, 0], got {self.hht_alpha}"
-            ) from exc
+        check_integration(self.dt, self.hht_alpha, "key 'simulation.dt'",
+                          "key 'simulation.hht_alpha'")  # fmt: skip
         if self.end_margin < 0:
             raise ConfigError(f"key 'simulation.end_margin': expected >= 0, got {self.end_margin}")
 

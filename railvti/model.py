@@ -36,16 +36,18 @@ from railvti.fem.assembly import assemble_system
 from railvti.fem.constraints import apply_ties, tie_matrix
 from railvti.fem.dofs import DofMap
 from railvti.fem.solvers import factorize
+from railvti.fem.static import solve_static
 from railvti.track.parts import Track
 from railvti.vehicle.eighth_car import EighthCarVehicle
-from railvti.vehicle.parts import VehicleParts
+from railvti.vehicle.parts import Vehicle, VehicleParts
 
-from .config import ModelKind, RunConfig
+from .config import ModelKind, RunConfig, StartState
 from .errors import ConfigError
 from .results import Channel, Quantity
 
 __all__ = [
-    "AssembledSystem", "assemble", "TrackModel", "assemble_track", "CoupledModel",
+    "AssembledSystem", "assemble", "TrackModel", "assemble_track", "build_track_model",
+    "CoupledModel",
     "MovingLoad", "Probes", "build_model", "build_track", "vehicle_travel",
 ]
 
@@ -59,17 +61,15 @@ class AssembledSystem:
     Attributes
     ----------
     M, C, K : scipy.sparse.csc_matrix, shape (n, n)
-        ``Q^T A Q`` when there are ties: the rows and columns of a tied DOF are
-        then empty but for a positive diagonal in ``K``, so that it is decoupled
-        and carries zero for zero load (complete it with the track).
-    Q : scipy.sparse.csr_matrix or None, shape (n, n)
-        ``u_complete = Q u``.
+        ``Q^T A Q`` when there are ties (``Q`` the tie matrix): the rows and columns
+        of a tied DOF are then empty but for a positive diagonal in ``K``, so that it
+        is decoupled and carries zero for zero load (the track's
+        :meth:`~railvti.track.parts.Ties.complete` fills it in).
     """
 
     M: sp.csc_matrix
     C: sp.csc_matrix
     K: sp.csc_matrix
-    Q: sp.csr_matrix | None = None
 
     @property
     def n_dofs(self) -> int:
@@ -87,7 +87,7 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
     M, C = (apply_ties(Q, A, hd) for A in (M, C))
     # any positive value decouples a tied DOF; the mean diagonal keeps the scale of K
     K = apply_ties(Q, K, hd, diagonal=float(K.diagonal()[hd].mean()))
-    return AssembledSystem(M, C, K, Q)
+    return AssembledSystem(M, C, K)
 
 
 class _Assembled:
@@ -138,6 +138,13 @@ def assemble_track(track: Track, dofmap: DofMap) -> TrackModel:
     return TrackModel(track, dofmap, system)
 
 
+def build_track_model(config: RunConfig) -> TrackModel:
+    """The track of ``config`` alone on a fresh DOF map, assembled (static and
+    receptance analyses)."""
+    dm = DofMap()
+    return assemble_track(build_track(config, dm), dm)
+
+
 def build_track(config: RunConfig, dofmap: DofMap) -> Track:
     """The track model of ``config`` on ``dofmap``."""
     if config.model is ModelKind.TWO_D:
@@ -147,7 +154,7 @@ def build_track(config: RunConfig, dofmap: DofMap) -> Track:
     from railvti.track.track3d import build_track3d
 
     o = config.track3d
-    return build_track3d(dofmap, o.build_mesh(), config.track, config.rail,
+    return build_track3d(dofmap, o.build_mesh(config.track), config.track, config.rail,
                          boundaries=o.infinite_boundaries)  # fmt: skip
 
 
@@ -231,6 +238,7 @@ class CoupledModel(_Assembled):
     speed: float = 0.0
     n_steps: int = 0
     _static_pad: dict = field(default_factory=dict, repr=False)
+    _track_factor: object = field(default=None, repr=False)
 
     @property
     def sprung_dofs(self) -> np.ndarray:
@@ -254,37 +262,71 @@ class CoupledModel(_Assembled):
         """Position of the leading wheel (or first load) at times ``t`` (m), shape of ``t``."""
         t = np.asarray(t, dtype=float)
         if self.coupling is not None and self.coupling.n_wheels:
-            return self.coupling.x0[0] + self.coupling.speed * t
-        x0 = self.loads[0].x0 if self.loads else 0.0
+            return self.coupling.x0.max() + self.coupling.speed * t
+        x0 = max(ld.x0 for ld in self.loads) if self.loads else 0.0
         return x0 + self.speed * t
 
     # ------------------------------------------------------------------ outputs
     def static_pad_force(self, rail: int, sleeper: int, load: float) -> float:
-        """Pad force (N) under ``sleeper`` of ``rail`` when ``load`` (N) stands on the rail
-        node above it, on the track alone (the reference of the railpad DAF)."""
+        """Pad force (N) under ``sleeper`` of ``rail`` when ``load`` (N) stands above that
+        sleeper on every rail the vehicle (or the loads) runs on, as a wheelset stands:
+        the reference of the railpad DAF, on the track alone."""
         key = (rail, sleeper, load)
         if key not in self._static_pad:
-            nt = self.n_track
-            if "factor" not in self._static_pad:  # the track alone, factorised once
-                self._static_pad["factor"] = factorize(self.K[:nt, :nt])
             pads = self.track.pads[rail]
-            rl = self.track.rails[rail]
-            f = np.zeros(nt)
-            f[rl.v_dofs[rl.node_at(pads.x[sleeper])]] = -load
-            u = self._static_pad["factor"].solve(f)
+            x = pads.x[sleeper]
+            f = np.zeros(self.n_track)
+            for r in self.loaded_rails:
+                rl = self.track.rails[r]
+                f[rl.v_dofs[rl.node_at(x)]] = -load
+            u = self.track_factor().solve(f)
             self._static_pad[key] = float(pads.forces(u, np.zeros_like(u), [sleeper])[0])
         return self._static_pad[key]
+
+    @property
+    def loaded_rails(self) -> np.ndarray:
+        """Indices of the track rails the wheels (or the loads) run on."""
+        if self.vehicle is not None:
+            return np.unique(self.vehicle.wheel_rail)
+        return np.unique([ld.rail for ld in self.loads]).astype(int)
+
+    def track_factor(self):
+        """Factor of the track's stiffness alone (its DOFs come first), computed once."""
+        if self._track_factor is None:
+            nt = self.n_track
+            self._track_factor = factorize(self.K if nt == self.n_dofs else self.K[:nt, :nt])
+        return self._track_factor
+
+    def static(self, t: float) -> np.ndarray:
+        """Static equilibrium under the load at time ``t`` (s), shape (n,): with the
+        contacts (Newton), or, without them, one solve with :meth:`track_factor`."""
+        if self.coupling is None and self.n_track == self.n_dofs:
+            return self.track_factor().solve(self.load(t))
+        return solve_static(self.K, self.load(t), self.coupling, t=t).u
+
+    def monitored_sleepers(self, rail: int = 0) -> np.ndarray:
+        """The ``output.n_pads`` sleepers nearest ``output.monitor_x`` (default mid-track)."""
+        out = self.config.output
+        pads = self.track.pads[rail]
+        first = pads.nearest(self._monitor_x) - out.n_pads // 2
+        sl = np.arange(first, first + out.n_pads)
+        return sl[(sl >= 0) & (sl < pads.n)]
+
+    @property
+    def _monitor_x(self) -> float:
+        x = self.config.output.monitor_x
+        return 0.5 * self.track.length if x is None else x
 
     def probes(self) -> Probes:
         """The channels of ``config.output``: contact force per wheel, the ``n_pads``
         railpads nearest ``monitor_x`` and the rail displacement and acceleration at the
         mid-span there, on every rail, and the vehicle's reported bodies."""
-        out = self.config.output
         tr = self.track
-        x_mon = 0.5 * tr.length if out.monitor_x is None else out.monitor_x
+        n = self.n_dofs
         channels: list[Channel] = []
-        # (state, row, dof, coefficient) of every linear channel; state 0/1/2 = u/v/a
-        entries: list[tuple[np.ndarray, ...]] = []
+        # per group of channels, their rows of (Pu, Pv, Pa): values = Pu u + Pv v + Pa a
+        blocks: list[tuple[sp.csr_matrix, ...]] = []
+        empty = sp.csr_matrix((1, n))
         wheel_load = 0.0
         n_contact = 0
         if self.vehicle is not None:
@@ -299,50 +341,40 @@ class CoupledModel(_Assembled):
         multi = len(tr.rails) > 1
 
         def select(state: int, dof: int, channel: Channel) -> None:
-            row = len(channels) - n_contact
-            entries.append((np.array([state]), np.array([row]), np.array([dof]), np.ones(1)))
+            e = sp.csr_matrix(([1.0], ([0], [dof])), shape=(1, n))
+            blocks.append(tuple(e if i == state else empty for i in range(3)))
             channels.append(channel)
 
         for r, pads in enumerate(tr.pads):
-            centre = pads.nearest(x_mon)
-            first = centre - out.n_pads // 2
-            sl = np.arange(first, first + out.n_pads)
-            sl = sl[(sl >= 0) & (sl < pads.n)]
-            if r == 0:
-                self._check_monitored(pads.x[sl])
-            k, c = pads.stiffness, pads.damping
+            sl = self.monitored_sleepers(r)
+            Pu, Pv = pads.operators(sl, n)
+            blocks.append((Pu, Pv, sp.csr_matrix((sl.size, n))))
             for s in sl:
-                row = len(channels) - n_contact
-                d, w = pads.dofs[s], pads.coeffs[s]
-                for state, scale in ((0, k), (1, c)):
-                    entries.append((np.full(d.size, state), np.full(d.size, row), d, scale * w))
                 at = f"{pads.x[s]:.2f}m"
                 static = self.static_pad_force(r, int(s), wheel_load) if wheel_load else None
                 channels.append(Channel(
                     Quantity.PAD_FORCE, f"{pads.rail}_sleeper_at_{at}" if multi else
                     f"sleeper_at_{at}", f"{pads.rail}_at_{at}" if multi else f"at_{at}",
                     static=static, x=float(pads.x[s])))  # fmt: skip
-        x_rail = _midspan(tr.pads[0].x, x_mon)
+        x_rail = tr.pads[0].midspan(self._monitor_x)
         for rl in tr.rails:
             d = int(rl.v_dofs[rl.node_at(x_rail)])
             tag = rl.name if multi else ""
-            select(2, d, Channel(Quantity.RAIL_ACCELERATION, tag, tag, x=float(x_rail)))
-            select(0, d, Channel(Quantity.RAIL_DISPLACEMENT, tag, tag, x=float(x_rail)))
+            select(2, d, Channel(Quantity.RAIL_ACCELERATION, tag, tag, x=x_rail))
+            select(0, d, Channel(Quantity.RAIL_DISPLACEMENT, tag, tag, x=x_rail))
         if self.vehicle is not None:
             for body, d in self.vehicle.bodies.items():
                 select(0, d, Channel(Quantity.BODY_DISPLACEMENT, body, body))
                 select(2, d, Channel(Quantity.BODY_ACCELERATION, body, body))
-        state, rows, cols, vals = (np.concatenate(e) for e in zip(*entries, strict=True))
-        shape = (len(channels) - n_contact, self.n_dofs)
-        P = [sp.csr_matrix((vals[state == i], (rows[state == i], cols[state == i])), shape=shape)
-             for i in range(3)]  # fmt: skip
-        return Probes(tuple(channels), n_contact, *P)
+        Pu, Pv, Pa = (sp.vstack([b[i] for b in blocks]).tocsr() for i in range(3))
+        return Probes(tuple(channels), n_contact, Pu, Pv, Pa)
 
-
-    def _check_monitored(self, x: np.ndarray) -> None:
-        """Every wheel must pass the monitored pads between the lead-in and the end."""
+    def check_monitored(self) -> None:
+        """Raise :class:`ConfigError` unless every wheel passes the monitored railpads
+        between the lead-in and the end of the run."""
         if self.coupling is None or self.speed == 0.0:
             return
+        x = self.track.pads[0].x[self.monitored_sleepers(0)]
         x0 = self.coupling.x0
         lead = self.config.output.lead_in * self.speed
         first = x0.max() + lead
@@ -356,12 +388,6 @@ class CoupledModel(_Assembled):
                 f"output.lead_in or simulation.end_margin")
 
 
-def _midspan(sleeper_x: np.ndarray, near: float) -> float:
-    """Mid-span between the two sleepers around ``near`` (m)."""
-    i = int(np.clip(np.searchsorted(sleeper_x, near) - 1, 0, len(sleeper_x) - 2))
-    return 0.5 * (sleeper_x[i] + sleeper_x[i + 1])
-
-
 def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, float]:
     """Initial wheel positions (m, same order as ``wheel_x``) and travel distance (m).
 
@@ -371,6 +397,7 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
     rel = np.asarray(wheel_x, dtype=float)
     span = rel.max() - rel.min()
     margin = config.simulation.end_margin
+    _check_step_back(config, margin)
     length = _track_length(config)
     travel = length - 2 * margin - span
     if travel <= 0:
@@ -379,6 +406,18 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
             f"{span:.3f} m wheel base with end_margin {margin} m on both sides"
         )
     return margin + (rel - rel.min()), travel
+
+
+def _check_step_back(config: RunConfig, x_rear: float) -> None:
+    """The moving start evaluates the static state one step back (``-V dt``): the rear
+    wheel must start at least that far along the rail."""
+    sim = config.simulation
+    back = config.speed * sim.dt
+    if sim.start is StartState.MOVING and x_rear < back:
+        raise ConfigError(
+            f"key 'simulation.end_margin': the rearmost wheel or load starts {x_rear:g} m from "
+            f"the rail's start; the moving start (simulation.start = \"moving\") needs at "
+            f"least one step, V dt = {back:.4g} m")
 
 
 def _track_length(config: RunConfig) -> float:
@@ -412,13 +451,15 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     track = build_track(config, dm)
     n_track = dm.ndofs
     rail_names = tuple(r.name for r in track.rails)
-    vehicle = None if loads else EighthCarVehicle(config.vehicle).add_to(dm, rail_names)
+    vehicle_model: Vehicle = EighthCarVehicle(config.vehicle)
+    vehicle = None if loads else vehicle_model.add_to(dm, rail_names)
     parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)
     system = assemble(dm.ndofs, parts, track.ties)
     dt = config.simulation.dt
     if vehicle is None:
         # the loads run from their x0 until the leading one is end_margin from the rail's end
         x0 = np.array([ld.x0 for ld in loads])
+        _check_step_back(config, x0.min())
         travel = _track_length(config) - config.simulation.end_margin - x0.max()
         if travel <= 0:
             raise ConfigError(f"key 'simulation.end_margin': loads starting at up to "
@@ -450,5 +491,7 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     n_steps = int(np.ceil(travel / (config.speed * dt)))
     log.info("coupled model: %d DOFs (%d track), %d wheels, %d steps", dm.ndofs, n_track,
              vehicle.n_wheels, n_steps)  # fmt: skip
-    return CoupledModel(config, dm, track, system, n_track, gravity, vehicle, coupling,
-                        profile, speed=config.speed, n_steps=n_steps)  # fmt: skip
+    model = CoupledModel(config, dm, track, system, n_track, gravity, vehicle, coupling,
+                         profile, speed=config.speed, n_steps=n_steps)  # fmt: skip
+    model.check_monitored()
+    return model

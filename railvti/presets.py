@@ -44,10 +44,24 @@ __all__ = [
     "derived_quantities",
     "NGUYEN2014",
     "ABAQUS_DEFAULT_HHT_ALPHA",
+    "check_integration",
 ]
 
 #: ABAQUS/Standard *DYNAMIC default HHT parameter (the paper does not state its value)
 ABAQUS_DEFAULT_HHT_ALPHA = -0.05
+
+
+def check_integration(dt: float, hht_alpha: float, dt_key: str, alpha_key: str) -> None:
+    """The integrator's checks of ``dt`` and ``hht_alpha`` (:func:`railvti.fem.hht.validate_dt`,
+    :class:`railvti.fem.hht.HHTParameters`) as :class:`ConfigError` naming the key."""
+    try:
+        validate_dt(dt)
+    except FemError as exc:
+        raise ConfigError(f"{dt_key}: expected a positive time step, got {dt}") from exc
+    try:
+        HHTParameters(hht_alpha)
+    except FemError as exc:
+        raise ConfigError(f"{alpha_key}: expected a value in [-1/3, 0], got {hht_alpha}") from exc
 
 
 @dataclass(frozen=True)
@@ -67,7 +81,8 @@ class Preset:
     hht_alpha : float
         HHT numerical damping parameter, in [-1/3, 0].
     damping_ratio : float
-        xi of Eq. 7, which gives ``track.rayleigh_alpha`` and ``track.rayleigh_beta``.
+        xi of Eq. 7; :func:`derived_quantities` recomputes ``track.rayleigh_alpha`` and
+        ``track.rayleigh_beta`` (the paper's published, rounded values) from it.
     rayleigh_band : tuple of 2 floats
         [omega1, omega2] (rad/s) of Eq. 7.
     speeds_kmh : tuple of floats
@@ -90,16 +105,8 @@ class Preset:
 
     def __post_init__(self):
         # the checks are those of the integrator (railvti.fem.hht), re-worded with the key
-        try:
-            validate_dt(self.dt)
-        except FemError as exc:
-            raise ConfigError(f"preset {self.name!r}: dt must be > 0, got {self.dt}") from exc
-        try:
-            HHTParameters(self.hht_alpha)
-        except FemError as exc:
-            raise ConfigError(
-                f"preset {self.name!r}: hht_alpha must lie in [-1/3, 0], got {self.hht_alpha}"
-            ) from exc
+        check_integration(self.dt, self.hht_alpha, f"preset {self.name!r}: key 'dt'",
+                          f"preset {self.name!r}: key 'hht_alpha'")  # fmt: skip
         if any(not v > 0 for v in self.speeds_kmh):
             raise ConfigError(f"preset {self.name!r}: speeds must be > 0 km/h")
 

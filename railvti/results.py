@@ -81,6 +81,11 @@ class Channel:
     static: float | None = None
     x: float | None = None
 
+    @property
+    def label(self) -> str:
+        """Legend text: ``wheel 1``, ``left sleeper at 45.30m``, ``bogie``."""
+        return self.name.replace("_", " ") or self.quantity.value.replace("_", " ")
+
     def column(self, stem_suffix: str = "") -> str:
         """CSV column name, e.g. ``contact_force_w1_N``; ``stem_suffix`` is inserted after
         the quantity (``_band`` -> ``rail_acceleration_band_m_s2``)."""
@@ -155,11 +160,11 @@ class Result:
                 return self.data[:, i]
         raise KeyError(f"no channel {column!r}; columns are {[c.column() for c in self.channels]}")
 
-    def _body(self, quantity: Quantity, name: str) -> np.ndarray:
+    def _body(self, quantity: Quantity, name: str) -> np.ndarray | None:
         for i in self.indices(quantity):
             if self.channels[i].name == name:
                 return self.data[:, i]
-        return np.zeros(self.time.size)
+        return None
 
     @property
     def contact_force(self) -> np.ndarray:
@@ -170,6 +175,16 @@ class Result:
     def pad_force(self) -> np.ndarray:
         """Forces of the monitored railpads (N, compression positive), shape (n, np)."""
         return self.of(Quantity.PAD_FORCE)
+
+    @property
+    def contact_force_labels(self) -> list[str]:
+        """Legend texts of :attr:`contact_force`'s columns (``wheel 1``, ...)."""
+        return [self.channels[i].label for i in self.indices(Quantity.CONTACT_FORCE)]
+
+    @property
+    def pad_force_labels(self) -> list[str]:
+        """Legend texts of :attr:`pad_force`'s columns (``sleeper at 45.30m``, ...)."""
+        return [self.channels[i].label for i in self.indices(Quantity.PAD_FORCE)]
 
     @property
     def pad_x(self) -> np.ndarray:
@@ -198,13 +213,14 @@ class Result:
         return self.rail_acceleration_bands[:, 0]
 
     @property
-    def bogie_displacement(self) -> np.ndarray:
-        """Vertical displacement of the leading bogie (m, from the unloaded state)."""
+    def bogie_displacement(self) -> np.ndarray | None:
+        """Vertical displacement of the leading bogie (m, from the unloaded state);
+        None without a vehicle."""
         return self._body(Quantity.BODY_DISPLACEMENT, "bogie")
 
     @property
-    def bogie_acceleration(self) -> np.ndarray:
-        """Vertical acceleration of the leading bogie (m/s^2)."""
+    def bogie_acceleration(self) -> np.ndarray | None:
+        """Vertical acceleration of the leading bogie (m/s^2); None without a vehicle."""
         return self._body(Quantity.BODY_ACCELERATION, "bogie")
 
     @property
@@ -247,6 +263,7 @@ class Result:
         }  # fmt: skip
         if self.indices(Quantity.RAIL_ACCELERATION):
             acc = self.of(Quantity.RAIL_ACCELERATION)[s0:]
+            # on two rails: the larger of the two (per rail in the histories)
             out.update({
                 "rail_acceleration_peak_m_s2": float(np.max(np.abs(
                     self.rail_acceleration_bands[s0:]))),

@@ -8,7 +8,6 @@ case; here the cases run one after another in the calling process.
 from __future__ import annotations
 
 import csv
-import json
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -20,6 +19,7 @@ from railvti.signals import amplitude_spectrum
 
 from .analysis.transient import run
 from .config import RunConfig
+from .output.tables import write_json
 
 __all__ = ["EnvelopeStudy", "daf_envelope", "study_cases"]
 
@@ -77,14 +77,14 @@ class EnvelopeStudy:
                 for j, v in enumerate(self.speeds_kmh):
                     w.writerow([p, f"{v:g}", f"{self.contact_daf[i, j]:.6f}",
                                 f"{self.pad_daf[i, j]:.6f}", f"{self.rail_acceleration[i, j]:.4f}"])
-        paths[1].write_text(json.dumps({
+        write_json(paths[1], {
             "speeds_kmh": self.speeds_kmh.tolist(),
             "profiles": list(self.profiles),
             "contact_force_daf": self.contact_daf.tolist(),
             "pad_force_daf": self.pad_daf.tolist(),
             "contact_force_daf_envelope": self.contact_envelope.tolist(),
             "pad_force_daf_envelope": self.pad_envelope.tolist(),
-        }, indent=2))
+        })
         if plots:
             from .output.plots import plot_envelope, plot_spectrum_map
 

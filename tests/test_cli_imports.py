@@ -149,6 +149,8 @@ def _fake_result(n: int = 700) -> types.SimpleNamespace:
         contact_force=85e3 * (1 + 0.3 * wave[:, None] + 0.05 * rng.standard_normal((n, 4))),
         pad_force=30e3 * np.abs(wave[:, None] + 0.1 * rng.standard_normal((n, 5))),
         pad_x=np.array([44.1, 44.7, 45.3, 45.9, 46.5]),
+        contact_force_labels=[f"wheel {j}" for j in range(1, 5)],
+        pad_force_labels=[f"sleeper at {x}m" for x in (44.1, 44.7, 45.3, 45.9, 46.5)],
         rail_acceleration=300 * rng.standard_normal(n), rail_acceleration_band=20 * wave,
         acceleration_band_hz=500.0, rail_x=45.0,
         bogie_displacement=-0.085 + 0.003 * wave, bogie_acceleration=10 * wave,

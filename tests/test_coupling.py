@@ -102,7 +102,7 @@ def test_wheel_rail_geometry_gap_and_local_flexibility():
     y = np.array([-3e-4 - 0.75e-4, -3e-4 + 0.75e-4])
     np.testing.assert_allclose(geom.gaps(u), -1e-4 + z(2.123) - y, rtol=1e-12)
     # the series compliance is the element's, zero at a node, and can be switched off
-    assert c._f[0] == pytest.approx(left.local_flexibility(2.123)[0]) and c._f[0] > 0
+    assert c._f[0] == pytest.approx(left.under(2.123)[2][0]) and c._f[0] > 0
     c.geometry((2.1 - 2.0) / 10.0)  # wheels on the node at 2.1 m
     assert np.all(c._f == 0.0)
     c.local_flexibility = False

@@ -7,7 +7,7 @@ mid-track as much as the static axle load standing there
 (:func:`railvti.analysis.static.static3d`): at 1.4 m/s the inertial and viscous
 forces are negligible (the first track resonance is ~70 Hz, the load crosses a
 0.6 m bay in 0.43 s), so the two agree to far better than the 1 % asked
-(measured 0.002 % with dt = 5 ms).
+(measured 0.002 % with dt = 5 ms; the test takes dt = 10 ms).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from railvti.analysis.static import static3d
 from railvti.analysis.transient import simulate
 from railvti.config import ModelKind, RunConfig
 from railvti.model import MovingLoad, build_model
+from railvti.results import Quantity
 from railvti.track.track3d import Track3DOptions
 
 FACES = ("left_side", "right_side", "bottom", "start_end", "finish_end")
@@ -40,7 +41,7 @@ def test_slow_moving_axle_load_gives_the_static_3d_deflection(tmp_path):
     s = result.summary()["rail_displacement_m"]
     for rail in ("left", "right"):
         assert -s[rail]["min"] == pytest.approx(static.max_deflection, rel=0.01)
-    x = [c.x for c in result.channels if c.quantity.value == "rail_displacement"]
+    x = [c.x for c in result.channels if c.quantity is Quantity.RAIL_DISPLACEMENT]
     assert x == [pytest.approx(6.0)] * 2  # measured at the mid-track mid-span, under the load
     assert result.position[-1] == pytest.approx(9.0, abs=0.02)
     # the frames were streamed: the solid mesh and both rails, with fields

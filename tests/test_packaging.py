@@ -24,10 +24,23 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
-#: what the wheel must provide under the railvti namespace
-SUBPACKAGES = ("fem", "mesh", "vehicle", "contact", "track", "analysis")
 #: the source folders that install as railvti.<name>: no top-level package of these names
 FOLDERS = ("fem", "mesh", "vehicle", "contact")
+
+
+def _tree_packages() -> list[str]:
+    """Every package of the source tree under its installed name (a folder with an
+    ``__init__.py`` below railvti/ or one of :data:`FOLDERS`)."""
+    names = []
+    for root in ("railvti", *FOLDERS):
+        for init in sorted((REPO / root).rglob("__init__.py")):
+            rel = init.parent.relative_to(REPO / root).parts
+            names.append(".".join(("railvti",) + (() if root == "railvti" else (root,)) + rel))
+    return names
+
+
+#: what the wheel must provide: every package of the tree, under the railvti namespace
+SUBPACKAGES = tuple(n.removeprefix("railvti.") for n in _tree_packages() if n != "railvti")
 
 #: not copied into the build tree: venvs, VCS data, build and run products
 IGNORE = shutil.ignore_patterns(

@@ -180,10 +180,12 @@ def test_preset_round_trips_through_configio():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"dt": 0.0}, "preset 'x': dt must be > 0, got 0.0"),
-        ({"dt": float("nan")}, "preset 'x': dt must be > 0, got nan"),
-        ({"hht_alpha": -0.4}, r"preset 'x': hht_alpha must lie in \[-1/3, 0\], got -0.4"),
-        ({"hht_alpha": 0.05}, r"preset 'x': hht_alpha must lie in \[-1/3, 0\], got 0.05"),
+        ({"dt": 0.0}, "preset 'x': key 'dt': expected a positive time step, got 0.0"),
+        ({"dt": float("nan")}, "preset 'x': key 'dt': expected a positive time step, got nan"),
+        ({"hht_alpha": -0.4},
+         r"preset 'x': key 'hht_alpha': expected a value in \[-1/3, 0\], got -0.4"),
+        ({"hht_alpha": 0.05},
+         r"preset 'x': key 'hht_alpha': expected a value in \[-1/3, 0\], got 0.05"),
         ({"speeds_kmh": (200.0, 0.0)}, "preset 'x': speeds must be > 0 km/h"),
     ],
 )

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import json
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -43,6 +42,7 @@ from railvti.signals import RESONANCE_BANDS, band_peaks
 
 from ..config import RunConfig
 from ..errors import ConfigError
+from ..output.tables import write_json
 
 __all__ = [
     "ConvergenceStudy",
@@ -139,7 +139,7 @@ class ConvergenceStudy:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "convergence.json", out / "convergence.csv", out / "convergence.md"]
-        paths[0].write_text(json.dumps(self.summary(), indent=2))
+        write_json(paths[0], self.summary())
         header = ",".join(["frequency_hz", *(f"receptance_{m}_m_per_n" for m in self.meshes)])
         np.savetxt(paths[1], np.column_stack([self.frequency, self.amplitude.T]), delimiter=",",
                    header=header, comments="", fmt="%.9g")  # fmt: skip

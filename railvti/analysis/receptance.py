@@ -47,7 +47,6 @@ coarse 1.2028 mm (18 468 DOFs), default 1.1882 mm (247 881 DOFs), against
 from __future__ import annotations
 
 import dataclasses
-import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -59,10 +58,10 @@ from railvti.fem.frequency import frequency_response
 from railvti.fem.reduction import ReducedModel, ReductionStats, rational_krylov_model
 
 from ..config import ModelKind, RunConfig
-from ..model import TrackModel
-from ..output.tables import null_nan
+from ..model import TrackModel, build_track_model
+from ..output.tables import null_nan, write_json
 from ..signals import band_peaks, detect_peaks
-from .static import LoadPoint, _load_node, axle_load, build_track3d_model, track2d_matrices
+from .static import LoadPoint, _load_node, axle_load, build_track3d_model
 
 __all__ = [
     "Receptance", "Receptance3D", "receptance2d", "receptance3d", "ReducedModel",
@@ -136,7 +135,7 @@ class Receptance:
             delimiter=",", header="frequency_hz,receptance_m_per_n,phase_rad", comments="",
             fmt="%.9g",
         )
-        paths[1].write_text(json.dumps(self.summary(), indent=2))
+        write_json(paths[1], self.summary())
         if plots:
             from ..output.plots import plot_receptance
 
@@ -152,7 +151,8 @@ def receptance2d(
     """Direct-sweep receptance of the 2D track (default 1-2000 Hz every 1 Hz)."""
     config = RunConfig() if config is None else config
     freqs = np.arange(1.0, 2001.0) if frequencies is None else np.asarray(frequencies, float)
-    track, M, C, K = track2d_matrices(config)
+    model = build_track_model(config.replace(model=ModelKind.TWO_D))
+    track, M, C, K = model.track, model.M, model.C, model.K
     node, x = _load_node(track, point)
     d = track.rail.dof(node, "v")
     f = np.zeros(K.shape[0])

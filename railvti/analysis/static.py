@@ -14,7 +14,6 @@ DOFs), default 1.1882 mm (247 881 DOFs), against 1.0546 mm of the 2D model.
 from __future__ import annotations
 
 import enum
-import json
 import logging
 import time
 from dataclasses import dataclass, field
@@ -22,17 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
-from railvti.fem.dofs import DofMap
 from railvti.fem.solvers import factorize
 from railvti.mesh.track3d import Rail
-from railvti.track.track2d import Track2D, build_track2d
-from railvti.track.track3d import Track3D, build_track3d
+from railvti.track.track2d import Track2D
+from railvti.track.track3d import Track3D
 
 from ..config import ModelKind, RunConfig
-from ..model import TrackModel, assemble, assemble_track
+from ..model import TrackModel, build_track_model
+from ..output.tables import write_json
 
 __all__ = ["LoadPoint", "StaticResponse", "StaticResponse3D", "static2d", "static3d",
-           "build_track3d_model", "axle_load", "track2d_matrices"]
+           "build_track3d_model", "axle_load"]
 
 log = logging.getLogger(__name__)
 
@@ -44,20 +43,13 @@ class LoadPoint(enum.Enum):
     SLEEPER = "sleeper"
 
 
-def track2d_matrices(config: RunConfig):
-    """The 2D track of ``config`` alone and its assembled M, C, K."""
-    dm = DofMap()
-    track = build_track2d(dm, config.track, config.rail, config.track2d)
-    sys = assemble(dm.ndofs, track.parts, track.ties)
-    return track, sys.M, sys.C, sys.K
-
-
 def _load_node(track: Track2D, point: LoadPoint) -> tuple[int, float]:
-    centre = 0.5 * track.params.length
-    x = track.midspan_x(centre) if point is LoadPoint.MIDSPAN else float(
-        track.sleeper_x[track.nearest_sleeper(centre)]
-    )
-    return track.node_at(x), x
+    """Rail node and position (m) of the load at the centre of the 2D track."""
+    centre = 0.5 * track.length
+    pads = track.pads[0]
+    x = pads.midspan(centre) if point is LoadPoint.MIDSPAN else float(
+        pads.x[pads.nearest(centre)])
+    return track.rails[0].node_at(x), x
 
 
 @dataclass
@@ -110,7 +102,7 @@ class StaticResponse:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "summary.json", out / "static.csv"]
-        paths[0].write_text(json.dumps(self.summary(), indent=2))
+        write_json(paths[0], self.summary())
         np.savetxt(paths[1], np.column_stack([self.x, self.deflection]), delimiter=",",
                    header="x_m,deflection_m", comments="", fmt="%.9g")
         if plots:
@@ -124,7 +116,8 @@ def static2d(config: RunConfig | None = None, load: float = 85e3,
              point: LoadPoint = LoadPoint.MIDSPAN) -> StaticResponse:
     """Static deflection of the 2D track under ``load`` (N) at the centre of the track."""
     config = RunConfig() if config is None else config
-    track, M, C, K = track2d_matrices(config)
+    model = build_track_model(config.replace(model=ModelKind.TWO_D))
+    track, K = model.track, model.K
     node, x = _load_node(track, point)
     f = np.zeros(K.shape[0])
     f[track.rail.dof(node, "v")] = -load
@@ -135,15 +128,12 @@ def static2d(config: RunConfig | None = None, load: float = 85e3,
 
 
 def build_track3d_model(config: RunConfig) -> TrackModel:
-    """The assembled 3D track of ``config`` (mesh of ``config.track3d``, Table 3 parameters
-    of ``config.track`` and ``config.rail``)."""
+    """The 3D track of ``config`` alone, assembled (mesh of ``config.track3d``, Table 3
+    parameters of ``config.track`` and ``config.rail``); ``track.timings`` records
+    ``mesh_and_build_s``."""
     t0 = time.perf_counter()
-    o = config.track3d
-    dm = DofMap()
-    track = build_track3d(dm, o.build_mesh(), config.track, config.rail,
-                          boundaries=o.infinite_boundaries)  # fmt: skip
-    model = assemble_track(track, dm)
-    track.timings["mesh_and_build_s"] = time.perf_counter() - t0
+    model = build_track_model(config.replace(model=ModelKind.THREE_D))
+    model.track.timings["mesh_and_build_s"] = time.perf_counter() - t0
     return model
 
 

@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 
 from railvti.fem.hht import HHT, HHTParameters
-from railvti.fem.static import solve_static
 
 from ..config import ModelKind, RunConfig, StartState
 from ..errors import ConfigError
@@ -59,9 +58,13 @@ def run(config: RunConfig | None = None, *, out: str | Path | None = None,
     """
     config = RunConfig() if config is None else config
     if config.model is not ModelKind.TWO_D:
+        # the driver runs the 3D track (railvti.model.build_model(config, loads=...) and
+        # simulate); what is missing is the paper's 27-DOF vehicle to run on it
         raise ConfigError(
-            "key 'model': the 3D vehicle-track time integration is not available yet; "
-            "use model = \"2d\" (3D static and receptance: `railvti static/receptance --model 3d`)"
+            "key 'model': a vehicle passage on the 3D track needs the 3D (27-DOF) vehicle, "
+            "not available yet; use model = \"2d\" (3D static and receptance: "
+            "`railvti static/receptance --model 3d`; moving loads on the 3D track: "
+            "railvti.analysis.transient.simulate)"
         )
     return simulate(build_model(config), out=out, progress=progress)
 
@@ -89,15 +92,15 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     probes = model.probes()
     coupling = model.coupling
     load = model.load
-    static = solve_static(model.K, load(0.0), coupling)
+    u0 = model.static(0.0)
     if sim.start is StartState.MOVING:
-        v0, a0 = moving_start(model, static.u, sim.dt)
+        v0, a0 = moving_start(model, u0, sim.dt)
     else:
         v0, a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
     t_start = time.perf_counter()
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
                 newton_tol=sim.newton_tol)  # fmt: skip
-    s = integ.initial_state(static.u, v0, a0, load=load)
+    s = integ.initial_state(u0, v0, a0, load=load)
 
     n = model.n_steps + 1
     data = np.empty((n, len(probes.channels)))
@@ -121,8 +124,9 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
             bar.update()
     runtime = time.perf_counter() - t_start
     t = sim.dt * np.arange(n)
-    F = data[:, :probes.n_contact]
-    in_contact = F > 0
+    stats_start = min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1)
+    # counted after the lead-in, as every statistic
+    in_contact = data[stats_start:, :probes.n_contact] > 0
     losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
     extra = {
         "factor_time_s": integ.factor.factor_time,
@@ -147,7 +151,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         runtime_s=runtime,
         extra=extra,
         acceleration_band_hz=opts.acceleration_band_hz,
-        stats_start=min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1),
+        stats_start=stats_start,
         files=frames.close() if frames is not None else [],
     )
 
@@ -158,7 +162,7 @@ def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.nda
 
     Released from rest, a static equilibrium rings: the deflection basin under
     the wheels must start moving at the speed ``V``, and a wheel on an
-    irregular rail must rise at ``V dz/dx`` at once (a jump of ~30 kN in the
+    irregular rail must rise at ``V dz/dx`` at once (a jump of 34 kN in the
     first step of the paper's D11 case). The static solutions at ``-dt`` and
     ``+dt`` give the moving state's ``v0 = (u(+dt) - u(-dt)) / 2 dt`` and
     ``a0 = (u(+dt) - 2 u(0) + u(-dt)) / dt^2`` for the track and the wheels.
@@ -180,7 +184,7 @@ def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.nda
     n = model.n_dofs
     if model.speed == 0.0:
         return np.zeros(n), np.zeros(n)
-    um, up = (solve_static(model.K, model.load(t), model.coupling, t=t).u for t in (-dt, dt))
+    um, up = (model.static(t) for t in (-dt, dt))
     v0 = (up - um) / (2.0 * dt)
     a0 = (up - 2.0 * u0 + um) / (dt * dt)
     sprung = model.sprung_dofs

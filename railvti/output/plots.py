@@ -209,25 +209,31 @@ def _history_figures(r) -> list[tuple[str, dict]]:
         return dict(t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel,
                     title=title, **kw)
 
-    return [
-        ("bogie_displacement.png", fig(
-            [r.bogie_displacement], ["bogie"], "bogie displacement (mm)",
-            f"Vertical displacement of the leading bogie ({tag})", fmax=50.0, scale=1e3)),
-        ("bogie_acceleration.png", fig(
-            [r.bogie_acceleration], ["bogie"], "bogie acceleration (m/s²)",
-            f"Vertical acceleration of the leading bogie ({tag})", fmax=100.0)),
-        ("contact_force.png", fig(
-            [r.contact_force[:, j] for j in range(nw)], [f"wheel {j + 1}" for j in range(nw)],
-            "contact force (kN)", f"Wheel-rail contact force ({tag})", scale=1e-3)),
+    figs = []
+    if r.bogie_displacement is not None:
+        figs += [
+            ("bogie_displacement.png", fig(
+                [r.bogie_displacement], ["bogie"], "bogie displacement (mm)",
+                f"Vertical displacement of the leading bogie ({tag})", fmax=50.0, scale=1e3)),
+            ("bogie_acceleration.png", fig(
+                [r.bogie_acceleration], ["bogie"], "bogie acceleration (m/s²)",
+                f"Vertical acceleration of the leading bogie ({tag})", fmax=100.0)),
+        ]
+    if nw:
+        figs.append(("contact_force.png", fig(
+            [r.contact_force[:, j] for j in range(nw)], r.contact_force_labels,
+            "contact force (kN)", f"Wheel-rail contact force ({tag})", scale=1e-3)))
+    figs += [
         ("pad_force.png", fig(
             [r.pad_force[:, i] for i in range(r.pad_force.shape[1])],
-            [f"sleeper at {x:.1f} m" for x in r.pad_x], "railpad force (kN)",
+            r.pad_force_labels, "railpad force (kN)",
             f"Force transmitted by railpads ({tag})", scale=1e-3)),
         ("rail_acceleration.png", fig(
             [r.rail_acceleration, r.rail_acceleration_band],
             ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"], "rail acceleration (m/s²)",
             f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})")),
     ]
+    return figs
 
 
 def plot_result(r, out: Path) -> list[Path]:
@@ -235,7 +241,8 @@ def plot_result(r, out: Path) -> list[Path]:
 
     Five PNGs, each a time history next to its amplitude spectrum: bogie
     displacement and acceleration, contact forces, railpad forces and the rail
-    acceleration (unfiltered and band-limited). They are drawn one after the
+    acceleration (unfiltered and band-limited); a run without a vehicle (moving
+    loads) has no bogie and contact figures. They are drawn one after the
     other on one reused figure (see the module's notes on cost).
     """
     out = Path(out)

@@ -12,12 +12,13 @@ __all__ = ["null_nan", "write_json", "write_columns"]
 
 
 def null_nan(obj):
-    """``obj`` with every float NaN replaced by None (JSON has no NaN)."""
+    """``obj`` with every non-finite float (NaN, +-inf) replaced by None and tuples by
+    lists: strict JSON has neither."""
     if isinstance(obj, dict):
         return {k: null_nan(v) for k, v in obj.items()}
-    if isinstance(obj, list):
+    if isinstance(obj, list | tuple):
         return [null_nan(v) for v in obj]
-    if isinstance(obj, float) and np.isnan(obj):
+    if isinstance(obj, float | np.floating) and not np.isfinite(obj):
         return None
     return obj
 

@@ -96,33 +96,23 @@ class TimoshenkoRail:
         N : ndarray, shape (m, 4)
             Shape functions of the element containing each point (-, m, -, m).
         """
-        e, xi = self.locate(xq)
-        L = self.x[e + 1] - self.x[e]
-        v, r = self.v_dofs, self.r_dofs
-        dofs = np.stack([v[e], r[e], v[e + 1], r[e + 1]], axis=1)
-        return dofs, timoshenko2d_shape(xi, L, self.phi[e])
-
-    def local_flexibility(self, xq) -> np.ndarray:
-        """Flexibility under a point load at ``xq`` missed by the nodal interpolation (m/N),
-        shape (m,); zero at the nodes."""
-        e, xi = self.locate(xq)
-        s = self.section
-        return timoshenko2d_local_flexibility(
-            xi, self.x[e + 1] - self.x[e], s.E, s.G, s.area, s.I_vertical, s.shear_coefficient
-        )
+        return self._shape(*self.locate(xq))
 
     def under(self, xq) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`interpolation` and :meth:`local_flexibility` at ``xq`` in one search
-        (what a wheel running on the rail needs:
-        :class:`railvti.contact.wheel_rail.RunningRail`)."""
+        """What a wheel at ``xq`` needs (:class:`railvti.contact.wheel_rail.RunningRail`):
+        :meth:`interpolation` and the rail's local flexibility under a point load
+        there (m/N, shape (m,), zero at the nodes), which the nodal interpolation
+        misses (:func:`railvti.fem.elements.beam2d.timoshenko2d_local_flexibility`)."""
         e, xi = self.locate(xq)
-        L = self.x[e + 1] - self.x[e]
+        s = self.section
+        f = timoshenko2d_local_flexibility(xi, self.x[e + 1] - self.x[e], s.E, s.G, s.area,
+                                           s.I_vertical, s.shear_coefficient)  # fmt: skip
+        return (*self._shape(e, xi), f)
+
+    def _shape(self, e: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, r = self.v_dofs, self.r_dofs
         dofs = np.stack([v[e], r[e], v[e + 1], r[e + 1]], axis=1)
-        s = self.section
-        f = timoshenko2d_local_flexibility(xi, L, s.E, s.G, s.area, s.I_vertical,
-                                           s.shear_coefficient)  # fmt: skip
-        return dofs, timoshenko2d_shape(xi, L, self.phi[e]), f
+        return dofs, timoshenko2d_shape(xi, self.x[e + 1] - self.x[e], self.phi[e])
 
     def node_at(self, xq: float) -> int:
         """Index of the node at ``xq`` (m); :class:`FemError` if there is none."""
@@ -164,6 +154,11 @@ class Pads:
     def nearest(self, xq: float) -> int:
         """Index of the sleeper nearest ``xq`` (m)."""
         return int(np.argmin(np.abs(self.x - xq)))
+
+    def midspan(self, near: float) -> float:
+        """Position of the mid-span between the two sleepers around ``near`` (m)."""
+        i = int(np.clip(np.searchsorted(self.x, near) - 1, 0, self.n - 2))
+        return float(0.5 * (self.x[i] + self.x[i + 1]))
 
     def forces(self, u: np.ndarray, v: np.ndarray, sleepers=None) -> np.ndarray:
         """Pad forces (N, compression positive) under ``sleepers`` (default all)."""

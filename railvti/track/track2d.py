@@ -111,18 +111,6 @@ class Track2D:
         """Track length (m)."""
         return float(self.x[-1] - self.x[0])
 
-    def midspan_x(self, near: float) -> float:
-        """Position of the mid-span between the two sleepers around ``near`` (m)."""
-        i = int(np.clip(np.searchsorted(self.sleeper_x, near) - 1, 0, len(self.sleeper_x) - 2))
-        return 0.5 * (self.sleeper_x[i] + self.sleeper_x[i + 1])
-
-    def nearest_sleeper(self, near: float) -> int:
-        return int(np.argmin(np.abs(self.sleeper_x - near)))
-
-    def node_at(self, xq: float) -> int:
-        """Index of the rail node at ``xq`` (m)."""
-        return self.rails[0].node_at(xq)
-
     def frames(self) -> Frames:
         """The rail, pads and ballast drawn as lines in the x-y plane (rail at y = 0,
         sleepers 0.2 m and ballast 0.6 m below), with their vertical displacement."""

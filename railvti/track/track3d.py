@@ -1,4 +1,4 @@
-"""Assembled 3D track model (paper's Fig. 4): continuum, infinite elements, rails, pads.
+"""The 3D track model (paper's Fig. 4): continuum, infinite elements, rails, pads, as parts.
 
 Components
 ----------
@@ -157,10 +157,15 @@ class Track3DOptions:
         """Track length (m): :attr:`length`, or the preset's when it is None."""
         return self.length if self.length is not None else preset_geometry(self.mesh).length
 
-    def build_mesh(self) -> TrackMesh3D:
-        """The mesh these options describe."""
+    def build_mesh(self, params: TrackParams = NGUYEN2014_TRACK) -> TrackMesh3D:
+        """The mesh these options describe, with the sleeper spacing, sleeper width and
+        mass, sleeper density and ballast depth of ``params``."""
         return preset_mesh(self.mesh, length=self.length, subgrade_depth=self.subgrade_depth,
-                           half_width=self.half_width)  # fmt: skip
+                           half_width=self.half_width, sleeper_spacing=params.sleeper_spacing,
+                           sleeper_width=params.sleeper_width,
+                           sleeper_mass=2.0 * params.half_sleeper_mass,
+                           sleeper_density=params.sleeper_density,
+                           ballast_depth=params.ballast_depth)  # fmt: skip
 
 
 _OUTWARD = {
@@ -378,8 +383,10 @@ class Track3D:
                     q[:, 0] = L - q[:, 0]
                     sg_soil[0] *= -1
                     sg_rail[[0, 4, 5]] *= -1
-                img = np.empty(n, dtype=np.int64)
-                sg = np.empty(n)
+                # DOFs of other blocks (a vehicle on the same map) map to themselves with
+                # weight 0: they stay out of the basis
+                img = np.arange(n, dtype=np.int64)
+                sg = np.zeros(n)
                 nm = node_map(q)
                 img[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = soil.dofs(nm).ravel()
                 sg[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = np.tile(sg_soil,

@@ -1,0 +1,55 @@
+"""The coupled model (railvti.model): references, checks and the track's basis with other blocks."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from railvti.fem.dofs import DofMap
+from railvti.mesh.track3d import preset_mesh
+
+from railvti.analysis.static import LoadPoint, static3d
+from railvti.config import ModelKind, RunConfig
+from railvti.errors import ConfigError
+from railvti.model import MovingLoad, build_model
+from railvti.track.track3d import Track3DOptions, build_track3d
+
+FACES = ("left_side", "right_side", "bottom", "start_end", "finish_end")
+
+
+def test_pad_daf_reference_on_the_3d_track_is_the_axle_standing_on_the_sleeper():
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=5.0, irregularity="smooth",
+                    track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES))
+    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=1e-2, end_margin=3.0))
+    m = build_model(cfg, loads=(MovingLoad(85e3, 3.0, 0), MovingLoad(85e3, 3.0, 1)))
+    # independent path: the static axle load above the centre sleeper (analysis.static)
+    st = static3d(cfg, load=85e3, point=LoadPoint.SLEEPER, out_fields=False)
+    s = int(np.argmin(np.abs(st.sleeper_x - st.load_x)))
+    for rail in (0, 1):  # symmetric: both rails' pads carry the same
+        assert m.static_pad_force(rail, s, 85e3) == pytest.approx(st.pad_forces[s], rel=1e-9)
+
+
+def test_moving_start_needs_one_step_of_rail_behind_the_rear_wheel():
+    cfg = RunConfig()
+    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=0.0))
+    with pytest.raises(ConfigError, match=r"simulation\.end_margin.*V dt = 0\.01667 m"):
+        build_model(cfg)
+
+
+def test_monitored_pads_every_wheel_does_not_pass_are_refused():
+    cfg = RunConfig()
+    cfg = cfg.replace(output=dataclasses.replace(cfg.output, monitor_x=30.0))
+    with pytest.raises(ConfigError, match=r"output\.monitor_x"):
+        build_model(cfg)
+
+
+def test_symmetric_basis_leaves_other_blocks_out():
+    dm = DofMap()
+    track = build_track3d(dm, preset_mesh("coarse", length=3.6))
+    n_track = dm.ndofs
+    dm.add("vehicle", 4, ("car", "bogie", "wheel"))  # a vehicle after the track's blocks
+    T = track.symmetric_basis()
+    assert T.shape[0] == dm.ndofs
+    assert abs(T[n_track:]).sum() == 0.0
+    np.testing.assert_allclose((T.T @ T).toarray(), np.eye(T.shape[1]), atol=1e-12)
