@@ -390,7 +390,6 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
         raise FemError(f"need n_initial >= 2, n_moments >= 1, max_shifts >= n_initial and "
                        f"tol > 0, got {n_initial}, {n_moments}, {max_shifts}, {tol}")  # fmt: skip
     perm = fill_reducing_ordering(K) if ordering is None else ordering
-    blocks: list[np.ndarray] = []
     t_fac = 0.0
     nnz_lu = 0
 
@@ -410,25 +409,33 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
             us.append(nxt)
         return us
 
-    proj = {"V": np.zeros((m, 0)), "r": [np.zeros((0, 0))] * 3}
+    # the basis in one column-major buffer (grown by doubling): orthogonalised against and
+    # projected with in place, never held twice
+    basis = {"V": np.empty((m, 64), order="F"), "k": 0, "r": [np.zeros((0, 0))] * 3}
 
     def add(us):
         U = np.column_stack(us)
-        q = _orth(blocks, np.concatenate([U.real, U.imag], axis=1))
-        if not q.shape[1]:
+        k = basis["k"]
+        q = _orth([basis["V"][:, :k]], np.concatenate([U.real, U.imag], axis=1))
+        p = q.shape[1]
+        if not p:
             return
-        blocks.append(q)
+        if k + p > basis["V"].shape[1]:
+            grown = np.empty((m, max(2 * basis["V"].shape[1], k + p)), order="F")
+            grown[:, :k] = basis["V"][:, :k]
+            basis["V"] = grown
+        V0 = basis["V"][:, :k]
         # incremental projection: only the new columns are multiplied
-        V0 = proj["V"]
         for i, B in enumerate((K, M, C)):
             Bq = B @ q
-            R0, cq = proj["r"][i], V0.T @ Bq
-            proj["r"][i] = np.block([[R0, cq], [cq.T, q.T @ Bq]])
-        proj["V"] = np.hstack([V0, q])
+            R0, cq = basis["r"][i], V0.T @ Bq
+            basis["r"][i] = np.block([[R0, cq], [cq.T, q.T @ Bq]])
+        basis["V"][:, k:k + p] = q
+        basis["k"] = k + p
 
     def reduced_output(freqs):
-        V = proj["V"]
-        Kr, Mr, Cr = (0.5 * (B + B.T) for B in proj["r"])
+        V = basis["V"][:, :basis["k"]]
+        Kr, Mr, Cr = (0.5 * (B + B.T) for B in basis["r"])
         return SchurSweep(Kr, Mr, Cr, V.T @ fs).output(V.T @ cs, freqs)
 
     nodes = list(np.linspace(np.sqrt(fmin), np.sqrt(fmax), n_initial) ** 2)
@@ -467,9 +474,9 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
             if err >= tol:
                 nxt += [(a, fm), (fm, b)]
         intervals = nxt if converged else []
-    V = proj["V"]
-    blocks.clear()
-    Kr, Mr, Cr = (0.5 * (B + B.T) for B in proj["r"])
+    V = basis["V"][:, :basis["k"]].copy(order="F")  # drop the buffer's spare columns
+    Kr, Mr, Cr = (0.5 * (B + B.T) for B in basis["r"])
+    basis.clear()
     stats = ReductionStats(reduced_dofs=int(m), shifts=len(nodes),
                            shift_hz=sorted(float(x) for x in nodes),
                            midpoint_errors=sorted(errors),
