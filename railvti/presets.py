@@ -45,6 +45,8 @@ __all__ = [
     "NGUYEN2014",
     "ABAQUS_DEFAULT_HHT_ALPHA",
     "check_integration",
+    "TABLE2_MODES",
+    "table2_counterparts",
 ]
 
 #: ABAQUS/Standard *DYNAMIC default HHT parameter (the paper does not state its value)
@@ -290,3 +292,31 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
         ),
     ]
     return q
+
+
+#: Table 2 of the paper (3D vehicle in ABAQUS, no Hertz spring): mode number, frequency
+#: (Hz), description, and the dominant DOF of the matching railvti mode (body, component)
+TABLE2_MODES: tuple[tuple[int, float, str, str], ...] = (
+    (1, 0.68438, "Lateral movement and rolling of car body", "car z"),
+    (2, 0.79106, "Vertical movement of car body", "car y"),
+    (3, 0.87215, "Rolling bottom of car body", "car rx"),
+    (4, 1.22430, "Pitching of car body", "car rz"),
+    (5, 1.37570, "Yawing of car body and rolling bogies", "car ry"),
+    (7, 5.59900, "Vertical movement of bogies", "bogie y"),
+    (9, 7.41410, "Pitching of bogies", "bogie rz"),
+    (19, 23.43000, "Yawing of bogies", "bogie ry"),
+)
+
+
+def table2_counterparts(modes) -> dict[int, int]:
+    """Index in ``modes`` (railvti's, ascending) of the counterpart of each Table 2 mode:
+    the lowest mode whose dominant DOF is the table's body and component."""
+    out = {}
+    for number, _, _, key in TABLE2_MODES:
+        body, comp = key.split()
+        for i, m in enumerate(modes):
+            parts = m.dominant.split()
+            if parts[0] == body and parts[-1] == comp:
+                out[number] = i
+                break
+    return out

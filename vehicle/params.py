@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["VehicleParams", "NGUYEN2014_VEHICLE", "G"]
+__all__ = ["VehicleParams", "NGUYEN2014_VEHICLE", "G", "Vehicle3DGeometry"]
 
 #: standard gravity (m/s^2)
 G = 9.81
@@ -79,3 +79,49 @@ class VehicleParams:
 
 
 NGUYEN2014_VEHICLE = VehicleParams()
+
+
+@dataclass(frozen=True)
+class Vehicle3DGeometry:
+    """What the 27-DOF vehicle needs beyond Table 3 (SI; assumed values, not fitted).
+
+    The paper gives masses, inertias, suspension coefficients and the bogie and
+    wheelset spacings (Table 3) and the contact half-spacing ``l`` (Eq. 13), but
+    not the lateral spacing of the springs nor any height. The defaults are
+    typical of high-speed passenger cars; each only enters the lateral, roll and
+    yaw modes (the vertical and pitch modes do not depend on them).
+
+    Attributes
+    ----------
+    contact_half_spacing : float
+        l = 0.75 m: half the distance of the wheels' contact points (the paper's
+        Eq. 13, and the rail centres of the 3D track mesh).
+    primary_half_spacing : float
+        Lateral half-spacing of the axle boxes (primary springs): 1.0 m, the axle
+        journals of standard-gauge wheelsets being about 2 m apart (assumed).
+    secondary_half_spacing : float
+        Lateral half-spacing of the secondary springs: 1.0 m (assumed, air springs
+        of high-speed bogies are about 2 m apart).
+    car_cg_height, secondary_height, bogie_cg_height : float
+        Heights above the rail top of the car body's centre of gravity (1.8 m), of
+        the secondary suspension (0.9 m) and of the bogie's centre of gravity
+        (0.6 m) (assumed).
+    axle_height : float
+        Height of the wheelset axis and of the primary springs: the wheel radius,
+        0.455 m (the paper's r_w).
+    wheelset_lateral_stiffness : float
+        Spring (N/m) from each wheelset's lateral DOF to the track. The paper's
+        contact is vertical only, so nothing else holds a wheelset laterally; the
+        default, 100 times the primary lateral stiffness of its two axle boxes
+        (1.02e9 N/m), holds it as the flanges would (its lateral modes then lie
+        near 120 Hz, above the vehicle's).
+    """
+
+    contact_half_spacing: float = 0.75
+    primary_half_spacing: float = 1.0
+    secondary_half_spacing: float = 1.0
+    car_cg_height: float = 1.8
+    secondary_height: float = 0.9
+    bogie_cg_height: float = 0.6
+    axle_height: float = 0.455
+    wheelset_lateral_stiffness: float = 100 * 2 * 5100e3
