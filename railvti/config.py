@@ -113,7 +113,8 @@ class OutputOptions:
         Track position (m) around which the monitored sleeper and rail point
         are chosen; ``None`` means the middle of the track.
     n_pads : int
-        Number of consecutive railpads monitored, centred on ``monitor_x``.
+        Number of consecutive railpads monitored, centred on ``monitor_x``; 0: none
+        (then no pad figures, and no check that every wheel passes them).
     acceleration_band_hz : float
         Upper edge (Hz) of the band in which the peak rail acceleration is
         reported (zero-phase 4th-order Butterworth low-pass). 500 Hz is the
@@ -139,8 +140,8 @@ class OutputOptions:
     vtk_every: int = 0
 
     def __post_init__(self):
-        if self.n_pads < 1:
-            raise ConfigError(f"key 'output.n_pads': expected >= 1, got {self.n_pads}")
+        if self.n_pads < 0:
+            raise ConfigError(f"key 'output.n_pads': expected >= 0, got {self.n_pads}")
         if not 0 <= self.lead_in < float("inf"):
             raise ConfigError(f"key 'output.lead_in': expected a time >= 0 s, got {self.lead_in}")
         if self.vtk_every < 0:

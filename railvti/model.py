@@ -40,6 +40,7 @@ from railvti.fem.static import solve_static
 from railvti.track.parts import Track
 from railvti.vehicle.eighth_car import EighthCarVehicle
 from railvti.vehicle.parts import Vehicle, VehicleParts
+from railvti.vehicle.rigid27 import RigidVehicle
 
 from .config import ModelKind, RunConfig, StartState
 from .errors import ConfigError
@@ -366,13 +367,15 @@ class CoupledModel(_Assembled):
             for body, d in self.vehicle.bodies.items():
                 select(0, d, Channel(Quantity.BODY_DISPLACEMENT, body, body))
                 select(2, d, Channel(Quantity.BODY_ACCELERATION, body, body))
+            for body, d in self.vehicle.rolls.items():
+                select(0, d, Channel(Quantity.BODY_ROLL, body, body))
         Pu, Pv, Pa = (sp.vstack([b[i] for b in blocks]).tocsr() for i in range(3))
         return Probes(tuple(channels), n_contact, Pu, Pv, Pa)
 
     def check_monitored(self) -> None:
         """Raise :class:`ConfigError` unless every wheel passes the monitored railpads
         between the lead-in and the end of the run."""
-        if self.coupling is None or self.speed == 0.0:
+        if self.coupling is None or self.speed == 0.0 or self.config.output.n_pads == 0:
             return
         x = self.track.pads[0].x[self.monitored_sleepers(0)]
         x0 = self.coupling.x0
@@ -401,8 +404,9 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
     length = _track_length(config)
     travel = length - 2 * margin - span
     if travel <= 0:
+        key = "track.length" if config.model is ModelKind.TWO_D else "track3d.length"
         raise ConfigError(
-            f"key 'track.length': {length} m leaves no travel for a "
+            f"key '{key}': {length} m leaves no travel for a "
             f"{span:.3f} m wheel base with end_margin {margin} m on both sides"
         )
     return margin + (rel - rel.min()), travel
@@ -451,7 +455,8 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     track = build_track(config, dm)
     n_track = dm.ndofs
     rail_names = tuple(r.name for r in track.rails)
-    vehicle_model: Vehicle = EighthCarVehicle(config.vehicle)
+    vehicle_model: Vehicle = (EighthCarVehicle(config.vehicle) if len(rail_names) == 1
+                              else RigidVehicle(config.vehicle))
     vehicle = None if loads else vehicle_model.add_to(dm, rail_names)
     parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)
     system = assemble(dm.ndofs, parts, track.ties)
@@ -477,7 +482,9 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
         law = HertzLaw(C_H, nominal_load=F0)
     else:
         law = LinearHertzLaw.about(C_H, F0)
-    surface = profile.vertical  # one callable: the coupling evaluates it in one call
+    # one callable per rail (the coupling evaluates a rail's wheels in one call): one
+    # rail runs on the vertical profile; two on it plus and minus half the cross-level
+    surfaces = (profile.vertical,) if len(track.rails) == 1 else (profile.left, profile.right)
     wr = vehicle.wheel_rail
     coupling = WheelRailCoupling(
         rails=tuple(track.rails[r] for r in wr),
@@ -485,7 +492,7 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
         wheel_coeffs=vehicle.wheel_coeffs,
         x0=x0,
         speed=config.speed,
-        irregularity=(surface,) * len(wr),
+        irregularity=tuple(surfaces[r] for r in wr),
         law=law,
     )
     n_steps = int(np.ceil(travel / (config.speed * dt)))

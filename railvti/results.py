@@ -35,6 +35,7 @@ class Quantity(enum.Enum):
     RAIL_ACCELERATION = "rail_acceleration"
     BODY_DISPLACEMENT = "body_displacement"
     BODY_ACCELERATION = "body_acceleration"
+    BODY_ROLL = "body_roll"
 
     @property
     def unit(self) -> str:
@@ -45,7 +46,7 @@ class Quantity(enum.Enum):
 _UNITS = {
     Quantity.CONTACT_FORCE: "N", Quantity.PAD_FORCE: "N", Quantity.RAIL_DISPLACEMENT: "m",
     Quantity.RAIL_ACCELERATION: "m_s2", Quantity.BODY_DISPLACEMENT: "m",
-    Quantity.BODY_ACCELERATION: "m_s2",
+    Quantity.BODY_ACCELERATION: "m_s2", Quantity.BODY_ROLL: "rad",
 }  # fmt: skip
 
 #: column stem of each quantity; ``{}`` takes the channel's tag
@@ -54,6 +55,7 @@ _STEMS = {
     Quantity.RAIL_DISPLACEMENT: "rail_displacement_{}",
     Quantity.RAIL_ACCELERATION: "rail_acceleration_{}",
     Quantity.BODY_DISPLACEMENT: "{}_displacement", Quantity.BODY_ACCELERATION: "{}_acceleration",
+    Quantity.BODY_ROLL: "{}_roll",
 }  # fmt: skip
 
 
@@ -278,6 +280,8 @@ class Result:
         for i in self.indices(Quantity.BODY_ACCELERATION):
             out[f"{self.channels[i].name}_acceleration_peak_m_s2"] = float(
                 np.max(np.abs(self.data[s0:, i])))
+        for i in self.indices(Quantity.BODY_ROLL):
+            out[f"{self.channels[i].name}_roll_rad"] = self._stats(i)
         out.update({
             "static_wheel_load_N": self.static_wheel_load,
             "static_pad_force_N": self.static_pad_force,

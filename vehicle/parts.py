@@ -44,6 +44,8 @@ class VehicleParts:
         Static contact force of each wheel on a level track (N).
     bodies : dict name -> int
         Vertical DOF of the bodies whose motion is reported (e.g. ``"bogie"``).
+    rolls : dict name -> int
+        Roll DOF (rad, about the track axis) of the bodies whose roll is reported.
     """
 
     parts: list
@@ -56,6 +58,7 @@ class VehicleParts:
     wheel_names: tuple[str, ...]
     static_wheel_loads: np.ndarray
     bodies: dict = field(default_factory=dict)
+    rolls: dict = field(default_factory=dict)
 
     @property
     def n_wheels(self) -> int:

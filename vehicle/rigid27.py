@@ -132,6 +132,7 @@ class RigidVehicle:
             wheel_x=np.repeat(self.wheelset_x, 2), wheel_rail=np.tile([0, 1], 4),
             wheel_names=names, static_wheel_loads=np.full(8, load),
             bodies={"bogie": int(bog.dof(0, "y")), "car": int(car.dof(0, "y"))},
+            rolls={"bogie": int(bog.dof(0, "rx")), "car": int(car.dof(0, "rx"))},
         )  # fmt: skip
 
     def _masses(self) -> tuple[float, float, float]:

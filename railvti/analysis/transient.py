@@ -28,7 +28,7 @@ import numpy as np
 
 from railvti.fem.hht import HHT, HHTParameters
 
-from ..config import ModelKind, RunConfig, StartState
+from ..config import RunConfig, StartState
 from ..errors import ConfigError
 from ..model import CoupledModel, build_model
 from ..results import Result
@@ -45,7 +45,8 @@ def run(config: RunConfig | None = None, *, out: str | Path | None = None,
     Parameters
     ----------
     config : RunConfig, optional
-        The run (default: the paper's 2D case at 300 km/h on profile D11).
+        The run (default: the paper's 2D case at 300 km/h on profile D11);
+        ``model = "3d"``: the 27-DOF vehicle on the 3D track.
     out : path, optional
         Folder for the files written during the run (VTK frames with
         ``output.vtk_every``); required when frames are asked for.
@@ -57,15 +58,6 @@ def run(config: RunConfig | None = None, *, out: str | Path | None = None,
     Result
     """
     config = RunConfig() if config is None else config
-    if config.model is not ModelKind.TWO_D:
-        # the driver runs the 3D track (railvti.model.build_model(config, loads=...) and
-        # simulate); what is missing is the paper's 27-DOF vehicle to run on it
-        raise ConfigError(
-            "key 'model': a vehicle passage on the 3D track needs the 3D (27-DOF) vehicle, "
-            "not available yet; use model = \"2d\" (3D static and receptance: "
-            "`railvti static/receptance --model 3d`; moving loads on the 3D track: "
-            "railvti.analysis.transient.simulate)"
-        )
     return simulate(build_model(config), out=out, progress=progress)
 
 

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 
 from ..choices import IRREGULARITY_PRESETS
-from ._common import add_config_options, add_model_option, config_from_args
+from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
 
@@ -20,6 +20,7 @@ def register(sub) -> argparse.ArgumentParser:
     )
     add_config_options(p)
     add_model_option(p)
+    add_track3d_options(p)
     p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--profile", metavar="NAME",

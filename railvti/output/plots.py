@@ -223,16 +223,15 @@ def _history_figures(r) -> list[tuple[str, dict]]:
         figs.append(("contact_force.png", fig(
             [r.contact_force[:, j] for j in range(nw)], r.contact_force_labels,
             "contact force (kN)", f"Wheel-rail contact force ({tag})", scale=1e-3)))
-    figs += [
-        ("pad_force.png", fig(
+    if r.pad_force.shape[1]:
+        figs.append(("pad_force.png", fig(
             [r.pad_force[:, i] for i in range(r.pad_force.shape[1])],
             r.pad_force_labels, "railpad force (kN)",
-            f"Force transmitted by railpads ({tag})", scale=1e-3)),
-        ("rail_acceleration.png", fig(
-            [r.rail_acceleration, r.rail_acceleration_band],
-            ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"], "rail acceleration (m/s²)",
-            f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})")),
-    ]
+            f"Force transmitted by railpads ({tag})", scale=1e-3)))
+    figs.append(("rail_acceleration.png", fig(
+        [r.rail_acceleration, r.rail_acceleration_band],
+        ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"], "rail acceleration (m/s²)",
+        f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})")))
     return figs
 
 

@@ -1,0 +1,65 @@
+"""The 27-DOF vehicle on the 3D track through the one driver (issue 11, first checks).
+
+A 30 m ``coarse`` track at 20 km/h with dt = 2 ms (quasi-static: the wheels
+cross a 0.6 m bay in 0.11 s, 54 steps): each wheel's mean contact force is its
+static load, and with the same profile under both rails (smooth, or D11 without
+cross-level) the left and right wheels carry the same force and nothing rolls.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from railvti.analysis.transient import simulate
+from railvti.config import ModelKind, RunConfig
+from railvti.contact.irregularity import profile_from_name
+from railvti.model import build_model
+from railvti.results import Quantity
+from railvti.track.track3d import Track3DOptions
+
+
+def _config(irregularity: str) -> RunConfig:
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=20.0, irregularity=irregularity,
+                    track3d=Track3DOptions(mesh="coarse", length=30.0))
+    return cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=2e-3, end_margin=4.0),
+                       output=dataclasses.replace(cfg.output, n_pads=0))  # fmt: skip
+
+
+def _left_right(result):
+    F = result.contact_force
+    names = result.contact_force_labels
+    assert names[:2] == ["wheel 1 left", "wheel 1 right"]
+    return F[:, 0::2], F[:, 1::2]
+
+
+@pytest.mark.slow
+def test_smooth_low_speed_mean_contact_force_is_the_static_load_and_nothing_rolls():
+    r = simulate(build_model(_config("smooth")))
+    s0 = r.stats_start
+    mean = r.contact_force[s0:].mean(axis=0)
+    # 0.5 % (issue 11): the discrete supports modulate the force by ~0.1 % at 20 km/h
+    np.testing.assert_allclose(mean, r.static_wheel_load, rtol=5e-3)
+    left, right = _left_right(r)
+    np.testing.assert_allclose(left, right, rtol=1e-9, atol=1e-6)  # N: mirror symmetry
+    roll = r.of(Quantity.BODY_ROLL)
+    assert roll.shape[1] == 2 and np.max(np.abs(roll)) < 1e-12  # rad
+
+
+@pytest.mark.slow
+def test_same_profile_under_both_rails_gives_equal_forces_and_no_roll():
+    cfg = _config("D11")
+    p = profile_from_name("D11", length=cfg.track3d.resolved_length())
+    level = dataclasses.replace(p, cross_level_samples=np.zeros_like(p.cross_level_samples))
+    r = simulate(build_model(cfg, profile=level))
+    left, right = _left_right(r)
+    assert np.ptp(left) > 1e3  # N: the profile excites the wheels
+    np.testing.assert_allclose(left, right, rtol=1e-9, atol=1e-6)
+    assert np.max(np.abs(r.of(Quantity.BODY_ROLL))) < 1e-12
+    # with the cross-level, the rails differ and the car rolls
+    r2 = simulate(build_model(cfg))
+    l2, r2_ = _left_right(r2)
+    assert np.max(np.abs(l2 - r2_)) > 1e2
+    assert np.max(np.abs(r2.of(Quantity.BODY_ROLL))) > 1e-7
