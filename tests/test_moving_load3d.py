@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 
 import meshio
+import numpy as np
 import pytest
 
 from railvti.analysis.static import static3d
@@ -46,7 +47,10 @@ def test_slow_moving_axle_load_gives_the_static_3d_deflection(tmp_path):
     assert result.position[-1] == pytest.approx(9.0, abs=0.02)
     # the frames were streamed: the solid mesh and both rails, with fields
     names = sorted(p.name for p in result.files)
-    assert names == ["track.pvd", "track_000000.vtu", "track_000001.vtu", "track_000002.vtu"]
+    assert names == ["probes.npy", "track.pvd", "track_000000.vtu", "track_000001.vtu",
+                     "track_000002.vtu"]  # fmt: skip
+    # the channels were streamed to disk as the run went
+    np.testing.assert_array_equal(np.load(tmp_path / "probes.npy"), result.data)
     frame = meshio.read(tmp_path / "track_000001.vtu")
     assert [c.type for c in frame.cells] == ["hexahedron", "line"]
     d = frame.point_data["displacement_m"]

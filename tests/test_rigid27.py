@@ -6,7 +6,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 from railvti.vehicle.params import Vehicle3DGeometry, VehicleParams
 from railvti.vehicle.rigid27 import RigidVehicle
 

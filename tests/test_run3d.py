@@ -12,10 +12,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from railvti.contact.irregularity import profile_from_name
 
 from railvti.analysis.transient import simulate
 from railvti.config import ModelKind, RunConfig
-from railvti.contact.irregularity import profile_from_name
 from railvti.model import build_model
 from railvti.results import Quantity
 from railvti.track.track3d import Track3DOptions

@@ -12,7 +12,10 @@ channels, linear in the state) and its VTK frames. It
    (:func:`moving_start`);
 2. factorises the HHT-alpha effective matrix once (:class:`railvti.fem.hht.HHT`;
    Newton on the contact forces inside each step);
-3. records every channel at every step, and streams VTK frames of the track to
+3. records every channel at every step and, given an output folder, streams
+   them to ``<out>/probes.npy`` (a memory-mapped ``(steps + 1, channels)``
+   array, the columns of ``history.csv`` without time, position and the
+   band-limited accelerations) and VTK frames of the track to
    ``<out>/track.pvd`` every ``output.vtk_every`` steps as it goes (nothing of
    the full field is held in memory);
 4. returns a :class:`~railvti.results.Result` with the named channels.
@@ -48,8 +51,8 @@ def run(config: RunConfig | None = None, *, out: str | Path | None = None,
         The run (default: the paper's 2D case at 300 km/h on profile D11);
         ``model = "3d"``: the 27-DOF vehicle on the 3D track.
     out : path, optional
-        Folder for the files written during the run (VTK frames with
-        ``output.vtk_every``); required when frames are asked for.
+        Folder for the files written during the run (``probes.npy``, VTK frames
+        with ``output.vtk_every``); required when frames are asked for.
     progress : bool
         Show a tqdm progress bar on stderr for runs longer than a second.
 
@@ -71,7 +74,8 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         Any track with a vehicle or with moving loads
         (:func:`railvti.model.build_model`).
     out : path, optional
-        Folder of the VTK frames (``model.config.output.vtk_every > 0``).
+        Folder of the files written while the run goes: ``probes.npy`` and, with
+        ``model.config.output.vtk_every > 0``, the VTK frames.
     progress : bool
         tqdm progress bar on stderr.
     """
@@ -95,7 +99,12 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     s = integ.initial_state(u0, v0, a0, load=load)
 
     n = model.n_steps + 1
-    data = np.empty((n, len(probes.channels)))
+    if out is None:
+        data = np.empty((n, len(probes.channels)))
+    else:  # the channels go to disk as the run goes: <out>/probes.npy, one row per step
+        Path(out).mkdir(parents=True, exist_ok=True)
+        data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
+                                         shape=(n, len(probes.channels)))  # fmt: skip
     iters = np.zeros(n, dtype=np.int64)
     frames = _FrameWriter(model, Path(out) / "track.pvd") if every else None
 
@@ -115,6 +124,10 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
             record(i, s)
             bar.update()
     runtime = time.perf_counter() - t_start
+    files = frames.close() if frames is not None else []
+    if out is not None:
+        data.flush()
+        files.append(Path(out) / "probes.npy")
     t = sim.dt * np.arange(n)
     stats_start = min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1)
     # counted after the lead-in, as every statistic
@@ -144,7 +157,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         extra=extra,
         acceleration_band_hz=opts.acceleration_band_hz,
         stats_start=stats_start,
-        files=frames.close() if frames is not None else [],
+        files=files,
     )
 
 
