@@ -43,6 +43,9 @@ __all__ = ["WheelRailCoupling", "RunningRail", "series_force"]
 class RunningRail(Protocol):
     """A rail a wheel runs on (e.g. :class:`railvti.track.rail.TimoshenkoRail`)."""
 
+    #: node positions along the track (m), increasing
+    x: np.ndarray
+
     def under(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """At wheel positions ``x`` (m, shape (m,)): the DOFs (m, k) and coefficients (m, k)
         of the rail's vertical displacement, and the local flexibility (m/N, shape (m,))
@@ -75,6 +78,10 @@ class WheelRailCoupling:
     local_flexibility : bool
         Put the rail's local flexibility in series with the contact law
         (default); False neglects it.
+    look_ahead : float
+        Distance (m) ahead of the wheels whose rail DOFs :meth:`upcoming_dofs`
+        names (:class:`railvti.fem.coupling.LookAhead`): the integrator computes
+        their columns of ``A^{-1}`` in one batch. One sleeper bay by default.
     """
 
     rails: tuple
@@ -85,6 +92,7 @@ class WheelRailCoupling:
     law: ContactLaw
     wheel_coeffs: np.ndarray | None = None
     local_flexibility: bool = True
+    look_ahead: float = 0.6
 
     def __post_init__(self):
         d = np.asarray(self.wheel_dofs, dtype=np.int64)
@@ -135,6 +143,18 @@ class WheelRailCoupling:
         for idx, irr in self._irr_groups:
             offset[idx] = irr(x[idx])
         return CouplingGeometry(dofs, coeffs, offset)
+
+    def upcoming_dofs(self, t: float) -> np.ndarray:
+        """Rail DOFs under the wheels from ``x(t)`` to ``look_ahead`` further on, and the
+        wheels' DOFs (:class:`railvti.fem.coupling.LookAhead`)."""
+        ahead = np.linspace(0.0, self.look_ahead, 9)
+        x = self.positions(t)
+        out = [self.wheel_dofs.ravel()]
+        for idx, rail in self._rail_groups:
+            xs = (x[idx][:, None] + ahead[None, :]).ravel()
+            lo, hi = rail.x[0], rail.x[-1]  # a wheel near the end looks no further
+            out.append(rail.under(np.clip(xs, lo, hi))[0].ravel())
+        return np.unique(np.concatenate(out))
 
     @staticmethod
     def _groups(funcs):

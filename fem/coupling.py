@@ -32,6 +32,7 @@ __all__ = [
     "CouplingGeometry",
     "PointCoupling",
     "InverseColumns",
+    "LookAhead",
     "scatter_coupling_force",
     "solve_gaps",
     "check_geometry",
@@ -75,6 +76,16 @@ class PointCoupling(Protocol):
 
     def reference_stiffness(self) -> np.ndarray:
         """A positive stiffness per point, shape (nc,), to regularise static solves."""
+        ...
+
+
+@runtime_checkable
+class LookAhead(Protocol):
+    """Optional for a :class:`PointCoupling`: the DOFs it will touch soon, so that an
+    integrator computes their columns of ``A^{-1}`` in one batch ahead of need."""
+
+    def upcoming_dofs(self, t: float) -> np.ndarray:
+        """DOFs the coupling will involve from time ``t`` (s) on, shortly; shape (m,)."""
         ...
 
 
@@ -128,6 +139,19 @@ class InverseColumns:
         while len(self._cols) > self.capacity:
             self._cols.popitem(last=False)
         return cols
+
+    def has(self, dofs) -> bool:
+        """Whether every column of ``dofs`` is cached."""
+        d = np.asarray(dofs, dtype=np.int64).ravel()
+        if d.tobytes() == self._key:  # the set of the last step
+            return True
+        return all(x in self._cols for x in d.tolist())
+
+    def prefetch(self, dofs) -> None:
+        """Compute the missing columns of ``dofs`` in one multi-RHS solve (at most
+        :attr:`capacity` of them are kept)."""
+        flat = list(dict.fromkeys(np.ravel(dofs).tolist()))[: self.capacity]
+        self._ensure(flat)
 
     def _gather(self, dofs) -> tuple[np.ndarray, np.ndarray]:
         """``(B, Z)`` of the flat DOF list: ``Z[:, j] = A^{-1} e_{d_j}``, ``B = Z[d]``."""

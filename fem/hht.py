@@ -60,6 +60,7 @@ import scipy.sparse as sp
 from .coupling import (
     CouplingGeometry,
     InverseColumns,
+    LookAhead,
     PointCoupling,
     check_geometry,
     scatter_coupling_force,
@@ -265,6 +266,7 @@ class HHT:
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
         self.factor = factorize(A, backend)
         self.cache = InverseColumns(self.factor, cache_bytes) if coupling is not None else None
+        self._look_ahead = isinstance(coupling, LookAhead)
 
     # ------------------------------------------------------------------ setup
     def initial_state(
@@ -337,6 +339,10 @@ class HHT:
         if self.coupling is not None:
             geom = self._geometry(t1)
             nc, k = geom.dofs.shape
+            if self._look_ahead and not self.cache.has(geom.dofs):
+                # one batch of columns for the next stretch, not a few at every step
+                self.cache.prefetch(np.concatenate([geom.dofs.ravel(),
+                                                    self.coupling.upcoming_dofs(t1)]))
             # W = G A^{-1} G^T from the (nc k)^2 entries of A^{-1} the gaps touch
             B = self.cache.block(geom.dofs).reshape(nc, k, nc, k)
             W = np.einsum("ia,iajb,jb->ij", geom.coeffs, B, geom.coeffs)
