@@ -97,6 +97,10 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
                 newton_tol=sim.newton_tol)  # fmt: skip
     s = integ.initial_state(u0, v0, a0, load=load)
+    # the yardstick of a step's cost: one triangular solve of the same factor
+    t_solve = time.perf_counter()
+    integ.factor.solve(load(0.0))
+    one_solve = time.perf_counter() - t_solve
 
     n = model.n_steps + 1
     if out is None:
@@ -138,6 +142,9 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         "solve_time_s": integ.factor.solve_time,
         "n_solves": integ.factor.n_solves,
         "solves_per_step": integ.factor.n_solves / max(model.n_steps, 1),
+        "one_solve_s": one_solve,
+        # mean wall time of a whole step over that of one solve (1 is the floor)
+        "solve_ratio": runtime / max(model.n_steps, 1) / one_solve,
         "newton_iterations_mean": float(iters[1:].mean()) if n > 1 else 0.0,
         "speed_kmh": config.speed_kmh,
         "irregularity": config.irregularity,
