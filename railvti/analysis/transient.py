@@ -97,10 +97,13 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
                 newton_tol=sim.newton_tol)  # fmt: skip
     s = integ.initial_state(u0, v0, a0, load=load)
-    # the yardstick of a step's cost: one triangular solve of the same factor
-    t_solve = time.perf_counter()
-    integ.factor.solve(load(0.0))
-    one_solve = time.perf_counter() - t_solve
+    # the yardstick of a step's cost: one triangular solve of the same factor (the
+    # best of three: the first after a factorisation also sets up workspace)
+    one_solve = np.inf
+    for _ in range(3):
+        t_solve = time.perf_counter()
+        integ.factor.solve(u0)
+        one_solve = min(one_solve, time.perf_counter() - t_solve)
 
     n = model.n_steps + 1
     if out is None:
