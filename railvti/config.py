@@ -159,7 +159,12 @@ class RunConfig:
     Attributes
     ----------
     model : ModelKind
-        ``2d`` or ``3d``.
+        ``2d`` or ``3d``: the paper's two pairs (1/8 cars on the 2D track, the
+        27-DOF vehicle on the 3D track).
+    vehicle_model, track_model : ModelKind or None
+        The vehicle and the track apart (``None``: as ``model``): the 27-DOF
+        vehicle on the 2D track runs on one 2D track under each rail; 1/8 cars on
+        the 3D track stand four per rail.
     speed_kmh : float
         Vehicle speed (km/h).
     irregularity : str
@@ -177,6 +182,8 @@ class RunConfig:
     """
 
     model: ModelKind = ModelKind.TWO_D
+    vehicle_model: ModelKind | None = None
+    track_model: ModelKind | None = None
     speed_kmh: float = 300.0
     irregularity: str = "D11"
     seed: int | None = None
@@ -197,6 +204,20 @@ class RunConfig:
     def speed(self) -> float:
         """Vehicle speed (m/s)."""
         return self.speed_kmh * KMH
+
+    def as_model(self, kind: ModelKind) -> RunConfig:
+        """This configuration with the paper's pair ``kind`` (vehicle and track alike)."""
+        return dataclasses.replace(self, model=kind, vehicle_model=None, track_model=None)
+
+    @property
+    def vehicle_kind(self) -> ModelKind:
+        """The vehicle model: :attr:`vehicle_model`, or :attr:`model`'s."""
+        return self.model if self.vehicle_model is None else self.vehicle_model
+
+    @property
+    def track_kind(self) -> ModelKind:
+        """The track model: :attr:`track_model`, or :attr:`model`'s."""
+        return self.model if self.track_model is None else self.track_model
 
     @classmethod
     def from_preset(cls, name: str = "nguyen2014", **overrides) -> RunConfig:

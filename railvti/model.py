@@ -147,10 +147,13 @@ def build_track_model(config: RunConfig) -> TrackModel:
 
 
 def build_track(config: RunConfig, dofmap: DofMap) -> Track:
-    """The track model of ``config`` on ``dofmap``."""
-    if config.model is ModelKind.TWO_D:
-        from railvti.track.track2d import build_track2d
+    """The track model of ``config`` on ``dofmap``: the 2D track (one under each rail for
+    the 27-DOF vehicle) or the 3D one."""
+    if config.track_kind is ModelKind.TWO_D:
+        from railvti.track.track2d import build_track2d, build_track2d_pair
 
+        if config.vehicle_kind is ModelKind.THREE_D:
+            return build_track2d_pair(dofmap, config.track, config.rail, config.track2d)
         return build_track2d(dofmap, config.track, config.rail, config.track2d)
     from railvti.track.track3d import build_track3d
 
@@ -404,7 +407,7 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
     length = _track_length(config)
     travel = length - 2 * margin - span
     if travel <= 0:
-        key = "track.length" if config.model is ModelKind.TWO_D else "track3d.length"
+        key = "track.length" if config.track_kind is ModelKind.TWO_D else "track3d.length"
         raise ConfigError(
             f"key '{key}': {length} m leaves no travel for a "
             f"{span:.3f} m wheel base with end_margin {margin} m on both sides"
@@ -425,7 +428,7 @@ def _check_step_back(config: RunConfig, x_rear: float) -> None:
 
 
 def _track_length(config: RunConfig) -> float:
-    if config.model is ModelKind.TWO_D:
+    if config.track_kind is ModelKind.TWO_D:
         return config.track.length
     return config.track3d.resolved_length()
 
@@ -455,7 +458,8 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     track = build_track(config, dm)
     n_track = dm.ndofs
     rail_names = tuple(r.name for r in track.rails)
-    vehicle_model: Vehicle = (EighthCarVehicle(config.vehicle) if len(rail_names) == 1
+    vehicle_model: Vehicle = (EighthCarVehicle(config.vehicle)
+                              if config.vehicle_kind is ModelKind.TWO_D
                               else RigidVehicle(config.vehicle))
     vehicle = None if loads else vehicle_model.add_to(dm, rail_names)
     parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)

@@ -63,3 +63,15 @@ def test_same_profile_under_both_rails_gives_equal_forces_and_no_roll():
     l2, r2_ = _left_right(r2)
     assert np.max(np.abs(l2 - r2_)) > 1e2
     assert np.max(np.abs(r2.of(Quantity.BODY_ROLL))) > 1e-7
+
+
+@pytest.mark.slow
+def test_eighth_cars_on_the_3d_track_carry_their_static_load():
+    """Four 1/8 cars per rail on the 3D track: the 2D vehicle joins the 3D track."""
+    cfg = _config("smooth").replace(vehicle_model=ModelKind.TWO_D)
+    r = simulate(build_model(cfg))
+    assert r.contact_force.shape[1] == 8
+    np.testing.assert_allclose(r.contact_force[r.stats_start:].mean(axis=0),
+                               r.static_wheel_load, rtol=5e-3)  # fmt: skip
+    left, right = _left_right(r)
+    np.testing.assert_allclose(left, right, rtol=1e-9, atol=1e-6)

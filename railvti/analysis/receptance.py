@@ -151,7 +151,7 @@ def receptance2d(
     """Direct-sweep receptance of the 2D track (default 1-2000 Hz every 1 Hz)."""
     config = RunConfig() if config is None else config
     freqs = np.arange(1.0, 2001.0) if frequencies is None else np.asarray(frequencies, float)
-    model = build_track_model(config.replace(model=ModelKind.TWO_D))
+    model = build_track_model(config.as_model(ModelKind.TWO_D))
     track, M, C, K = model.track, model.M, model.C, model.K
     node, x = _load_node(track, point)
     d = track.rail.dof(node, "v")

@@ -116,7 +116,7 @@ def static2d(config: RunConfig | None = None, load: float = 85e3,
              point: LoadPoint = LoadPoint.MIDSPAN) -> StaticResponse:
     """Static deflection of the 2D track under ``load`` (N) at the centre of the track."""
     config = RunConfig() if config is None else config
-    model = build_track_model(config.replace(model=ModelKind.TWO_D))
+    model = build_track_model(config.as_model(ModelKind.TWO_D))
     track, K = model.track, model.K
     node, x = _load_node(track, point)
     f = np.zeros(K.shape[0])
@@ -132,7 +132,7 @@ def build_track3d_model(config: RunConfig) -> TrackModel:
     parameters of ``config.track`` and ``config.rail``); ``track.timings`` records
     ``mesh_and_build_s``."""
     t0 = time.perf_counter()
-    model = build_track_model(config.replace(model=ModelKind.THREE_D))
+    model = build_track_model(config.as_model(ModelKind.THREE_D))
     model.track.timings["mesh_and_build_s"] = time.perf_counter() - t0
     return model
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ..choices import IRREGULARITY_PRESETS
+from ..choices import IRREGULARITY_PRESETS, MODEL_KINDS
 from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
@@ -20,6 +20,11 @@ def register(sub) -> argparse.ArgumentParser:
     )
     add_config_options(p)
     add_model_option(p)
+    p.add_argument("--vehicle", choices=MODEL_KINDS,
+                   help="vehicle apart from --model: 2d the 1/8 cars, 3d the 27-DOF vehicle")
+    p.add_argument("--track", choices=MODEL_KINDS,
+                   help="track apart from --model: 2d (one under each rail for the 3d "
+                   "vehicle) or 3d")
     add_track3d_options(p)
     p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
     g = p.add_mutually_exclusive_group()
@@ -37,8 +42,13 @@ def register(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     from ..analysis.transient import run as run_simulation
+    from ..config import ModelKind
 
     over = {}
+    if args.vehicle:
+        over["vehicle_model"] = ModelKind(args.vehicle)
+    if args.track:
+        over["track_model"] = ModelKind(args.track)
     if args.speed is not None:
         over["speed_kmh"] = args.speed
     if args.smooth:
@@ -53,11 +63,13 @@ def run(args) -> int:
     result = run_simulation(cfg, out=args.out, progress=not args.quiet)
     paths = result.to_dir(args.out, plots=not args.no_plots)
     s = result.summary()
+    pad = s["pad_force_daf_max"]
     print(
-        f"{cfg.model.value} run, {cfg.speed_kmh:g} km/h, {cfg.irregularity}: "
+        f"{cfg.vehicle_kind.value} vehicle on the {cfg.track_kind.value} track, "
+        f"{cfg.speed_kmh:g} km/h, {cfg.irregularity}: "
         f"{s['dofs']} DOFs, {s['steps']} steps in {s['runtime_s']:.2f} s; "
-        f"contact-force DAF {s['contact_force_daf_max']:.3f}, "
-        f"railpad DAF {s['pad_force_daf_max']:.3f}"
+        f"contact-force DAF {s['contact_force_daf_max']:.3f}"
+        + ("" if pad is None else f", railpad DAF {pad:.3f}")
     )
     for p in paths:
         print(f"  wrote {p}")

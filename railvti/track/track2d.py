@@ -33,7 +33,8 @@ from .params import RailSection, TrackParams
 from .parts import Frames
 from .rail import Pads, TimoshenkoRail
 
-__all__ = ["BallastMass", "Track2DOptions", "Track2D", "build_track2d"]
+__all__ = ["BallastMass", "Track2DOptions", "Track2D", "build_track2d", "Track2DPair",
+           "build_track2d_pair"]
 
 
 class BallastMass(enum.Enum):
@@ -143,19 +144,25 @@ def build_track2d(
     params: TrackParams,
     section: RailSection,
     options: Track2DOptions = Track2DOptions(),
+    *,
+    name: str = "rail",
 ) -> Track2D:
     """Add the 2D track's DOF blocks to ``dofmap`` and build its element matrices.
 
     Parameters
     ----------
     dofmap : DofMap
-        Receives blocks ``rail``, ``sleeper`` and ``ballast``.
+        Receives blocks ``rail``, ``sleeper`` and ``ballast`` (prefixed ``<name>_``
+        unless ``name`` is ``"rail"``).
     params : TrackParams
         Track data (Table 3).
     section : RailSection
         Rail section (UIC60).
     options : Track2DOptions
         Discretisation.
+    name : str
+        Name of the rail (``"left"``, ``"right"`` for one track under each rail of
+        a 3D vehicle, :func:`build_track2d_pair`).
     """
     ls = params.sleeper_spacing
     n_bays = int(round(params.length / ls))
@@ -169,9 +176,10 @@ def build_track2d(
     x = np.linspace(0.0, params.length, n_bays * nb + 1)
     sleeper_x = (np.arange(n_bays) + 0.5) * ls
     sleeper_node = np.arange(n_bays) * nb + nb // 2
-    rail = dofmap.add("rail", x.size, ("v", "rz"))
-    sleeper = dofmap.add("sleeper", n_bays, ("v",))
-    ballast = dofmap.add("ballast", n_bays, ("v",))
+    pre = "" if name == "rail" else f"{name}_"
+    rail = dofmap.add(f"{pre}rail", x.size, ("v", "rz"))
+    sleeper = dofmap.add(f"{pre}sleeper", n_bays, ("v",))
+    ballast = dofmap.add(f"{pre}ballast", n_bays, ("v",))
 
     ne = x.size - 1
     L = np.diff(x)
@@ -208,8 +216,62 @@ def build_track2d(
         np.full(n_bays, params.subgrade_stiffness), params.subgrade_damping
     )
     parts.append(GroupMatrices(ElementGroup(sub_dofs, "subgrade"), K=Ksg, C=Csg))
-    rails = (TimoshenkoRail("rail", x, rail.all("v"), rail.all("rz"), section),)
-    pads = (Pads("rail", sleeper_x, pad_dofs, np.tile([-1.0, 1.0], (n_bays, 1)),
+    rails = (TimoshenkoRail(name, x, rail.all("v"), rail.all("rz"), section),)
+    pads = (Pads(name, sleeper_x, pad_dofs, np.tile([-1.0, 1.0], (n_bays, 1)),
                  params.pad_stiffness, params.pad_damping),)  # fmt: skip
     return Track2D(params, section, options, x, sleeper_x, sleeper_node, rail, sleeper,
                    ballast, parts, rails, pads)  # fmt: skip
+
+
+@dataclass(eq=False)
+class Track2DPair:
+    """Two independent 2D tracks, one under each rail of a 3D vehicle
+    (:class:`railvti.track.parts.Track`: rails and pads left then right).
+
+    Attributes
+    ----------
+    left, right : Track2D
+    """
+
+    left: Track2D
+    right: Track2D
+    ties: None = None
+
+    @property
+    def length(self) -> float:
+        return self.left.length
+
+    @property
+    def parts(self) -> list:
+        return self.left.parts + self.right.parts
+
+    @property
+    def rails(self) -> tuple[TimoshenkoRail, ...]:
+        return self.left.rails + self.right.rails
+
+    @property
+    def pads(self) -> tuple[Pads, ...]:
+        return self.left.pads + self.right.pads
+
+    def frames(self) -> Frames:
+        """Both tracks' lines, the left at ``z = -0.75`` m and the right at ``+0.75`` m."""
+        fl, fr = self.left.frames(), self.right.frames()
+        pl, pr = fl.points.copy(), fr.points.copy()
+        pl[:, 2], pr[:, 2] = -0.75, 0.75
+        (kind, lines_l), (_, lines_r) = fl.cells[0], fr.cells[0]
+        cells = [(kind, np.concatenate([lines_l, lines_r + pl.shape[0]]))]
+        data = {k: [np.concatenate([fl.cell_data[k][0], fr.cell_data[k][0]])]
+                for k in fl.cell_data}  # fmt: skip
+
+        def fields(u, v):
+            a, b = fl.fields(u, v), fr.fields(u, v)
+            return {k: np.concatenate([a[k], b[k]]) for k in a}
+
+        return Frames(np.concatenate([pl, pr]), cells, data, fields)
+
+
+def build_track2d_pair(dofmap: DofMap, params: TrackParams, section: RailSection,
+                       options: Track2DOptions = Track2DOptions()) -> Track2DPair:  # fmt: skip
+    """One 2D track under each rail (``left``, ``right``), on ``dofmap``."""
+    return Track2DPair(build_track2d(dofmap, params, section, options, name="left"),
+                       build_track2d(dofmap, params, section, options, name="right"))
