@@ -14,10 +14,10 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from railvti.contact.irregularity import profile_from_name
 
 from railvti.analysis.transient import simulate
 from railvti.config import ModelKind, RunConfig
-from railvti.contact.irregularity import profile_from_name
 from railvti.model import build_model
 
 
