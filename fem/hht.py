@@ -37,7 +37,9 @@ Newton iteration on its ``nc`` gaps only, using the cached columns
     g = G u* + r - (1+alpha) W F(g),   W = G Z,
     u_{n+1} = u* - (1+alpha) Z F(g).
 
-The per-step cost is therefore one solve, one pass over the ``nc k`` cached
+The right-hand side takes three products with the system's matrices (K, M and
+one with C, whose two terms are combined). The per-step cost is therefore one
+solve, one pass over the ``nc k`` cached
 columns the gaps touch (``W`` needs only their ``(nc k)^2`` entries; ``Z F``
 is one combination of them) and O(nc^2) Newton algebra, plus on average a
 fraction of a solve for columns not yet cached, however the coupling points
@@ -324,12 +326,13 @@ class HHT:
         f1 = self._load(load, t1)
         u_p = s.u + dt * s.v + dt * dt * (0.5 - be) * s.a
         v_p = s.v + dt * (1 - ga) * s.a
+        # three products with the system's matrices: the two damping terms share one
         b = (
             (1 + al) * f1
             - al * s.f
-            + al * (self.C @ s.v + self.K @ s.u + s.fc)
+            + al * (self.K @ s.u + s.fc)
             + self._c0 * (self.M @ u_p)
-            - (1 + al) * (self.C @ (v_p - self._c1 * u_p))
+            + self.C @ (al * s.v - (1 + al) * (v_p - self._c1 * u_p))
         )
         u1 = self.factor.solve(b)
         F = np.zeros(0)
