@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 from railvti.contact.irregularity import profile_from_name
 
 from railvti.analysis.transient import simulate
@@ -34,3 +35,25 @@ def test_rigid_vehicle_on_two_2d_tracks_is_close_to_the_eighth_cars():
     peak8, peak27 = r8.contact_force[s0:].max(axis=0), left[s0:].max(axis=0)
     np.testing.assert_allclose(peak27, peak8, rtol=0.025)
     assert np.max(np.abs(peak27 / peak8 - 1)) > 1e-3  # the pitch coupling is there
+
+
+def test_passage_frames_show_the_track_and_the_moving_bodies(tmp_path):
+    import meshio
+
+    cfg = RunConfig(speed_kmh=300.0, vehicle_model=ModelKind.THREE_D)
+    cfg = cfg.replace(output=dataclasses.replace(cfg.output, vtk_every=1000))
+    model = build_model(cfg)
+    r = simulate(model, out=tmp_path)
+    names = {p.name for p in r.files}
+    assert {"track.pvd", "vehicle.pvd", "vehicle_000002.vtu", "track_000002.vtu"} <= names
+    veh = meshio.read(tmp_path / "vehicle_000002.vtu")  # t = 0.4 s
+    assert [c.type for c in veh.cells] == ["hexahedron"] and len(veh.cells[0].data) == 7
+    d = veh.point_data["displacement_m"]
+    # the boxes travel with the vehicle: V t along x, plus a small rigid motion
+    np.testing.assert_allclose(d[:, 0], cfg.speed * 0.4, atol=5e-3)
+    # the car box moves vertically with the car (its 8 corners first): bounce + pitch + roll
+    car_y = r.channel("car_displacement_m")[2000]
+    assert np.mean(d[:8, 1]) == pytest.approx(car_y, abs=1e-6)
+    track = meshio.read(tmp_path / "track_000002.vtu")
+    z = track.points[:, 2]
+    assert set(np.round(z, 3)) == {-0.75, 0.75}  # one 2D track under each rail

@@ -17,7 +17,37 @@ from typing import Protocol
 import numpy as np
 from railvti.fem.dofs import DofMap
 
-__all__ = ["VehicleParts", "Vehicle"]
+__all__ = ["VehicleParts", "Vehicle", "BodyBoxes"]
+
+
+@dataclass(frozen=True)
+class BodyBoxes:
+    """Rigid bodies drawn as boxes for a VTK series (``vehicle.pvd``).
+
+    Attributes
+    ----------
+    points : ndarray, shape (P, 3)
+        Box corners (m), x from the vehicle's centre, y from the rail top.
+    cells : ndarray of int, shape (B, 8)
+        One VTK hexahedron per body.
+    dofs : ndarray of int, shape (P, 5)
+        DOFs of each corner's body (``y, z, rx, ry, rz``; -1 where a body lacks one).
+    maps : ndarray, shape (P, 3, 5)
+        Corner displacement ``u = maps[p] @ q[dofs[p]]`` (m).
+    names : tuple of str
+        The bodies, one per cell.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray
+    dofs: np.ndarray
+    maps: np.ndarray
+    names: tuple[str, ...]
+
+    def displacement(self, u: np.ndarray) -> np.ndarray:
+        """Corner displacements (m), shape (P, 3), of the global state ``u``."""
+        q = np.where(self.dofs >= 0, u[np.maximum(self.dofs, 0)], 0.0)
+        return np.einsum("pdi,pi->pd", self.maps, q)
 
 
 @dataclass(eq=False)
@@ -46,6 +76,8 @@ class VehicleParts:
         Vertical DOF of the bodies whose motion is reported (e.g. ``"bogie"``).
     rolls : dict name -> int
         Roll DOF (rad, about the track axis) of the bodies whose roll is reported.
+    boxes : BodyBoxes or None
+        The bodies as boxes for ``vehicle.pvd``.
     """
 
     parts: list
@@ -59,6 +91,7 @@ class VehicleParts:
     static_wheel_loads: np.ndarray
     bodies: dict = field(default_factory=dict)
     rolls: dict = field(default_factory=dict)
+    boxes: BodyBoxes | None = None
 
     @property
     def n_wheels(self) -> int:

@@ -40,7 +40,7 @@ from railvti.fem.assembly import ElementGroup, GroupMatrices, assemble_system
 from railvti.fem.dofs import DofMap
 
 from .params import Vehicle3DGeometry, VehicleParams
-from .parts import VehicleParts
+from .parts import BodyBoxes, VehicleParts
 
 __all__ = ["RigidVehicle", "BODY_COMPONENTS", "WHEELSET_COMPONENTS", "Mode"]
 
@@ -133,7 +133,27 @@ class RigidVehicle:
             wheel_names=names, static_wheel_loads=np.full(8, load),
             bodies={"bogie": int(bog.dof(0, "y")), "car": int(car.dof(0, "y"))},
             rolls={"bogie": int(bog.dof(0, "rx")), "car": int(car.dof(0, "rx"))},
+            boxes=self._boxes(car.dofs(0), bog.dofs(np.arange(2)), ws.dofs(np.arange(4))),
         )  # fmt: skip
+
+    def _boxes(self, car: np.ndarray, bogies: np.ndarray, wheelsets: np.ndarray) -> BodyBoxes:
+        """The seven bodies as boxes (drawing sizes: car 26 x 3.4 x 2.8 m around its centre
+        of gravity, bogies 3.4 x 2.6 x 0.5 m, wheelsets 0.9 x 1.6 x 0.9 m)."""
+        g = self.geometry
+        centres = np.array([[0.0, g.car_cg_height], *[[x, g.bogie_cg_height] for x in self.bogie_x],
+                            *[[x, g.axle_height] for x in self.wheelset_x]])  # fmt: skip
+        size = np.array([[26.0, 2.8, 3.4]] + [[3.4, 0.5, 2.6]] * 2 + [[0.9, 0.9, 1.6]] * 4)
+        # VTK hexahedron corner order: bottom face counter-clockwise, then the top face
+        unit = np.array([[-1, -1, -1], [1, -1, -1], [1, -1, 1], [-1, -1, 1],
+                         [-1, 1, -1], [1, 1, -1], [1, 1, 1], [-1, 1, 1]]) * 0.5  # fmt: skip
+        rel = unit[None] * size[:, None, :]  # (7, 8, 3) from each centre
+        points = (rel + np.column_stack([centres, np.zeros(7)])[:, None, :]).reshape(-1, 3)
+        maps = np.concatenate([_point_map(r, 5) for r in rel])  # (56, 3, 5)
+        body_dofs = np.full((7, 5), -1, dtype=np.int64)
+        body_dofs[0], body_dofs[1:3], body_dofs[3:, :3] = car, bogies, wheelsets
+        dofs = np.repeat(body_dofs, 8, axis=0)
+        names = ("car", "bogie_1", "bogie_2", *(f"wheelset_{i + 1}" for i in range(4)))
+        return BodyBoxes(points, np.arange(56).reshape(7, 8), dofs, maps, names)
 
     def _masses(self) -> tuple[float, float, float]:
         p = self.params

@@ -113,7 +113,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
                                          shape=(n, len(probes.channels)))  # fmt: skip
     iters = np.zeros(n, dtype=np.int64)
-    frames = _FrameWriter(model, Path(out) / "track.pvd") if every else None
+    frames = _FrameWriter(model, Path(out)) if every else None
 
     def record(i, st):
         data[i] = probes(st)
@@ -209,19 +209,37 @@ def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.nda
 
 
 class _FrameWriter:
-    """Streams the track's state to a ParaView ``.pvd`` series, one ``.vtu`` per frame."""
+    """Streams ParaView ``.pvd`` series, one ``.vtu`` per frame: the track
+    (``track.pvd``) and, when the vehicle draws its bodies, ``vehicle.pvd`` (the
+    bodies as boxes, moving along the track: displacement = travel + rigid motion)."""
 
-    def __init__(self, model: CoupledModel, path: Path):
+    def __init__(self, model: CoupledModel, out: Path):
         from railvti.mesh.vtkio import PVDWriter
 
         self.spec = model.track.frames()
-        self.writer = PVDWriter(path, self.spec.points, self.spec.cells, self.spec.cell_data)
-        self.path = path
+        self.paths = [out / "track.pvd"]
+        self.writers = [PVDWriter(self.paths[0], self.spec.points, self.spec.cells,
+                                  self.spec.cell_data)]  # fmt: skip
+        self.boxes = None if model.vehicle is None else model.vehicle.boxes
+        if self.boxes is not None:
+            c = model.coupling
+            centre0 = float(np.mean(c.x0 - model.vehicle.wheel_x))  # the car centre at t = 0
+            points = self.boxes.points + np.array([centre0, 0.0, 0.0])
+            self.speed = c.speed
+            self.paths.append(out / "vehicle.pvd")
+            self.writers.append(PVDWriter(self.paths[1], points, [("hexahedron",
+                                                                    self.boxes.cells)],
+                                          {"body_id": [np.arange(len(self.boxes.names))]}))
 
     def write(self, state) -> None:
         u, v = state.u, state.v
         cell = self.spec.cell_fields(u) if self.spec.cell_fields is not None else None
-        self.writer.write(state.t, point_data=self.spec.fields(u, v), cell_data=cell)
+        self.writers[0].write(state.t, point_data=self.spec.fields(u, v), cell_data=cell)
+        if self.boxes is not None:
+            d = self.boxes.displacement(u)
+            d[:, 0] += self.speed * state.t
+            self.writers[1].write(state.t, point_data={"displacement_m": d})
 
     def close(self) -> list[Path]:
-        return [self.path] + [self.path.parent / name for _, name in self.writer.steps]
+        return [p for w, path in zip(self.writers, self.paths, strict=True)
+                for p in [path] + [path.parent / name for _, name in w.steps]]
