@@ -29,6 +29,7 @@ __all__ = [
     "PVDWriter",
     "render_mesh_png",
     "render_deformed_png",
+    "render_frames_png",
 ]
 
 logger = logging.getLogger(__name__)
@@ -398,3 +399,42 @@ def render_deformed_png(
         plotter.close()
     logger.debug("rendered %s (scale %.3g)", path, scale)
     return path, scale
+
+
+def render_frames_png(
+    vtus, path: str | os.PathLike, field: str = "displacement_m",
+    window_size: tuple[int, int] = (1600, 900),
+) -> Path:
+    """Render ``.vtu`` frames of one instant together, off screen, to a PNG.
+
+    Each file is drawn at its points plus its point field ``field`` at true scale
+    (a vehicle's boxes then stand where they have travelled to), coloured by the
+    vertical component of ``field``; see :func:`render_mesh_png` for the
+    off-screen set-up.
+
+    Parameters
+    ----------
+    vtus : sequence of path-like
+        ``.vtu`` files (e.g. ``track_000010.vtu`` and ``vehicle_000010.vtu``).
+    path : path-like
+        PNG file to write.
+    field : str
+        Point field of displacements (m), shape (N, 3).
+    window_size : (int, int)
+        Image size in pixels.
+    """
+    pv = _pyvista()
+    path = Path(path)
+    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+    try:
+        for vtu in vtus:
+            grid = pv.read(str(vtu))
+            d = np.asarray(grid.point_data[field])
+            grid.points = np.asarray(grid.points) + d
+            grid.point_data["vertical_m"] = d[:, 1]
+            plotter.add_mesh(grid, scalars="vertical_m", cmap="viridis", show_edges=False,
+                             show_scalar_bar=False)  # fmt: skip
+        _shoot(plotter, path)
+    finally:
+        plotter.close()
+    return path

@@ -57,3 +57,10 @@ def test_passage_frames_show_the_track_and_the_moving_bodies(tmp_path):
     track = meshio.read(tmp_path / "track_000002.vtu")
     z = track.points[:, 2]
     assert set(np.round(z, 3)) == {-0.75, 0.75}  # one 2D track under each rail
+    # one frame of the passage, rendered off screen (needs pyvista, the 'viz' extra)
+    pytest.importorskip("pyvista")
+    import matplotlib.image as mpimg
+
+    img = mpimg.imread(tmp_path / "passage.png")
+    colours = np.unique((img[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+    assert colours.shape[0] > 10  # a blank or failed render is one colour

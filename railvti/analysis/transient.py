@@ -241,5 +241,19 @@ class _FrameWriter:
             self.writers[1].write(state.t, point_data={"displacement_m": d})
 
     def close(self) -> list[Path]:
-        return [p for w, path in zip(self.writers, self.paths, strict=True)
-                for p in [path] + [path.parent / name for _, name in w.steps]]
+        """The files written, and ``passage.png``: the last frame of every series,
+        rendered off screen (when a vehicle is drawn, and pyvista is installed)."""
+        files = [p for w, path in zip(self.writers, self.paths, strict=True)
+                 for p in [path] + [path.parent / name for _, name in w.steps]]
+        if self.boxes is not None and self.writers[0].steps:
+            import importlib.util
+
+            if importlib.util.find_spec("pyvista") is None:  # the optional 'viz' extra
+                log.info("pyvista is not installed: no passage.png")
+                return files
+            from railvti.mesh.vtkio import render_frames_png
+
+            last = [path.parent / w.steps[-1][1] for w, path in zip(self.writers, self.paths,
+                                                                     strict=True)]  # fmt: skip
+            files.append(render_frames_png(last, self.paths[0].parent / "passage.png"))
+        return files
