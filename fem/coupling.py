@@ -105,20 +105,39 @@ class InverseColumns:
     coupling points stay in one element for several steps, and then
     :meth:`block` and :meth:`combine` are one gather and one matrix-vector product.
 
+    A mirror symmetry of ``A`` halves the solves: with ``Q`` the signed permutation
+    ``(Q u)[i] = s_i u[p_i]`` (``p`` an involution) and ``Q A Q^T = A``, the column
+    of ``d`` is ``s_d Q A^{-1} e_{p_d}``, so of a DOF and its mirror image (the
+    two rails under one axle) only one column is solved for.
+
     Parameters
     ----------
     factor : Factor
         Factorisation of ``A``.
     max_bytes : float
         Memory budget of the cache (bytes). At least 64 columns are kept.
+    mirror : (ndarray of int, ndarray), optional
+        ``(p, s)``, both shape (n,): a symmetry ``Q A Q^T = A`` as above (the
+        caller guarantees it).
     """
 
-    def __init__(self, factor: Factor, max_bytes: float = 2e9):
+    def __init__(self, factor: Factor, max_bytes: float = 2e9,
+                 mirror: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
         self.factor = factor
         self.capacity = max(64, int(max_bytes // (8 * factor.n)))
         self._cols: OrderedDict[int, np.ndarray] = OrderedDict()
         self.misses = 0
+        self.mirrored = 0
+        self._mirror = None
+        if mirror is not None:
+            p, sg = (np.asarray(a) for a in mirror)
+            if p.shape != (factor.n,) or sg.shape != (factor.n,) or np.any(p[p] != np.arange(
+                    factor.n)):  # fmt: skip
+                raise FemError(f"mirror must be an involution of range({factor.n}) with one "
+                               "sign per DOF")  # fmt: skip
+            self._mirror = (p.astype(np.int64), sg.astype(float))
         self._key: bytes | None = None
+        self._d: np.ndarray | None = None
         self._Z = np.zeros((factor.n, 0))
         self._B = np.zeros((0, 0))
 
@@ -127,11 +146,28 @@ class InverseColumns:
         missing = [d for d in dict.fromkeys(flat) if d not in self._cols]
         if missing:
             self.misses += len(missing)
+            images: list[int] = []
+            if self._mirror is not None:
+                # a missing column whose mirror image is cached or solved for now is mapped
+                p = self._mirror[0]
+                solve, chosen = [], set()
+                for d in missing:
+                    q = int(p[d])
+                    if q in self._cols or q in chosen:
+                        images.append(d)
+                    else:
+                        solve.append(d)
+                        chosen.add(d)
+                missing = solve
             rhs = np.zeros((self.factor.n, len(missing)))
             rhs[missing, np.arange(len(missing))] = 1.0
-            sol = self.factor.solve(rhs)
+            sol = self.factor.solve(rhs) if missing else rhs
             for i, d in enumerate(missing):
                 self._cols[d] = np.ascontiguousarray(sol[:, i])
+            for d in images:
+                p, sg = self._mirror
+                self._cols[d] = sg[d] * sg * self._cols[int(p[d])][p]
+            self.mirrored += len(images)
         cols = []
         for d in flat:
             self._cols.move_to_end(d)
@@ -158,8 +194,18 @@ class InverseColumns:
         d = np.asarray(dofs, dtype=np.int64).ravel()
         key = d.tobytes()
         if key != self._key:
-            self._Z = np.column_stack(self._ensure(d.tolist()))
+            cols = self._ensure(d.tolist())
+            # a wheel entering the next element changes a few of the m columns: Z
+            # (column-major, so that a column is contiguous) is patched, not rebuilt
+            if self._d is not None and self._d.shape == d.shape:
+                changed = np.flatnonzero(d != self._d)
+            else:
+                self._Z = np.empty((self.factor.n, d.size), order="F")
+                changed = np.arange(d.size)
+            for j in changed:
+                self._Z[:, j] = cols[j]
             self._B = self._Z[d]
+            self._d = d
             self._key = key
         return self._B, self._Z
 

@@ -37,9 +37,16 @@ Newton iteration on its ``nc`` gaps only, using the cached columns
     g = G u* + r - (1+alpha) W F(g),   W = G Z,
     u_{n+1} = u* - (1+alpha) Z F(g).
 
-The right-hand side takes three products with the system's matrices (K, M and
-one with C, whose two terms are combined). The per-step cost is therefore one
-solve, one pass over the ``nc k`` cached
+The right-hand side needs ``K u_n``, ``M u_p`` and ``C`` times a combination of
+``u_n, v_n, a_n``. The state carries the products ``M u, M v, M a, C u, C v,
+C a, K u`` (:attr:`HHTState.products`), and a step takes only two sparse
+products, ``M u_{n+1}`` and ``C u_{n+1}``: the others follow from Newmark's
+update formulas, which are linear, and ``K u_{n+1}`` from the step's own
+equation ``A u_{n+1} = b - (1+alpha) G^T F``. The recursions of the carried
+products are those of the scheme itself (spectral radius
+``(1+alpha)/(1-alpha) <= 1`` for round-off in ``M a``), so round-off does not
+grow. The per-step cost is therefore one
+solve, two sparse products, one pass over the ``nc k`` cached
 columns the gaps touch (``W`` needs only their ``(nc k)^2`` entries; ``Z F``
 is one combination of them) and O(nc^2) Newton algebra, plus on average a
 fraction of a solve for columns not yet cached, however the coupling points
@@ -186,6 +193,9 @@ class HHTState:
         Coupling gaps ``g`` at ``t``.
     newton_iterations : int
         Newton iterations of the last step.
+    products : ndarray, shape (7, n) or (0, 0)
+        ``M u, M v, M a, C u, C v, C a, K u`` at ``t`` (computed from ``u, v, a``
+        when empty, e.g. for a state built by hand).
     """
 
     t: float
@@ -198,13 +208,14 @@ class HHTState:
     coupling_force: np.ndarray = field(default_factory=lambda: np.zeros(0))
     gaps: np.ndarray = field(default_factory=lambda: np.zeros(0))
     newton_iterations: int = 0
+    products: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
     def to_dict(self) -> dict[str, np.ndarray]:
         return {f.name: np.asarray(getattr(self, f.name)) for f in fields(self)}
 
     @classmethod
     def from_dict(cls, d) -> HHTState:
-        kw = {f.name: np.array(d[f.name]) for f in fields(cls)}
+        kw = {f.name: np.array(d[f.name]) for f in fields(cls) if f.name in d}
         kw["t"] = float(kw["t"])
         kw["step"] = int(kw["step"])
         kw["newton_iterations"] = int(kw["newton_iterations"])
@@ -241,6 +252,10 @@ class HHT:
         Newton iteration limit; exceeding it raises :class:`ConvergenceError`.
     cache_bytes : float
         Memory budget of the cache of ``A^{-1}`` columns (bytes).
+    mirror : (ndarray of int, ndarray), optional
+        A mirror symmetry ``(p, s)`` of ``M``, ``C`` and ``K`` (signed permutation,
+        see :class:`~railvti.fem.coupling.InverseColumns`): mirror-image columns of
+        the cache are mapped instead of solved for.
     """
 
     def __init__(
@@ -255,7 +270,8 @@ class HHT:
         backend: Backend | str = Backend.AUTO,
         newton_tol: float = 1e-12,
         newton_max_iter: int = 50,
-        cache_bytes: float = 2e9,
+        cache_bytes: float = 4e9,
+        mirror: tuple[np.ndarray, np.ndarray] | None = None,
     ):
         self.dt = validate_dt(dt)
         self.M, self.C, self.K = _csc_system(M, C, K)
@@ -267,7 +283,10 @@ class HHT:
         self._c0, self._c1 = _newmark_coefficients(self.dt, params)
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
         self.factor = factorize(A, backend)
-        self.cache = InverseColumns(self.factor, cache_bytes) if coupling is not None else None
+        # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
+        self.M, self.C, self.K = (X.tocsr() for X in (self.M, self.C, self.K))
+        self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
+                      else None)  # fmt: skip
         self._look_ahead = isinstance(coupling, LookAhead)
 
     # ------------------------------------------------------------------ setup
@@ -292,7 +311,8 @@ class HHT:
         if a0 is None:
             r = f0 - self.C @ v0 - self.K @ u0 - fc
             a0 = factorize(self.M, backend=Backend.AUTO).solve(r)
-        return HHTState(float(t0), 0, u0, v0, np.asarray(a0, dtype=float).copy(), f0, fc, F, g)
+        a0 = np.asarray(a0, dtype=float).copy()
+        return HHTState(float(t0), 0, u0, v0, a0, f0, fc, F, g, 0, self.products(u0, v0, a0))
 
     def _load(self, load, t) -> np.ndarray:
         if load is None:
@@ -319,21 +339,27 @@ class HHT:
         return scatter_coupling_force(self.n, geom, F), F, g
 
     # ------------------------------------------------------------------ stepping
+    def products(self, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """``M u, M v, M a, C u, C v, C a, K u`` as rows of one array, shape (7, n)."""
+        M, C = self.M, self.C
+        return np.stack([M @ u, M @ v, M @ a, C @ u, C @ v, C @ a, self.K @ u])
+
     def step(self, s: HHTState, load: LoadFunction | np.ndarray | None = None) -> HHTState:
         """Advance one step from ``s``; ``load`` gives f at the new time."""
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
+        c0, c1 = self._c0, self._c1
         t1 = s.t + dt
         f1 = self._load(load, t1)
-        u_p = s.u + dt * s.v + dt * dt * (0.5 - be) * s.a
+        P = s.products if s.products.shape == (7, self.n) else self.products(s.u, s.v, s.a)
+        Mu, Mv, Ma, Cu, Cv, Ca, Ku = P
+        h = dt * dt * (0.5 - be)
+        u_p = s.u + dt * s.v + h * s.a
         v_p = s.v + dt * (1 - ga) * s.a
-        # three products with the system's matrices: the two damping terms share one
-        b = (
-            (1 + al) * f1
-            - al * s.f
-            + al * (self.K @ s.u + s.fc)
-            + self._c0 * (self.M @ u_p)
-            + self.C @ (al * s.v - (1 + al) * (v_p - self._c1 * u_p))
-        )
+        Mu_p = Mu + dt * Mv + h * Ma
+        Cu_p = Cu + dt * Cv + h * Ca
+        Cv_p = Cv + dt * (1 - ga) * Ca
+        b = (1 + al) * f1 - al * s.f + al * (Ku + s.fc + Cv) + c0 * Mu_p \
+            - (1 + al) * (Cv_p - c1 * Cu_p)
         u1 = self.factor.solve(b)
         F = np.zeros(0)
         g = np.zeros(0)
@@ -360,9 +386,18 @@ class HHT:
                 raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
             u1 = u1 - (1 + al) * self.cache.combine(geom.dofs, geom.coeffs * F[:, None])
             fc1 = scatter_coupling_force(self.n, geom, F)
-        a1 = self._c0 * (u1 - u_p)
+        a1 = c0 * (u1 - u_p)
         v1 = v_p + ga * dt * a1
-        return HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters)
+        # the carried products: two sparse products, the rest by Newmark's recursion
+        Mu1, Cu1 = self.M @ u1, self.C @ u1
+        Ma1 = c0 * (Mu1 - Mu_p)
+        Mv1 = Mv + dt * (1 - ga) * Ma + ga * dt * Ma1
+        Ca1 = c0 * (Cu1 - Cu_p)
+        Cv1 = Cv_p + ga * dt * Ca1
+        # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
+        Ku1 = (b - c0 * Mu1) / (1 + al) - fc1 - c1 * Cu1
+        P1 = np.stack([Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1])
+        return HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
 
     def run(
         self,

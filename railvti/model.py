@@ -204,6 +204,11 @@ class Probes:
         return out
 
 
+#: sign of a DOF component under the mirror z -> -z (x along the track, y vertical, z
+#: lateral; rotations are pseudovectors): the vehicle's bodies and wheelsets
+_MIRROR_Z_SIGN = {"y": 1.0, "z": -1.0, "rx": -1.0, "ry": -1.0, "rz": 1.0}
+
+
 @dataclass(eq=False)
 class CoupledModel(_Assembled):
     """A track with a vehicle (or moving loads) on one DOF map, assembled.
@@ -243,6 +248,38 @@ class CoupledModel(_Assembled):
     n_steps: int = 0
     _static_pad: dict = field(default_factory=dict, repr=False)
     _track_factor: object = field(default=None, repr=False)
+
+    def mirror(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The mirror ``z -> -z`` of the whole system, or None if it has none.
+
+        Returns ``(p, s)``: DOF ``i`` maps to ``p[i]`` with sign ``s[i]``
+        (:class:`railvti.fem.coupling.InverseColumns`). The track gives its map
+        (``mirror_map``; the 3D track), the vehicle's DOFs keep their place and
+        change sign by component (lateral and the rotations about the vertical and
+        along the track). Returned only if ``M``, ``C`` and ``K`` share it, checked
+        with a random vector to 1e-9 of the product.
+        """
+        mirror_map = getattr(self.track, "mirror_map", None)
+        if mirror_map is None:
+            return None
+        p, sg = mirror_map(z=True)
+        for block in self.dofmap.blocks.values():
+            if block.offset < self.n_track:
+                continue
+            signs = [_MIRROR_Z_SIGN.get(c) for c in block.components]
+            if None in signs:  # a vehicle part with no mirror of its own (1/8 cars)
+                return None
+            sg[block.slice] = np.tile(signs, block.n)
+        rng = np.random.default_rng(0)
+        v = rng.standard_normal(self.n_dofs)
+        w = np.zeros_like(v)
+        w[p] = sg * v  # Q^T v
+        for X in (self.M, self.C, self.K):
+            Xv = X @ v
+            if np.max(np.abs(sg * (X @ w)[p] - Xv)) > 1e-9 * np.max(np.abs(Xv)):
+                log.info("the system is not mirror-symmetric: no mirrored columns")
+                return None
+        return p, sg
 
     @property
     def sprung_dofs(self) -> np.ndarray:

@@ -9,7 +9,7 @@ import scipy.sparse as sp
 from railvti.contact.hertz import HertzLaw
 from railvti.contact.wheel_rail import WheelRailCoupling
 from railvti.fem.coupling import InverseColumns, solve_gaps
-from railvti.fem.errors import ConvergenceError
+from railvti.fem.errors import ConvergenceError, FemError
 from railvti.fem.solvers import factorize
 
 from railvti.track.params import UIC60
@@ -108,3 +108,39 @@ def test_wheel_rail_geometry_gap_and_local_flexibility():
     c.local_flexibility = False
     c.geometry(t)
     assert np.all(c._f == 0.0)
+
+
+def _mirror_symmetric(n2: int, seed: int = 3):
+    """An SPD matrix invariant under a signed permutation Q (a 'left/right' swap of the
+    two halves with a sign on every third DOF, and a self-mirrored last DOF)."""
+    n = 2 * n2 + 1
+    p = np.concatenate([np.arange(n2, 2 * n2), np.arange(n2), [2 * n2]])
+    s = np.ones(n)
+    s[::3] = -1.0
+    s[2 * n2] = 1.0
+    s[p[::3]] = -1.0  # a sign and its image's sign agree (Q is an involution)
+    Q = sp.csc_matrix((s, (np.arange(n), p)), shape=(n, n))
+    A0 = _spd(n, seed)
+    A = sp.csc_matrix(0.5 * (A0 + Q @ A0 @ Q.T))
+    return A, p, s
+
+
+def test_mirrored_columns_equal_solved_ones_and_halve_the_solves():
+    A, p, s = _mirror_symmetric(30)
+    Ainv = np.linalg.inv(A.toarray())
+    fac = factorize(A)
+    cache = InverseColumns(fac, max_bytes=0, mirror=(p, s))
+    d = np.array([1, 31, 2, 32, 60, 5])  # pairs (1, 31), (2, 32), the self-image 60, then 5
+    np.testing.assert_allclose(cache.block(d), Ainv[np.ix_(d, d)], rtol=1e-10, atol=1e-14)
+    assert cache.mirrored == 2  # 31 and 32 are images of 1 and 2
+    assert fac.n_solves == 4
+    # a DOF whose image is already cached is mapped, not solved
+    np.testing.assert_allclose(cache.combine([35], [1.0]), Ainv[:, 35], rtol=1e-10, atol=1e-14)
+    assert cache.mirrored == 3 and fac.n_solves == 4
+
+
+def test_a_mirror_that_is_not_an_involution_is_refused():
+    A, p, s = _mirror_symmetric(5)
+    q = np.roll(np.arange(A.shape[0]), 1)
+    with pytest.raises(FemError, match="involution"):
+        InverseColumns(factorize(A), mirror=(q, s))

@@ -53,3 +53,29 @@ def test_symmetric_basis_leaves_other_blocks_out():
     assert T.shape[0] == dm.ndofs
     assert abs(T[n_track:]).sum() == 0.0
     np.testing.assert_allclose((T.T @ T).toarray(), np.eye(T.shape[1]), atol=1e-12)
+
+
+def test_the_27_dof_vehicle_on_the_3d_track_is_mirror_symmetric_and_eighth_cars_are_not():
+    """``CoupledModel.mirror``: the signed permutation Q of z -> -z with Q K Q^T = K (and M,
+    C), which lets the HHT cache map the right rail's columns from the left's."""
+    import scipy.sparse as sp
+
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=20.0, irregularity="D11",
+                    track3d=Track3DOptions(mesh="coarse", length=30.0))
+    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+                      output=dataclasses.replace(cfg.output, n_pads=0))
+    m = build_model(cfg)
+    p, s = m.mirror()
+    n = m.n_dofs
+    assert np.array_equal(p[p], np.arange(n)) and set(np.unique(s)) <= {-1.0, 1.0}
+    Q = sp.csr_matrix((s, (np.arange(n), p)), shape=(n, n))
+    for X in (m.M, m.C, m.K):
+        D = Q @ X @ Q.T - X
+        # assembled from mirrored elements: equal up to round-off of the element integrals
+        assert abs(D).max() <= 1e-12 * abs(X).max()
+    # the vehicle's lateral DOFs change sign and the left and right rails swap
+    veh = m.dofmap["car"]
+    assert s[veh.dof(0, "z")] == -1.0 and s[veh.dof(0, "y")] == 1.0
+    # 1/8 cars have no mirror of their own: none is claimed
+    m8 = build_model(cfg.replace(vehicle_model=ModelKind.TWO_D))
+    assert m8.mirror() is None

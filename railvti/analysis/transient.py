@@ -95,7 +95,8 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         v0, a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
     t_start = time.perf_counter()
     integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
-                newton_tol=sim.newton_tol)  # fmt: skip
+                newton_tol=sim.newton_tol,
+                mirror=model.mirror() if coupling is not None else None)  # fmt: skip
     s = integ.initial_state(u0, v0, a0, load=load)
     # the yardstick of a step's cost: one triangular solve of the same factor (the
     # best of three: the first after a factorisation also sets up workspace)
@@ -122,10 +123,15 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
             frames.write(st)
 
     record(0, s)
+    from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
-    with tqdm(total=model.n_steps, disable=not progress, delay=1.0, unit="step",
-              desc=f"{config.model.value} {config.speed_kmh:g} km/h") as bar:  # fmt: skip
+    # One BLAS thread while stepping: measured on the 3D coarse track, two threads
+    # made the step's single-RHS solve 5x slower (the BLAS threads of the other
+    # dense products spin against the triangular solve) and no column batch faster.
+    with threadpool_limits(limits=1, user_api="blas"), \
+            tqdm(total=model.n_steps, disable=not progress, delay=1.0, unit="step",
+                 desc=f"{config.model.value} {config.speed_kmh:g} km/h") as bar:  # fmt: skip
         for i in range(1, n):
             s = integ.step(s, load)
             record(i, s)
@@ -144,6 +150,7 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": integ.factor.solve_time,
         "n_solves": integ.factor.n_solves,
+        "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
         "solves_per_step": integ.factor.n_solves / max(model.n_steps, 1),
         "one_solve_s": one_solve,
         # mean wall time of a whole step over that of one solve (1 is the floor)

@@ -321,27 +321,20 @@ class Track3D:
         return Frames(points, [("hexahedron", m.cells), ("line", lines)], cell_data, fields,
                       cell_fields)  # fmt: skip
 
-    def symmetric_basis(self) -> sp.csc_matrix:
-        """Orthonormal basis of the fields symmetric about ``z = 0`` and ``x = L/2``.
-
-        The mesh, materials and rails are mirror-symmetric about the track
-        centre line ``z = 0`` and about the mid-length plane ``x = L/2``; a
-        load with the same symmetry (an axle at the centre) excites only the
-        symmetric subspace, so ``T^T A T`` (about a quarter of the DOFs) gives
-        exactly the same response ``u = T (T^T A T)^-1 T^T f``.
+    def mirror_map(self, z: bool = True, x: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """The track's DOFs under the mirror ``z -> -z`` and/or ``x -> L - x``.
 
         Mirror ``z -> -z``: ``uz, rx, ry`` change sign (rotations are
         pseudovectors), LEFT and RIGHT rails swap. Mirror ``x -> L - x``:
         ``ux, ry, rz`` change sign.
 
-        Tied (hanging) DOFs are left out: they are decoupled and carry zero, and
-        :meth:`complete` fills them in from ``T u_s``. The basis spans the DOFs of
-        :attr:`dofmap` at call time, i.e. the track's alone in a track-only model.
-
         Returns
         -------
-        T : scipy.sparse.csc_matrix, shape (n, ns)
-            Orthonormal columns (``T^T T = I``).
+        image : ndarray of int, shape (n,)
+            The DOF each DOF maps to, over :attr:`dofmap` at call time; DOFs of other
+            blocks (a vehicle on the same map) map to themselves.
+        sign : ndarray, shape (n,)
+            Its sign; 0 for the DOFs of other blocks.
 
         Raises
         ------
@@ -367,36 +360,62 @@ class Track3D:
         soil = self.soil
         rl, rr = self.rail_block(Rail.LEFT), self.rail_block(Rail.RIGHT)
         nr = self.rail_x.size
-        rail_mirror_x = np.abs(self.rail_x[None, :] - (L - self.rail_x)[:, None]).argmin(axis=1)
+        n = self.dofmap.ndofs
+        q = p.copy()
+        sg_soil = np.ones(3)
+        sg_rail = np.ones(6)
+        if z:
+            q[:, 2] *= -1
+            sg_soil[2] *= -1
+            sg_rail[[2, 3, 4]] *= -1
+        if x:
+            q[:, 0] = L - q[:, 0]
+            sg_soil[0] *= -1
+            sg_rail[[0, 4, 5]] *= -1
+        img = np.arange(n, dtype=np.int64)
+        sg = np.zeros(n)
+        nm = node_map(q)
+        img[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = soil.dofs(nm).ravel()
+        sg[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = np.tile(sg_soil, p.shape[0])
+        ri = (np.abs(self.rail_x[None, :] - (L - self.rail_x)[:, None]).argmin(axis=1) if x
+              else np.arange(nr))  # fmt: skip
+        for src, dst in ((rl, rr if z else rl), (rr, rl if z else rr)):
+            img[src.dofs(np.arange(nr)).ravel()] = dst.dofs(ri).ravel()
+            sg[src.dofs(np.arange(nr)).ravel()] = np.tile(sg_rail, nr)
+        return img, sg
+
+    def symmetric_basis(self) -> sp.csc_matrix:
+        """Orthonormal basis of the fields symmetric about ``z = 0`` and ``x = L/2``.
+
+        The mesh, materials and rails are mirror-symmetric about the track
+        centre line ``z = 0`` and about the mid-length plane ``x = L/2``; a
+        load with the same symmetry (an axle at the centre) excites only the
+        symmetric subspace, so ``T^T A T`` (about a quarter of the DOFs) gives
+        exactly the same response ``u = T (T^T A T)^-1 T^T f``. The mirrors are
+        those of :meth:`mirror_map`.
+
+        Tied (hanging) DOFs are left out: they are decoupled and carry zero, and
+        :meth:`complete` fills them in from ``T u_s``. The basis spans the DOFs of
+        :attr:`dofmap` at call time, i.e. the track's alone in a track-only model.
+
+        Returns
+        -------
+        T : scipy.sparse.csc_matrix, shape (n, ns)
+            Orthonormal columns (``T^T T = I``).
+
+        Raises
+        ------
+        FemError
+            If the mesh is not mirror-symmetric.
+        """
         n = self.dofmap.ndofs
         maps, signs = [], []
         for mz in (False, True):
             for mx in (False, True):
-                q = p.copy()
-                sg_soil = np.ones(3)
-                sg_rail = np.ones(6)
-                if mz:
-                    q[:, 2] *= -1
-                    sg_soil[2] *= -1
-                    sg_rail[[2, 3, 4]] *= -1
-                if mx:
-                    q[:, 0] = L - q[:, 0]
-                    sg_soil[0] *= -1
-                    sg_rail[[0, 4, 5]] *= -1
-                # DOFs of other blocks (a vehicle on the same map) map to themselves with
-                # weight 0: they stay out of the basis
-                img = np.arange(n, dtype=np.int64)
-                sg = np.zeros(n)
-                nm = node_map(q)
-                img[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = soil.dofs(nm).ravel()
-                sg[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = np.tile(sg_soil,
-                                                                               p.shape[0])
-                ri = rail_mirror_x if mx else np.arange(nr)
-                for src, dst in ((rl, rr if mz else rl), (rr, rl if mz else rr)):
-                    img[src.dofs(np.arange(nr)).ravel()] = dst.dofs(ri).ravel()
-                    sg[src.dofs(np.arange(nr)).ravel()] = np.tile(sg_rail, nr)
+                img, sg = self.mirror_map(mz, mx)
                 maps.append(img)
                 signs.append(sg)
+        soil = self.soil
         # projector Pi = 1/4 sum_g P_g; its columns at orbit representatives span the subspace
         rows = np.concatenate(maps)
         cols = np.tile(np.arange(n), 4)
@@ -451,6 +470,24 @@ def _seat_weights(points: np.ndarray, seats: np.ndarray) -> np.ndarray:
     return w / w.sum(axis=1, keepdims=True)
 
 
+def _footprint_nodes(points: np.ndarray, seats: np.ndarray, sleeper_x: np.ndarray,
+                     rail_z: float, footprint: tuple[float, float]) -> np.ndarray:
+    """The seat nodes within ``footprint = (length_x, width_z)`` (m) of each seat centre
+    ``(sleeper_x[i], rail_z)``, shape (S, m); the same count on every seat."""
+    a, b = (float(v) for v in footprint)
+    if not (a >= 0 and b >= 0):
+        raise FemError(f"pad_footprint must be two lengths >= 0 (m), got {footprint!r}")
+    p = points[seats]
+    tol = 1e-9
+    inside = ((np.abs(p[..., 0] - np.asarray(sleeper_x)[:, None]) <= 0.5 * a + tol)
+              & (np.abs(p[..., 2] - rail_z) <= 0.5 * b + tol))  # fmt: skip
+    m = inside.sum(axis=1)
+    if m.min() < 1 or np.any(m != m[0]):
+        raise FemError(f"pad_footprint {footprint!r}: no seat node inside, or not the same "
+                       "number on every seat")  # fmt: skip
+    return seats[inside].reshape(seats.shape[0], m[0])
+
+
 def build_track3d(
     dofmap: DofMap,
     mesh: TrackMesh3D,
@@ -460,6 +497,8 @@ def build_track3d(
     infinite: bool = True,
     boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES,
     rail_height: float = RAIL_HEIGHT,
+    materials: Materials | None = None,
+    pad_footprint: tuple[float, float] | None = None,
 ) -> Track3D:
     """Add the 3D track's DOF blocks to ``dofmap`` and build its element matrices.
 
@@ -481,6 +520,17 @@ def build_track3d(
         Faces with far-field elements.
     rail_height : float
         Rail axis height above the sleeper top (m).
+    materials : Materials, optional
+        Material table of the continuum; default :meth:`Materials.from_params`
+        ``(params)`` (Table 3 moduli and densities, the assumed Poisson ratios).
+    pad_footprint : (float, float), optional
+        Length along x and width along z (m) of the railpad's contact with the
+        sleeper top, centred on the rail seat: the vertical, lateral and
+        longitudinal pad springs act on the seat nodes inside it (area weights on
+        that sub-grid). ``None`` (default): the whole rail seat (sleeper width by
+        ``rail_seat_width``); ``(0, 0)``: the seat's centre node alone. The roll
+        spring keeps the whole seat. For sensitivity studies
+        (``examples/second_peak_sensitivity.py``).
 
     Returns
     -------
@@ -490,7 +540,7 @@ def build_track3d(
     """
     params = NGUYEN2014_TRACK if params is None else params
     t0 = time.perf_counter()
-    materials = Materials.from_params(params)
+    materials = Materials.from_params(params) if materials is None else materials
     dm = dofmap
     soil = dm.add("soil", mesh.n_nodes, ("ux", "uy", "uz"))
     comps = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -573,16 +623,20 @@ def build_track3d(
         seats = mesh.rail_seats(rail)
         w = _seat_weights(mesh.points, seats)
         dz = mesh.points[seats][:, :, 2] - zr[rail]
+        pseats, pw = seats, w
+        if pad_footprint is not None:
+            pseats = _footprint_nodes(mesh.points, seats, sx, zr[rail], pad_footprint)
+            pw = _seat_weights(mesh.points, pseats)
         for comp, k, c in (("uy", pads.k_vertical, pads.c_vertical),
                            ("ux", pads.k_longitudinal, pads.c_longitudinal),
                            ("uz", pads.k_lateral, pads.c_lateral)):  # fmt: skip
             dofs = np.concatenate([blk.dof(rail_nodes, comp)[:, None],
-                                   soil.dof(seats, comp)], axis=1)  # fmt: skip
-            Kp, Cp = distributing_spring(k, c, w)
+                                   soil.dof(pseats, comp)], axis=1)  # fmt: skip
+            Kp, Cp = distributing_spring(k, c, pw)
             parts.append(GroupMatrices(ElementGroup(dofs, f"pad_{comp}_{rail.name.lower()}"),
                                        K=Kp, C=Cp))  # fmt: skip
             if comp == "uy":
-                pad_groups[rail] = (dofs, w)
+                pad_groups[rail] = (dofs, pw)
         # roll: theta_seat = -sum(w dz u_y) / sum(w dz^2); spring on rx - theta_seat
         S = np.sum(w * dz**2, axis=1, keepdims=True)
         B = np.concatenate([np.ones((sx.size, 1)), w * dz / S], axis=1)
