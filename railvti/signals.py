@@ -13,7 +13,7 @@ import numpy as np
 
 __all__ = [
     "amplitude_spectrum", "low_pass", "signal_stats", "detect_peaks", "band_peaks",
-    "RESONANCE_BANDS",
+    "RESONANCE_BANDS", "dominant_frequency",
 ]
 
 
@@ -42,6 +42,47 @@ def amplitude_spectrum(signal: np.ndarray, dt: float) -> tuple[np.ndarray, np.nd
     amp = np.abs(X) * 2.0 / n
     amp[0] /= 2.0
     return np.fft.rfftfreq(n, dt), amp
+
+
+def dominant_frequency(signal: np.ndarray, dt: float,
+                       band: tuple[float, float] = (1.0, 20.0)) -> tuple[float, float]:
+    """Frequency of the largest amplitude of a record's spectrum in ``band``.
+
+    The estimator the paper reads from its figures ("absolute value of the
+    Fourier transform", Figs. 9-10): the largest local maximum of
+    :func:`amplitude_spectrum` in ``band``, located between bins by a parabola
+    through the three bins around it. Two components closer than the resolution ``1 / T`` (the
+    record's length ``T``) are not told apart, whatever the interpolation.
+
+    Parameters
+    ----------
+    signal : ndarray, shape (N,)
+    dt : float
+        Sampling interval (s).
+    band : (f_low, f_high)
+        Frequencies searched (Hz), ``f_low <= f <= f_high``.
+
+    Returns
+    -------
+    f : float
+        Dominant frequency (Hz); NaN if the band holds fewer than three bins.
+    resolution : float
+        ``1 / T`` (Hz), the spacing of the spectrum's bins.
+    """
+    x = np.asarray(signal, dtype=float)
+    f, amp = amplitude_spectrum(x, dt)
+    res = 1.0 / (x.shape[0] * dt)
+    inside = np.flatnonzero((f >= band[0]) & (f <= band[1]))
+    if inside.size < 3:
+        return float("nan"), res
+    # the largest local maximum inside the band (a maximum at the band's edge that keeps
+    # rising outside it is not a peak of the band); the band's largest bin if none
+    inner = inside[(inside > 0) & (inside < f.size - 1)]
+    peaks = inner[(amp[inner] >= amp[inner - 1]) & (amp[inner] >= amp[inner + 1])]
+    if peaks.size == 0:
+        return float(f[inside[np.argmax(amp[inside])]]), res
+    i = int(peaks[np.argmax(amp[peaks])])
+    return float(_parabolic_peak(f[i - 1 : i + 2], amp[i - 1 : i + 2])), res
 
 
 def low_pass(signal: np.ndarray, dt: float, cutoff_hz: float) -> np.ndarray:

@@ -1,0 +1,46 @@
+"""``railvti paper``: the paper's case in 2D and 3D and their comparison (``make run``)."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..choices import IRREGULARITY_PRESETS
+from ._common import add_config_options, add_track3d_options, config_from_args
+
+__all__ = ["register", "run"]
+
+
+def register(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser(
+        "paper",
+        help="the paper's case in 2D and 3D, compared",
+        description="Run one case (default 300 km/h on D11) with the 2D model and the 3D "
+        "model, and both vehicles on a long 2D track for the bogie's frequency; write "
+        "OUT/2d, OUT/3d, OUT/frequency/ and OUT/compare.md with overlay figures.",
+    )
+    add_config_options(p)
+    add_track3d_options(p)
+    p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
+    p.add_argument("--profile", metavar="NAME",
+                   help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    return p
+
+
+def run(args) -> int:
+    from ..compare import paper_case
+
+    over = {}
+    if args.speed is not None:
+        over["speed_kmh"] = args.speed
+    if args.profile:
+        over["irregularity"] = args.profile
+    case = paper_case(args.out, config_from_args(args, **over), progress=not args.quiet)
+    for label, r in {**case.runs, **case.frequency_runs}.items():
+        s = r.summary()
+        print(f"{label}: {s['dofs']} DOFs, {s['steps']} steps in {s['runtime_s']:.1f} s, "
+              f"contact-force DAF {s['contact_force_daf_max']:.3f}")
+    print(f"comparison: {args.out}/compare.md ({len(case.files)} files written under "
+          f"{args.out})")
+    return 0

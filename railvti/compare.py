@@ -1,0 +1,292 @@
+"""The paper's 2D-vs-3D comparison of one passage (cf. Figs. 9-12 and 14-16).
+
+:func:`compare_runs` puts runs of the same case side by side: a Markdown table of
+the numbers an engineer reads (``compare.md``) and overlay figures of the time
+histories and spectra. :func:`paper_case` runs the paper's case (300 km/h on
+D11) with both models and writes both runs and the comparison.
+
+The bogie's dominant frequency (Fig. 9: 4.72 Hz in 2D, 5.55 Hz in 3D) needs a
+record of at least 2 s to be resolved within 0.5 Hz (resolution ``1 / T``); the
+90 m track gives 0.55 s of travel at 300 km/h (1.8 Hz). The bogie's frequency is
+set by the vehicle on its suspension far more than by the track, so
+:func:`paper_case` also runs both vehicles on a long 2D track (cheap), which
+resolves it, and reports the 3D-track runs' estimates with their coarser
+resolution next to them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import ModelKind, RunConfig
+from .results import Quantity, Result
+from .signals import amplitude_spectrum, dominant_frequency
+
+__all__ = ["compare_runs", "comparison_rows", "paper_case", "PaperCase", "bogie_frequency",
+           "PAPER_BOGIE_FREQUENCY_HZ", "FREQUENCY_RECORD_S"]
+
+log = logging.getLogger(__name__)
+
+#: the paper's dominant bogie frequencies at 300 km/h on D11 (Fig. 9), Hz
+PAPER_BOGIE_FREQUENCY_HZ = {"2d": 4.72, "3d": 5.55}
+
+#: record length (s) of the long-track runs that resolve the bogie's frequency: 1/T <= 0.5 Hz
+FREQUENCY_RECORD_S = 2.0
+
+#: band (Hz) searched for the bogie's dominant frequency: the irregularities' excitation
+#: at 300 km/h is 3.3-27.8 Hz and the bogie modes lie at 5-8 Hz (Table 2)
+BOGIE_BAND_HZ = (2.0, 15.0)
+
+
+def bogie_frequency(r: Result) -> tuple[float, float]:
+    """Dominant frequency of the leading bogie's displacement after the lead-in
+    (:func:`railvti.signals.dominant_frequency`) and the record's resolution, Hz."""
+    x = r.bogie_displacement
+    if x is None:
+        return float("nan"), float("nan")
+    return dominant_frequency(x[r.stats_start:], r.dt, BOGIE_BAND_HZ)
+
+
+def _middle_pad(r: Result) -> np.ndarray | None:
+    """History of the middle monitored pad of the first rail (N), or None."""
+    idx = r.indices(Quantity.PAD_FORCE)
+    if not idx:
+        return None
+    rail = r.channels[idx[0]].tag.rsplit("at_", 1)[0]
+    first = [i for i in idx if r.channels[i].tag.rsplit("at_", 1)[0] == rail]
+    return r.data[:, first[len(first) // 2]]
+
+
+def _sleeper_passing_amplitude(r: Result, spacing: float) -> float:
+    """Largest amplitude of the leading wheel's contact-force spectrum within one bin
+    of the sleeper-passing frequency ``V / spacing`` (N)."""
+    F = r.contact_force[r.stats_start:, 0]
+    f, amp = amplitude_spectrum(F, r.dt)
+    fp = float(r.config["speed_kmh"]) / 3.6 / spacing
+    near = np.abs(f - fp) <= (f[1] - f[0])
+    return float(np.max(amp[near])) if np.any(near) else float("nan")
+
+
+def _figures(r: Result) -> dict[str, float]:
+    """The compared figures of one run (after the lead-in), name with unit -> value."""
+    s0 = r.stats_start
+    summ = r.summary()
+    nan = float("nan")
+    pad = _middle_pad(r)
+    bogie_u, bogie_a = r.bogie_displacement, r.bogie_acceleration
+    f_bogie, res = bogie_frequency(r)
+    F = r.contact_force[s0:, 0] if r.contact_force.shape[1] else None
+
+    def num(v) -> float:
+        return nan if v is None else float(v)
+
+    return {
+        "contact force, leading wheel, max (kN)": nan if F is None else F.max() / 1e3,
+        "contact force, leading wheel, min (kN)": nan if F is None else F.min() / 1e3,
+        "contact-force DAF, all wheels": num(summ["contact_force_daf_max"]),
+        "contact force at sleeper passing V/0.6 m, amplitude (kN)":
+            nan if F is None else _sleeper_passing_amplitude(r, 0.6) / 1e3,
+        "railpad force, middle pad, max (kN)": nan if pad is None else pad[s0:].max() / 1e3,
+        "railpad DAF, monitored pads": num(summ["pad_force_daf_max"]),
+        "rail acceleration 0-500 Hz, peak (m/s²)": num(summ.get("rail_acceleration_peak_m_s2")),
+        "bogie displacement, range (mm)": nan if bogie_u is None else np.ptp(bogie_u[s0:]) * 1e3,
+        "bogie acceleration, peak (m/s²)":
+            nan if bogie_a is None else float(np.max(np.abs(bogie_a[s0:]))),
+        "bogie dominant frequency (Hz)": f_bogie,
+        "spectral resolution 1/T (Hz)": res,
+    }  # fmt: skip
+
+
+def comparison_rows(runs: Mapping[str, Result]) -> list[tuple[str, list[float]]]:
+    """The compared figures, one ``(name with unit, value per run)`` per row."""
+    figs = [_figures(r) for r in runs.values()]
+    return [(name, [f[name] for f in figs]) for name in figs[0]]
+
+
+def _fmt(v: float) -> str:
+    return "–" if not np.isfinite(v) else f"{v:.4g}"
+
+
+def _overlay(runs: Mapping[str, Result], signal, ylabel: str, title: str, path: Path, *,
+             scale: float = 1.0, fmax: float = 500.0) -> Path:
+    """One figure: each run's history (left, against time) and spectrum (right)."""
+    from .output.plots import DPI, HISTORY_FIGSIZE, _new_figure, decimate_minmax
+
+    fig = _new_figure(HISTORY_FIGSIZE, dpi=DPI)
+    a1, a2 = fig.subplots(1, 2)
+    columns = int(np.ceil(fig.bbox.width))
+    for label, r in runs.items():
+        y = signal(r)
+        if y is None:
+            continue
+        y = np.asarray(y[r.stats_start:]) * scale
+        t = r.time[r.stats_start:]
+        a1.plot(*decimate_minmax(t, y, columns), lw=0.8, label=label)
+        f, amp = amplitude_spectrum(y, r.dt)
+        keep = f <= fmax
+        a2.plot(*decimate_minmax(f[keep], amp[keep], columns), lw=0.8, label=label)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel(ylabel)
+    a2.set_xlabel("frequency (Hz)")
+    a2.set_ylabel(f"amplitude of {ylabel}")
+    a1.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    return Path(path)
+
+
+def compare_runs(runs: Mapping[str, Result], out: str | Path, *,
+                 frequency_runs: Mapping[str, Result] | None = None,
+                 title: str = "2D against 3D") -> list[Path]:  # fmt: skip
+    """Write ``compare.md`` and the overlay PNGs of ``runs`` to ``out``.
+
+    Parameters
+    ----------
+    runs : mapping label -> Result
+        Runs of one case (e.g. ``{"2D": r2, "3D": r3}``); the ratio column is the
+        last run's value over the first's.
+    out : path
+        Folder (created).
+    frequency_runs : mapping label -> Result, optional
+        Long-record runs whose bogie frequency is resolved within 0.5 Hz.
+    title : str
+        Heading of ``compare.md``.
+
+    Returns
+    -------
+    list of Path
+        ``compare.md`` and ``compare_<signal>.png``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    labels = list(runs)
+    first = next(iter(runs.values()))
+    tag = f"{first.config.get('speed_kmh', '')} km/h, {first.config.get('irregularity', '')}"
+    figs = [
+        ("bogie_displacement", lambda r: r.bogie_displacement, "bogie displacement (mm)",
+         "Vertical displacement of the leading bogie", 1e3, 50.0),
+        ("bogie_acceleration", lambda r: r.bogie_acceleration, "bogie acceleration (m/s²)",
+         "Vertical acceleration of the leading bogie", 1.0, 100.0),
+        ("contact_force", lambda r: r.contact_force[:, 0], "contact force (kN)",
+         "Contact force of the leading wheel", 1e-3, 500.0),
+        ("pad_force", _middle_pad, "railpad force (kN)",
+         "Force of the middle monitored railpad", 1e-3, 500.0),
+        ("rail_acceleration", lambda r: r.rail_acceleration_band, "rail acceleration (m/s²)",
+         "Rail acceleration at mid-track, 0-500 Hz", 1.0, 500.0),
+    ]
+    paths = [_overlay(runs, sig, yl, f"{tt} ({tag})", out / f"compare_{name}.png",
+                      scale=sc, fmax=fm) for name, sig, yl, tt, sc, fm in figs]  # fmt: skip
+    lines = [f"# {title}: {tag}", "",
+             "Statistics after the lead-in; the ratio is "
+             f"{labels[-1]} / {labels[0]}.", "",
+             "| quantity | " + " | ".join(labels) + " | ratio |",
+             "|---" * (len(labels) + 2) + "|"]  # fmt: skip
+    for name, vals in comparison_rows(runs):
+        ratio = vals[-1] / vals[0] if vals[0] else float("nan")
+        lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + f" | {_fmt(ratio)} |")
+    lines += ["", "## The bogie's dominant frequency", "",
+              "Maximum of the amplitude spectrum of the leading bogie's displacement in "
+              f"{BOGIE_BAND_HZ[0]:g}-{BOGIE_BAND_HZ[1]:g} Hz after the lead-in, between bins "
+              "by a parabola (`railvti.signals.dominant_frequency`); two components "
+              "closer than the resolution 1/T are not told apart.", "",
+              "| run | record (s) | resolution (Hz) | dominant (Hz) | paper (Hz) |",
+              "|---|---|---|---|---|"]  # fmt: skip
+    every = dict(runs) | dict(frequency_runs or {})
+    for label, r in every.items():
+        f, res = bogie_frequency(r)
+        T = r.time[-1] - r.time[r.stats_start]
+        kind = str(r.config.get("vehicle_model") or r.config.get("model", ""))
+        paper = PAPER_BOGIE_FREQUENCY_HZ.get(kind.lower())
+        lines.append(f"| {label} | {T:.2f} | {res:.2f} | {_fmt(f)} | "
+                     f"{'–' if paper is None else paper} |")  # fmt: skip
+    lines += ["", "## Figures", ""]
+    lines += [f"![{p.stem}]({p.name})" for p in paths]
+    md = out / "compare.md"
+    md.write_text("\n".join(lines) + "\n")
+    return [md, *paths]
+
+
+@dataclass(frozen=True)
+class PaperCase:
+    """What :func:`paper_case` ran and wrote.
+
+    Attributes
+    ----------
+    runs : dict label -> Result
+        The 2D and 3D runs of the case.
+    frequency_runs : dict label -> Result
+        Both vehicles on a long 2D track (bogie frequency resolved within 0.5 Hz).
+    files : list of Path
+    """
+
+    runs: dict
+    frequency_runs: dict
+    files: list
+
+
+def _long_2d_length(base: RunConfig, record_s: float) -> float:
+    """A 2D track length (m, whole sleeper bays) whose travel lasts ``record_s`` after
+    the lead-in: the vehicle's wheel base and both end margins plus that travel (at
+    least as long as every wheel needs to pass the monitored pads after the lead-in)."""
+    x = np.asarray(base.vehicle.wheel_positions(), dtype=float)
+    # the monitored pads (and a bay of slack) mid-track, crossed by the front wheel after
+    # the lead-in and by the rear wheel before the end
+    pads = (base.output.n_pads + 1) * base.track.sleeper_spacing
+    lead = base.speed * base.output.lead_in
+    travel = lead + max(base.speed * record_s, np.ptp(x) + lead + pads)
+    length = travel + np.ptp(x) + 2 * base.simulation.end_margin
+    s = base.track.sleeper_spacing
+    return round(float(np.ceil(length / s - 1e-9) * s), 9)
+
+
+def paper_case(out: str | Path, base: RunConfig | None = None, *,
+               record_s: float = FREQUENCY_RECORD_S, progress: bool = False) -> PaperCase:
+    """The paper's case in 2D and in 3D, and their comparison.
+
+    Writes ``out/2d`` and ``out/3d`` (each as ``railvti run``), the long-record
+    runs ``out/frequency/2d`` and ``out/frequency/3d-vehicle-on-2d-track``, and
+    ``out/compare.md`` with its overlay figures.
+
+    Parameters
+    ----------
+    out : path
+    base : RunConfig, optional
+        The case: speed, irregularity, parameters and the 3D mesh
+        (``base.track3d``); its ``model`` is ignored. Default: the paper's case,
+        300 km/h on D11, ``default`` mesh, 90 m.
+    record_s : float
+        Record length (s) after the lead-in of the long-track runs (resolution
+        ``1 / record_s``).
+    progress : bool
+        Progress bars on stderr.
+    """
+    from .analysis.transient import run
+
+    out = Path(out)
+    base = RunConfig() if base is None else base
+    long_track = dataclasses.replace(base.track, length=_long_2d_length(base, record_s))
+    long = base.as_model(ModelKind.TWO_D).replace(track=long_track)
+    cases = (
+        ("2D", base.as_model(ModelKind.TWO_D), out / "2d", False),
+        ("3D", base.as_model(ModelKind.THREE_D), out / "3d", False),
+        ("2D vehicle, long 2D track", long, out / "frequency" / "2d", True),
+        ("3D vehicle, long 2D track", long.replace(vehicle_model=ModelKind.THREE_D),
+         out / "frequency" / "3d-vehicle-on-2d-track", True),
+    )
+    runs, freq, files = {}, {}, []
+    for label, cfg, folder, long_record in cases:
+        log.info("paper case: %s", label)
+        r = run(cfg, out=folder, progress=progress)
+        files += r.to_dir(folder)
+        (freq if long_record else runs)[label] = r
+    files += compare_runs(runs, out, frequency_runs=freq)
+    return PaperCase(runs, freq, files)

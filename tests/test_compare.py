@@ -1,0 +1,67 @@
+"""The 2D-vs-3D comparison of one passage (``railvti paper``, ``make run``), run small."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from railvti.compare import _long_2d_length, paper_case
+from railvti.config import RunConfig
+from railvti.signals import dominant_frequency
+from railvti.track.track3d import Track3DOptions
+
+
+def test_dominant_frequency_of_a_damped_oscillation_within_half_a_bin():
+    # a bogie-like oscillation on a drift, 2 s at 5 kHz: bins 0.5 Hz apart. The parabola
+    # through three bins of a rectangular-window spectrum is biased by up to ~0.25 bin
+    # (largest for a sinusoid halfway between bins); half a bin, 0.25 Hz, bounds it and
+    # is the 0.5 Hz resolution the comparison needs
+    dt, T = 2e-4, 2.0
+    t = np.arange(0.0, T, dt)
+    for f0 in (4.72, 5.0, 5.55):
+        x = 1e-3 * np.exp(-0.3 * t) * np.sin(2 * np.pi * f0 * t) + 2e-4 * t
+        f, res = dominant_frequency(x, dt, (2.0, 15.0))
+        assert res == pytest.approx(1.0 / T)
+        assert abs(f - f0) < 0.5 * res
+
+
+def test_long_track_gives_the_record_asked_for():
+    base = RunConfig()
+    L = _long_2d_length(base, 2.0)
+    span = np.ptp(base.vehicle.wheel_positions())
+    travel = L - span - 2 * base.simulation.end_margin
+    assert travel / base.speed >= 2.0 + base.output.lead_in - 1e-9
+    assert travel / base.speed < 2.0 + base.output.lead_in + base.track.sleeper_spacing / base.speed
+    assert abs(L / base.track.sleeper_spacing - round(L / base.track.sleeper_spacing)) < 1e-9
+
+
+@pytest.mark.slow
+def test_paper_case_writes_both_runs_and_the_comparison(tmp_path):
+    cfg = RunConfig(speed_kmh=100.0, track3d=Track3DOptions(mesh="coarse", length=54.0))
+    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=1e-3, end_margin=4.0),
+                      output=dataclasses.replace(cfg.output, lead_in=0.05))
+    case = paper_case(tmp_path, cfg, record_s=0.3)
+    assert set(case.runs) == {"2D", "3D"}
+    assert case.runs["3D"].contact_force.shape[1] == 8
+    assert case.runs["2D"].contact_force.shape[1] == 4
+    for folder in ("2d", "3d", "frequency/2d", "frequency/3d-vehicle-on-2d-track"):
+        assert (tmp_path / folder / "summary.json").is_file()
+    md = (tmp_path / "compare.md").read_text()
+    for png in ("bogie_displacement", "bogie_acceleration", "contact_force", "pad_force",
+                "rail_acceleration"):
+        assert (tmp_path / f"compare_{png}.png").stat().st_size > 10_000  # bytes: not blank
+        assert f"compare_{png}.png" in md
+    row = next(line for line in md.splitlines() if line.startswith("| contact force, leading"))
+    two, three = (float(c) for c in row.split("|")[2:4])
+    # the same wheel load on both tracks: the maxima agree within a few per cent at 100 km/h
+    assert three == pytest.approx(two, rel=0.1)
+    # the long-track runs record at least the 0.3 s asked for; resolution 1 / record
+    lines = [line for line in md.splitlines() if "long 2D track" in line]
+    assert len(lines) == 2
+    for line in lines:
+        record, res, dominant = (float(c) for c in line.split("|")[2:5])
+        assert record >= 0.3 and res == pytest.approx(1.0 / record, rel=0.02)
+        # a peak at the band's first or last bin lies within half a bin of it
+        assert 2.0 - res / 2 <= dominant <= 15.0 + res / 2
