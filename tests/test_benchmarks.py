@@ -27,6 +27,10 @@ KEYS = {
                  "solves_per_step", "wall_ratio", "step_ratio", "case"},
     "bench_3d": {"presets", "targets", "targets_preset", "factor_s", "solve_s", "dt_s",
                  "hht_alpha"},
+    "bench_passage3d": {"steps", "wall_s", "s_per_step", "factor_s", "one_solve_s",
+                        "solve_ratio", "solves_per_step", "peak_rss_gb", "targets",
+                        "wall_ratio", "step_ratio", "build_s", "stepping_s", "mesh",
+                        "length_m", "contact_force_daf_max"},
 }
 
 PRESET_KEYS = {"dofs", "nnz_K", "nnz_L", "mesh_s", "assembly_s", "factor_s", "solve_s",
@@ -78,11 +82,16 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
     assert r["solve_residual"] < 1e-10
     assert r["nnz_L"] >= r["dofs"]  # L holds at least its diagonal
     assert set(r3["targets"]) == set(bench_3d.TARGETS)
+    rp = res["bench_passage3d"]
+    assert rp["mesh"] == "coarse" and rp["length_m"] < 90.0 and rp["steps"] < 500
+    # the ratio's floor is 1 (a step is at least its solve) and it is finite
+    assert 1.0 <= rp["solve_ratio"] < 1e3 and 0 < rp["peak_rss_gb"] < 1e3
 
     md = (tmp_path / "summary.md").read_text()
     lines = md.splitlines()
     assert lines[0].startswith("| benchmark |")
-    assert [ln.split(" |")[0] for ln in lines[2:5]] == [f"| {n}" for n in benchmarks.BENCHMARKS]
+    n = len(benchmarks.BENCHMARKS)
+    assert [ln.split(" |")[0] for ln in lines[2:2 + n]] == [f"| {b}" for b in benchmarks.BENCHMARKS]
     assert "## 3D track (bench_3d)" in md and "| coarse |" in md
     md3 = (tmp_path / "3d.md").read_text()
     assert md3.startswith("| preset |") and "| coarse |" in md3

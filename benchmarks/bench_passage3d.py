@@ -1,0 +1,113 @@
+"""The paper's 3D passage: the 27-DOF vehicle on the 3D track, ``default`` mesh, 90 m,
+300 km/h, dt = 0.2 ms, profile D11 (``railvti run --model 3d``).
+
+``python -m benchmarks.bench_passage3d [--small] [--out DIR]``
+
+Records the wall time (model build, static start, factorisation, stepping), the
+steps, seconds per step, the peak resident memory and the **solve ratio**: the
+mean wall time of a whole step (solve, products, contact Newton, cached
+columns, outputs) over the time of one triangular solve of the same factor,
+measured in the same process (``summary.json``'s ``solve_ratio``). The run
+goes in a subprocess (``--worker``) so that its peak memory (``ru_maxrss``,
+CHOLMOD's allocations included) is its own. ``--small``: the ``coarse`` mesh on
+a 30 m track (2 m of travel), for the smoke test.
+
+Targets of issue 11 on 2 cores: solve ratio <= 1.5, wall < 10 min, peak memory
+< 12 GB (aims: ratio <= 1.1, wall < 4 min).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from . import RESULTS_DIR, baseline_seconds, machine_info, write_json
+
+__all__ = ["main", "run_case", "TARGETS"]
+
+NAME = "passage3d"
+
+#: key -> (limit, unit) for the full case
+TARGETS = {"solve_ratio": (1.5, ""), "wall_s": (600.0, "s"), "peak_rss_gb": (12.0, "GB")}
+
+
+def run_case(small: bool) -> dict:
+    """Run the passage in this process; returns its figures (SI units)."""
+    from railvti.analysis.transient import simulate
+    from railvti.config import ModelKind, RunConfig
+    from railvti.model import build_model
+    from railvti.track.track3d import Track3DOptions
+
+    t3 = Track3DOptions(mesh="coarse", length=30.0) if small else Track3DOptions()
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11", track3d=t3)
+    if small:
+        cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+                          output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.01))
+    t0 = time.perf_counter()
+    model = build_model(cfg)
+    t_build = time.perf_counter() - t0
+    result = simulate(model)
+    wall = time.perf_counter() - t0
+    s = result.summary()
+    rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
+    return {
+        "mesh": t3.mesh.value,
+        "length_m": t3.resolved_length(),
+        "dofs": int(model.n_dofs),
+        "steps": int(model.n_steps),
+        "build_s": t_build,
+        "wall_s": wall,
+        "stepping_s": float(s["runtime_s"]),
+        "s_per_step": float(s["runtime_s"]) / max(model.n_steps, 1),
+        "factor_s": float(s["factor_time_s"]),
+        "one_solve_s": float(s["one_solve_s"]),
+        "solve_ratio": float(s["solve_ratio"]),
+        "solves_per_step": float(s["solves_per_step"]),
+        "contact_force_daf_max": s["contact_force_daf_max"],
+        "peak_rss_gb": rss_kb * 1024 / 1e9,
+    }
+
+
+def main(argv=None, small: bool = False) -> dict:
+    """Benchmark the 3D passage; returns the result mapping (also ``<out>/passage3d.json``)."""
+    ap = argparse.ArgumentParser(prog="benchmarks.bench_passage3d", description=__doc__)
+    ap.add_argument("--small", action="store_true", help="coarse mesh, 30 m")
+    ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
+    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args([] if argv is None else argv)
+    small = small or args.small
+    if args.worker:
+        res = run_case(small)
+        sys.stdout.write(json.dumps(res) + "\n")
+        return res
+    base = baseline_seconds(repeat=2 if small else 5)
+    cmd = [sys.executable, "-m", "benchmarks.bench_passage3d", "--worker"]
+    cmd += ["--small"] if small else []
+    root = Path(__file__).resolve().parent.parent
+    proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise RuntimeError(f"bench_passage3d worker failed:\n{proc.stderr[-2000:]}")
+    res = json.loads(proc.stdout.strip().splitlines()[-1])
+    out = {
+        "benchmark": NAME,
+        "small": small,
+        **res,
+        "baseline_s": base,
+        "wall_ratio": res["wall_s"] / base,
+        "step_ratio": res["s_per_step"] / base,
+        "targets": {k: {"measured": res[k], "limit": lim, "unit": unit,
+                        "met": bool(res[k] <= lim)} for k, (lim, unit) in TARGETS.items()},
+        "machine": machine_info(),
+    }
+    write_json(f"{args.out}/{NAME}.json", out)
+    return out
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main(sys.argv[1:])
