@@ -386,6 +386,21 @@ class Profile:
                 )
         return np.interp(xa, self.x, samples)
 
+    def shifted(self, offset: float, length: float) -> Profile:
+        """The same running surface moved ``offset`` (m) along the track, on
+        ``0 <= x <= length``: ``z'(x) = z(x - offset)``, e.g. the rail of a track
+        lengthened at both ends. The cosine sums are evaluated anew on the new grid."""
+        ph_v = self.phase_vertical - self.omega * offset
+        ph_c = self.phase_cross - self.omega * offset
+        x = _grid(length, self.dx)
+        return Profile(
+            name=self.name, spec=self.spec, omega=self.omega,
+            amplitude_vertical=self.amplitude_vertical, amplitude_cross=self.amplitude_cross,
+            phase_vertical=ph_v, phase_cross=ph_c, x=x,
+            vertical_samples=cosine_sum(x, self.omega, self.amplitude_vertical, ph_v),
+            cross_level_samples=cosine_sum(x, self.omega, self.amplitude_cross, ph_c),
+        )  # fmt: skip
+
     def vertical(self, x: ArrayLike) -> NDArray[np.float64]:
         """Vertical profile ``z_V(x)`` (m), the input of the 2D model."""
         return self._interp(x, self.vertical_samples)

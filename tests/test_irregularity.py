@@ -256,3 +256,21 @@ def test_report_smooth_profile(tmp_path):
     paths = write_irregularity(smooth(10.0), tmp_path / "sub")
     assert [p.name for p in paths] == ["irregularity.csv", "irregularity.png"]
     assert all(p.stat().st_size > 0 for p in paths)
+
+
+def test_a_shifted_profile_is_the_same_surface_moved_along_the_track():
+    from railvti.contact.irregularity import cosine_sum, profile_from_name
+
+    p = profile_from_name("D11", length=30.0)
+    q = p.shifted(12.0, 54.0)
+    assert q.length == pytest.approx(54.0) and q.dx == pytest.approx(p.dx, rel=1e-3)
+    # q's exact samples are p's cosine sums 12 m back (where p is defined: 12-42 m of q)
+    inside = (q.x >= 12.0) & (q.x <= 42.0)
+    for mine, amp, ph in ((q.vertical_samples, p.amplitude_vertical, p.phase_vertical),
+                          (q.cross_level_samples, p.amplitude_cross, p.phase_cross)):
+        ref = cosine_sum(q.x[inside] - 12.0, p.omega, amp, ph)
+        np.testing.assert_allclose(mine[inside], ref, atol=1e-12 * np.abs(amp).sum())
+    # and at p's own grid nodes the profiles agree to round-off
+    on = p.x[(p.x > 0.5) & (p.x < 29.5)]
+    np.testing.assert_allclose(q.vertical(on + 12.0), p.vertical(on), atol=1e-3 * np.ptp(
+        p.vertical_samples))  # fmt: skip

@@ -75,3 +75,26 @@ def test_eighth_cars_on_the_3d_track_carry_their_static_load():
                                r.static_wheel_load, rtol=5e-3)  # fmt: skip
     left, right = _left_right(r)
     np.testing.assert_allclose(left, right, rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_moving_the_track_ends_12_m_further_out_changes_the_peak_contact_force_below_half_a_percent():
+    """Issue 11: the track ends (free; infinite elements on the sides and the bottom) are
+    far enough. The same rail surface (``Profile.shifted``) and the same travel at 300 km/h,
+    on a 60 m ``coarse`` track with 4 m end margins and on one 24 m longer (16 m margins)."""
+    base = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11",
+                     track3d=Track3DOptions(mesh="coarse", length=60.0))
+    base = base.replace(simulation=dataclasses.replace(base.simulation, end_margin=4.0),
+                        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05))
+    longer = base.replace(track3d=Track3DOptions(mesh="coarse", length=84.0),
+                          simulation=dataclasses.replace(base.simulation, end_margin=16.0))
+    p = profile_from_name("D11", length=60.0)
+    ra = simulate(build_model(base, profile=p))
+    rb = simulate(build_model(longer, profile=p.shifted(12.0, 84.0)))
+    assert ra.steps == rb.steps
+    np.testing.assert_allclose(rb.position - 12.0, ra.position, atol=1e-9)
+    peak_a = ra.contact_force[ra.stats_start:].max()
+    peak_b = rb.contact_force[rb.stats_start:].max()
+    assert abs(peak_b / peak_a - 1.0) < 5e-3
+    # and the railpads mid-track (DAF) move as little
+    assert abs(rb.summary()["pad_force_daf_max"] / ra.summary()["pad_force_daf_max"] - 1) < 5e-3
