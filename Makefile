@@ -9,7 +9,7 @@ install:
 	@bash scripts/install.sh
 
 run: install
-	$(VENV)/bin/railvti run --model 2d --speed 300 --profile D11 --out $(OUT)
+	$(VENV)/bin/railvti paper --speed 300 --profile D11 --out $(OUT)
 
 test: install
 	MPLBACKEND=Agg $(PY) -m pytest -q
