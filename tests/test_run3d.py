@@ -78,7 +78,7 @@ def test_eighth_cars_on_the_3d_track_carry_their_static_load():
 
 
 @pytest.mark.slow
-def test_moving_the_track_ends_12_m_further_out_changes_the_peak_contact_force_below_half_a_percent():
+def test_track_ends_12_m_further_out_change_the_peak_contact_force_below_half_a_percent():
     """Issue 11: the track ends (free; infinite elements on the sides and the bottom) are
     far enough. The same rail surface (``Profile.shifted``) and the same travel at 300 km/h,
     on a 60 m ``coarse`` track with 4 m end margins and on one 24 m longer (16 m margins)."""
