@@ -387,14 +387,28 @@ class Profile:
         return np.interp(xa, self.x, samples)
 
     def shifted(self, offset: float, length: float) -> Profile:
-        """The same running surface moved ``offset`` (m) along the track, on
-        ``0 <= x <= length``: ``z'(x) = z(x - offset)``, e.g. the rail of a track
-        lengthened at both ends. The cosine sums are evaluated anew on the new grid."""
+        """The same running surface moved along the track, e.g. the rail of a track
+        lengthened at both ends.
+
+        Parameters
+        ----------
+        offset : float
+            Shift (m): ``z'(x) = z(x - offset)``.
+        length : float
+            Length (m) of the new profile, defined on ``0 <= x <= length``.
+
+        Returns
+        -------
+        Profile
+            The same cosine components with shifted phases, evaluated anew on a grid
+            of the same step.
+        """
         ph_v = self.phase_vertical - self.omega * offset
         ph_c = self.phase_cross - self.omega * offset
         x = _grid(length, self.dx)
+        spec = None if self.spec is None else dataclasses.replace(self.spec, length=length)
         return Profile(
-            name=self.name, spec=self.spec, omega=self.omega,
+            name=self.name, spec=spec, omega=self.omega,
             amplitude_vertical=self.amplitude_vertical, amplitude_cross=self.amplitude_cross,
             phase_vertical=ph_v, phase_cross=ph_c, x=x,
             vertical_samples=cosine_sum(x, self.omega, self.amplitude_vertical, ph_v),

@@ -28,7 +28,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from railvti.mesh.track3d import MeshPreset
+from railvti.mesh.track3d import MeshPreset, preset_geometry
 
 from railvti.analysis.transient import run
 from railvti.config import ModelKind, RunConfig
@@ -60,11 +60,12 @@ def base_case(mesh: str = "default", dt: float = 2e-4) -> RunConfig:
     )
 
 
-def _box(cfg: RunConfig, **scale: float) -> RunConfig:
+def _box(cfg: RunConfig, depth: float = 1.0, width: float = 1.0) -> RunConfig:
+    """``cfg`` with the subgrade box ``depth`` times deeper and ``width`` times wider."""
     t3 = cfg.track3d
-    depth = (t3.subgrade_depth or 3.0) * scale.get("depth", 1.0)
-    width = (t3.half_width or 5.0) * scale.get("width", 1.0)
-    return cfg.replace(track3d=dataclasses.replace(t3, subgrade_depth=depth, half_width=width))
+    g = preset_geometry(t3.mesh, subgrade_depth=t3.subgrade_depth, half_width=t3.half_width)
+    return cfg.replace(track3d=dataclasses.replace(
+        t3, subgrade_depth=g.subgrade_depth * depth, half_width=g.half_width * width))
 
 
 #: variant name -> the base case changed
@@ -126,6 +127,8 @@ def main(argv: Sequence[str] | None = None) -> dict:
     ap.add_argument("--out", default="out/passage_convergence", help="output folder")
     args = ap.parse_args(argv)
     base = base_case("coarse", 1e-3) if args.small else base_case(args.mesh)
+    if args.refine and base.track3d.mesh not in _FINER:
+        ap.error(f"--refine: no preset finer than {base.track3d.mesh.value!r}")
     names = args.variants or [v for v in VARIANTS if v != "mesh finer" or args.refine]
     cases = {"base": passage_figures(base)}
     log.info("base: %s", cases["base"])

@@ -121,7 +121,7 @@ class InverseColumns:
         caller guarantees it).
     """
 
-    def __init__(self, factor: Factor, max_bytes: float = 2e9,
+    def __init__(self, factor: Factor, max_bytes: float = 4e9,
                  mirror: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
         self.factor = factor
         self.capacity = max(64, int(max_bytes // (8 * factor.n)))
@@ -131,10 +131,12 @@ class InverseColumns:
         self._mirror = None
         if mirror is not None:
             p, sg = (np.asarray(a) for a in mirror)
-            if p.shape != (factor.n,) or sg.shape != (factor.n,) or np.any(p[p] != np.arange(
-                    factor.n)):  # fmt: skip
-                raise FemError(f"mirror must be an involution of range({factor.n}) with one "
-                               "sign per DOF")  # fmt: skip
+            n = factor.n
+            valid = (p.shape == (n,) and sg.shape == (n,) and p.min() >= 0 and p.max() < n
+                     and np.array_equal(p[p], np.arange(n)) and np.all(np.abs(sg) == 1.0))
+            if not valid:
+                raise FemError(f"mirror must be an involution of range({n}) with a sign "
+                               "+1 or -1 per DOF")  # fmt: skip
             self._mirror = (p.astype(np.int64), sg.astype(float))
         self._key: bytes | None = None
         self._d: np.ndarray | None = None

@@ -42,10 +42,13 @@ The right-hand side needs ``K u_n``, ``M u_p`` and ``C`` times a combination of
 C a, K u`` (:attr:`HHTState.products`), and a step takes only two sparse
 products, ``M u_{n+1}`` and ``C u_{n+1}``: the others follow from Newmark's
 update formulas, which are linear, and ``K u_{n+1}`` from the step's own
-equation ``A u_{n+1} = b - (1+alpha) G^T F``. The recursions of the carried
-products are those of the scheme itself (spectral radius
-``(1+alpha)/(1-alpha) <= 1`` for round-off in ``M a``), so round-off does not
-grow. The per-step cost is therefore one
+equation ``A u_{n+1} = b - (1+alpha) G^T F``. Round-off in the carried ``M a,
+M v`` (and ``C a, C v``) propagates with the amplification matrix of the scheme's
+``dt/T -> infinity`` limit: a double eigenvalue ``-(1+alpha)/(1-alpha)``, so it
+stays bounded for ``alpha < 0`` but grows linearly for ``alpha = 0``. Every
+:data:`REFRESH_PRODUCTS` steps the products are therefore recomputed from
+``u, v, a`` (seven products, a few hundredths of a product per step). The
+per-step cost is therefore one
 solve, two sparse products, one pass over the ``nc k`` cached
 columns the gaps touch (``W`` needs only their ``(nc k)^2`` entries; ``Z F``
 is one combination of them) and O(nc^2) Newton algebra, plus on average a
@@ -78,7 +81,14 @@ from .coupling import (
 from .errors import ConvergenceError, FemError
 from .solvers import Backend, factorize
 
-__all__ = ["HHTParameters", "HHTState", "HHT", "LoadFunction", "effective_matrix", "validate_dt"]
+__all__ = [
+    "HHTParameters", "HHTState", "HHT", "LoadFunction", "effective_matrix", "validate_dt",
+    "REFRESH_PRODUCTS",
+]
+
+#: steps between recomputations of the carried products: bounds their round-off drift
+#: (linear in the steps for alpha = 0) to ~100 eps at 1/20 of a product per step
+REFRESH_PRODUCTS = 128
 
 log = logging.getLogger(__name__)
 
@@ -251,7 +261,10 @@ class HHT:
     newton_max_iter : int
         Newton iteration limit; exceeding it raises :class:`ConvergenceError`.
     cache_bytes : float
-        Memory budget of the cache of ``A^{-1}`` columns (bytes).
+        Memory budget of the cache of ``A^{-1}`` columns (bytes). The default 4 GB
+        holds the columns of the 20 m between the paper's front and rear wheels on
+        the 3D ``default`` mesh (about 1070 columns of 2 MB), which every wheel of a
+        rail then shares.
     mirror : (ndarray of int, ndarray), optional
         A mirror symmetry ``(p, s)`` of ``M``, ``C`` and ``K`` (signed permutation,
         see :class:`~railvti.fem.coupling.InverseColumns`): mirror-image columns of
@@ -350,7 +363,8 @@ class HHT:
         c0, c1 = self._c0, self._c1
         t1 = s.t + dt
         f1 = self._load(load, t1)
-        P = s.products if s.products.shape == (7, self.n) else self.products(s.u, s.v, s.a)
+        fresh = s.products.shape != (7, self.n) or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0)
+        P = self.products(s.u, s.v, s.a) if fresh else s.products
         Mu, Mv, Ma, Cu, Cv, Ca, Ku = P
         h = dt * dt * (0.5 - be)
         u_p = s.u + dt * s.v + h * s.a

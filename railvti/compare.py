@@ -7,10 +7,10 @@ D11) with both models and writes both runs and the comparison.
 
 The bogie's dominant frequency (Fig. 9: 4.72 Hz in 2D, 5.55 Hz in 3D) needs a
 record of at least 2 s to be resolved within 0.5 Hz (resolution ``1 / T``); the
-90 m track gives 0.55 s of travel at 300 km/h (1.8 Hz). The bogie's frequency is
-set by the vehicle on its suspension far more than by the track, so
-:func:`paper_case` also runs both vehicles on a long 2D track (cheap), which
-resolves it, and reports the 3D-track runs' estimates with their coarser
+90 m track gives 0.45 s of record after the 0.1 s lead-in at 300 km/h (2.2 Hz).
+Taking the bogie's frequency, as the paper does, for the vehicle's on its
+suspension, :func:`paper_case` also runs both vehicles on a long 2D track (cheap),
+which resolves it, and reports the 3D-track runs' estimates with their coarser
 resolution next to them.
 """
 
@@ -53,24 +53,38 @@ def bogie_frequency(r: Result) -> tuple[float, float]:
     return dominant_frequency(x[r.stats_start:], r.dt, BOGIE_BAND_HZ)
 
 
+def _leading_wheelset(r: Result) -> np.ndarray | None:
+    """Contact force of the leading wheelset (N), the mean of its wheels: on the 3D
+    track the left and right rails run on the vertical profile plus and minus half
+    the cross-level, the 2D track on the vertical profile alone; None without wheels."""
+    idx = [i for i in r.indices(Quantity.CONTACT_FORCE)
+           if r.channels[i].tag.split("_")[0] == "w1"]  # fmt: skip
+    return r.data[:, idx].mean(axis=1) if idx else None
+
+
 def _middle_pad(r: Result) -> np.ndarray | None:
-    """History of the middle monitored pad of the first rail (N), or None."""
+    """Force of the middle monitored railpad (N), the mean over the rails; or None."""
     idx = r.indices(Quantity.PAD_FORCE)
     if not idx:
         return None
-    rail = r.channels[idx[0]].tag.rsplit("at_", 1)[0]
-    first = [i for i in idx if r.channels[i].tag.rsplit("at_", 1)[0] == rail]
-    return r.data[:, first[len(first) // 2]]
+    by_rail: dict[str, list[int]] = {}
+    for i in idx:
+        by_rail.setdefault(r.channels[i].tag.rsplit("at_", 1)[0], []).append(i)
+    middle = [cols[len(cols) // 2] for cols in by_rail.values()]
+    return r.data[:, middle].mean(axis=1)
 
 
-def _sleeper_passing_amplitude(r: Result, spacing: float) -> float:
-    """Largest amplitude of the leading wheel's contact-force spectrum within one bin
-    of the sleeper-passing frequency ``V / spacing`` (N)."""
-    F = r.contact_force[r.stats_start:, 0]
-    f, amp = amplitude_spectrum(F, r.dt)
-    fp = float(r.config["speed_kmh"]) / 3.6 / spacing
+def _sleeper_passing_amplitude(r: Result, F: np.ndarray) -> float:
+    """Largest amplitude of the spectrum of ``F`` (after the lead-in) within one bin of
+    the sleeper-passing frequency ``V / spacing`` (N)."""
+    f, amp = amplitude_spectrum(F[r.stats_start:], r.dt)
+    fp = float(r.config["speed_kmh"]) / 3.6 / float(r.config["track"]["sleeper_spacing"])
     near = np.abs(f - fp) <= (f[1] - f[0])
     return float(np.max(amp[near])) if np.any(near) else float("nan")
+
+
+#: rows of compare.md whose ratio means nothing (a frequency read to one bin; the bins)
+_NO_RATIO = ("bogie dominant frequency (Hz)", "spectral resolution 1/T (Hz)")
 
 
 def _figures(r: Result) -> dict[str, float]:
@@ -79,27 +93,31 @@ def _figures(r: Result) -> dict[str, float]:
     summ = r.summary()
     nan = float("nan")
     pad = _middle_pad(r)
+    wheelset = _leading_wheelset(r)
     bogie_u, bogie_a = r.bogie_displacement, r.bogie_acceleration
     f_bogie, res = bogie_frequency(r)
-    F = r.contact_force[s0:, 0] if r.contact_force.shape[1] else None
+    band = f"0-{r.acceleration_band_hz:g} Hz"
 
     def num(v) -> float:
         return nan if v is None else float(v)
 
     return {
-        "contact force, leading wheel, max (kN)": nan if F is None else F.max() / 1e3,
-        "contact force, leading wheel, min (kN)": nan if F is None else F.min() / 1e3,
+        "contact force, leading wheelset, max (kN)":
+            nan if wheelset is None else wheelset[s0:].max() / 1e3,
+        "contact force, leading wheelset, min (kN)":
+            nan if wheelset is None else wheelset[s0:].min() / 1e3,
         "contact-force DAF, all wheels": num(summ["contact_force_daf_max"]),
-        "contact force at sleeper passing V/0.6 m, amplitude (kN)":
-            nan if F is None else _sleeper_passing_amplitude(r, 0.6) / 1e3,
+        "contact force at sleeper passing, leading wheelset, amplitude (kN)":
+            nan if wheelset is None else _sleeper_passing_amplitude(r, wheelset) / 1e3,
         "railpad force, middle pad, max (kN)": nan if pad is None else pad[s0:].max() / 1e3,
         "railpad DAF, monitored pads": num(summ["pad_force_daf_max"]),
-        "rail acceleration 0-500 Hz, peak (m/s²)": num(summ.get("rail_acceleration_peak_m_s2")),
+        f"rail acceleration {band}, peak (m/s²)":
+            num(summ.get("rail_acceleration_peak_m_s2")),
         "bogie displacement, range (mm)": nan if bogie_u is None else np.ptp(bogie_u[s0:]) * 1e3,
         "bogie acceleration, peak (m/s²)":
             nan if bogie_a is None else float(np.max(np.abs(bogie_a[s0:]))),
-        "bogie dominant frequency (Hz)": f_bogie,
-        "spectral resolution 1/T (Hz)": res,
+        _NO_RATIO[0]: f_bogie,
+        _NO_RATIO[1]: res,
     }  # fmt: skip
 
 
@@ -115,33 +133,16 @@ def _fmt(v: float) -> str:
 
 def _overlay(runs: Mapping[str, Result], signal, ylabel: str, title: str, path: Path, *,
              scale: float = 1.0, fmax: float = 500.0) -> Path:
-    """One figure: each run's history (left, against time) and spectrum (right)."""
-    from .output.plots import DPI, HISTORY_FIGSIZE, _new_figure, decimate_minmax
+    """Each run's ``signal(r)`` after the lead-in, overlaid (:func:`plot_overlay`)."""
+    from .output.plots import plot_overlay
 
-    fig = _new_figure(HISTORY_FIGSIZE, dpi=DPI)
-    a1, a2 = fig.subplots(1, 2)
-    columns = int(np.ceil(fig.bbox.width))
+    series = []
     for label, r in runs.items():
         y = signal(r)
-        if y is None:
-            continue
-        y = np.asarray(y[r.stats_start:]) * scale
-        t = r.time[r.stats_start:]
-        a1.plot(*decimate_minmax(t, y, columns), lw=0.8, label=label)
-        f, amp = amplitude_spectrum(y, r.dt)
-        keep = f <= fmax
-        a2.plot(*decimate_minmax(f[keep], amp[keep], columns), lw=0.8, label=label)
-    for a in (a1, a2):
-        a.grid(alpha=0.3)
-    a1.set_xlabel("time (s)")
-    a1.set_ylabel(ylabel)
-    a2.set_xlabel("frequency (Hz)")
-    a2.set_ylabel(f"amplitude of {ylabel}")
-    a1.legend(fontsize=8)
-    fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI)
-    return Path(path)
+        if y is not None:
+            series.append((label, r.time[r.stats_start:], np.asarray(y[r.stats_start:]) * scale,
+                           r.dt))  # fmt: skip
+    return plot_overlay(series, ylabel, title, path, fmax=fmax)
 
 
 def compare_runs(runs: Mapping[str, Result], out: str | Path, *,
@@ -176,28 +177,35 @@ def compare_runs(runs: Mapping[str, Result], out: str | Path, *,
          "Vertical displacement of the leading bogie", 1e3, 50.0),
         ("bogie_acceleration", lambda r: r.bogie_acceleration, "bogie acceleration (m/s²)",
          "Vertical acceleration of the leading bogie", 1.0, 100.0),
-        ("contact_force", lambda r: r.contact_force[:, 0], "contact force (kN)",
-         "Contact force of the leading wheel", 1e-3, 500.0),
+        ("contact_force", _leading_wheelset, "contact force (kN)",
+         "Contact force of the leading wheelset (mean of its wheels)", 1e-3, 500.0),
         ("pad_force", _middle_pad, "railpad force (kN)",
-         "Force of the middle monitored railpad", 1e-3, 500.0),
+         "Force of the middle monitored railpad (mean over the rails)", 1e-3, 500.0),
         ("rail_acceleration", lambda r: r.rail_acceleration_band, "rail acceleration (m/s²)",
-         "Rail acceleration at mid-track, 0-500 Hz", 1.0, 500.0),
+         f"Rail acceleration at mid-track, 0-{first.acceleration_band_hz:g} Hz", 1.0,
+         first.acceleration_band_hz),
     ]
     paths = [_overlay(runs, sig, yl, f"{tt} ({tag})", out / f"compare_{name}.png",
                       scale=sc, fmax=fm) for name, sig, yl, tt, sc, fm in figs]  # fmt: skip
     lines = [f"# {title}: {tag}", "",
              "Statistics after the lead-in; the ratio is "
-             f"{labels[-1]} / {labels[0]}.", "",
+             f"{labels[-1]} / {labels[0]}. On two rails the wheelset's force and the "
+             "pad force are the means over the rails (the rails run on the vertical "
+             "profile plus and minus half the cross-level, the 2D track on the vertical "
+             "profile alone).", "",
              "| quantity | " + " | ".join(labels) + " | ratio |",
              "|---" * (len(labels) + 2) + "|"]  # fmt: skip
     for name, vals in comparison_rows(runs):
-        ratio = vals[-1] / vals[0] if vals[0] else float("nan")
+        ratio = vals[-1] / vals[0] if vals[0] and name not in _NO_RATIO else float("nan")
         lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + f" | {_fmt(ratio)} |")
     lines += ["", "## The bogie's dominant frequency", "",
               "Maximum of the amplitude spectrum of the leading bogie's displacement in "
               f"{BOGIE_BAND_HZ[0]:g}-{BOGIE_BAND_HZ[1]:g} Hz after the lead-in, between bins "
               "by a parabola (`railvti.signals.dominant_frequency`); two components "
-              "closer than the resolution 1/T are not told apart.", "",
+              "closer than the resolution 1/T are not told apart. The long-track runs "
+              "put each vehicle on the 2D track: their paper column is the paper's "
+              "value for that vehicle's model, on the assumption (the paper's) that "
+              "the bogie's frequency is the vehicle's.", "",
               "| run | record (s) | resolution (Hz) | dominant (Hz) | paper (Hz) |",
               "|---|---|---|---|---|"]  # fmt: skip
     every = dict(runs) | dict(frequency_runs or {})
@@ -259,6 +267,7 @@ def paper_case(out: str | Path, base: RunConfig | None = None, *,
     Parameters
     ----------
     out : path
+        Folder of everything written (created).
     base : RunConfig, optional
         The case: speed, irregularity, parameters and the 3D mesh
         (``base.track3d``); its ``model`` is ignored. Default: the paper's case,
@@ -268,6 +277,11 @@ def paper_case(out: str | Path, base: RunConfig | None = None, *,
         ``1 / record_s``).
     progress : bool
         Progress bars on stderr.
+
+    Returns
+    -------
+    PaperCase
+        The runs and the files written.
     """
     from .analysis.transient import run
 

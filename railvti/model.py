@@ -275,6 +275,8 @@ class CoupledModel(_Assembled):
         w = np.zeros_like(v)
         w[p] = sg * v  # Q^T v
         for X in (self.M, self.C, self.K):
+            # mirrored elements integrate to the same matrices up to round-off (~1e-15 of
+            # the product); an asymmetric model differs at O(1) of it
             Xv = X @ v
             if np.max(np.abs(sg * (X @ w)[p] - Xv)) > 1e-9 * np.max(np.abs(Xv)):
                 log.info("the system is not mirror-symmetric: no mirrored columns")

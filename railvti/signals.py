@@ -45,7 +45,7 @@ def amplitude_spectrum(signal: np.ndarray, dt: float) -> tuple[np.ndarray, np.nd
 
 
 def dominant_frequency(signal: np.ndarray, dt: float,
-                       band: tuple[float, float] = (1.0, 20.0)) -> tuple[float, float]:
+                       band: tuple[float, float] = (2.0, 15.0)) -> tuple[float, float]:
     """Frequency of the largest amplitude of a record's spectrum in ``band``.
 
     The estimator the paper reads from its figures ("absolute value of the
@@ -60,12 +60,14 @@ def dominant_frequency(signal: np.ndarray, dt: float,
     dt : float
         Sampling interval (s).
     band : (f_low, f_high)
-        Frequencies searched (Hz), ``f_low <= f <= f_high``.
+        Frequencies searched (Hz), ``f_low <= f <= f_high``. The default holds the
+        bogie modes (5-8 Hz, Table 2) above the car body's (below 1.4 Hz).
 
     Returns
     -------
     f : float
-        Dominant frequency (Hz); NaN if the band holds fewer than three bins.
+        Dominant frequency (Hz); NaN if the band holds fewer than three bins or no
+        local maximum.
     resolution : float
         ``1 / T`` (Hz), the spacing of the spectrum's bins.
     """
@@ -76,11 +78,11 @@ def dominant_frequency(signal: np.ndarray, dt: float,
     if inside.size < 3:
         return float("nan"), res
     # the largest local maximum inside the band (a maximum at the band's edge that keeps
-    # rising outside it is not a peak of the band); the band's largest bin if none
+    # rising outside it is not a peak of the band); NaN if the band has none
     inner = inside[(inside > 0) & (inside < f.size - 1)]
     peaks = inner[(amp[inner] >= amp[inner - 1]) & (amp[inner] >= amp[inner + 1])]
     if peaks.size == 0:
-        return float(f[inside[np.argmax(amp[inside])]]), res
+        return float("nan"), res
     i = int(peaks[np.argmax(amp[peaks])])
     return float(_parabolic_peak(f[i - 1 : i + 2], amp[i - 1 : i + 2])), res
 

@@ -83,10 +83,10 @@ RULES: tuple[Rule, ...] = (
          scope=(R + "config", R + "configio", R + "presets"),
          deny=(R + "results", R + "output", R + "model", R + "analysis", R + "studies",
                R + "cli")),  # fmt: skip
-    Rule("railvti.model must not import railvti.analysis, studies or cli",
-         scope=(R + "model",), deny=(R + "analysis", R + "studies", R + "cli")),
-    Rule("railvti.analysis must not import railvti.studies or cli",
-         scope=(R + "analysis",), deny=(R + "studies", R + "cli")),
+    Rule("railvti.model must not import railvti.analysis, studies, compare or cli",
+         scope=(R + "model",), deny=(R + "analysis", R + "studies", R + "compare", R + "cli")),
+    Rule("railvti.analysis must not import railvti.studies, compare or cli",
+         scope=(R + "analysis",), deny=(R + "studies", R + "compare", R + "cli")),
     Rule("nothing imports railvti.cli but railvti.cli (and the console entry point)",
          scope=(PROJECT,), exempt=(R + "cli",), deny=(R + "cli",)),
     Rule("import from the defining module, not from the lazy root package railvti "

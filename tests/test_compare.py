@@ -28,13 +28,16 @@ def test_dominant_frequency_of_a_damped_oscillation_within_half_a_bin():
 
 
 def test_long_track_gives_the_record_asked_for():
+    from railvti.config import ModelKind
+    from railvti.model import build_model
+
     base = RunConfig()
-    L = _long_2d_length(base, 2.0)
-    span = np.ptp(base.vehicle.wheel_positions())
-    travel = L - span - 2 * base.simulation.end_margin
-    assert travel / base.speed >= 2.0 + base.output.lead_in - 1e-9
-    assert travel / base.speed < 2.0 + base.output.lead_in + base.track.sleeper_spacing / base.speed
-    assert abs(L / base.track.sleeper_spacing - round(L / base.track.sleeper_spacing)) < 1e-9
+    long = base.as_model(ModelKind.TWO_D).replace(
+        track=dataclasses.replace(base.track, length=_long_2d_length(base, 2.0)))
+    model = build_model(long)  # refuses a track whose monitored pads not every wheel passes
+    record = model.n_steps * base.simulation.dt - base.output.lead_in
+    # at least the 2 s asked for, at most a sleeper bay (0.6 m at 83 m/s: 7 ms) more
+    assert 2.0 - base.simulation.dt <= record <= 2.0 + base.track.sleeper_spacing / base.speed
 
 
 @pytest.mark.slow
@@ -55,7 +58,9 @@ def test_paper_case_writes_both_runs_and_the_comparison(tmp_path):
         assert f"compare_{png}.png" in md
     row = next(line for line in md.splitlines() if line.startswith("| contact force, leading"))
     two, three = (float(c) for c in row.split("|")[2:4])
-    # the same wheel load on both tracks: the maxima agree within a few per cent at 100 km/h
+    # the same wheel load and vertical profile on both tracks: the leading wheelset's
+    # maxima agree to 1.2 % on the default mesh at 300 km/h (compare.md of make run);
+    # 10 % leaves room for the coarse mesh, whose track is softer
     assert three == pytest.approx(two, rel=0.1)
     # the long-track runs record at least the 0.3 s asked for; resolution 1 / record
     lines = [line for line in md.splitlines() if "long 2D track" in line]

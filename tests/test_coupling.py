@@ -144,3 +144,23 @@ def test_a_mirror_that_is_not_an_involution_is_refused():
     q = np.roll(np.arange(A.shape[0]), 1)
     with pytest.raises(FemError, match="involution"):
         InverseColumns(factorize(A), mirror=(q, s))
+
+
+def test_a_mirror_with_a_zero_sign_is_refused():
+    A, p, s = _mirror_symmetric(5)
+    s = s.copy()
+    s[0] = 0.0  # e.g. Track3D.mirror_map's sign of a vehicle DOF, passed on unfilled
+    with pytest.raises(FemError, match="sign"):
+        InverseColumns(factorize(A), mirror=(p, s))
+
+
+def test_patching_one_column_of_z_equals_building_it_anew():
+    A = _spd(60, seed=4)
+    Ainv = np.linalg.inv(A.toarray())
+    cache = InverseColumns(factorize(A))
+    d = np.array([3, 4, 5, 6])
+    cache.block(d)
+    d2 = np.array([3, 4, 5, 7])  # a wheel entering the next element changes one DOF
+    np.testing.assert_allclose(cache.block(d2), Ainv[np.ix_(d2, d2)], rtol=1e-10, atol=1e-14)
+    w = np.array([1.0, -2.0, 0.5, 3.0])
+    np.testing.assert_allclose(cache.combine(d2, w), Ainv[:, d2] @ w, rtol=1e-10, atol=1e-14)

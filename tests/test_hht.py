@@ -236,3 +236,41 @@ def test_hertz_coupled_run_matches_ode_reference_and_restarts():
     for _ in range(n - n // 2):
         s2 = integ.step(s2, f)
     np.testing.assert_array_equal(s2.u, s.u)
+
+
+@pytest.mark.parametrize("alpha", [0.0, -0.05])
+def test_carried_products_keep_the_hht_equation_to_round_off_over_many_steps(alpha):
+    """The step carries M u, M v, M a, C u, C v, C a, K u by recursion; at alpha = 0 their
+    round-off grows linearly (a Jordan block at -1), so they are refreshed every
+    REFRESH_PRODUCTS steps. The HHT equation, evaluated with fresh products, holds to
+    round-off after 20 000 steps."""
+    import scipy.sparse as sp
+    from railvti.fem.hht import REFRESH_PRODUCTS
+
+    n = 40
+    k = 1e6 * sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1])
+    M = sp.diags(np.linspace(1.0, 2.0, n))
+    C = 1e-4 * k + 0.5 * M
+    dt = 1e-5  # dt/T from 1e-4 to ~3e-2 over the chain's modes
+    integ = HHT(M, C, k, dt, HHTParameters(alpha))
+    rng = np.random.default_rng(0)
+    f0 = rng.standard_normal(n)
+
+    def load(t):
+        return f0 * np.cos(2e3 * t)
+
+    s = integ.initial_state(rng.standard_normal(n) * 1e-6, load=load)
+    prev = s
+    steps = 20_000
+    assert steps > 100 * REFRESH_PRODUCTS
+    for _ in range(steps):
+        prev, s = s, integ.step(s, load)
+    Mk, Ck = M.tocsr(), C.tocsr()
+    r = (Mk @ s.a + (1 + alpha) * (Ck @ s.v + k @ s.u) - alpha * (Ck @ prev.v + k @ prev.u)
+         - (1 + alpha) * s.f + alpha * prev.f)  # fmt: skip
+    scale = np.max(np.abs(Mk @ s.a)) + np.max(np.abs(k @ s.u)) + np.max(np.abs(s.f))
+    # measured: 3e-12 with products recomputed at every step, 4e-10 (alpha = 0) and 8e-11
+    # (-0.05) carried with the refresh, 8e-6 at alpha = 0 without it. K u taken from
+    # b - c0 M u loses log10(c0 M / K) ~ 3 digits in this chain (dt/T down to 1e-4; in
+    # the 3D track c0 M / K ~ 10); 1e-9 bounds the refreshed drift with a margin of 2.5
+    assert np.max(np.abs(r)) < 1e-9 * scale

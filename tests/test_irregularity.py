@@ -270,7 +270,8 @@ def test_a_shifted_profile_is_the_same_surface_moved_along_the_track():
                           (q.cross_level_samples, p.amplitude_cross, p.phase_cross)):
         ref = cosine_sum(q.x[inside] - 12.0, p.omega, amp, ph)
         np.testing.assert_allclose(mine[inside], ref, atol=1e-12 * np.abs(amp).sum())
-    # and at p's own grid nodes the profiles agree to round-off
+    # 12 m is a whole number of grid steps: at p's nodes both interpolate exact samples
+    assert abs(12.0 / p.dx - round(12.0 / p.dx)) < 1e-9
     on = p.x[(p.x > 0.5) & (p.x < 29.5)]
-    np.testing.assert_allclose(q.vertical(on + 12.0), p.vertical(on), atol=1e-3 * np.ptp(
-        p.vertical_samples))  # fmt: skip
+    np.testing.assert_allclose(q.vertical(on + 12.0), p.vertical(on),
+                               atol=1e-12 * np.abs(p.amplitude_vertical).sum())  # fmt: skip

@@ -98,13 +98,6 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
                 newton_tol=sim.newton_tol,
                 mirror=model.mirror() if coupling is not None else None)  # fmt: skip
     s = integ.initial_state(u0, v0, a0, load=load)
-    # the yardstick of a step's cost: one triangular solve of the same factor (the
-    # best of three: the first after a factorisation also sets up workspace)
-    one_solve = np.inf
-    for _ in range(3):
-        t_solve = time.perf_counter()
-        integ.factor.solve(u0)
-        one_solve = min(one_solve, time.perf_counter() - t_solve)
 
     n = model.n_steps + 1
     if out is None:
@@ -132,10 +125,20 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(total=model.n_steps, disable=not progress, delay=1.0, unit="step",
                  desc=f"{config.model.value} {config.speed_kmh:g} km/h") as bar:  # fmt: skip
+        # the yardstick of a step's cost: one triangular solve of the same factor, with
+        # the same threads as the steps (the best of three: the first after a
+        # factorisation also sets up workspace)
+        one_solve = np.inf
+        for _ in range(3):
+            t_solve = time.perf_counter()
+            integ.factor.solve(u0)
+            one_solve = min(one_solve, time.perf_counter() - t_solve)
+        t_steps = time.perf_counter()
         for i in range(1, n):
             s = integ.step(s, load)
             record(i, s)
             bar.update()
+    stepping = time.perf_counter() - t_steps
     runtime = time.perf_counter() - t_start
     files = frames.close() if frames is not None else []
     if out is not None:
@@ -153,8 +156,10 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
         "solves_per_step": integ.factor.n_solves / max(model.n_steps, 1),
         "one_solve_s": one_solve,
-        # mean wall time of a whole step over that of one solve (1 is the floor)
-        "solve_ratio": runtime / max(model.n_steps, 1) / one_solve,
+        "stepping_s": stepping,
+        # mean wall time of a whole step (the factorisation before them left out) over
+        # that of one solve (1 is the floor)
+        "solve_ratio": stepping / max(model.n_steps, 1) / one_solve,
         "newton_iterations_mean": float(iters[1:].mean()) if n > 1 else 0.0,
         "speed_kmh": config.speed_kmh,
         "irregularity": config.irregularity,

@@ -35,7 +35,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "plot_result", "plot_receptance", "plot_static", "plot_history_and_spectrum",
-    "plot_envelope", "plot_spectrum_map", "plot_convergence", "decimate_minmax",
+    "plot_envelope", "plot_spectrum_map", "plot_convergence", "plot_overlay", "decimate_minmax",
     "HISTORY_FIGSIZE", "HISTORY_LAYOUT", "MAX_TICK_LABEL_CHARS", "DPI",
 ]
 
@@ -196,6 +196,43 @@ def plot_history_and_spectrum(t, signals, labels, dt, ylabel, title, path, *,
     fig = _HistoryFigure()
     fig.draw(t, signals, labels, dt, ylabel, title, fmax=fmax, scale=scale)
     return fig.save(path)
+
+
+def plot_overlay(series: Sequence[tuple[str, np.ndarray, np.ndarray, float]], ylabel: str,
+                 title: str, path, *, fmax: float = 500.0) -> Path:
+    """Several runs' signals overlaid: time histories (left) and amplitude spectra up to
+    ``fmax`` Hz (right).
+
+    Parameters
+    ----------
+    series : sequence of (label, t, y, dt)
+        Per run: legend text, times (s, shape (n,)), values (shape (n,), in the unit of
+        ``ylabel``) and sampling interval (s); the runs may differ in length.
+    ylabel, title : str
+    path : path of the PNG
+    fmax : float
+        Highest frequency shown (Hz).
+    """
+    fig = _new_figure(HISTORY_FIGSIZE, dpi=DPI)
+    a1, a2 = fig.subplots(1, 2)
+    columns = int(np.ceil(fig.bbox.width))
+    for label, t, y, dt in series:
+        a1.plot(*decimate_minmax(np.asarray(t), np.asarray(y), columns), lw=0.8, label=label)
+        f, amp = amplitude_spectrum(y, dt)
+        keep = f <= fmax
+        a2.plot(*decimate_minmax(f[keep], amp[keep], columns), lw=0.8, label=label)
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel(ylabel)
+    a2.set_xlabel("frequency (Hz)")
+    a2.set_ylabel(f"amplitude of {ylabel}")
+    if series:
+        a1.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    return Path(path)
 
 
 def _history_figures(r) -> list[tuple[str, dict]]:
