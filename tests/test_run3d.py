@@ -18,6 +18,7 @@ from railvti.analysis.transient import simulate
 from railvti.config import ModelKind, RunConfig
 from railvti.model import build_model
 from railvti.results import Quantity
+from railvti.signals import amplitude_spectrum
 from railvti.track.track3d import Track3DOptions
 
 
@@ -98,3 +99,35 @@ def test_track_ends_12_m_further_out_change_the_peak_contact_force_below_half_a_
     assert abs(peak_b / peak_a - 1.0) < 5e-3
     # and the railpads mid-track (DAF) move as little
     assert abs(rb.summary()["pad_force_daf_max"] / ra.summary()["pad_force_daf_max"] - 1) < 5e-3
+
+
+@pytest.mark.slow
+def test_local_rail_flexibility_removes_the_element_passing_ripple_in_3d():
+    """Issue 11: the fix of the 2D element-passing artefact holds on the 3D track. On a
+    smooth track the contact force ripples at the sleeper-passing frequency and its
+    harmonics; without the rail element's local flexibility in series with the Hertz
+    spring the wheel also sees the nodal interpolation's stiffness, which peaks at every
+    rail node: a ripple at V / L_e (coarse: L_e = 0.15 m, 556 Hz at 300 km/h)."""
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="smooth",
+                    track3d=Track3DOptions(mesh="coarse", length=36.0))
+    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+                      output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.02))
+
+    def ripple(flexible: bool) -> tuple[float, float]:
+        m = build_model(cfg)
+        m.coupling.local_flexibility = flexible
+        r = simulate(m)
+        F = r.contact_force[r.stats_start:, 0]
+        f, amp = amplitude_spectrum(F, r.dt)
+        le = float(np.diff(m.track.rails[0].x).max())
+        fe = cfg.speed / le
+        near = np.abs(f - fe) <= 2 * (f[1] - f[0])
+        return float(amp[near].max()), float(np.ptp(F))
+
+    with_fix, ptp_fix = ripple(True)
+    without, ptp_raw = ripple(False)
+    # measured: 342 N with the fix against 983 N without (peak-to-peak 6.8 against
+    # 9.7 kN). What remains is support ripple: with 4 elements per bay, V / L_e is the
+    # 4th harmonic of sleeper passing. Half bounds the fix's effect with a margin of 1.4
+    assert with_fix < without / 2, (with_fix, without, ptp_fix, ptp_raw)
+    assert ptp_fix < ptp_raw
