@@ -126,19 +126,17 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
             tqdm(total=model.n_steps, disable=not progress, delay=1.0, unit="step",
                  desc=f"{config.model.value} {config.speed_kmh:g} km/h") as bar:  # fmt: skip
         # the yardstick of a step's cost: one triangular solve of the same factor, with
-        # the same threads as the steps (the best of three: the first after a
-        # factorisation also sets up workspace)
-        one_solve = np.inf
-        for _ in range(3):
-            t_solve = time.perf_counter()
-            integ.factor.solve(u0)
-            one_solve = min(one_solve, time.perf_counter() - t_solve)
+        # the same threads as the steps; the best of three before and three after the
+        # steps (the first after a factorisation also sets up workspace, and a shared
+        # machine's noise only ever slows a solve down)
+        one_solve = _best_solve_time(integ.factor, u0)
         t_steps = time.perf_counter()
         for i in range(1, n):
             s = integ.step(s, load)
             record(i, s)
             bar.update()
-    stepping = time.perf_counter() - t_steps
+        stepping = time.perf_counter() - t_steps
+        one_solve = min(one_solve, _best_solve_time(integ.factor, u0))
     runtime = time.perf_counter() - t_start
     files = frames.close() if frames is not None else []
     if out is not None:
@@ -181,6 +179,16 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         stats_start=stats_start,
         files=files,
     )
+
+
+def _best_solve_time(factor, b: np.ndarray, repeat: int = 3) -> float:
+    """Shortest wall time (s) of ``repeat`` solves of ``factor`` with ``b``."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        factor.solve(b)
+        best = min(best, time.perf_counter() - t0)
+    return best
 
 
 def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.ndarray,
