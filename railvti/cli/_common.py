@@ -11,7 +11,7 @@ import argparse
 import dataclasses
 from typing import TYPE_CHECKING
 
-from ..choices import BOUNDARIES, MESH_PRESETS, MODEL_KINDS
+from ..choices import BOUNDARIES, IRREGULARITY_PRESETS, MESH_PRESETS, MODEL_KINDS
 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
@@ -43,6 +43,29 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
                    metavar="FACE", help="faces with infinite elements (default: left_side "
                    f"right_side bottom; choices: {' '.join(BOUNDARIES)})")
     add_box_options(p)
+
+
+def add_case_options(p: argparse.ArgumentParser, *, smooth: bool = False) -> None:
+    """``--speed KMH`` and ``--profile NAME`` (and, with ``smooth``, ``--smooth`` as
+    the alternative to ``--profile``); read back by :func:`case_overrides`."""
+    p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
+    g = p.add_mutually_exclusive_group() if smooth else p
+    g.add_argument("--profile", metavar="NAME",
+                   help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
+    if smooth:
+        g.add_argument("--smooth", action="store_true", help="no irregularity")
+
+
+def case_overrides(args) -> dict:
+    """The :class:`~railvti.config.RunConfig` fields :func:`add_case_options` set."""
+    over = {}
+    if args.speed is not None:
+        over["speed_kmh"] = args.speed
+    if getattr(args, "smooth", False):
+        over["irregularity"] = "smooth"
+    elif args.profile:
+        over["irregularity"] = args.profile
+    return over
 
 
 def add_box_options(p: argparse.ArgumentParser) -> None:

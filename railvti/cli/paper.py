@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 
-from ..choices import IRREGULARITY_PRESETS
-from ._common import add_config_options, add_track3d_options, config_from_args
+from ._common import (
+    add_case_options,
+    add_config_options,
+    add_track3d_options,
+    case_overrides,
+    config_from_args,
+)
 
 __all__ = ["register", "run"]
 
@@ -20,9 +25,7 @@ def register(sub) -> argparse.ArgumentParser:
     )
     add_config_options(p)
     add_track3d_options(p)
-    p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
-    p.add_argument("--profile", metavar="NAME",
-                   help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
+    add_case_options(p)
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
@@ -31,12 +34,8 @@ def register(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     from ..compare import paper_case
 
-    over = {}
-    if args.speed is not None:
-        over["speed_kmh"] = args.speed
-    if args.profile:
-        over["irregularity"] = args.profile
-    case = paper_case(args.out, config_from_args(args, **over), progress=not args.quiet)
+    case = paper_case(args.out, config_from_args(args, **case_overrides(args)),
+                      progress=not args.quiet)
     for label, r in {**case.runs, **case.frequency_runs}.items():
         s = r.summary()
         print(f"{label}: {s['dofs']} DOFs, {s['steps']} steps in {s['runtime_s']:.1f} s, "

@@ -5,8 +5,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from ..choices import IRREGULARITY_PRESETS, MODEL_KINDS
-from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
+from ..choices import MODEL_KINDS
+from ._common import (
+    add_case_options,
+    add_config_options,
+    add_model_option,
+    add_track3d_options,
+    case_overrides,
+    config_from_args,
+)
 
 __all__ = ["register", "run"]
 
@@ -26,11 +33,7 @@ def register(sub) -> argparse.ArgumentParser:
                    help="track apart from --model: 2d (one under each rail for the 3d "
                    "vehicle) or 3d")
     add_track3d_options(p)
-    p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
-    g = p.add_mutually_exclusive_group()
-    g.add_argument("--profile", metavar="NAME",
-                   help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
-    g.add_argument("--smooth", action="store_true", help="no irregularity")
+    add_case_options(p, smooth=True)
     p.add_argument("--seed", type=int, help="override the irregularity seed")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
@@ -44,17 +47,11 @@ def run(args) -> int:
     from ..analysis.transient import run as run_simulation
     from ..config import ModelKind
 
-    over = {}
+    over = case_overrides(args)
     if args.vehicle:
         over["vehicle_model"] = ModelKind(args.vehicle)
     if args.track:
         over["track_model"] = ModelKind(args.track)
-    if args.speed is not None:
-        over["speed_kmh"] = args.speed
-    if args.smooth:
-        over["irregularity"] = "smooth"
-    elif args.profile:
-        over["irregularity"] = args.profile
     if args.seed is not None:
         over["seed"] = args.seed
     cfg = config_from_args(args, **over)
