@@ -2,11 +2,20 @@
 
 With the same profile under both rails nothing rolls and the left and right
 wheels carry the same force. The contact forces are close to the 1/8 cars' but
-not equal: a rigid bogie couples its two wheelsets through its pitch, and the
-car body enters the bogie at its centre, where the 1/8-car model gives each
-wheel an independent quarter bogie and eighth car. Measured (D11 without its
-cross-level, 300 km/h): peak forces +0.35 / +1.81 / +0.39 / +1.84 % for wheels
-1-4, so 2.5 % is asked here; the issue's 1 % is not met, for this reason.
+not equal: a rigid body couples its ends through its pitch inertia, and the car
+body enters the bogie at its centre, where the 1/8-car model gives each wheel
+an independent quarter bogie and eighth car. Measured (D11 without its
+cross-level, 300 km/h), peak forces of wheels 1-4 against the 1/8 cars':
+
+* Table 3's inertias: +0.35 / +1.81 / +0.39 / +1.84 %;
+* pitch inertias of dynamic index one (J_z = M (L/2)^2 for the car body and
+  each bogie, the condition under which a rigid body's two ends move as two
+  independent masses M/2, so that the 1/8-car idealisation is exact for the
+  pitch): -0.21 / +0.47 / -0.31 / +0.55 %. What remains is the secondary
+  suspension acting at the bogie centre.
+
+So the issue's 1 % holds where the 1/8 car is the same model, and Table 3's
+vehicle differs from it by its pitch coupling (< 2.5 % asked).
 """
 
 from __future__ import annotations
@@ -22,19 +31,41 @@ from railvti.config import ModelKind, RunConfig
 from railvti.model import build_model
 
 
-def test_rigid_vehicle_on_two_2d_tracks_is_close_to_the_eighth_cars():
+def _pitch_index_one(v):
+    """Table 3's vehicle with the car's and the bogies' pitch inertias J_z = M (L/2)^2."""
+    jc, jb = v.car_inertia, v.bogie_inertia
+    return dataclasses.replace(
+        v,
+        car_inertia=(jc[0], jc[1], v.car_mass * (v.bogie_distance / 2) ** 2),
+        bogie_inertia=(jb[0], jb[1], v.bogie_mass * (v.wheelset_distance / 2) ** 2),
+    )
+
+
+@pytest.mark.parametrize(
+    ("pitch", "rtol"),
+    [
+        # measured 1.84 %: Table 3's car body has dynamic index 2.4, its bogies 1.95
+        pytest.param("table3", 0.025, id="table3"),
+        # measured 0.55 %: the issue's 1 %, where the 1/8 car is the same idealisation
+        pytest.param("index_one", 0.01, id="dynamic-index-one"),
+    ],
+)
+def test_rigid_vehicle_on_two_2d_tracks_is_close_to_the_eighth_cars(pitch, rtol):
     base = RunConfig()
     p = profile_from_name("D11", length=base.track.length)
     level = dataclasses.replace(p, cross_level_samples=np.zeros_like(p.cross_level_samples))
     r8 = simulate(build_model(base, profile=level))
-    r27 = simulate(build_model(base.replace(vehicle_model=ModelKind.THREE_D), profile=level))
+    cfg = base.replace(vehicle_model=ModelKind.THREE_D)
+    if pitch == "index_one":
+        cfg = dataclasses.replace(cfg, vehicle=_pitch_index_one(cfg.vehicle))
+    r27 = simulate(build_model(cfg, profile=level))
     F = r27.contact_force
     left, right = F[:, 0::2], F[:, 1::2]
     np.testing.assert_allclose(left, right, rtol=1e-9, atol=1e-6)  # N: no roll
     s0 = r8.stats_start
     peak8, peak27 = r8.contact_force[s0:].max(axis=0), left[s0:].max(axis=0)
-    np.testing.assert_allclose(peak27, peak8, rtol=0.025)
-    assert np.max(np.abs(peak27 / peak8 - 1)) > 1e-3  # the pitch coupling is there
+    np.testing.assert_allclose(peak27, peak8, rtol=rtol)
+    assert np.max(np.abs(peak27 / peak8 - 1)) > 1e-3  # the bogie-centre coupling is there
 
 
 def test_passage_frames_show_the_track_and_the_moving_bodies(tmp_path):
