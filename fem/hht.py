@@ -156,6 +156,30 @@ def _csc_system(M, C, K) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
     return M, C, K
 
 
+#: relative asymmetry ``|x.(X y) - y.(X x)| / (|x| |X y| + |y| |X x|)`` above which a
+#: matrix is refused: round-off of assembled symmetric element matrices is ~1e-16
+_ASYMMETRY_TOL = 1e-10
+
+
+def _rowwise(X: sp.csc_matrix, name: str) -> sp.csr_matrix:
+    """``X`` in CSR for the step's products, without a copy.
+
+    The transpose of a CSC matrix is a CSR matrix on the same arrays, and ``X`` is
+    symmetric (the Cholesky factor of ``A`` needs it), so ``X.T`` is ``X`` row-wise.
+    On the ``fine`` 3D mesh the copies this saves are ~2.7 GB. The symmetry is
+    probed with two random vectors (two products, once per run).
+    """
+    rng = np.random.default_rng(0)
+    x, y = rng.standard_normal((2, X.shape[0]))
+    Xy, Xx = X @ y, X @ x
+    scale = np.linalg.norm(x) * np.linalg.norm(Xy) + np.linalg.norm(y) * np.linalg.norm(Xx)
+    if abs(x @ Xy - y @ Xx) > _ASYMMETRY_TOL * scale:
+        raise FemError(f"{name} is not symmetric: x.({name} y) - y.({name} x) = "
+                       f"{x @ Xy - y @ Xx:.3e} against a scale {scale:.3e}; HHT needs "
+                       "symmetric M, C and K")  # fmt: skip
+    return X.T
+
+
 def effective_matrix(M, C, K, dt: float, params: HHTParameters = HHTParameters()) -> sp.csc_matrix:
     """The HHT effective matrix that :class:`HHT` factorises.
 
@@ -294,10 +318,11 @@ class HHT:
         self.newton_tol = newton_tol
         self.newton_max_iter = newton_max_iter
         self._c0, self._c1 = _newmark_coefficients(self.dt, params)
+        # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
+        rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
         self.factor = factorize(A, backend)
-        # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
-        self.M, self.C, self.K = (X.tocsr() for X in (self.M, self.C, self.K))
+        self.M, self.C, self.K = rows
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
                       else None)  # fmt: skip
         self._look_ahead = isinstance(coupling, LookAhead)

@@ -131,6 +131,17 @@ def test_non_positive_time_step_rejected(dt):
     assert validate_dt(2e-4) == 2e-4
 
 
+def test_products_use_the_symmetric_matrices_without_a_copy_and_refuse_asymmetric_ones():
+    K = sp.csc_matrix(np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 2.0]]))
+    M = sp.identity(3, format="csc")
+    h = HHT(M, 0.1 * K, K, 1e-3)
+    assert h.K.format == "csr" and np.shares_memory(h.K.data, K.data)
+    # a gyroscopic-like term breaks the symmetry the Cholesky factor of A needs
+    C = sp.csc_matrix(0.1 * K.toarray() + np.array([[0, 1, 0], [-1, 0, 0], [0, 0, 0]]))
+    with pytest.raises(FemError, match="C is not symmetric"):
+        HHT(M, C, K, 1e-3)
+
+
 def test_effective_matrix_is_the_factorised_one():
     rng = np.random.default_rng(1)
     M, C, K = (sp.csc_matrix(X @ X.T + 3 * np.eye(3)) for X in rng.random((3, 3, 3)))
