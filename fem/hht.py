@@ -63,6 +63,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -326,6 +327,7 @@ class HHT:
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
                       else None)  # fmt: skip
         self._look_ahead = isinstance(coupling, LookAhead)
+        self._pool: ThreadPoolExecutor | None = None  # for _matvecs, made on first use
 
     # ------------------------------------------------------------------ setup
     def initial_state(
@@ -377,10 +379,33 @@ class HHT:
         return scatter_coupling_force(self.n, geom, F), F, g
 
     # ------------------------------------------------------------------ stepping
+    def _matvecs(self, pairs, out) -> None:
+        """``out[i][:] = X_i @ x_i`` for ``pairs = [(X_i, x_i), ...]``, two at a time.
+
+        scipy's CSR product releases the GIL, and a step's BLAS runs on one thread,
+        so the second core takes every other product (measured on a 13.6 M-nonzero
+        matrix with the other core busy: two products 35 -> 22 ms).
+        """
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hht-matvec")
+        pairs = list(pairs)
+        for i in range(0, len(pairs), 2):
+            later = None
+            if i + 1 < len(pairs):
+                X, x = pairs[i + 1]
+                later = self._pool.submit(X.dot, x)
+            X, x = pairs[i]
+            out[i][:] = X @ x
+            if later is not None:
+                out[i + 1][:] = later.result()
+
     def products(self, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``M u, M v, M a, C u, C v, C a, K u`` as rows of one array, shape (7, n)."""
         M, C = self.M, self.C
-        return np.stack([M @ u, M @ v, M @ a, C @ u, C @ v, C @ a, self.K @ u])
+        pairs = [(M, u), (M, v), (M, a), (C, u), (C, v), (C, a), (self.K, u)]
+        P = np.empty((7, self.n))
+        self._matvecs(pairs, P)
+        return P
 
     def step(self, s: HHTState, load: LoadFunction | np.ndarray | None = None) -> HHTState:
         """Advance one step from ``s``; ``load`` gives f at the new time."""
@@ -428,14 +453,15 @@ class HHT:
         a1 = c0 * (u1 - u_p)
         v1 = v_p + ga * dt * a1
         # the carried products: two sparse products, the rest by Newmark's recursion
-        Mu1, Cu1 = self.M @ u1, self.C @ u1
-        Ma1 = c0 * (Mu1 - Mu_p)
-        Mv1 = Mv + dt * (1 - ga) * Ma + ga * dt * Ma1
-        Ca1 = c0 * (Cu1 - Cu_p)
-        Cv1 = Cv_p + ga * dt * Ca1
+        P1 = np.empty((7, self.n))
+        Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1 = P1
+        self._matvecs([(self.M, u1), (self.C, u1)], [Mu1, Cu1])
+        np.multiply(Mu1 - Mu_p, c0, out=Ma1)
+        Mv1[:] = Mv + dt * (1 - ga) * Ma + ga * dt * Ma1
+        np.multiply(Cu1 - Cu_p, c0, out=Ca1)
+        Cv1[:] = Cv_p + ga * dt * Ca1
         # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
-        Ku1 = (b - c0 * Mu1) / (1 + al) - fc1 - c1 * Cu1
-        P1 = np.stack([Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1])
+        Ku1[:] = (b - c0 * Mu1) / (1 + al) - fc1 - c1 * Cu1
         return HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
 
     def run(
