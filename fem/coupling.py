@@ -20,7 +20,7 @@ solve per step.
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -104,6 +104,8 @@ class InverseColumns:
     last DOF set asked for are also kept side by side as a matrix ``Z`` (n, m):
     coupling points stay in one element for several steps, and then
     :meth:`block` and :meth:`combine` are one gather and one matrix-vector product.
+    Several systems sharing ``A`` (:meth:`~railvti.fem.hht.HHT.step_many`) share the
+    columns and keep one ``Z`` each, by ``slot``.
 
     A mirror symmetry of ``A`` halves the solves: with ``Q`` the signed permutation
     ``(Q u)[i] = s_i u[p_i]`` (``p`` an involution) and ``Q A Q^T = A``, the column
@@ -138,10 +140,7 @@ class InverseColumns:
                 raise FemError(f"mirror must be an involution of range({n}) with a sign "
                                "+1 or -1 per DOF")  # fmt: skip
             self._mirror = (p.astype(np.int64), sg.astype(float))
-        self._key: bytes | None = None
-        self._d: np.ndarray | None = None
-        self._Z = np.zeros((factor.n, 0))
-        self._B = np.zeros((0, 0))
+        self._slots: dict[int, _Slot] = {}
 
     def _ensure(self, flat: list[int]) -> list[np.ndarray]:
         """The cached columns of ``flat`` (computing missing ones in one solve)."""
@@ -178,10 +177,11 @@ class InverseColumns:
             self._cols.popitem(last=False)
         return cols
 
-    def has(self, dofs) -> bool:
+    def has(self, dofs, slot: int = 0) -> bool:
         """Whether every column of ``dofs`` is cached."""
         d = np.asarray(dofs, dtype=np.int64).ravel()
-        if d.tobytes() == self._key:  # the set of the last step
+        sl = self._slots.get(slot)
+        if sl is not None and d.tobytes() == sl.key:  # the set of the last step
             return True
         return all(x in self._cols for x in d.tolist())
 
@@ -191,33 +191,48 @@ class InverseColumns:
         flat = list(dict.fromkeys(np.ravel(dofs).tolist()))[: self.capacity]
         self._ensure(flat)
 
-    def _gather(self, dofs) -> tuple[np.ndarray, np.ndarray]:
+    def release(self, slot: int) -> None:
+        """Drop the matrix ``Z`` of ``slot`` (the cached columns stay)."""
+        self._slots.pop(slot, None)
+
+    def _gather(self, dofs, slot: int) -> tuple[np.ndarray, np.ndarray]:
         """``(B, Z)`` of the flat DOF list: ``Z[:, j] = A^{-1} e_{d_j}``, ``B = Z[d]``."""
         d = np.asarray(dofs, dtype=np.int64).ravel()
         key = d.tobytes()
-        if key != self._key:
+        sl = self._slots.setdefault(slot, _Slot())
+        if key != sl.key:
             cols = self._ensure(d.tolist())
             # a wheel entering the next element changes a few of the m columns: Z
             # (column-major, so that a column is contiguous) is patched, not rebuilt
-            if self._d is not None and self._d.shape == d.shape:
-                changed = np.flatnonzero(d != self._d)
+            if sl.d is not None and sl.d.shape == d.shape:
+                changed = np.flatnonzero(d != sl.d)
             else:
-                self._Z = np.empty((self.factor.n, d.size), order="F")
+                sl.Z = np.empty((self.factor.n, d.size), order="F")
                 changed = np.arange(d.size)
             for j in changed:
-                self._Z[:, j] = cols[j]
-            self._B = self._Z[d]
-            self._d = d
-            self._key = key
-        return self._B, self._Z
+                sl.Z[:, j] = cols[j]
+            sl.B = sl.Z[d]
+            sl.d = d
+            sl.key = key
+        return sl.B, sl.Z
 
-    def block(self, dofs: np.ndarray) -> np.ndarray:
+    def block(self, dofs: np.ndarray, slot: int = 0) -> np.ndarray:
         """``A^{-1}[d_i, d_j]`` for the flat DOF list ``dofs``, shape (m, m)."""
-        return self._gather(dofs)[0]
+        return self._gather(dofs, slot)[0]
 
-    def combine(self, dofs: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    def combine(self, dofs: np.ndarray, weights: np.ndarray, slot: int = 0) -> np.ndarray:
         """``sum_j w_j A^{-1} e_{d_j}``, shape (n,)."""
-        return self._gather(dofs)[1] @ np.ravel(weights)
+        return self._gather(dofs, slot)[1] @ np.ravel(weights)
+
+
+@dataclass
+class _Slot:
+    """One system's matrix ``Z`` of the columns of its last DOF set (and ``B = Z[d]``)."""
+
+    key: bytes | None = None
+    d: np.ndarray | None = None
+    Z: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    B: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
 
 def solve_gaps(

@@ -62,7 +62,7 @@ check-pointed with :meth:`HHTState.save` and resumed with :meth:`HHTState.load`.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -156,6 +156,12 @@ def _csc_system(M, C, K) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
         raise FemError(f"M, C, K shapes differ: {M.shape}, {C.shape}, {K.shape}")
     return M, C, K
 
+
+class _Default:
+    """Type of :data:`_DEFAULT`: "the integrator's own coupling" (None means none)."""
+
+
+_DEFAULT = _Default()
 
 #: relative asymmetry ``|x.(X y) - y.(X x)| / (|x| |X y| + |y| |X x|)`` above which a
 #: matrix is refused: round-off of assembled symmetric element matrices is ~1e-16
@@ -324,9 +330,9 @@ class HHT:
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
         self.factor = factorize(A, backend)
         self.M, self.C, self.K = rows
+        self._cache_bytes, self._mirror = cache_bytes, mirror
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
                       else None)  # fmt: skip
-        self._look_ahead = isinstance(coupling, LookAhead)
         self._pool: ThreadPoolExecutor | None = None  # for _matvecs, made on first use
 
     # ------------------------------------------------------------------ setup
@@ -337,17 +343,21 @@ class HHT:
         a0: np.ndarray | None = None,
         t0: float = 0.0,
         load: LoadFunction | np.ndarray | None = None,
+        coupling: PointCoupling | None | _Default = _DEFAULT,
     ) -> HHTState:
         """State at ``t0``; ``a0`` is computed from equilibrium when omitted.
 
         Without ``a0`` the mass matrix must be non-singular. Starting from a
         static equilibrium (:func:`railvti.fem.static.solve_static`), pass
-        ``a0 = zeros`` instead: then massless DOFs are allowed.
+        ``a0 = zeros`` instead: then massless DOFs are allowed. ``coupling``
+        (default: the integrator's) is that of the system this state belongs to
+        (:meth:`step_many`).
         """
+        coupling = self.coupling if coupling is _DEFAULT else coupling
         u0 = np.asarray(u0, dtype=float).copy()
         v0 = np.zeros(self.n) if v0 is None else np.asarray(v0, dtype=float).copy()
         f0 = self._load(load, t0)
-        fc, F, g = self._coupling_force(u0, t0)
+        fc, F, g = self._coupling_force(coupling, u0, t0)
         if a0 is None:
             r = f0 - self.C @ v0 - self.K @ u0 - fc
             a0 = factorize(self.M, backend=Backend.AUTO).solve(r)
@@ -365,17 +375,17 @@ class HHT:
             raise FemError(f"load must have shape ({self.n},), got {f.shape}")
         return f
 
-    def _geometry(self, t: float) -> CouplingGeometry:
-        geom = self.coupling.geometry(t)
+    def _geometry(self, coupling: PointCoupling, t: float) -> CouplingGeometry:
+        geom = coupling.geometry(t)
         check_geometry(geom, self.n)
         return geom
 
-    def _coupling_force(self, u, t):
-        if self.coupling is None:
+    def _coupling_force(self, coupling, u, t):
+        if coupling is None:
             return np.zeros(self.n), np.zeros(0), np.zeros(0)
-        geom = self._geometry(t)
+        geom = self._geometry(coupling, t)
         g = geom.gaps(u)
-        F, _ = self.coupling.force(g)
+        F, _ = coupling.force(g)
         return scatter_coupling_force(self.n, geom, F), F, g
 
     # ------------------------------------------------------------------ stepping
@@ -409,60 +419,127 @@ class HHT:
 
     def step(self, s: HHTState, load: LoadFunction | np.ndarray | None = None) -> HHTState:
         """Advance one step from ``s``; ``load`` gives f at the new time."""
+        return self.step_many([s], [load], [self.coupling])[0]
+
+    def step_many(
+        self,
+        states: Sequence[HHTState],
+        loads: Sequence[LoadFunction | np.ndarray | None] | None = None,
+        couplings: Sequence[PointCoupling | None] | None = None,
+    ) -> list[HHTState]:
+        """Advance ``k`` systems that share ``M, C, K`` and ``dt`` one step in lockstep.
+
+        The systems differ in their loads, their couplings and their states (e.g.
+        one vehicle at several speeds or on several profiles, on one track). They
+        share the factor and the cache of ``A^{-1}`` columns (a column does not
+        depend on the system), and per step take one multi-RHS solve of shape
+        (n, k) and one pass of ``M`` and of ``C`` over the ``k`` displacements;
+        each system's Newton runs on its own gaps. With ``k = 1`` this is
+        :meth:`step`. The results equal ``k`` separate runs to round-off.
+
+        Parameters
+        ----------
+        states : sequence of HHTState, length k
+        loads : sequence, length k, optional
+            Each system's load (as for :meth:`step`); default none.
+        couplings : sequence of PointCoupling or None, length k, optional
+            Each system's coupling; default none. A coupling object may keep state
+            between calls (the wheel-rail contact keeps its last compressions), so
+            give each system its own. A system may leave the batch at any step
+            (then :meth:`release` its coupling).
+
+        Returns
+        -------
+        list of HHTState, length k
+        """
+        k = len(states)
+        loads = [None] * k if loads is None else list(loads)
+        couplings = [None] * k if couplings is None else list(couplings)
+        if len(loads) != k or len(couplings) != k:
+            raise FemError(f"step_many: {k} states, {len(loads)} loads and "
+                           f"{len(couplings)} couplings; give one of each per system")  # fmt: skip
+        if self.cache is None and any(c is not None for c in couplings):
+            self.cache = InverseColumns(self.factor, self._cache_bytes, self._mirror)
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
         c0, c1 = self._c0, self._c1
-        t1 = s.t + dt
-        f1 = self._load(load, t1)
-        fresh = s.products.shape != (7, self.n) or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0)
-        P = self.products(s.u, s.v, s.a) if fresh else s.products
-        Mu, Mv, Ma, Cu, Cv, Ca, Ku = P
         h = dt * dt * (0.5 - be)
-        u_p = s.u + dt * s.v + h * s.a
-        v_p = s.v + dt * (1 - ga) * s.a
-        Mu_p = Mu + dt * Mv + h * Ma
-        Cu_p = Cu + dt * Cv + h * Ca
-        Cv_p = Cv + dt * (1 - ga) * Ca
-        b = (1 + al) * f1 - al * s.f + al * (Ku + s.fc + Cv) + c0 * Mu_p \
-            - (1 + al) * (Cv_p - c1 * Cu_p)
-        u1 = self.factor.solve(b)
-        F = np.zeros(0)
-        g = np.zeros(0)
-        fc1 = np.zeros(self.n)
-        iters = 0
-        if self.coupling is not None:
-            geom = self._geometry(t1)
-            nc, k = geom.dofs.shape
-            if self._look_ahead and not self.cache.has(geom.dofs):
-                # one batch of columns for the next stretch, not a few at every step
-                self.cache.prefetch(np.concatenate([geom.dofs.ravel(),
-                                                    self.coupling.upcoming_dofs(t1)]))
-            # W = G A^{-1} G^T from the (nc k)^2 entries of A^{-1} the gaps touch
-            B = self.cache.block(geom.dofs).reshape(nc, k, nc, k)
-            W = np.einsum("ia,iajb,jb->ij", geom.coeffs, B, geom.coeffs)
-            g0 = geom.gaps(u1)
-            g_start = s.gaps if s.gaps.shape == g0.shape else g0
-            try:
-                g, F, iters = solve_gaps(
-                    g0, W, 1 + al, self.coupling.force, g_start,
-                    tol=self.newton_tol, max_iter=self.newton_max_iter,
-                )
-            except ConvergenceError as exc:
-                raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
-            u1 = u1 - (1 + al) * self.cache.combine(geom.dofs, geom.coeffs * F[:, None])
-            fc1 = scatter_coupling_force(self.n, geom, F)
-        a1 = c0 * (u1 - u_p)
-        v1 = v_p + ga * dt * a1
+        B = np.empty((self.n, k), order="F")
+        pred = []
+        for j, s in enumerate(states):
+            fresh = (s.products.shape != (7, self.n)
+                     or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
+            P = self.products(s.u, s.v, s.a) if fresh else s.products
+            Mu, Mv, Ma, Cu, Cv, Ca, Ku = P
+            f1 = self._load(loads[j], s.t + dt)
+            Mu_p = Mu + dt * Mv + h * Ma
+            Cu_p = Cu + dt * Cv + h * Ca
+            Cv_p = Cv + dt * (1 - ga) * Ca
+            B[:, j] = (1 + al) * f1 - al * s.f + al * (Ku + s.fc + Cv) + c0 * Mu_p \
+                - (1 + al) * (Cv_p - c1 * Cu_p)
+            pred.append((P, f1, Mu_p, Cu_p, Cv_p))
+        # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
+        U = np.asfortranarray(self.factor.solve(B[:, 0] if k == 1 else B).reshape(self.n, k))
+        out = []
+        for j, (s, coupling) in enumerate(zip(states, couplings)):
+            t1 = s.t + dt
+            F, g, fc1, iters = np.zeros(0), np.zeros(0), np.zeros(self.n), 0
+            if coupling is not None:
+                F, g, iters, fc1 = self._solve_coupling(coupling, s, U[:, j], t1)
+            out.append((t1, F, g, fc1, iters))
         # the carried products: two sparse products, the rest by Newmark's recursion
-        P1 = np.empty((7, self.n))
-        Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1 = P1
-        self._matvecs([(self.M, u1), (self.C, u1)], [Mu1, Cu1])
-        np.multiply(Mu1 - Mu_p, c0, out=Ma1)
-        Mv1[:] = Mv + dt * (1 - ga) * Ma + ga * dt * Ma1
-        np.multiply(Cu1 - Cu_p, c0, out=Ca1)
-        Cv1[:] = Cv_p + ga * dt * Ca1
-        # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
-        Ku1[:] = (b - c0 * Mu1) / (1 + al) - fc1 - c1 * Cu1
-        return HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
+        MU, CU = np.empty((self.n, k)), np.empty((self.n, k))
+        self._matvecs([(self.M, U), (self.C, U)], [MU, CU])
+        new = []
+        for j, (s, (P, f1, Mu_p, Cu_p, Cv_p), (t1, F, g, fc1, iters)) in enumerate(
+                zip(states, pred, out)):  # fmt: skip
+            u1 = U[:, j].copy()
+            u_p = s.u + dt * s.v + h * s.a
+            v_p = s.v + dt * (1 - ga) * s.a
+            a1 = c0 * (u1 - u_p)
+            v1 = v_p + ga * dt * a1
+            Mv, Ma = P[1], P[2]
+            P1 = np.empty((7, self.n))
+            Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1 = P1
+            Mu1[:], Cu1[:] = MU[:, j], CU[:, j]
+            np.multiply(Mu1 - Mu_p, c0, out=Ma1)
+            Mv1[:] = Mv + dt * (1 - ga) * Ma + ga * dt * Ma1
+            np.multiply(Cu1 - Cu_p, c0, out=Ca1)
+            Cv1[:] = Cv_p + ga * dt * Ca1
+            # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
+            Ku1[:] = (B[:, j] - c0 * Mu1) / (1 + al) - fc1 - c1 * Cu1
+            new.append(HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1))
+        return new
+
+    def release(self, coupling: PointCoupling) -> None:
+        """Free what the cache keeps for ``coupling``'s system (its matrix of columns);
+        for a system that leaves a :meth:`step_many` batch early."""
+        if self.cache is not None:
+            self.cache.release(id(coupling))
+
+    def _solve_coupling(self, coupling: PointCoupling, s: HHTState, u: np.ndarray,
+                        t1: float):  # fmt: skip
+        """Newton on the gaps of ``coupling``'s system from its linear predictor ``u``
+        (updated in place to ``u_{n+1}``); returns ``F, g, iterations, G^T F``."""
+        al = self.params.alpha
+        slot = id(coupling)  # the cache keeps one matrix of columns per system
+        geom = self._geometry(coupling, t1)
+        nc, k = geom.dofs.shape
+        if isinstance(coupling, LookAhead) and not self.cache.has(geom.dofs, slot):
+            # one batch of columns for the next stretch, not a few at every step
+            self.cache.prefetch(np.concatenate([geom.dofs.ravel(),
+                                                coupling.upcoming_dofs(t1)]))  # fmt: skip
+        # W = G A^{-1} G^T from the (nc k)^2 entries of A^{-1} the gaps touch
+        Bk = self.cache.block(geom.dofs, slot).reshape(nc, k, nc, k)
+        W = np.einsum("ia,iajb,jb->ij", geom.coeffs, Bk, geom.coeffs)
+        g0 = geom.gaps(u)
+        g_start = s.gaps if s.gaps.shape == g0.shape else g0
+        try:
+            g, F, iters = solve_gaps(g0, W, 1 + al, coupling.force, g_start,
+                                     tol=self.newton_tol, max_iter=self.newton_max_iter)  # fmt: skip
+        except ConvergenceError as exc:
+            raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
+        u -= (1 + al) * self.cache.combine(geom.dofs, geom.coeffs * F[:, None], slot)
+        return F, g, iters, scatter_coupling_force(self.n, geom, F)
 
     def run(
         self,

@@ -49,7 +49,8 @@ from .results import Channel, Quantity
 __all__ = [
     "AssembledSystem", "assemble", "TrackModel", "assemble_track", "build_track_model",
     "CoupledModel",
-    "MovingLoad", "Probes", "build_model", "build_track", "vehicle_travel",
+    "MovingLoad", "Probes", "build_model", "build_models", "build_track", "system_key",
+    "vehicle_travel",
 ]
 
 log = logging.getLogger(__name__)
@@ -71,6 +72,9 @@ class AssembledSystem:
     M: sp.csc_matrix
     C: sp.csc_matrix
     K: sp.csc_matrix
+    #: what models built on this system derive from it once (a factor of the track's
+    #: stiffness, static pad forces), shared by every model of a batch (:func:`build_models`)
+    derived: dict = field(default_factory=dict, repr=False)
 
     @property
     def n_dofs(self) -> int:
@@ -246,8 +250,6 @@ class CoupledModel(_Assembled):
     loads: tuple[MovingLoad, ...] = ()
     speed: float = 0.0
     n_steps: int = 0
-    _static_pad: dict = field(default_factory=dict, repr=False)
-    _track_factor: object = field(default=None, repr=False)
 
     def mirror(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The mirror ``z -> -z`` of the whole system, or None if it has none.
@@ -314,8 +316,9 @@ class CoupledModel(_Assembled):
         """Pad force (N) under ``sleeper`` of ``rail`` when ``load`` (N) stands above that
         sleeper on every rail the vehicle (or the loads) runs on, as a wheelset stands:
         the reference of the railpad DAF, on the track alone."""
-        key = (rail, sleeper, load)
-        if key not in self._static_pad:
+        key = ("static_pad", rail, sleeper, load, tuple(self.loaded_rails.tolist()))
+        cache = self.system.derived
+        if key not in cache:
             pads = self.track.pads[rail]
             x = pads.x[sleeper]
             f = np.zeros(self.n_track)
@@ -323,8 +326,8 @@ class CoupledModel(_Assembled):
                 rl = self.track.rails[r]
                 f[rl.v_dofs[rl.node_at(x)]] = -load
             u = self.track_factor().solve(f)
-            self._static_pad[key] = float(pads.forces(u, np.zeros_like(u), [sleeper])[0])
-        return self._static_pad[key]
+            cache[key] = float(pads.forces(u, np.zeros_like(u), [sleeper])[0])
+        return cache[key]
 
     @property
     def loaded_rails(self) -> np.ndarray:
@@ -335,10 +338,17 @@ class CoupledModel(_Assembled):
 
     def track_factor(self):
         """Factor of the track's stiffness alone (its DOFs come first), computed once."""
-        if self._track_factor is None:
+        cache = self.system.derived
+        if "track_factor" not in cache:
             nt = self.n_track
-            self._track_factor = factorize(self.K if nt == self.n_dofs else self.K[:nt, :nt])
-        return self._track_factor
+            cache["track_factor"] = factorize(self.K if nt == self.n_dofs else self.K[:nt, :nt])
+        return cache["track_factor"]
+
+    def release_factors(self) -> None:
+        """Drop the factor :meth:`track_factor` keeps (the static pad forces stay). A run
+        calls it once its static start and references are computed: on the 3D
+        ``fine`` mesh the factor holds ~6 GB that the HHT factor needs."""
+        self.system.derived.pop("track_factor", None)
 
     def static(self, t: float) -> np.ndarray:
         """Static equilibrium under the load at time ``t`` (s), shape (n,): with the
@@ -480,6 +490,65 @@ def _profile(config: RunConfig) -> Profile:
         raise ConfigError(f"key 'irregularity': {exc}") from exc
 
 
+def system_key(config: RunConfig) -> tuple:
+    """What the assembled ``M, C, K`` of ``config``'s model depend on: the models and
+    parameter sets of the track and the vehicle, not the speed, the irregularity,
+    the contact law, the time step or the outputs. Configurations with one key
+    share one system (:func:`build_models`)."""
+    return (config.track_kind, config.vehicle_kind, config.vehicle, config.track,
+            config.rail, config.track2d, config.track3d)  # fmt: skip
+
+
+@dataclass(eq=False)
+class _Structure:
+    """The parts of a model that :func:`system_key` determines, shareable."""
+
+    dofmap: DofMap
+    track: Track
+    n_track: int
+    vehicle: VehicleParts | None
+    system: AssembledSystem
+
+
+def _structure(config: RunConfig, with_vehicle: bool) -> _Structure:
+    dm = DofMap()
+    track = build_track(config, dm)
+    n_track = dm.ndofs
+    rail_names = tuple(r.name for r in track.rails)
+    vehicle_model: Vehicle = (EighthCarVehicle(config.vehicle)
+                              if config.vehicle_kind is ModelKind.TWO_D
+                              else RigidVehicle(config.vehicle))
+    vehicle = vehicle_model.add_to(dm, rail_names) if with_vehicle else None
+    parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)
+    return _Structure(dm, track, n_track, vehicle, assemble(dm.ndofs, parts, track.ties))
+
+
+def build_models(configs) -> list[CoupledModel]:
+    """The coupled models of several configurations, one system per :func:`system_key`.
+
+    Models with one key share their DOF map, track, vehicle parts and assembled
+    ``M, C, K`` (and what is derived from them once), so that a batch
+    (:func:`railvti.analysis.transient.simulate_many`) builds and factorises its
+    track once; each has its own coupling, profile, speed and steps.
+
+    Parameters
+    ----------
+    configs : sequence of RunConfig
+
+    Returns
+    -------
+    list of CoupledModel, in the order of ``configs``
+    """
+    shared: dict[tuple, _Structure] = {}
+    models = []
+    for config in configs:
+        key = system_key(config)
+        if key not in shared:
+            shared[key] = _structure(config, with_vehicle=True)
+        models.append(_couple(config, shared[key], None))
+    return models
+
+
 def build_model(config: RunConfig, *, profile: Profile | None = None,
                 loads: tuple[MovingLoad, ...] = ()) -> CoupledModel:  # fmt: skip
     """Assemble the coupled model of ``config``, vehicle at its start position.
@@ -493,16 +562,14 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
         Run these loads at ``config.speed`` instead of the vehicle, from their
         ``x0`` until the leading one is ``simulation.end_margin`` from the rail's end.
     """
-    dm = DofMap()
-    track = build_track(config, dm)
-    n_track = dm.ndofs
-    rail_names = tuple(r.name for r in track.rails)
-    vehicle_model: Vehicle = (EighthCarVehicle(config.vehicle)
-                              if config.vehicle_kind is ModelKind.TWO_D
-                              else RigidVehicle(config.vehicle))
-    vehicle = None if loads else vehicle_model.add_to(dm, rail_names)
-    parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)
-    system = assemble(dm.ndofs, parts, track.ties)
+    return _couple(config, _structure(config, with_vehicle=not loads), profile, loads)
+
+
+def _couple(config: RunConfig, st: _Structure, profile: Profile | None,
+            loads: tuple[MovingLoad, ...] = ()) -> CoupledModel:  # fmt: skip
+    """The model of ``config`` on the structure ``st``: its loads or its vehicle's
+    coupling, profile and steps."""
+    dm, track, n_track, vehicle, system = st.dofmap, st.track, st.n_track, st.vehicle, st.system
     dt = config.simulation.dt
     if vehicle is None:
         # the loads run from their x0 until the leading one is end_margin from the rail's end

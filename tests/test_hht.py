@@ -285,3 +285,46 @@ def test_carried_products_keep_the_hht_equation_to_round_off_over_many_steps(alp
     # b - c0 M u loses log10(c0 M / K) ~ 3 digits in this chain (dt/T down to 1e-4; in
     # the 3D track c0 M / K ~ 10); 1e-9 bounds the refreshed drift with a margin of 2.5
     assert np.max(np.abs(r)) < 1e-9 * scale
+
+
+def test_systems_stepped_in_lockstep_equal_separate_runs():
+    """Three systems on one factor (the two-mass system over bumps passing at 10, 20
+    and 30 m/s), one leaving the batch early: step_many gives each the states of its
+    own run to round-off (one multi-RHS solve against three single ones)."""
+    m1, m2, k, c, M, C, K, f = _two_mass_system()
+    C_H, amp, lam, dt = 9.351e10, 2e-4, 1.0, 2e-5
+
+    def coupling(v):
+        def bump(t):
+            return amp * (1 - np.cos(2 * np.pi * v * t / lam)) / 2 if v * t < lam else 0.0
+        return HertzOnGround(C_H, 0, bump)
+
+    speeds, n_steps = (10.0, 20.0, 30.0), (2000, 1500, 2000)
+    st = solve_static(K, f, coupling(1.0))
+    solo = []
+    for v, n in zip(speeds, n_steps):
+        cp = coupling(v)
+        integ = HHT(M, C, K, dt, HHTParameters(-0.05), cp, newton_tol=1e-14)
+        s = integ.initial_state(st.u, a0=np.zeros(2), load=f)
+        for _ in range(n):
+            s = integ.step(s, f)
+        solo.append(s)
+    integ = HHT(M, C, K, dt, HHTParameters(-0.05), newton_tol=1e-14)
+    cps = [coupling(v) for v in speeds]
+    states = [integ.initial_state(st.u, a0=np.zeros(2), load=f, coupling=cp) for cp in cps]
+    active = [0, 1, 2]
+    for i in range(max(n_steps)):
+        active = [j for j in active if n_steps[j] > i]
+        for j in {0, 1, 2} - set(active):
+            integ.release(cps[j])
+        new = integ.step_many([states[j] for j in active], [f] * len(active),
+                              [cps[j] for j in active])  # fmt: skip
+        for j, s in zip(active, new):
+            states[j] = s
+    for a, b in zip(states, solo):
+        assert a.step == b.step
+        # a few ulps of the displacement (~1e-4 m): round-off of the solves only
+        np.testing.assert_allclose(a.u, b.u, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(a.coupling_force, b.coupling_force, rtol=1e-9)
+    with pytest.raises(FemError, match="one of each per system"):
+        integ.step_many(states, [f], cps)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -36,7 +37,7 @@ from ..errors import ConfigError
 from ..model import CoupledModel, build_model
 from ..results import Result
 
-__all__ = ["run", "simulate", "moving_start"]
+__all__ = ["run", "simulate", "simulate_many", "moving_start"]
 
 log = logging.getLogger(__name__)
 
@@ -79,106 +80,189 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     progress : bool
         tqdm progress bar on stderr.
     """
-    config = model.config
-    sim, opts = config.simulation, config.output
-    every = opts.vtk_every
-    if every and out is None:
-        raise ConfigError("key 'output.vtk_every': VTK frames need an output folder "
-                          "(run(config, out=...) or --out)")  # fmt: skip
-    probes = model.probes()
-    coupling = model.coupling
-    load = model.load
-    u0 = model.static(0.0)
-    if sim.start is StartState.MOVING:
-        v0, a0 = moving_start(model, u0, sim.dt)
-    else:
-        v0, a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
+    return simulate_many([model], outs=[out], progress=progress)[0]
+
+
+def _integration_key(config: RunConfig) -> tuple:
+    sim = config.simulation
+    return sim.dt, sim.hht_alpha, sim.newton_tol
+
+
+def simulate_many(models: Sequence[CoupledModel], *,
+                  outs: Sequence[str | Path | None] | None = None,
+                  progress: bool = False) -> list[Result]:  # fmt: skip
+    """Integrate models that share one system in lockstep: one factor, one multi-RHS
+    solve per step, one cache of ``A^{-1}`` columns.
+
+    The models (:func:`railvti.model.build_models`) must share their assembled
+    system (one :func:`~railvti.model.system_key`) and the time step, ``hht_alpha``
+    and Newton tolerance; they may differ in speed, profile, contact law and
+    outputs. Each keeps its own static start, contacts and outputs, and a model
+    with fewer steps leaves the batch when it ends. The results equal
+    :func:`simulate` of each model alone to round-off.
+
+    Parameters
+    ----------
+    models : sequence of CoupledModel
+    outs : sequence of path or None, optional
+        Each model's output folder (as ``out`` of :func:`simulate`).
+    progress : bool
+        tqdm progress bar on stderr.
+
+    Returns
+    -------
+    list of Result, in the order of ``models``
+    """
+    models = list(models)
+    if not models:
+        return []
+    outs = [None] * len(models) if outs is None else list(outs)
+    if len(outs) != len(models):
+        raise ConfigError(f"simulate_many: {len(models)} models and {len(outs)} output "
+                          "folders; give one folder (or None) per model")  # fmt: skip
+    first = models[0]
+    for m in models[1:]:
+        if m.system is not first.system:
+            raise ConfigError("simulate_many: the models do not share one system; build "
+                              "them with build_models from configurations whose track "
+                              "and vehicle agree (railvti.model.system_key)")  # fmt: skip
+        if _integration_key(m.config) != _integration_key(first.config):
+            raise ConfigError(
+                "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
+                "'simulation.newton_tol' must agree in a batch, got "
+                f"{_integration_key(first.config)} and {_integration_key(m.config)}")
+    cases = [_Case(m, o) for m, o in zip(models, outs)]
+    for m in models:
+        m.release_factors()
+    sim = first.config.simulation
     t_start = time.perf_counter()
-    integ = HHT(model.M, model.C, model.K, sim.dt, HHTParameters(sim.hht_alpha), coupling,
+    coupled = any(m.coupling is not None for m in models)
+    integ = HHT(first.M, first.C, first.K, sim.dt, HHTParameters(sim.hht_alpha),
                 newton_tol=sim.newton_tol,
-                mirror=model.mirror() if coupling is not None else None)  # fmt: skip
-    s = integ.initial_state(u0, v0, a0, load=load)
-
-    n = model.n_steps + 1
-    if out is None:
-        data = np.empty((n, len(probes.channels)))
-    else:  # the channels go to disk as the run goes: <out>/probes.npy, one row per step
-        Path(out).mkdir(parents=True, exist_ok=True)
-        data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
-                                         shape=(n, len(probes.channels)))  # fmt: skip
-    iters = np.zeros(n, dtype=np.int64)
-    frames = _FrameWriter(model, Path(out)) if every else None
-
-    def record(i, st):
-        data[i] = probes(st)
-        iters[i] = st.newton_iterations
-        if frames is not None and i % every == 0:
-            frames.write(st)
-
-    record(0, s)
+                mirror=first.mirror() if coupled else None)  # fmt: skip
+    states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,
+                                  coupling=c.model.coupling) for c in cases]  # fmt: skip
+    for c, st in zip(cases, states):
+        c.record(0, st)
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
+    n_max = max(m.n_steps for m in models)
+    desc = (f"{first.config.model.value} {first.config.speed_kmh:g} km/h" if len(models) == 1
+            else f"{len(models)} cases")  # fmt: skip
     # One BLAS thread while stepping: measured on the 3D coarse track, two threads
     # made the step's single-RHS solve 5x slower (the BLAS threads of the other
     # dense products spin against the triangular solve) and no column batch faster.
     with threadpool_limits(limits=1, user_api="blas"), \
-            tqdm(total=model.n_steps, disable=not progress, delay=1.0, unit="step",
-                 desc=f"{config.model.value} {config.speed_kmh:g} km/h") as bar:  # fmt: skip
+            tqdm(total=n_max, disable=not progress, delay=1.0, unit="step",
+                 desc=desc) as bar:  # fmt: skip
         # the yardstick of a step's cost: one triangular solve of the same factor, with
         # the same threads as the steps; the best of three before and three after the
         # steps (the first after a factorisation also sets up workspace, and a shared
         # machine's noise only ever slows a solve down)
-        one_solve = _best_solve_time(integ.factor, u0)
+        one_solve = _best_solve_time(integ.factor, cases[0].u0)
         t_steps = time.perf_counter()
-        for i in range(1, n):
-            s = integ.step(s, load)
-            record(i, s)
+        active = list(range(len(cases)))
+        for i in range(1, n_max + 1):
+            for j in [j for j in active if models[j].n_steps < i]:
+                if models[j].coupling is not None:
+                    integ.release(models[j].coupling)
+                active.remove(j)
+            new = integ.step_many([states[j] for j in active],
+                                  [models[j].load for j in active],
+                                  [models[j].coupling for j in active])  # fmt: skip
+            for j, st in zip(active, new):
+                states[j] = st
+                cases[j].record(i, st)
             bar.update()
         stepping = time.perf_counter() - t_steps
-        one_solve = min(one_solve, _best_solve_time(integ.factor, u0))
+        one_solve = min(one_solve, _best_solve_time(integ.factor, cases[0].u0))
     runtime = time.perf_counter() - t_start
-    files = frames.close() if frames is not None else []
-    if out is not None:
-        data.flush()
-        files.append(Path(out) / "probes.npy")
-    t = sim.dt * np.arange(n)
-    stats_start = min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1)
-    # counted after the lead-in, as every statistic
-    in_contact = data[stats_start:, :probes.n_contact] > 0
-    losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
-    extra = {
+    batch = {
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": integ.factor.solve_time,
         "n_solves": integ.factor.n_solves,
         "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
-        "solves_per_step": integ.factor.n_solves / max(model.n_steps, 1),
+        "solves_per_step": integ.factor.n_solves / max(n_max, 1),
         "one_solve_s": one_solve,
         "stepping_s": stepping,
-        # mean wall time of a whole step (the factorisation before them left out) over
-        # that of one solve (1 is the floor)
-        "solve_ratio": stepping / max(model.n_steps, 1) / one_solve,
-        "newton_iterations_mean": float(iters[1:].mean()) if n > 1 else 0.0,
-        "speed_kmh": config.speed_kmh,
-        "irregularity": config.irregularity,
+        # mean wall time of a whole step of the batch (the factorisation before them
+        # left out) over that of one solve (1 is the floor for one case)
+        "solve_ratio": stepping / max(n_max, 1) / one_solve,
+        "batch_size": len(models),
     }
-    log.info("%s run: %d DOFs, %d steps in %.2f s", config.model.value, model.n_dofs,
-             model.n_steps, runtime)  # fmt: skip
-    return Result(
-        config=config.to_mapping(),
-        time=t,
-        position=model.positions(t),
-        channels=probes.channels,
-        data=data,
-        contact_losses=losses,
-        dofs=model.n_dofs,
-        steps=model.n_steps,
-        runtime_s=runtime,
-        extra=extra,
-        acceleration_band_hz=opts.acceleration_band_hz,
-        stats_start=stats_start,
-        files=files,
-    )
+    log.info("%s: %d DOFs, %d steps in %.2f s", desc, first.n_dofs, n_max, runtime)
+    return [c.result(batch, runtime) for c in cases]
+
+
+class _Case:
+    """One model of a :func:`simulate_many` batch: its start, its records and files."""
+
+    def __init__(self, model: CoupledModel, out: str | Path | None):
+        config = model.config
+        sim, opts = config.simulation, config.output
+        self.every = opts.vtk_every
+        if self.every and out is None:
+            raise ConfigError("key 'output.vtk_every': VTK frames need an output folder "
+                              "(run(config, out=...) or --out)")  # fmt: skip
+        self.model, self.out = model, out
+        self.probes = model.probes()
+        self.u0 = model.static(0.0)
+        if sim.start is StartState.MOVING:
+            self.v0, self.a0 = moving_start(model, self.u0, sim.dt)
+        else:
+            self.v0, self.a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
+        n = model.n_steps + 1
+        if out is None:
+            self.data = np.empty((n, len(self.probes.channels)))
+        else:  # the channels go to disk as the run goes: <out>/probes.npy, one row per step
+            Path(out).mkdir(parents=True, exist_ok=True)
+            self.data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
+                                                  shape=(n, len(self.probes.channels)))  # fmt: skip
+        self.iters = np.zeros(n, dtype=np.int64)
+        self.frames = _FrameWriter(model, Path(out)) if self.every else None
+
+    def record(self, i: int, st) -> None:
+        self.data[i] = self.probes(st)
+        self.iters[i] = st.newton_iterations
+        if self.frames is not None and i % self.every == 0:
+            self.frames.write(st)
+
+    def result(self, batch: dict, runtime: float) -> Result:
+        model, data, out = self.model, self.data, self.out
+        config = model.config
+        sim, opts = config.simulation, config.output
+        files = self.frames.close() if self.frames is not None else []
+        if out is not None:
+            data.flush()
+            files.append(Path(out) / "probes.npy")
+        n = model.n_steps + 1
+        t = sim.dt * np.arange(n)
+        stats_start = min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1)
+        # counted after the lead-in, as every statistic
+        in_contact = data[stats_start:, :self.probes.n_contact] > 0
+        losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
+        extra = dict(batch)
+        extra.update({
+            "newton_iterations_mean": float(self.iters[1:].mean()) if n > 1 else 0.0,
+            "speed_kmh": config.speed_kmh,
+            "irregularity": config.irregularity,
+        })
+        return Result(
+            config=config.to_mapping(),
+            time=t,
+            position=model.positions(t),
+            channels=self.probes.channels,
+            data=data,
+            contact_losses=losses,
+            dofs=model.n_dofs,
+            steps=model.n_steps,
+            runtime_s=runtime,
+            extra=extra,
+            acceleration_band_hz=opts.acceleration_band_hz,
+            stats_start=stats_start,
+            files=files,
+        )
 
 
 def _best_solve_time(factor, b: np.ndarray, repeat: int = 3) -> float:
