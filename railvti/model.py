@@ -36,7 +36,7 @@ from railvti.fem.assembly import assemble_system
 from railvti.fem.constraints import apply_ties, tie_matrix
 from railvti.fem.dofs import DofMap
 from railvti.fem.solvers import factorize
-from railvti.fem.static import solve_static
+from railvti.fem.static import StaticSolver, solve_static
 from railvti.track.parts import Track
 from railvti.vehicle.eighth_car import EighthCarVehicle
 from railvti.vehicle.parts import Vehicle, VehicleParts
@@ -345,17 +345,26 @@ class CoupledModel(_Assembled):
         return cache["track_factor"]
 
     def release_factors(self) -> None:
-        """Drop the factor :meth:`track_factor` keeps (the static pad forces stay). A run
-        calls it once its static start and references are computed: on the 3D
-        ``fine`` mesh the factor holds ~6 GB that the HHT factor needs."""
-        self.system.derived.pop("track_factor", None)
+        """Drop the factors :meth:`track_factor` and :meth:`static` keep (the static pad
+        forces stay; a later call factorises again). A run calls it once its static
+        start and references are computed: on the 3D ``fine`` mesh each factor holds
+        ~6 GB that the HHT factor needs."""
+        for key in ("track_factor", "static_solver"):
+            self.system.derived.pop(key, None)
 
     def static(self, t: float) -> np.ndarray:
         """Static equilibrium under the load at time ``t`` (s), shape (n,): with the
         contacts (Newton), or, without them, one solve with :meth:`track_factor`."""
         if self.coupling is None and self.n_track == self.n_dofs:
             return self.track_factor().solve(self.load(t))
-        return solve_static(self.K, self.load(t), self.coupling, t=t).u
+        if self.coupling is None:
+            return solve_static(self.K, self.load(t)).u
+        # one factor for the instants of a moving start and every model of a batch: the
+        # wheels' positions at t = 0 regularise it, other positions are a low-rank update
+        cache = self.system.derived
+        if "static_solver" not in cache:
+            cache["static_solver"] = StaticSolver(self.K, self.coupling, 0.0)
+        return cache["static_solver"].solve(self.load(t), self.coupling, t).u
 
     def monitored_sleepers(self, rail: int = 0) -> np.ndarray:
         """The ``output.n_pads`` sleepers nearest ``output.monitor_x`` (default mid-track)."""
