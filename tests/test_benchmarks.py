@@ -31,6 +31,9 @@ KEYS = {
                         "solve_ratio", "solves_per_step", "peak_rss_gb", "targets",
                         "wall_ratio", "step_ratio", "build_s", "stepping_s", "mesh",
                         "length_m", "contact_force_daf_max"},
+    "bench_batch": {"cases", "speeds_kmh", "steps", "build_s", "batched_s", "one_by_one_s",
+                    "speedup", "batched_solve_ratio", "max_contact_force_difference_N",
+                    "peak_rss_gb", "target_speedup", "wall_ratio", "mesh"},
 }
 
 PRESET_KEYS = {"dofs", "nnz_K", "nnz_L", "mesh_s", "assembly_s", "factor_s", "solve_s",
@@ -86,6 +89,11 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
     assert rp["mesh"] == "coarse" and rp["length_m"] < 90.0 and rp["steps"] < 500
     # the ratio's floor is 1 (a step is at least its solve) and it is finite
     assert 1.0 <= rp["solve_ratio"] < 1e3 and 0 < rp["peak_rss_gb"] < 1e3
+    rb = res["bench_batch"]
+    assert rb["mesh"] == "coarse" and rb["cases"] == 3 and max(rb["steps"]) < 500
+    # batched and one by one are the same runs (round-off; tests/test_batch.py)
+    assert rb["max_contact_force_difference_N"] < 1e-3
+    assert rb["speedup"] > 0 and rb["target_speedup"]["limit"] == 3.0
 
     md = (tmp_path / "summary.md").read_text()
     lines = md.splitlines()
