@@ -178,7 +178,7 @@ class InverseColumns:
         return cols
 
     def has(self, dofs, slot: int = 0) -> bool:
-        """Whether every column of ``dofs`` is cached."""
+        """Whether every column of ``dofs`` is cached (``slot``: the system asking)."""
         d = np.asarray(dofs, dtype=np.int64).ravel()
         sl = self._slots.get(slot)
         if sl is not None and d.tobytes() == sl.key:  # the set of the last step
@@ -190,6 +190,11 @@ class InverseColumns:
         :attr:`capacity` of them are kept)."""
         flat = list(dict.fromkeys(np.ravel(dofs).tolist()))[: self.capacity]
         self._ensure(flat)
+
+    @property
+    def n_slots(self) -> int:
+        """Number of systems whose matrix of columns is kept."""
+        return len(self._slots)
 
     def release(self, slot: int) -> None:
         """Drop the matrix ``Z`` of ``slot`` (the cached columns stay)."""
@@ -217,11 +222,12 @@ class InverseColumns:
         return sl.B, sl.Z
 
     def block(self, dofs: np.ndarray, slot: int = 0) -> np.ndarray:
-        """``A^{-1}[d_i, d_j]`` for the flat DOF list ``dofs``, shape (m, m)."""
+        """``A^{-1}[d_i, d_j]`` for the flat DOF list ``dofs``, shape (m, m), from the
+        matrix of columns of system ``slot``."""
         return self._gather(dofs, slot)[0]
 
     def combine(self, dofs: np.ndarray, weights: np.ndarray, slot: int = 0) -> np.ndarray:
-        """``sum_j w_j A^{-1} e_{d_j}``, shape (n,)."""
+        """``sum_j w_j A^{-1} e_{d_j}``, shape (n,), from the matrix of system ``slot``."""
         return self._gather(dofs, slot)[1] @ np.ravel(weights)
 
 

@@ -55,6 +55,11 @@ is one combination of them) and O(nc^2) Newton algebra, plus on average a
 fraction of a solve for columns not yet cached, however the coupling points
 move.
 
+Systems that share ``M, C, K`` and ``dt`` but not their loads, couplings or states
+(one vehicle at several speeds on one track) step in lockstep with
+:meth:`HHT.step_many`: one multi-RHS solve and one pass of ``M`` and ``C`` per
+step for all of them, and one cache of columns.
+
 The state (:class:`HHTState`) is a plain set of arrays, so a run can be
 check-pointed with :meth:`HHTState.save` and resumed with :meth:`HHTState.load`.
 """
@@ -62,6 +67,9 @@ check-pointed with :meth:`HHTState.save` and resumed with :meth:`HHTState.load`.
 from __future__ import annotations
 
 import logging
+import os
+import threading
+import weakref
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
@@ -157,14 +165,8 @@ def _csc_system(M, C, K) -> tuple[sp.csc_matrix, sp.csc_matrix, sp.csc_matrix]:
     return M, C, K
 
 
-class _Default:
-    """Type of :data:`_DEFAULT`: "the integrator's own coupling" (None means none)."""
-
-
-_DEFAULT = _Default()
-
-#: relative asymmetry ``|x.(X y) - y.(X x)| / (|x| |X y| + |y| |X x|)`` above which a
-#: matrix is refused: round-off of assembled symmetric element matrices is ~1e-16
+#: relative asymmetry per row, ``|X x - X^T x| / (|X| |x|)``, above which a matrix is
+#: refused: round-off of assembled symmetric element matrices is ~1e-16
 _ASYMMETRY_TOL = 1e-10
 
 
@@ -174,16 +176,18 @@ def _rowwise(X: sp.csc_matrix, name: str) -> sp.csr_matrix:
     The transpose of a CSC matrix is a CSR matrix on the same arrays, and ``X`` is
     symmetric (the Cholesky factor of ``A`` needs it), so ``X.T`` is ``X`` row-wise.
     On the ``fine`` 3D mesh the copies this saves are ~2.7 GB. The symmetry is
-    probed with two random vectors (two products, once per run).
+    checked row by row with a random vector: ``|X x - X^T x| <= tol |X| |x|``
+    (two products and a temporary array of ``|X|``'s values, once per run).
     """
-    rng = np.random.default_rng(0)
-    x, y = rng.standard_normal((2, X.shape[0]))
-    Xy, Xx = X @ y, X @ x
-    scale = np.linalg.norm(x) * np.linalg.norm(Xy) + np.linalg.norm(y) * np.linalg.norm(Xx)
-    if abs(x @ Xy - y @ Xx) > _ASYMMETRY_TOL * scale:
-        raise FemError(f"{name} is not symmetric: x.({name} y) - y.({name} x) = "
-                       f"{x @ Xy - y @ Xx:.3e} against a scale {scale:.3e}; HHT needs "
-                       "symmetric M, C and K")  # fmt: skip
+    x = np.random.default_rng(0).standard_normal(X.shape[0])
+    absX = sp.csc_matrix((np.abs(X.data), X.indices, X.indptr), shape=X.shape)
+    bound = _ASYMMETRY_TOL * (absX @ np.abs(x))
+    gap = np.abs(X @ x - X.T @ x)
+    if np.any(gap > bound):
+        i = int(np.argmax(gap - bound))
+        raise FemError(f"{name} is not symmetric: row {i} of {name} x and {name}^T x differ "
+                       f"by {gap[i]:.3e}, {gap[i] / max(bound[i], 1e-300) * _ASYMMETRY_TOL:.1e}"
+                       f" of |{name}| |x|; HHT needs symmetric M, C and K")  # fmt: skip
     return X.T
 
 
@@ -272,13 +276,39 @@ class HHTState:
             return cls.from_dict(d)
 
 
+#: nonzeros of K from which the step's two products run on two threads
+_THREADED_NNZ = 200_000
+_POOL: ThreadPoolExecutor | None = None
+_POOL_LOCK = threading.Lock()
+
+
+def _matvec_pool() -> ThreadPoolExecutor:
+    """The one worker thread of :meth:`HHT._matvecs`, made on first use (per process)."""
+    global _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hht-matvec")
+        return _POOL
+
+
+def _forget_pool() -> None:
+    """In a forked child the parent's worker thread does not exist: make a new one."""
+    global _POOL, _POOL_LOCK
+    _POOL, _POOL_LOCK = None, threading.Lock()
+
+
+os.register_at_fork(after_in_child=_forget_pool)
+
+
 class HHT:
     """HHT-alpha integrator with one factorisation per run.
 
     Parameters
     ----------
     M, C, K : sparse matrices, shape (n, n)
-        Mass, damping and stiffness (symmetric; ``A`` must be positive definite).
+        Mass, damping and stiffness: symmetric (an asymmetric one is refused) with
+        ``A`` positive definite. The step's products use them in place, not a
+        copy: do not change them while the integrator is in use.
     dt : float
         Constant time step (s).
     params : HHTParameters
@@ -295,7 +325,9 @@ class HHT:
         Memory budget of the cache of ``A^{-1}`` columns (bytes). The default 4 GB
         holds the columns of the 20 m between the paper's front and rear wheels on
         the 3D ``default`` mesh (about 1070 columns of 2 MB), which every wheel of a
-        rail then shares.
+        rail then shares. Each system of :meth:`step_many` also keeps its own
+        matrix of the columns its points touch (n x 4 nc doubles, ~64 MB for the
+        27-DOF vehicle on ``default``), outside this budget.
     mirror : (ndarray of int, ndarray), optional
         A mirror symmetry ``(p, s)`` of ``M``, ``C`` and ``K`` (signed permutation,
         see :class:`~railvti.fem.coupling.InverseColumns`): mirror-image columns of
@@ -331,9 +363,9 @@ class HHT:
         self.factor = factorize(A, backend)
         self.M, self.C, self.K = rows
         self._cache_bytes, self._mirror = cache_bytes, mirror
+        self._watched: set[int] = set()  # slots of the cache with a finalizer
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
                       else None)  # fmt: skip
-        self._pool: ThreadPoolExecutor | None = None  # for _matvecs, made on first use
 
     # ------------------------------------------------------------------ setup
     def initial_state(
@@ -343,17 +375,17 @@ class HHT:
         a0: np.ndarray | None = None,
         t0: float = 0.0,
         load: LoadFunction | np.ndarray | None = None,
-        coupling: PointCoupling | None | _Default = _DEFAULT,
+        coupling: PointCoupling | None = None,
     ) -> HHTState:
         """State at ``t0``; ``a0`` is computed from equilibrium when omitted.
 
         Without ``a0`` the mass matrix must be non-singular. Starting from a
         static equilibrium (:func:`railvti.fem.static.solve_static`), pass
-        ``a0 = zeros`` instead: then massless DOFs are allowed. ``coupling``
-        (default: the integrator's) is that of the system this state belongs to
-        (:meth:`step_many`).
+        ``a0 = zeros`` instead: then massless DOFs are allowed. ``coupling`` is
+        that of the system this state belongs to (:meth:`step_many`; default: the
+        integrator's own).
         """
-        coupling = self.coupling if coupling is _DEFAULT else coupling
+        coupling = self.coupling if coupling is None else coupling
         u0 = np.asarray(u0, dtype=float).copy()
         v0 = np.zeros(self.n) if v0 is None else np.asarray(v0, dtype=float).copy()
         f0 = self._load(load, t0)
@@ -393,21 +425,24 @@ class HHT:
         """``out[i][:] = X_i @ x_i`` for ``pairs = [(X_i, x_i), ...]``, two at a time.
 
         scipy's CSR product releases the GIL, and a step's BLAS runs on one thread,
-        so the second core takes every other product (measured on a 13.6 M-nonzero
-        matrix with the other core busy: two products 35 -> 22 ms).
+        so a second thread takes every other product (measured on a 13.6 M-nonzero
+        matrix with the other core busy: two products 35 -> 22 ms). Below
+        :data:`_THREADED_NNZ` nonzeros handing a product over costs more than it
+        saves (2D track: 35 against 100 us for two).
         """
-        if self._pool is None:
-            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="hht-matvec")
-        pairs = list(pairs)
+        threaded = self.K.nnz >= _THREADED_NNZ
         for i in range(0, len(pairs), 2):
             later = None
-            if i + 1 < len(pairs):
+            if threaded and i + 1 < len(pairs):
                 X, x = pairs[i + 1]
-                later = self._pool.submit(X.dot, x)
+                later = _matvec_pool().submit(X.dot, x)
             X, x = pairs[i]
             out[i][:] = X @ x
             if later is not None:
                 out[i + 1][:] = later.result()
+            elif i + 1 < len(pairs):
+                X, x = pairs[i + 1]
+                out[i + 1][:] = X @ x
 
     def products(self, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``M u, M v, M a, C u, C v, C a, K u`` as rows of one array, shape (7, n)."""
@@ -453,6 +488,8 @@ class HHT:
         list of HHTState, length k
         """
         k = len(states)
+        if k == 0:
+            return []
         loads = [None] * k if loads is None else list(loads)
         couplings = [None] * k if couplings is None else list(couplings)
         if len(loads) != k or len(couplings) != k:
@@ -484,11 +521,19 @@ class HHT:
             t1 = s.t + dt
             F, g, fc1, iters = np.zeros(0), np.zeros(0), np.zeros(self.n), 0
             if coupling is not None:
-                F, g, iters, fc1 = self._solve_coupling(coupling, s, U[:, j], t1)
+                try:
+                    F, g, iters, fc1 = self._solve_coupling(coupling, s, U[:, j], t1)
+                except ConvergenceError as exc:
+                    if k == 1:
+                        raise
+                    err = ConvergenceError(f"system {j} of {k}: {exc}")
+                    err.system = j  # which of ``states`` failed, for the caller
+                    raise err from exc
             out.append((t1, F, g, fc1, iters))
         # the carried products: two sparse products, the rest by Newmark's recursion
         MU, CU = np.empty((self.n, k)), np.empty((self.n, k))
-        self._matvecs([(self.M, U), (self.C, U)], [MU, CU])
+        Uc = np.ascontiguousarray(U)  # CSR times a C-ordered block: no copy per product
+        self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, CU])
         new = []
         for j, (s, (P, f1, Mu_p, Cu_p, Cv_p), (t1, F, g, fc1, iters)) in enumerate(
                 zip(states, pred, out)):  # fmt: skip
@@ -511,10 +556,17 @@ class HHT:
         return new
 
     def release(self, coupling: PointCoupling) -> None:
-        """Free what the cache keeps for ``coupling``'s system (its matrix of columns);
-        for a system that leaves a :meth:`step_many` batch early."""
+        """Free the cache's matrix of columns for ``coupling``'s system.
+
+        For a system that leaves a :meth:`step_many` batch early (its coupling's
+        garbage collection frees it too)."""
         if self.cache is not None:
             self.cache.release(id(coupling))
+
+    def _forget(self, slot: int) -> None:
+        self._watched.discard(slot)
+        if self.cache is not None:
+            self.cache.release(slot)
 
     def _solve_coupling(self, coupling: PointCoupling, s: HHTState, u: np.ndarray,
                         t1: float):  # fmt: skip
@@ -522,6 +574,10 @@ class HHT:
         (updated in place to ``u_{n+1}``); returns ``F, g, iterations, G^T F``."""
         al = self.params.alpha
         slot = id(coupling)  # the cache keeps one matrix of columns per system
+        if slot not in self._watched:
+            # a system dropped without release() frees its matrix with its coupling
+            self._watched.add(slot)
+            weakref.finalize(coupling, self._forget, slot)
         geom = self._geometry(coupling, t1)
         nc, k = geom.dofs.shape
         if isinstance(coupling, LookAhead) and not self.cache.has(geom.dofs, slot):

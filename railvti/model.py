@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -500,10 +501,12 @@ def _profile(config: RunConfig) -> Profile:
 
 
 def system_key(config: RunConfig) -> tuple:
-    """What the assembled ``M, C, K`` of ``config``'s model depend on: the models and
-    parameter sets of the track and the vehicle, not the speed, the irregularity,
-    the contact law, the time step or the outputs. Configurations with one key
-    share one system (:func:`build_models`)."""
+    """What the assembled ``M, C, K`` of ``config``'s model depend on.
+
+    The models and parameter sets of the track and the vehicle, not the speed,
+    the irregularity, the contact law, the time step or the outputs.
+    Configurations with one key share one system (:func:`build_models`).
+    """
     return (config.track_kind, config.vehicle_kind, config.vehicle, config.track,
             config.rail, config.track2d, config.track3d)  # fmt: skip
 
@@ -532,7 +535,7 @@ def _structure(config: RunConfig, with_vehicle: bool) -> _Structure:
     return _Structure(dm, track, n_track, vehicle, assemble(dm.ndofs, parts, track.ties))
 
 
-def build_models(configs) -> list[CoupledModel]:
+def build_models(configs: Sequence[RunConfig]) -> list[CoupledModel]:
     """The coupled models of several configurations, one system per :func:`system_key`.
 
     Models with one key share their DOF map, track, vehicle parts and assembled

@@ -30,9 +30,10 @@ def _assert_same_runs(batched, alone):
         # ones; measured 1e-11 of each channel's largest value (1e-9 asked)
         scale = np.abs(ra.data).max(axis=0) + 1e-30
         assert np.all(diff[~acc] < 1e-9 * scale[~acc]), diff / scale
-        # accelerations are c0 (u_{n+1} - u_p) with c0 = 1 / (beta dt^2) = 2.3e7 s^-2:
-        # the ~1e-14 m by which the bodies' displacements drift apart over the run gives
-        # the measured 1.7e-7 m/s^2 (1e-6 asked, a millionth of what a user reads)
+        # accelerations are c0 (u_{n+1} - u_p) with c0 = 1 / (beta dt^2) = 9.1e7 s^-2
+        # (dt = 0.2 ms, alpha = -0.05): the ~2e-15 m by which the bodies' displacements
+        # (~5 cm under their weight) drift apart over the run give the measured
+        # 1.7e-7 m/s^2 (1e-6 asked, a millionth of what a user reads)
         assert np.all(diff[acc] < 1e-6), diff[acc]
         assert rb.summary()["contact_force_daf_max"] == pytest.approx(
             ra.summary()["contact_force_daf_max"], rel=1e-9)
@@ -51,6 +52,7 @@ def test_2d_cases_at_several_speeds_and_profiles_batched_equal_separate_runs():
     assert batched[0].extra["batch_size"] == 4
 
 
+@pytest.mark.slow
 def test_3d_coarse_cases_batched_equal_separate_runs():
     base = RunConfig(model=ModelKind.THREE_D, track3d=Track3DOptions(mesh="coarse",
                                                                      length=36.0))
@@ -82,3 +84,29 @@ def test_models_that_do_not_share_a_system_or_a_time_step_are_refused():
     assert a.system is b.system
     with pytest.raises(ConfigError, match="simulation.dt"):
         simulate_many([a, b])
+
+
+#: RunConfig's fields, sorted by whether the assembled system depends on them
+IN_KEY = {"model", "vehicle_model", "track_model", "vehicle", "track", "rail", "track2d",
+          "track3d"}
+NOT_IN_KEY = {"speed_kmh", "irregularity", "seed", "hertz", "simulation", "output"}
+
+
+def test_system_key_covers_what_the_matrices_depend_on():
+    """Every field of RunConfig is either in the key or shown not to change M, C, K."""
+    fields = {f.name for f in dataclasses.fields(RunConfig)}
+    assert fields == IN_KEY | NOT_IN_KEY and not IN_KEY & NOT_IN_KEY
+    base = RunConfig()
+    other = base.replace(
+        speed_kmh=200.0, irregularity="D13", seed=7,
+        hertz=dataclasses.replace(base.hertz, wheel_radius=0.5),
+        simulation=dataclasses.replace(base.simulation, dt=1e-4, hht_alpha=-0.1,
+                                       end_margin=8.0, newton_tol=1e-10),
+        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.2))  # fmt: skip
+    assert system_key(other) == system_key(base)
+    a, b = build_model(base), build_model(other)  # built apart: nothing shared
+    assert a.system is not b.system and a.dofmap.ndofs == b.dofmap.ndofs
+    assert list(a.dofmap.blocks) == list(b.dofmap.blocks)
+    for X, Y in ((a.M, b.M), (a.C, b.C), (a.K, b.K)):
+        assert np.array_equal(X.indptr, Y.indptr) and np.array_equal(X.indices, Y.indices)
+        assert np.array_equal(X.data, Y.data)

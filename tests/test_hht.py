@@ -321,6 +321,7 @@ def test_systems_stepped_in_lockstep_equal_separate_runs():
                               [cps[j] for j in active])  # fmt: skip
         for j, s in zip(active, new):
             states[j] = s
+        assert integ.cache.n_slots == len(active)  # a case that left freed its columns
     for a, b in zip(states, solo):
         assert a.step == b.step
         # a few ulps of the displacement (~1e-4 m): round-off of the solves only

@@ -44,7 +44,8 @@ def _pitch_index_one(v):
 @pytest.mark.parametrize(
     ("pitch", "rtol"),
     [
-        # measured 1.84 %: Table 3's car body has dynamic index 2.4, its bogies 1.95
+        # measured 1.84 %: Table 3's car body has dynamic index J / (M L^2) = 0.42, its
+        # bogies 0.51
         pytest.param("table3", 0.025, id="table3"),
         # measured 0.55 %: the issue's 1 %, where the 1/8 car is the same idealisation
         pytest.param("index_one", 0.01, id="dynamic-index-one"),

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railvti.fem.errors import ConvergenceError
 from railvti.fem.hht import HHT, HHTParameters
 
 from ..config import RunConfig, StartState
@@ -79,6 +80,12 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         ``model.config.output.vtk_every > 0``, the VTK frames.
     progress : bool
         tqdm progress bar on stderr.
+
+    Notes
+    -----
+    Once the static start is computed, the run drops the factors the model keeps
+    (:meth:`~railvti.model.CoupledModel.release_factors`, for every model on the same
+    system) to make room for the HHT factor; a later static call factorises again.
     """
     return simulate_many([model], outs=[out], progress=progress)[0]
 
@@ -111,7 +118,15 @@ def simulate_many(models: Sequence[CoupledModel], *,
 
     Returns
     -------
-    list of Result, in the order of ``models``
+    list of Result, in the order of ``models``. With more than one model, the
+    timings and solve counts in each result's ``extra`` (``factor_time_s``,
+    ``n_solves``, ``solves_per_step``, ``stepping_s``, ``solve_ratio``) are the
+    batch's, and ``batch_size`` says how many cases shared them.
+
+    Notes
+    -----
+    As :func:`simulate`, the run drops the factors the models keep once their
+    static starts are computed.
     """
     models = list(models)
     if not models:
@@ -120,6 +135,14 @@ def simulate_many(models: Sequence[CoupledModel], *,
     if len(outs) != len(models):
         raise ConfigError(f"simulate_many: {len(models)} models and {len(outs)} output "
                           "folders; give one folder (or None) per model")  # fmt: skip
+    for m, o in zip(models, outs):
+        if m.config.output.vtk_every and o is None:
+            raise ConfigError("key 'output.vtk_every': VTK frames need an output folder "
+                              "(run(config, out=...) or --out)")  # fmt: skip
+    folders = [Path(o).resolve() for o in outs if o is not None]
+    if len(set(folders)) != len(folders):
+        raise ConfigError("simulate_many: two cases share an output folder; give each "
+                          "its own")  # fmt: skip
     first = models[0]
     for m in models[1:]:
         if m.system is not first.system:
@@ -131,7 +154,12 @@ def simulate_many(models: Sequence[CoupledModel], *,
                 "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
                 "'simulation.newton_tol' must agree in a batch, got "
                 f"{_integration_key(first.config)} and {_integration_key(m.config)}")
+    # the probes' static references use the track's factor, the starts the static
+    # solver's: one after the other, so that no two large factors live at once
     cases = [_Case(m, o) for m, o in zip(models, outs)]
+    first.system.derived.pop("track_factor", None)
+    for c in cases:
+        c.start()
     for m in models:
         m.release_factors()
     sim = first.config.simulation
@@ -168,9 +196,16 @@ def simulate_many(models: Sequence[CoupledModel], *,
                 if models[j].coupling is not None:
                     integ.release(models[j].coupling)
                 active.remove(j)
-            new = integ.step_many([states[j] for j in active],
-                                  [models[j].load for j in active],
-                                  [models[j].coupling for j in active])  # fmt: skip
+            try:
+                new = integ.step_many([states[j] for j in active],
+                                      [models[j].load for j in active],
+                                      [models[j].coupling for j in active])  # fmt: skip
+            except ConvergenceError as exc:
+                if len(active) == 1:
+                    raise
+                c = models[active[getattr(exc, "system", 0)]].config
+                raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: "
+                                       f"{exc}") from exc  # fmt: skip
             for j, st in zip(active, new):
                 states[j] = st
                 cases[j].record(i, st)
@@ -199,14 +234,14 @@ class _Case:
     """One model of a :func:`simulate_many` batch: its start, its records and files."""
 
     def __init__(self, model: CoupledModel, out: str | Path | None):
-        config = model.config
-        sim, opts = config.simulation, config.output
-        self.every = opts.vtk_every
-        if self.every and out is None:
-            raise ConfigError("key 'output.vtk_every': VTK frames need an output folder "
-                              "(run(config, out=...) or --out)")  # fmt: skip
         self.model, self.out = model, out
+        self.every = model.config.output.vtk_every
         self.probes = model.probes()
+
+    def start(self) -> None:
+        """The static start, the arrays and files of the records."""
+        model, out = self.model, self.out
+        sim = model.config.simulation
         self.u0 = model.static(0.0)
         if sim.start is StartState.MOVING:
             self.v0, self.a0 = moving_start(model, self.u0, sim.dt)
