@@ -1,8 +1,12 @@
 """Parameter studies: DAF envelopes over speeds and irregularity profiles (Fig. 13, 17, 18).
 
-Each case is an independent, pure run (:func:`railvti.analysis.transient.run`) of a
-configuration derived from a base one, so a study can be distributed case by
-case; here the cases run one after another in the calling process.
+Each case is an independent, pure run of a configuration derived from a base one,
+so a study can be distributed case by case. Here the cases run in the calling
+process, in batches that share the track and its HHT factor
+(:func:`railvti.analysis.transient.simulate_many`; equal to separate runs to
+round-off): on the 3D track a batch of nine costs a few solves per step instead
+of nine; on the 2D track a solve is too cheap for batching to matter, and the
+cases run one by one.
 """
 
 from __future__ import annotations
@@ -17,13 +21,18 @@ import numpy as np
 
 from railvti.signals import amplitude_spectrum
 
-from .analysis.transient import run
-from .config import RunConfig
+from .analysis.transient import simulate_many
+from .config import ModelKind, RunConfig
+from .errors import ConfigError
+from .model import build_models
 from .output.tables import write_json
 
-__all__ = ["EnvelopeStudy", "daf_envelope", "study_cases"]
+__all__ = ["EnvelopeStudy", "daf_envelope", "study_cases", "DEFAULT_BATCH_3D"]
 
 log = logging.getLogger(__name__)
+
+#: cases per batch on the 3D track: the paper's nine speeds of one profile
+DEFAULT_BATCH_3D = 9
 
 
 def study_cases(base: RunConfig, speeds_kmh: Sequence[float],
@@ -99,6 +108,7 @@ def daf_envelope(
     profiles: Sequence[str] = ("D11", "D12", "D13"),
     *,
     progress: bool = False,
+    batch_size: int | None = None,
 ) -> EnvelopeStudy:
     """Run every speed x profile case and collect the DAFs (Fig. 17-18).
 
@@ -112,18 +122,30 @@ def daf_envelope(
         Irregularity presets.
     progress : bool
         Progress bar over the cases on stderr.
+    batch_size : int, optional
+        Cases run together on one factor (:func:`~railvti.analysis.transient.simulate_many`);
+        default: up to nine on the 3D track, one on the 2D track.
     """
     from tqdm import tqdm
 
     base = RunConfig() if base is None else base
     speeds = np.asarray(speeds_kmh, dtype=float)
     cases = study_cases(base, speeds, profiles)
+    if batch_size is None:
+        batch_size = DEFAULT_BATCH_3D if base.track_kind is ModelKind.THREE_D else 1
+    if batch_size < 1:
+        raise ConfigError(f"batch_size: expected a positive number of cases, got {batch_size}")
     shape = (len(profiles), speeds.size)
     cdaf, pdaf, acc = np.empty(shape), np.empty(shape), np.empty(shape)
     spectra: dict = {}
-    for k, cfg in enumerate(tqdm(cases, disable=not progress, unit="case", desc="envelope")):
+    models = build_models(cases)  # one track for all the cases
+    results = []
+    with tqdm(total=len(cases), disable=not progress, unit="case", desc="envelope") as bar:
+        for b in range(0, len(models), batch_size):
+            results += simulate_many(models[b:b + batch_size])
+            bar.update(len(results) - bar.n)
+    for k, (cfg, r) in enumerate(zip(cases, results)):
         i, j = divmod(k, speeds.size)
-        r = run(cfg)
         s = r.summary()
         cdaf[i, j] = s["contact_force_daf_max"]
         pdaf[i, j] = s["pad_force_daf_max"]

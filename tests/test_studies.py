@@ -73,3 +73,18 @@ def test_envelope_cli(tmp_path, capsys):
                  str(tmp_path), "--quiet"]) == 0
     assert "contact DAF" in capsys.readouterr().out
     assert (tmp_path / "envelope.csv").exists()
+
+
+def test_batched_envelope_equals_the_one_by_one_envelope(capsys):
+    """Cases run together on one factor (--batch) give the same DAFs to round-off
+    (1e-11 measured, tests/test_batch.py; 1e-9 asked)."""
+    base = short_config()
+    speeds, profiles = [250.0, 330.0], ["D11", "D12"]
+    one = daf_envelope(base, speeds, profiles, batch_size=1)
+    together = daf_envelope(base, speeds, profiles, batch_size=3)  # batches of 3 and 1
+    for a, b in ((one.contact_daf, together.contact_daf), (one.pad_daf, together.pad_daf),
+                 (one.rail_acceleration, together.rail_acceleration)):
+        np.testing.assert_allclose(b, a, rtol=1e-9, atol=0)
+    assert main(["envelope", "--speeds", "300", "--profiles", "smooth", "--batch", "0",
+                 "--out", "unused", "--quiet"]) == 2
+    assert "batch_size" in capsys.readouterr().err
