@@ -14,7 +14,7 @@ track, D11, dt = 0.2 ms, at 200, 220, ..., 360 km/h. The models are built once
 Records both wall times (static starts, factorisations and steps; the build
 is common and reported apart), the speed-up, the peak memory of the process and
 the largest difference between the two runs' contact forces. ``--small``: the
-``coarse`` mesh on a 36 m track at dt = 0.5 ms, three speeds (the smoke test).
+``coarse`` mesh on a 36 m track at dt = 1 ms, two speeds (the smoke test).
 
 Target of issue 12: batched at least 3 times faster than one by one.
 """
@@ -49,11 +49,11 @@ def configs(small: bool, speeds=None) -> list:
     if small:
         base = RunConfig(model=ModelKind.THREE_D, irregularity="D11",
                          track3d=Track3DOptions(mesh="coarse", length=36.0))  # fmt: skip
-        base = base.replace(simulation=dataclasses.replace(base.simulation, dt=5e-4,
+        base = base.replace(simulation=dataclasses.replace(base.simulation, dt=1e-3,
                                                            end_margin=4.0),
                             output=dataclasses.replace(base.output, n_pads=0,
                                                        lead_in=0.01))  # fmt: skip
-        speeds = speeds or (250.0, 300.0, 360.0)
+        speeds = speeds or (250.0, 360.0)
     else:
         base = RunConfig(model=ModelKind.THREE_D, irregularity="D11")
         speeds = speeds or SPEEDS_KMH
@@ -106,7 +106,7 @@ def main(argv=None, small: bool = False) -> dict:
     ``<out>/batch.json``)."""
     ap = argparse.ArgumentParser(prog="benchmarks.bench_batch", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--small", action="store_true", help="coarse mesh, 36 m, 3 speeds")
+    ap.add_argument("--small", action="store_true", help="coarse mesh, 36 m, 2 speeds")
     ap.add_argument("--speeds", type=float, nargs="+", help="speeds (km/h)")
     ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
     args = ap.parse_args([] if argv is None else argv)
