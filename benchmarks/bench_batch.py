@@ -85,7 +85,8 @@ def run_cases(cfgs: list) -> dict:
         "dofs": int(models[0].n_dofs),
         "cases": len(cfgs),
         "speeds_kmh": [c.speed_kmh for c in cfgs],
-        "steps": steps,
+        "steps": int(max(steps)),  # of the batch: its longest case
+        "steps_per_case": steps,
         "build_s": t_build,
         "batched_s": t_batched,
         "one_by_one_s": float(sum(t_alone)),

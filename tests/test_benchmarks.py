@@ -31,7 +31,7 @@ KEYS = {
                         "solve_ratio", "solves_per_step", "peak_rss_gb", "targets",
                         "wall_ratio", "step_ratio", "build_s", "stepping_s", "mesh",
                         "length_m", "contact_force_daf_max"},
-    "bench_batch": {"cases", "speeds_kmh", "steps", "build_s", "batched_s", "one_by_one_s",
+    "bench_batch": {"cases", "speeds_kmh", "steps", "steps_per_case", "build_s", "batched_s", "one_by_one_s",
                     "speedup", "batched_solve_ratio", "max_contact_force_difference_N",
                     "peak_rss_gb", "target_speedup", "wall_ratio", "mesh"},
 }
@@ -90,7 +90,7 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
     # the ratio's floor is 1 (a step is at least its solve) and it is finite
     assert 1.0 <= rp["solve_ratio"] < 1e3 and 0 < rp["peak_rss_gb"] < 1e3
     rb = res["bench_batch"]
-    assert rb["mesh"] == "coarse" and rb["cases"] == 2 and max(rb["steps"]) < 500
+    assert rb["mesh"] == "coarse" and rb["cases"] == 2 and rb["steps"] < 500
     # batched and one by one are the same runs (round-off; tests/test_batch.py)
     assert rb["max_contact_force_difference_N"] < 1e-3
     assert rb["speedup"] > 0 and rb["target_speedup"]["limit"] == 3.0
