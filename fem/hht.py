@@ -591,7 +591,8 @@ class HHT:
         g_start = s.gaps if s.gaps.shape == g0.shape else g0
         try:
             g, F, iters = solve_gaps(g0, W, 1 + al, coupling.force, g_start,
-                                     tol=self.newton_tol, max_iter=self.newton_max_iter)  # fmt: skip
+                                     tol=self.newton_tol,
+                                     max_iter=self.newton_max_iter)  # fmt: skip
         except ConvergenceError as exc:
             raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
         u -= (1 + al) * self.cache.combine(geom.dofs, geom.coeffs * F[:, None], slot)

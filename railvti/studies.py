@@ -56,6 +56,8 @@ class EnvelopeStudy:
     spectra : dict
         ``{profile: (frequency (nf,), amplitude (ns, nf))}`` of the leading
         wheel's contact force (cf. Fig. 13).
+    sleeper_spacing : float
+        Of the track (m): the sleeper-passing frequency is V / spacing.
     """
 
     speeds_kmh: np.ndarray
@@ -64,6 +66,7 @@ class EnvelopeStudy:
     pad_daf: np.ndarray
     rail_acceleration: np.ndarray
     spectra: dict = field(default_factory=dict)
+    sleeper_spacing: float = 0.6
 
     @property
     def contact_envelope(self) -> np.ndarray:
@@ -93,11 +96,13 @@ class EnvelopeStudy:
             "pad_force_daf": self.pad_daf.tolist(),
             "contact_force_daf_envelope": self.contact_envelope.tolist(),
             "pad_force_daf_envelope": self.pad_envelope.tolist(),
+            "rail_acceleration_peak_m_s2": self.rail_acceleration.tolist(),
         })
         if plots:
-            from .output.plots import plot_envelope, plot_spectrum_map
+            from .output.plots import plot_envelope, plot_rail_acceleration, plot_spectrum_map
 
             paths += plot_envelope(self, out)
+            paths += plot_rail_acceleration(self, out)
             paths += plot_spectrum_map(self, out)
         return paths
 
@@ -158,4 +163,5 @@ def daf_envelope(
     grid = np.linspace(0.0, 500.0, 1001)
     maps = {p: (grid, np.array([np.interp(grid, f, a) for f, a in lst]))
             for p, lst in spectra.items()}
-    return EnvelopeStudy(speeds, list(profiles), cdaf, pdaf, acc, maps)
+    return EnvelopeStudy(speeds, list(profiles), cdaf, pdaf, acc, maps,
+                         sleeper_spacing=base.track.sleeper_spacing)

@@ -72,7 +72,8 @@ def test_3d_coarse_cases_batched_equal_separate_runs():
 
 def test_models_that_do_not_share_a_system_or_a_time_step_are_refused():
     base = RunConfig()
-    stiffer = base.replace(track=dataclasses.replace(base.track, pad_stiffness=2 * base.track.pad_stiffness))
+    pads = 2 * base.track.pad_stiffness
+    stiffer = base.replace(track=dataclasses.replace(base.track, pad_stiffness=pads))
     assert system_key(base) != system_key(stiffer)
     assert system_key(base) == system_key(base.replace(speed_kmh=200.0, irregularity="D13"))
     a, b = build_models([base, stiffer])

@@ -31,7 +31,8 @@ KEYS = {
                         "solve_ratio", "solves_per_step", "peak_rss_gb", "targets",
                         "wall_ratio", "step_ratio", "build_s", "stepping_s", "mesh",
                         "length_m", "contact_force_daf_max"},
-    "bench_batch": {"cases", "speeds_kmh", "steps", "steps_per_case", "build_s", "batched_s", "one_by_one_s",
+    "bench_batch": {"cases", "speeds_kmh", "steps", "steps_per_case", "build_s", "batched_s",
+                    "one_by_one_s",
                     "speedup", "batched_solve_ratio", "max_contact_force_difference_N",
                     "peak_rss_gb", "target_speedup", "wall_ratio", "mesh"},
 }

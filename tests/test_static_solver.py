@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
 from railvti.fem.coupling import CouplingGeometry
 from railvti.fem.errors import FemError
 from railvti.fem.static import StaticSolver, solve_static

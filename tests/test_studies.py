@@ -62,7 +62,7 @@ def test_envelope_is_the_maximum_of_separate_single_runs(tmp_path):
     paths = study.to_dir(tmp_path)
     names = {p.name for p in paths}
     assert {"envelope.csv", "envelope.json", "envelope_contact_force.png",
-            "spectrum_map_D11.png"} <= names
+            "spectrum_map_D11.png", "rail_acceleration.png"} <= names
     data = json.loads((tmp_path / "envelope.json").read_text())
     assert data["speeds_kmh"] == speeds
     np.testing.assert_allclose(data["contact_force_daf_envelope"], study.contact_envelope)

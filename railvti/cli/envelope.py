@@ -13,7 +13,8 @@ def register(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "envelope", help="DAF envelopes over speeds and irregularity profiles",
         description="Run every speed x profile case; write envelope.csv, envelope.json, "
-        "envelope_contact_force.png, envelope_pad_force.png and spectrum_map_<profile>.png.",
+        "envelope_contact_force.png, envelope_pad_force.png, rail_acceleration.png and "
+        "spectrum_map_<profile>.png.",
     )
     add_config_options(p)
     add_model_option(p)

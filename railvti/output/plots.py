@@ -370,6 +370,23 @@ def plot_envelope(study, out: Path) -> list[Path]:
     return paths
 
 
+def plot_rail_acceleration(study, out: Path) -> list[Path]:
+    """Peak band-limited rail acceleration per profile against speed (cf. Figs. 15-16)."""
+    fig = _new_figure((7, 4.2))
+    ax = fig.subplots()
+    for i, p in enumerate(study.profiles):
+        ax.plot(study.speeds_kmh, study.rail_acceleration[i], "o-", lw=1, ms=4, label=p)
+    ax.set_xlabel("speed (km/h)")
+    ax.set_ylabel("peak rail acceleration (m/s²)")
+    ax.set_title("Rail acceleration at mid-span")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path = Path(out) / "rail_acceleration.png"
+    fig.savefig(path, dpi=DPI)
+    return [path]
+
+
 def plot_spectrum_map(study, out: Path) -> list[Path]:
     """Contact-force amplitude over frequency and speed, one map per profile (cf. Fig. 13)."""
     paths = []
@@ -378,6 +395,11 @@ def plot_spectrum_map(study, out: Path) -> list[Path]:
         ax = fig.subplots()
         m = ax.pcolormesh(f, study.speeds_kmh, amp * 1e-3, shading="nearest", cmap="viridis")
         fig.colorbar(m, ax=ax, label="amplitude (kN)")
+        # sleeper passing, V / spacing, and its second harmonic
+        v = study.speeds_kmh / 3.6
+        for h in (1, 2):
+            ax.plot(h * v / study.sleeper_spacing, study.speeds_kmh, "w--", lw=1)
+        ax.set_xlim(f[0], f[-1])
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("speed (km/h)")
         ax.set_title(f"Frequency content of the contact force, profile {p}")
