@@ -10,12 +10,15 @@ its enum, so a new member cannot be forgotten here.
 from __future__ import annotations
 
 __all__ = [
-    "MODEL_KINDS", "MESH_PRESETS", "DEFAULT_MESH_PRESET", "BOUNDARIES", "LOAD_POINTS",
-    "IRREGULARITY_PRESETS", "PARAMETER_PRESETS", "DEFAULT_PARAMETER_PRESET",
+    "MODEL_KINDS", "MODEL_PAIRS", "MESH_PRESETS", "DEFAULT_MESH_PRESET", "BOUNDARIES",
+    "LOAD_POINTS", "IRREGULARITY_PRESETS", "PARAMETER_PRESETS", "DEFAULT_PARAMETER_PRESET",
 ]
 
 #: :class:`railvti.config.ModelKind` values
 MODEL_KINDS: tuple[str, ...] = ("2d", "3d")
+
+#: :data:`railvti.sweep.PAIRS` keys: vehicle/track pairs of a sweep
+MODEL_PAIRS: tuple[str, ...] = ("2d", "3d", "3d-on-2d", "2d-on-3d")
 
 #: :class:`railvti.mesh.track3d.MeshPreset` values, coarsest first
 MESH_PRESETS: tuple[str, ...] = ("coarse", "default", "fine")

@@ -28,8 +28,9 @@ from .config import ModelKind, RunConfig
 from .results import Quantity, Result
 from .signals import amplitude_spectrum, dominant_frequency
 
-__all__ = ["compare_runs", "comparison_rows", "paper_case", "PaperCase", "bogie_frequency",
-           "PAPER_BOGIE_FREQUENCY_HZ", "FREQUENCY_RECORD_S"]
+__all__ = ["compare_runs", "comparison_rows", "case_figures", "paper_case", "PaperCase",
+           "bogie_frequency", "PAPER_BOGIE_FREQUENCY_HZ", "FREQUENCY_RECORD_S",
+           "CONTACT_FREQUENCY", "CONTACT_BAND_HZ"]
 
 log = logging.getLogger(__name__)
 
@@ -83,12 +84,20 @@ def _sleeper_passing_amplitude(r: Result, F: np.ndarray) -> float:
     return float(np.max(amp[near])) if np.any(near) else float("nan")
 
 
+#: band (Hz) of the contact force's dominant frequency: above the irregularities'
+#: wavelengths at the paper's speeds (3-25 m: 2-33 Hz), the track's own response
+#: (wheel-on-track resonance, sleeper passing)
+CONTACT_BAND_HZ = (40.0, 500.0)
+CONTACT_FREQUENCY = (f"contact force, leading wheelset, dominant frequency "
+                     f"{CONTACT_BAND_HZ[0]:g}-{CONTACT_BAND_HZ[1]:g} Hz (Hz)")
+
 #: rows of compare.md whose ratio means nothing (a frequency read to one bin; the bins)
 _NO_RATIO = ("bogie dominant frequency (Hz)", "spectral resolution 1/T (Hz)")
 
 
-def _figures(r: Result) -> dict[str, float]:
-    """The compared figures of one run (after the lead-in), name with unit -> value."""
+def case_figures(r: Result) -> dict[str, float]:
+    """The compared figures of one run (after the lead-in), name with unit -> value
+    (NaN where the run has no such signal)."""
     s0 = r.stats_start
     summ = r.summary()
     nan = float("nan")
@@ -107,6 +116,9 @@ def _figures(r: Result) -> dict[str, float]:
         "contact force, leading wheelset, min (kN)":
             nan if wheelset is None else wheelset[s0:].min() / 1e3,
         "contact-force DAF, all wheels": num(summ["contact_force_daf_max"]),
+        CONTACT_FREQUENCY:
+            nan if wheelset is None else dominant_frequency(wheelset[s0:], r.dt,
+                                                            CONTACT_BAND_HZ)[0],
         "contact force at sleeper passing, leading wheelset, amplitude (kN)":
             nan if wheelset is None else _sleeper_passing_amplitude(r, wheelset) / 1e3,
         "railpad force, middle pad, max (kN)": nan if pad is None else pad[s0:].max() / 1e3,
@@ -123,7 +135,7 @@ def _figures(r: Result) -> dict[str, float]:
 
 def comparison_rows(runs: Mapping[str, Result]) -> list[tuple[str, list[float]]]:
     """The compared figures, one ``(name with unit, value per run)`` per row."""
-    figs = [_figures(r) for r in runs.values()]
+    figs = [case_figures(r) for r in runs.values()]
     return [(name, [f[name] for f in figs]) for name in figs[0]]
 
 

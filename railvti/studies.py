@@ -27,7 +27,8 @@ from .errors import ConfigError
 from .model import build_models
 from .output.tables import write_json
 
-__all__ = ["EnvelopeStudy", "daf_envelope", "study_cases", "DEFAULT_BATCH_3D"]
+__all__ = ["EnvelopeStudy", "daf_envelope", "envelope_from_cases", "study_cases",
+           "DEFAULT_BATCH_3D", "SPECTRUM_GRID_HZ"]
 
 log = logging.getLogger(__name__)
 
@@ -39,6 +40,14 @@ def study_cases(base: RunConfig, speeds_kmh: Sequence[float],
                 profiles: Sequence[str]) -> list[RunConfig]:
     """The independent configurations of a speed x profile study."""
     return [base.replace(speed_kmh=float(v), irregularity=p) for p in profiles for v in speeds_kmh]
+
+
+def _nanmax(a: np.ndarray) -> np.ndarray:
+    """Column maxima ignoring NaN (a failed case), NaN where a whole column is."""
+    ok = ~np.all(np.isnan(a), axis=0)
+    out = np.full(a.shape[1], np.nan)
+    out[ok] = np.nanmax(a[:, ok], axis=0)
+    return out
 
 
 @dataclass
@@ -70,11 +79,17 @@ class EnvelopeStudy:
 
     @property
     def contact_envelope(self) -> np.ndarray:
-        return self.contact_daf.max(axis=0)
+        """Maximum over the profiles (NaN where no profile's case succeeded)."""
+        return _nanmax(self.contact_daf)
 
     @property
     def pad_envelope(self) -> np.ndarray:
-        return self.pad_daf.max(axis=0)
+        return _nanmax(self.pad_daf)
+
+    @property
+    def rail_acceleration_envelope(self) -> np.ndarray:
+        """Peak rail acceleration, maximum over the profiles (m/s^2), shape (ns,)."""
+        return _nanmax(self.rail_acceleration)
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
         """Write ``envelope.csv``, ``envelope.json`` and the figures."""
@@ -140,28 +155,60 @@ def daf_envelope(
         batch_size = DEFAULT_BATCH_3D if base.track_kind is ModelKind.THREE_D else 1
     if batch_size < 1:
         raise ConfigError(f"batch_size: expected a positive number of cases, got {batch_size}")
-    shape = (len(profiles), speeds.size)
-    cdaf, pdaf, acc = np.empty(shape), np.empty(shape), np.empty(shape)
-    spectra: dict = {}
     models = build_models(cases)  # one track for all the cases
     results = []
     with tqdm(total=len(cases), disable=not progress, unit="case", desc="envelope") as bar:
         for b in range(0, len(models), batch_size):
             results += simulate_many(models[b:b + batch_size])
             bar.update(len(results) - bar.n)
-    for k, (cfg, r) in enumerate(zip(cases, results)):
-        i, j = divmod(k, speeds.size)
+    figures, spectra = {}, {}
+    for cfg, r in zip(cases, results):
         s = r.summary()
-        cdaf[i, j] = s["contact_force_daf_max"]
-        pdaf[i, j] = s["pad_force_daf_max"]
-        acc[i, j] = s["rail_acceleration_peak_m_s2"]
-        f, a = amplitude_spectrum(r.contact_force[:, 0], r.dt)
-        spectra.setdefault(cfg.irregularity, []).append((f, a))
+        key = (cfg.irregularity, cfg.speed_kmh)
+        figures[key] = (s["contact_force_daf_max"], s["pad_force_daf_max"],
+                        s["rail_acceleration_peak_m_s2"])  # fmt: skip
+        spectra[key] = amplitude_spectrum(r.contact_force[:, 0], r.dt)
         log.info("%s %g km/h: contact DAF %.3f, pad DAF %.3f", cfg.irregularity,
-                 cfg.speed_kmh, cdaf[i, j], pdaf[i, j])
-    # spectra of different speeds have different lengths: resample on a common grid
-    grid = np.linspace(0.0, 500.0, 1001)
-    maps = {p: (grid, np.array([np.interp(grid, f, a) for f, a in lst]))
-            for p, lst in spectra.items()}
+                 cfg.speed_kmh, *figures[key][:2])  # fmt: skip
+    return envelope_from_cases(speeds, list(profiles), figures, spectra,
+                               sleeper_spacing=base.track.sleeper_spacing)
+
+
+#: frequencies (Hz) of the spectrum maps: the records of different speeds have
+#: different lengths, so their spectra are resampled on one grid
+SPECTRUM_GRID_HZ = np.linspace(0.0, 500.0, 1001)
+
+
+def envelope_from_cases(speeds_kmh: np.ndarray, profiles: Sequence[str], figures: dict,
+                        spectra: dict, *, sleeper_spacing: float) -> EnvelopeStudy:
+    """Collect the cases' figures into an :class:`EnvelopeStudy`.
+
+    Parameters
+    ----------
+    speeds_kmh : ndarray, shape (ns,)
+    profiles : sequence of str, length np
+    figures : dict
+        ``{(profile, speed_kmh): (contact DAF, pad DAF, peak rail acceleration)}``;
+        a missing case (or a None figure) is NaN.
+    spectra : dict
+        ``{(profile, speed_kmh): (frequency (nf,), amplitude (nf,))}`` of the leading
+        wheel's contact force (Hz, N).
+    sleeper_spacing : float
+        (m)
+    """
+    speeds = np.asarray(speeds_kmh, dtype=float)
+    shape = (len(profiles), speeds.size)
+    cdaf, pdaf, acc = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+    maps = {}
+    for i, p in enumerate(profiles):
+        amp = np.full((speeds.size, SPECTRUM_GRID_HZ.size), np.nan)
+        for j, v in enumerate(speeds):
+            fig = figures.get((p, float(v)))
+            if fig is None:
+                continue
+            cdaf[i, j], pdaf[i, j], acc[i, j] = (np.nan if x is None else x for x in fig)
+            f, a = spectra[(p, float(v))]
+            amp[j] = np.interp(SPECTRUM_GRID_HZ, f, a)
+        maps[p] = (SPECTRUM_GRID_HZ, amp)
     return EnvelopeStudy(speeds, list(profiles), cdaf, pdaf, acc, maps,
-                         sleeper_spacing=base.track.sleeper_spacing)
+                         sleeper_spacing=sleeper_spacing)

@@ -73,9 +73,10 @@ RULES: tuple[Rule, ...] = (
     Rule("railvti.signals and railvti.units import nothing of the project but railvti.errors",
          scope=(R + "signals", R + "units"), allow=(R + "errors",)),
     Rule("railvti.output formats data it is given: it must not import railvti.results, "
-         "analysis, model, studies or cli",
+         "analysis, model, studies, sweep, report or cli",
          scope=(R + "output",),
-         deny=(R + "results", R + "analysis", R + "model", R + "studies", R + "cli")),
+         deny=(R + "results", R + "analysis", R + "model", R + "studies", R + "sweep",
+               R + "report", R + "cli")),
     Rule("railvti.results may import railvti.signals, railvti.output and railvti.errors only",
          scope=(R + "results",), allow=(R + "signals", R + "output", R + "errors")),
     Rule("railvti.config, configio and presets sit below the model: they must not import "
@@ -83,10 +84,16 @@ RULES: tuple[Rule, ...] = (
          scope=(R + "config", R + "configio", R + "presets"),
          deny=(R + "results", R + "output", R + "model", R + "analysis", R + "studies",
                R + "cli")),  # fmt: skip
-    Rule("railvti.model must not import railvti.analysis, studies, compare or cli",
-         scope=(R + "model",), deny=(R + "analysis", R + "studies", R + "compare", R + "cli")),
-    Rule("railvti.analysis must not import railvti.studies, compare or cli",
-         scope=(R + "analysis",), deny=(R + "studies", R + "compare", R + "cli")),
+    Rule("railvti.model must not import railvti.analysis, studies, compare, sweep, report "
+         "or cli",
+         scope=(R + "model",), deny=(R + "analysis", R + "studies", R + "compare", R + "sweep",
+                                     R + "report", R + "cli")),
+    Rule("railvti.analysis must not import railvti.studies, compare, sweep, report or cli",
+         scope=(R + "analysis",), deny=(R + "studies", R + "compare", R + "sweep",
+                                        R + "report", R + "cli")),
+    Rule("railvti.studies and railvti.compare sit below the sweep: they must not import "
+         "railvti.sweep or railvti.report",
+         scope=(R + "studies", R + "compare"), deny=(R + "sweep", R + "report")),
     Rule("nothing imports railvti.cli but railvti.cli (and the console entry point)",
          scope=(PROJECT,), exempt=(R + "cli",), deny=(R + "cli",)),
     Rule("import from the defining module, not from the lazy root package railvti "

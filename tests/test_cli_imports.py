@@ -72,7 +72,9 @@ def test_choices_equal_their_enums():
     from railvti.analysis.static import LoadPoint
     from railvti.config import ModelKind, RunConfig
     from railvti.presets import PRESETS
+    from railvti.sweep import PAIRS
 
+    assert choices.MODEL_PAIRS == tuple(PAIRS)
     assert choices.MODEL_KINDS == tuple(m.value for m in ModelKind)
     assert choices.MESH_PRESETS == tuple(m.value for m in MeshPreset)
     assert choices.DEFAULT_MESH_PRESET == MeshPreset.DEFAULT.value

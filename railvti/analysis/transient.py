@@ -38,7 +38,7 @@ from ..errors import ConfigError
 from ..model import CoupledModel, build_model
 from ..results import Result
 
-__all__ = ["run", "simulate", "simulate_many", "moving_start"]
+__all__ = ["run", "simulate", "simulate_many", "moving_start", "integration_key"]
 
 log = logging.getLogger(__name__)
 
@@ -90,7 +90,8 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     return simulate_many([model], outs=[out], progress=progress)[0]
 
 
-def _integration_key(config: RunConfig) -> tuple:
+def integration_key(config: RunConfig) -> tuple:
+    """What cases in one batch must share besides the system: dt, HHT alpha, Newton tolerance."""
     sim = config.simulation
     return sim.dt, sim.hht_alpha, sim.newton_tol
 
@@ -149,11 +150,11 @@ def simulate_many(models: Sequence[CoupledModel], *,
             raise ConfigError("simulate_many: the models do not share one system; build "
                               "them with build_models from configurations whose track "
                               "and vehicle agree (railvti.model.system_key)")  # fmt: skip
-        if _integration_key(m.config) != _integration_key(first.config):
+        if integration_key(m.config) != integration_key(first.config):
             raise ConfigError(
                 "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
                 "'simulation.newton_tol' must agree in a batch, got "
-                f"{_integration_key(first.config)} and {_integration_key(m.config)}")
+                f"{integration_key(first.config)} and {integration_key(m.config)}")
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
     cases = [_Case(m, o) for m, o in zip(models, outs)]

@@ -29,7 +29,7 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: subcommand modules, in the order ``railvti --help`` lists them
 COMMANDS = (
-    "params", "modes", "run", "paper", "envelope", "static", "receptance", "convergence",
+    "params", "modes", "run", "paper", "envelope", "compare", "static", "receptance", "convergence",
     "irregularity", "mesh",
 )
 

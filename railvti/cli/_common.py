@@ -22,9 +22,10 @@ __all__ = ["add_config_options", "add_model_option", "add_track3d_options", "add
            "add_frequency_options", "frequencies_from_args", "config_from_args"]
 
 
-def add_config_options(p: argparse.ArgumentParser) -> None:
+def add_config_options(p: argparse.ArgumentParser,
+                       help: str = "run configuration file (TOML)") -> None:  # noqa: A002
     """``--config TOML``: the run configuration file."""
-    p.add_argument("--config", metavar="TOML", help="run configuration file (TOML)")
+    p.add_argument("--config", metavar="TOML", help=help)
 
 
 def add_model_option(p: argparse.ArgumentParser) -> None:
@@ -91,13 +92,19 @@ def frequencies_from_args(args) -> np.ndarray:
     return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
 
 
-def config_from_args(args, **overrides) -> RunConfig:
-    """The run configuration of ``--config`` (or the preset) with the options given."""
+def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunConfig:
+    """The run configuration ``base`` (default: of ``--config``, or the preset) with the
+    options given."""
     from railvti.mesh.track3d import Boundary, MeshPreset
 
     from ..config import ModelKind, RunConfig, load_config
 
-    cfg = load_config(args.config) if getattr(args, "config", None) else RunConfig.from_preset()
+    if base is not None:
+        cfg = base
+    elif getattr(args, "config", None):
+        cfg = load_config(args.config)
+    else:
+        cfg = RunConfig.from_preset()
     if getattr(args, "model", None):
         overrides["model"] = ModelKind(args.model)
     t3 = {}

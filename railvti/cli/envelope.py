@@ -1,42 +1,100 @@
-"""``railvti envelope``: DAF envelopes over speeds and profiles (Fig. 13, 17, 18)."""
+"""``railvti envelope``: a sweep over models, speeds and profiles (Figs. 13, 15-18)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
 
-from ._common import add_config_options, add_model_option, config_from_args
+from ..choices import MODEL_PAIRS
+from ._common import add_config_options, add_track3d_options, config_from_args
 
 __all__ = ["register", "run"]
 
 
 def register(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "envelope", help="DAF envelopes over speeds and irregularity profiles",
-        description="Run every speed x profile case; write envelope.csv, envelope.json, "
-        "envelope_contact_force.png, envelope_pad_force.png, rail_acceleration.png and "
-        "spectrum_map_<profile>.png.",
+        "envelope", help="sweep models x speeds x profiles: DAF envelopes, resumable",
+        description="Run every case of a sweep, each into DIR/cases/<case>/ (summary.json, "
+        "history.csv, spectra.csv, case.json); write cases.csv, envelope.csv, sweep.json, "
+        "envelope_models.png, rail_acceleration_models.png and, per model, "
+        "DIR/<model>/envelope.csv, envelope.json and the Fig. 13/15-18 PNGs. Cases already "
+        "complete in DIR for the same configuration and code are not run again. Exit code 1 "
+        "if a case failed.",
     )
-    add_config_options(p)
-    add_model_option(p)
-    p.add_argument("--speeds", type=float, nargs="+", default=list(range(200, 361, 20)),
-                   metavar="KMH", help="speeds in km/h (default 200 220 ... 360)")
-    p.add_argument("--profiles", nargs="+", default=["D11", "D12", "D13"],
-                   help="irregularity presets (default D11 D12 D13)")
+    add_config_options(p, help="study file (TOML): run-configuration keys and an optional "
+                       "[sweep] table (models, speeds_kmh, profiles, batch_size, vary)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--models", nargs="+", choices=MODEL_PAIRS, metavar="PAIR",
+                   help=f"vehicle/track pairs: {', '.join(MODEL_PAIRS)} (default: the "
+                   "study's, 2d)")
+    g.add_argument("--model", choices=MODEL_PAIRS, help="one pair (as --models PAIR)")
+    g.add_argument("--pairs", choices=("all",),
+                   help="all four vehicle/track pairs (for the vehicle/track split of "
+                   "railvti compare)")
+    add_track3d_options(p)
+    p.add_argument("--speeds", type=float, nargs="+", metavar="KMH",
+                   help="speeds in km/h (default: the study's, 200 220 ... 360)")
+    p.add_argument("--profiles", nargs="+",
+                   help="irregularity presets (default: the study's, D11 D12 D13)")
     p.add_argument("--batch", type=int, default=None, metavar="N",
                    help="cases run together on one factor (default: 9 on the 3D track, "
                    "1 on the 2D track)")
+    p.add_argument("--scheduler", default="processes", metavar="WHERE",
+                   help="serial, processes (default: local processes) or a Dask scheduler "
+                   "address tcp://HOST:PORT")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="local processes (default: the CPU count on the 2D track, 1 when a "
+                   "case is on the 3D track)")
+    p.add_argument("--case-plots", action="store_true", help="write each case's PNGs too")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
-def run(args) -> int:
-    from ..studies import daf_envelope
+def study_from_args(args):
+    """The :class:`~railvti.sweep.Study` of ``--config`` (a run configuration with an
+    optional ``[sweep]`` table) with the options given."""
+    import dataclasses
 
-    study = daf_envelope(config_from_args(args), args.speeds, args.profiles,
-                         progress=not args.quiet, batch_size=args.batch)
-    for v, c, p in zip(study.speeds_kmh, study.contact_envelope, study.pad_envelope):
-        print(f"{v:6.0f} km/h  contact DAF {c:.3f}  railpad DAF {p:.3f}")
-    for path in study.to_dir(args.out):
+    from ..config import RunConfig
+    from ..sweep import PAIRS, Study, SweepOptions, load_study
+
+    study = load_study(args.config) if args.config else Study(RunConfig.from_preset())
+    over = {}
+    if args.pairs:
+        over["models"] = tuple(PAIRS)
+    elif args.models or args.model:
+        over["models"] = tuple(args.models or [args.model])
+    if args.speeds:
+        over["speeds_kmh"] = tuple(args.speeds)
+    if args.profiles:
+        over["profiles"] = tuple(args.profiles)
+    if args.batch is not None:
+        over["batch_size"] = args.batch
+    if args.case_plots:
+        over["case_plots"] = True
+    sweep = study.sweep
+    if over:
+        fields = {**{f.name: getattr(sweep, f.name) for f in dataclasses.fields(sweep)}, **over}
+        sweep = SweepOptions(**fields)
+    return Study(config_from_args(args, base=study.base), sweep, study.vary)
+
+
+def run(args) -> int:
+    from ..sweep import run_sweep
+
+    study = study_from_args(args)
+    result = run_sweep(study, args.out, scheduler=args.scheduler, workers=args.workers,
+                       progress=not args.quiet)  # fmt: skip
+    for group, s in result.studies.items():
+        for v, c, p in zip(s.speeds_kmh, s.contact_envelope, s.pad_envelope):
+            print(f"{group:>10} {v:6.0f} km/h  contact DAF {c:.3f}  railpad DAF {p:.3f}")
+    print(f"{len(result.cases)} cases: {len(result.cases) - result.skipped - len(result.failed)}"
+          f" run, {result.skipped} complete before, {len(result.failed)} failed "
+          f"({result.wall_s:.1f} s)")
+    for path in result.paths:
         print(f"  wrote {path}")
-    return 0
+    print(f"  wrote {result.out / 'cases'}/<case>/ and <model>/ folders")
+    for r in result.failed:
+        print(f"railvti envelope: case {r['case']} failed: {r['error']}", file=sys.stderr)
+    return 1 if result.failed else 0

@@ -35,7 +35,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
 __all__ = [
     "plot_result", "plot_receptance", "plot_static", "plot_history_and_spectrum",
-    "plot_envelope", "plot_spectrum_map", "plot_convergence", "plot_overlay", "decimate_minmax",
+    "plot_envelope", "plot_rail_acceleration", "plot_model_envelopes", "plot_ratios",
+    "plot_spectrum_map",
+    "plot_convergence", "plot_overlay", "decimate_minmax",
     "HISTORY_FIGSIZE", "HISTORY_LAYOUT", "MAX_TICK_LABEL_CHARS", "DPI",
 ]
 
@@ -408,3 +410,62 @@ def plot_spectrum_map(study, out: Path) -> list[Path]:
         fig.savefig(path, dpi=DPI)
         paths.append(path)
     return paths
+
+
+def plot_model_envelopes(studies: dict, out: Path) -> list[Path]:
+    """The DAF envelopes (Figs. 17-18) and the peak rail acceleration (Figs. 15-16) of
+    several groups of a sweep (models, varied values) against speed, one line each."""
+    fig = _new_figure((10, 4.2))
+    axes = fig.subplots(1, 2, sharey=True)
+    for ax, attr, title in ((axes[0], "contact_envelope", "wheel-rail contact force"),
+                            (axes[1], "pad_envelope", "railpad force")):  # fmt: skip
+        for g, s in studies.items():
+            ax.plot(s.speeds_kmh, getattr(s, attr), "o-", lw=1.2, ms=4, label=g)
+        ax.set_xlabel("speed (km/h)")
+        ax.set_title(f"DAF envelope of the {title}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    axes[0].set_ylabel("dynamic amplification factor (-)")
+    fig.tight_layout()
+    paths = [Path(out) / "envelope_models.png"]
+    fig.savefig(paths[0], dpi=DPI)
+    fig = _new_figure((7, 4.2))
+    ax = fig.subplots()
+    for g, s in studies.items():
+        ax.plot(s.speeds_kmh, s.rail_acceleration_envelope, "o-", lw=1.2, ms=4,
+                label=f"{g} (max over {', '.join(s.profiles)})")
+    ax.set_xlabel("speed (km/h)")
+    ax.set_ylabel("peak rail acceleration (m/s²)")
+    ax.set_title("Rail acceleration at mid-span")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    paths.append(Path(out) / "rail_acceleration_models.png")
+    fig.savefig(paths[1], dpi=DPI)
+    return paths
+
+
+def plot_ratios(panels: Sequence[tuple[str, dict]], ylabel: str, path: Path) -> Path:
+    """Ratios against speed, one panel per quantity and one line per label.
+
+    Parameters
+    ----------
+    panels : sequence of (title, {label: (speeds_kmh, ratios)})
+    ylabel : str
+    path : Path
+        The PNG written.
+    """
+    fig = _new_figure((3.4 * len(panels), 3.8))
+    axes = np.atleast_1d(fig.subplots(1, len(panels), sharey=True))
+    for ax, (title, lines) in zip(axes, panels):
+        for label, (x, y) in lines.items():
+            ax.plot(x, y, "o-", lw=1, ms=4, label=label)
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.set_title(title)
+        ax.set_xlabel("speed (km/h)")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel(ylabel)
+    axes[-1].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    return Path(path)

@@ -1,0 +1,389 @@
+"""The 2D-vs-3D report of a sweep (``railvti compare DIR``).
+
+The paper's section "Comparison between 2D and 3D results", point by point: for
+every case the sweep ran with both models (same profile, speed and varied
+values), each compared quantity (:func:`railvti.compare.case_figures`) in 2D and
+in 3D and their ratio; per speed the DAF envelopes; and the paper's findings,
+each next to what the sweep measured and whether it agrees. The verdicts are
+computed from the sweep's numbers; the paper's values are shown, never used.
+
+With all four vehicle/track pairs (``railvti envelope --pairs all``) each 3D-2D
+difference ``d = f(3d) - f(2d)`` is split into a vehicle part and a track part,
+each the mean of its two paths::
+
+    vehicle = ((f(3d-on-2d) - f(2d)) + (f(3d) - f(2d-on-3d))) / 2
+    track   = ((f(2d-on-3d) - f(2d)) + (f(3d) - f(3d-on-2d))) / 2
+
+so that ``vehicle + track = d`` exactly, whatever the interaction.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .compare import CONTACT_FREQUENCY, PAPER_BOGIE_FREQUENCY_HZ
+from .errors import RailvtiError
+
+__all__ = ["SweepCases", "load_sweep_cases", "compare_sweep", "PAPER_RAIL_ACCELERATION"]
+
+#: peak rail acceleration (m/s^2) at 200 and 360 km/h read off the paper's Figs. 15-16
+PAPER_RAIL_ACCELERATION = {"2d": (167.0, 306.0), "3d": (117.0, 314.0)}
+
+#: the figures that are amplitudes and those that are frequencies (keys of case_figures)
+_SLEEPER = "contact force at sleeper passing, leading wheelset, amplitude (kN)"
+_BOGIE_F = "bogie dominant frequency (Hz)"
+_RESOLUTION = "spectral resolution 1/T (Hz)"
+_CONTACT_DAF = "contact-force DAF, all wheels"
+_PAD_DAF = "railpad DAF, monitored pads"
+_FREQUENCIES = (CONTACT_FREQUENCY, _BOGIE_F)
+
+#: our reading of the paper's "sufficient accuracy" of the 2D dynamic increments: the
+#: DAF envelopes within 10 % of the 3D ones (a judgement, stated in the report)
+DAF_AGREEMENT = 0.10
+
+
+class ReportError(RailvtiError):
+    """A folder that is not a sweep with the cases a comparison needs."""
+
+
+@dataclass
+class SweepCases:
+    """The completed cases of a sweep folder.
+
+    Attributes
+    ----------
+    folder : Path
+    records : list of dict
+        Per case: ``model``, ``profile``, ``speed_kmh``, ``varied`` (dict) and
+        ``figures`` (:func:`railvti.compare.case_figures`).
+    """
+
+    folder: Path
+    records: list = field(default_factory=list)
+
+    @property
+    def models(self) -> list[str]:
+        return list(dict.fromkeys(r["model"] for r in self.records))
+
+    def table(self, model: str) -> dict[tuple, dict]:
+        """``{(profile, speed, varied): figures}`` of one model."""
+        return {_point(r): r["figures"] for r in self.records if r["model"] == model}
+
+
+def _point(r: dict) -> tuple:
+    return r["profile"], float(r["speed_kmh"]), json.dumps(r["varied"], sort_keys=True)
+
+
+def load_sweep_cases(folder: str | Path) -> SweepCases:
+    """Read every complete case under ``folder/cases`` (:mod:`railvti.sweep`)."""
+    folder = Path(folder)
+    if not (folder / "sweep.json").is_file():
+        raise ReportError(f"{folder}: not a sweep folder (no sweep.json); run railvti "
+                          "envelope --out DIR first")  # fmt: skip
+    out = SweepCases(folder)
+    for f in sorted((folder / "cases").glob("[!.]*/case.json")):
+        meta = json.loads(f.read_text())
+        row = meta["row"]
+        out.records.append({"model": meta["model"], "profile": row["profile"],
+                            "speed_kmh": float(row["speed_kmh"]), "varied": meta["varied"],
+                            "figures": {k: (np.nan if v is None else float(v))
+                                        for k, v in meta["figures"].items()}})  # fmt: skip
+    return out
+
+
+# --------------------------------------------------------------------------- numbers
+def _ratio(a: float, b: float) -> float:
+    return b / a if a and np.isfinite(a) and np.isfinite(b) else np.nan
+
+
+def _fmt(v: float, digits: int = 4) -> str:
+    return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}g}"
+
+
+def _pct(v: float) -> str:
+    return "–" if not np.isfinite(v) else f"{100 * v:+.1f} %"
+
+
+def _matched(cases: SweepCases, a: str, b: str) -> list[tuple[tuple, dict, dict]]:
+    ta, tb = cases.table(a), cases.table(b)
+    points = sorted(set(ta) & set(tb), key=lambda p: (p[2], p[0], p[1]))
+    return [(p, ta[p], tb[p]) for p in points]
+
+
+def _envelope(table: dict[tuple, dict], key: str) -> dict[tuple, float]:
+    """``{(speed, varied): max over profiles}`` of one figure."""
+    env: dict[tuple, float] = {}
+    for (_profile, v, var), fig in table.items():
+        x = fig.get(key, np.nan)
+        if np.isfinite(x):
+            env[(v, var)] = max(env.get((v, var), -np.inf), x)
+    return env
+
+
+def _rail_key(figures: dict) -> str:
+    return next(k for k in figures if k.startswith("rail acceleration"))
+
+
+# --------------------------------------------------------------------------- blocks
+def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
+    amplitude_keys = [k for k in matched[0][1] if k not in _FREQUENCIES and k != _RESOLUTION]
+    dev = {k: [abs(_ratio(fa[k], fb[k]) - 1) for _, fa, fb in matched] for k in matched[0][1]}
+
+    def median(keys):
+        vals = [x for k in keys for x in dev[k] if np.isfinite(x)]
+        return float(np.median(vals)) if vals else np.nan
+
+    items = []
+    m_amp, m_freq = median(amplitude_keys), median(_FREQUENCIES)
+    verdict = ("agrees" if m_freq < m_amp else "differs") if np.isfinite(m_amp + m_freq) else "–"
+    items.append(f"**Amplitudes differ more than frequencies** (paper). Median |{b}/{a} − 1| "
+                 f"over the matched cases: amplitudes {_pct(m_amp)}, frequencies "
+                 f"{_pct(m_freq)} (the contact force's dominant frequency in 40–500 Hz and the "
+                 f"bogie's). Verdict: **{verdict}**.")
+    sp = [(fa[_SLEEPER], fb[_SLEEPER]) for _, fa, fb in matched
+          if np.isfinite(fa[_SLEEPER]) and np.isfinite(fb[_SLEEPER])]  # fmt: skip
+    if sp:
+        stronger = sum(x > y for x, y in sp)
+        r = float(np.mean([y / x for x, y in sp]))
+        items.append(f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
+                     f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
+                     f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict: "
+                     f"**{'agrees' if stronger > len(sp) / 2 else 'differs'}**.")
+    at300 = [(p, fa, fb) for p, fa, fb in matched if p[1] == 300.0]
+    if at300:
+        p, fa, fb = next((m for m in at300 if m[0][0] == "D11"), at300[0])
+        res = max(fa[_RESOLUTION], fb[_RESOLUTION])
+        items.append(
+            f"**Bogie dominant frequency at 300 km/h**: paper {PAPER_BOGIE_FREQUENCY_HZ['2d']} "
+            f"Hz (2D) and {PAPER_BOGIE_FREQUENCY_HZ['3d']} Hz (3D). This sweep ({p[0]}): "
+            f"{_fmt(fa[_BOGIE_F], 3)} Hz ({a}) and {_fmt(fb[_BOGIE_F], 3)} Hz ({b}), read "
+            f"from records with a resolution 1/T = {_fmt(res, 2)} Hz: differences below it "
+            "are not resolved (`railvti paper` runs a long 2D track for this figure).")
+    ta, tb = cases.table(a), cases.table(b)
+    worst = {}
+    for key in (_CONTACT_DAF, _PAD_DAF):
+        ea, eb = _envelope(ta, key), _envelope(tb, key)
+        d = [abs(eb[s] / ea[s] - 1) for s in ea if s in eb]
+        worst[key] = max(d) if d else np.nan
+    ok = all(np.isfinite(w) and w <= DAF_AGREEMENT for w in worst.values())
+    items.append(f"**The 2D model predicts the dynamic increments with sufficient accuracy** "
+                 f"(paper). Largest difference of the DAF envelopes over the speeds: contact "
+                 f"force {_pct(worst[_CONTACT_DAF])}, railpad force {_pct(worst[_PAD_DAF])}. "
+                 f"Taking 'sufficient' as within {100 * DAF_AGREEMENT:.0f} % (our reading): "
+                 f"**{'agrees' if ok else 'differs'}**.")
+    key = _rail_key(matched[0][1])
+    parts = []
+    for m in (a, b):
+        env = _envelope(cases.table(m), key)
+        speeds = sorted({s[0] for s in env})
+        lo = max((v for s, v in env.items() if s[0] == speeds[0]), default=np.nan)
+        hi = max((v for s, v in env.items() if s[0] == speeds[-1]), default=np.nan)
+        paper = PAPER_RAIL_ACCELERATION.get(m)
+        ref = f"; paper {paper[0]:g} → {paper[1]:g} m/s² (200 → 360 km/h)" if paper else ""
+        parts.append(f"{m}: {_fmt(lo)} → {_fmt(hi)} m/s² ({speeds[0]:g} → {speeds[-1]:g} "
+                     f"km/h){ref}")  # fmt: skip
+    items.append("**Peak rail acceleration** (Figs. 15–16), max over the profiles: "
+                 + "; ".join(parts) + ".")
+    return items
+
+
+def _envelope_rows(cases: SweepCases, a: str, b: str) -> tuple[list, list]:
+    ta, tb = cases.table(a), cases.table(b)
+    key = _rail_key(next(iter(ta.values())))
+    cols = [(_CONTACT_DAF, "contact DAF"), (_PAD_DAF, "railpad DAF"), (key, "rail acc. (m/s²)")]
+    envs = {k: (_envelope(ta, k), _envelope(tb, k)) for k, _ in cols}
+    header = ["speed (km/h)"]
+    for _, name in cols:
+        header += [f"{name} {a}", f"{name} {b}", f"{b}/{a}"]
+    points = sorted(set(envs[_CONTACT_DAF][0]) | set(envs[_CONTACT_DAF][1]),
+                    key=lambda s: (s[1], s[0]))  # fmt: skip
+    rows = []
+    for s in points:
+        row = [f"{s[0]:g}" + (f" {_varied_text(s[1])}" if s[1] != "{}" else "")]
+        for k, _ in cols:
+            x, y = envs[k][0].get(s, np.nan), envs[k][1].get(s, np.nan)
+            row += [_fmt(x), _fmt(y), _fmt(_ratio(x, y))]
+        rows.append(row)
+    return header, rows
+
+
+def _varied_text(varied_json: str) -> str:
+    d = json.loads(varied_json)
+    return ", ".join(f"{k.rsplit('.', 1)[-1]}={v:g}" if isinstance(v, float) else f"{k}={v}"
+                     for k, v in d.items())  # fmt: skip
+
+
+def _split_rows(cases: SweepCases) -> tuple[list, list]:
+    """Vehicle and track parts of each 3D-2D difference, means over the cases."""
+    tables = {m: cases.table(m) for m in ("2d", "3d", "3d-on-2d", "2d-on-3d")}
+    points = set.intersection(*(set(t) for t in tables.values()))
+    keys = [k for k in next(iter(tables["2d"].values())) if k != _RESOLUTION]
+    header = ["quantity", "2d", "3d", "3d − 2d", "vehicle part", "track part",
+              "vehicle share"]  # fmt: skip
+    rows = []
+    for k in keys:
+        f = {m: np.array([tables[m][p][k] for p in sorted(points)]) for m in tables}
+        ok = np.all([np.isfinite(v) for v in f.values()], axis=0)
+        if not ok.any():
+            continue
+        f = {m: v[ok] for m, v in f.items()}
+        total = f["3d"] - f["2d"]
+        vehicle = 0.5 * ((f["3d-on-2d"] - f["2d"]) + (f["3d"] - f["2d-on-3d"]))
+        track = 0.5 * ((f["2d-on-3d"] - f["2d"]) + (f["3d"] - f["3d-on-2d"]))
+        t, v, tr = total.mean(), vehicle.mean(), track.mean()
+        share = abs(v) / (abs(v) + abs(tr)) if abs(v) + abs(tr) > 0 else np.nan
+        rows.append([k, _fmt(f["2d"].mean()), _fmt(f["3d"].mean()), _fmt(t), _fmt(v),
+                     _fmt(tr), _pct(share).lstrip("+")])  # fmt: skip
+    return header, rows
+
+
+def _ratio_figure(matched, a: str, b: str, out: Path) -> Path:
+    from .output.plots import plot_ratios
+
+    key = _rail_key(matched[0][1])
+    panels = []
+    for k, title in ((_CONTACT_DAF, "contact-force DAF"), (_PAD_DAF, "railpad DAF"),
+                     (key, "peak rail acceleration")):  # fmt: skip
+        lines: dict[str, list] = {}
+        for p, fa, fb in matched:
+            label = p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else "")
+            lines.setdefault(label, []).append((p[1], _ratio(fa[k], fb[k])))
+        panels.append((title, {lab: tuple(zip(*sorted(pts))) for lab, pts in lines.items()}))
+    return plot_ratios(panels, f"{b} / {a}", out / "report_ratios.png")
+
+
+# --------------------------------------------------------------------------- render
+def _md(blocks: Sequence[tuple]) -> str:
+    lines = []
+    for kind, *args in blocks:
+        if kind == "h":
+            lines += ["#" * args[0] + " " + args[1], ""]
+        elif kind == "p":
+            lines += [args[0], ""]
+        elif kind == "ul":
+            lines += [f"- {x}" for x in args[0]] + [""]
+        elif kind == "table":
+            header, rows = args
+            lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+            lines += ["| " + " | ".join(r) + " |" for r in rows] + [""]
+        elif kind == "img":
+            lines += [f"![{args[1]}]({args[0].name})", ""]
+    return "\n".join(lines)
+
+
+def _inline(text: str) -> str:
+    """Markdown's ``**bold**`` and backticks to HTML, the rest escaped."""
+    parts = html.escape(text).split("**")
+    out = "".join(f"<b>{p}</b>" if i % 2 else p for i, p in enumerate(parts))
+    code = out.split("`")
+    return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(code))
+
+
+def _html(blocks: Sequence[tuple], title: str) -> str:
+    body = []
+    for kind, *args in blocks:
+        if kind == "h":
+            body.append(f"<h{args[0]}>{_inline(args[1])}</h{args[0]}>")
+        elif kind == "p":
+            body.append(f"<p>{_inline(args[0])}</p>")
+        elif kind == "ul":
+            body.append("<ul>" + "".join(f"<li>{_inline(x)}</li>" for x in args[0]) + "</ul>")
+        elif kind == "table":
+            header, rows = args
+            head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+            trs = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+                          for r in rows)  # fmt: skip
+            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{trs}</tbody></table>")
+        elif kind == "img":
+            data = base64.b64encode(args[0].read_bytes()).decode()
+            body.append(f'<figure><img alt="{html.escape(args[1])}" '
+                        f'src="data:image/png;base64,{data}"></figure>')  # fmt: skip
+    style = ("body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
+             "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
+             "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}"
+             "td:first-child,th:first-child{text-align:left}img{max-width:100%}")
+    return (f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}"
+            f"</title><style>{style}</style></head><body>\n" + "\n".join(body)
+            + "\n</body></html>\n")
+
+
+def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
+                  plots: bool = True) -> list[Path]:  # fmt: skip
+    """Write ``report.md`` and ``report.html`` (figures embedded) into a sweep folder.
+
+    Parameters
+    ----------
+    folder : path
+        A folder written by :func:`railvti.sweep.run_sweep` with cases of both
+        models.
+    a, b : str
+        The compared pairs (:data:`railvti.sweep.PAIRS`); ratios are ``b / a``.
+    plots : bool
+        Draw ``report_ratios.png`` and embed the sweep's figures.
+
+    Returns
+    -------
+    list of Path
+        ``report.md``, ``report.html`` (and ``report_ratios.png``).
+
+    Raises
+    ------
+    ReportError
+        Not a sweep folder, or no case run with both models.
+    """
+    cases = load_sweep_cases(folder)
+    folder = cases.folder
+    for m in (a, b):
+        if m not in cases.models:
+            raise ReportError(f"{folder}: no complete case of model {m!r} (models found: "
+                              f"{', '.join(cases.models) or 'none'}); run railvti envelope "
+                              f"--models {a} {b} --out {folder}")  # fmt: skip
+    matched = _matched(cases, a, b)
+    if not matched:
+        raise ReportError(f"{folder}: no profile and speed was run with both {a} and {b}")
+    title = f"{b.upper()} against {a.upper()}: {len(matched)} matched cases"
+    sweep = json.loads((folder / "sweep.json").read_text())
+    blocks: list[tuple] = [
+        ("h", 1, title),
+        ("p", f"Sweep `{folder}` (code {sweep.get('code_version', '?')}): models "
+              f"{', '.join(cases.models)}; {len(cases.records)} complete cases. Ratios are "
+              f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
+              "force and the pad force are the means over the rails."),
+        ("h", 2, "The paper's findings against this sweep"),
+        ("ul", _findings(cases, matched, a, b)),
+        ("h", 2, "DAF envelopes and rail acceleration per speed (max over the profiles)"),
+        ("table", *_envelope_rows(cases, a, b)),
+    ]
+    paths = []
+    if plots:
+        paths.append(_ratio_figure(matched, a, b, folder))
+        blocks.append(("img", paths[-1], f"{b}/{a} ratios against speed"))
+        for name in ("envelope_models.png", "rail_acceleration_models.png"):
+            if (folder / name).exists():
+                blocks.append(("img", folder / name, name))
+    if {"2d", "3d", "3d-on-2d", "2d-on-3d"} <= set(cases.models):
+        blocks += [("h", 2, "What comes from the vehicle and what from the track"),
+                   ("p", "Means over the cases run with all four pairs. Each part is the "
+                         "mean of its two paths (vehicle: 2d → 3d-on-2d and 2d-on-3d → 3d; "
+                         "track: 2d → 2d-on-3d and 3d-on-2d → 3d), so the parts add up to "
+                         "3d − 2d. Vehicle share = |vehicle| / (|vehicle| + |track|)."),
+                   ("table", *_split_rows(cases))]
+    blocks.append(("h", 2, "Point by point"))
+    for k in matched[0][1]:
+        if k == _RESOLUTION:
+            continue
+        rows = [[p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else ""), f"{p[1]:g}",
+                 _fmt(fa[k]), _fmt(fb[k]), _fmt(_ratio(fa[k], fb[k]))]
+                for p, fa, fb in matched]  # fmt: skip
+        blocks += [("h", 3, k), ("table", ["profile", "speed (km/h)", a, b, f"{b}/{a}"], rows)]
+    md, page = folder / "report.md", folder / "report.html"
+    md.write_text(_md(blocks))
+    page.write_text(_html(blocks, title))
+    return [md, page, *paths]

@@ -1,0 +1,719 @@
+"""Sweeps on disk: every case of a study in its own folder, resumable, on any executor.
+
+A study is a base :class:`~railvti.config.RunConfig` and what to sweep over
+(:class:`SweepOptions`): vehicle/track pairs, speeds, irregularity profiles and
+any other configuration key (``vary``). :func:`run_sweep` runs every case and
+writes::
+
+    DIR/sweep.json               the study, the code version, counts, failures
+    DIR/cases.csv                one row per case: parameters, status, figures, timings
+    DIR/envelope.csv             per group (pair and varied values) and speed: envelopes
+    DIR/envelope_models.png      the groups' DAF envelopes against speed
+    DIR/rail_acceleration_models.png   peak rail acceleration against speed
+    DIR/<group>/                 that group's envelope (railvti.studies.EnvelopeStudy)
+    DIR/cases/<case>/            summary.json, history.csv, spectra.csv, case.json
+
+Cases on one assembled system run in batches on one factor
+(:func:`railvti.analysis.transient.simulate_many`). One task is one batch; a
+task returns its results and the client writes each case atomically: into
+``cases/.<case>.tmp``, ``case.json`` last, then renamed into place. A case folder
+therefore exists only when complete. A case whose folder holds the same digest
+(a hash of its resolved configuration and of :func:`code_version`) is not run
+again, so a killed sweep started again ends with the results of an uninterrupted
+one. A case that fails is recorded with its error and the others go on.
+
+Executors: ``"serial"`` (in this process, a progress bar over the steps too),
+``"processes"`` (default: a pool of local processes) or a Dask scheduler, given
+by address (``"tcp://host:8786"``) or as a :class:`distributed.Client`. A worker
+lost mid-task costs only the rerun of its batch: Dask reschedules it, and
+nothing was written by the worker.
+"""
+
+from __future__ import annotations
+
+import csv
+import enum
+import functools
+import hashlib
+import importlib
+import itertools
+import json
+import logging
+import os
+import shutil
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .config import ModelKind, RunConfig
+from .configio import from_mapping, to_mapping
+from .errors import ConfigError
+from .output.tables import null_nan, write_json
+from .studies import DEFAULT_BATCH_3D, EnvelopeStudy, envelope_from_cases
+
+__all__ = ["SweepOptions", "Study", "Case", "Outcome", "SweepResult", "Executor",
+           "PAIRS", "load_study", "run_sweep", "run_batch", "code_version", "case_digest",
+           "plan_batches"]
+
+log = logging.getLogger(__name__)
+
+#: pair label -> (vehicle model, track model); "2d" and "3d" are the paper's pairs
+PAIRS: dict[str, tuple[ModelKind, ModelKind]] = {
+    "2d": (ModelKind.TWO_D, ModelKind.TWO_D),
+    "3d": (ModelKind.THREE_D, ModelKind.THREE_D),
+    "3d-on-2d": (ModelKind.THREE_D, ModelKind.TWO_D),
+    "2d-on-3d": (ModelKind.TWO_D, ModelKind.THREE_D),
+}
+
+#: keys a study sets through its own fields, not through ``vary``
+_SWEPT_KEYS = ("model", "vehicle_model", "track_model", "speed_kmh", "irregularity")
+
+#: the packages whose sources make up :func:`code_version`
+_SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle",
+                    "railvti.contact")  # fmt: skip
+
+
+class Executor(enum.Enum):
+    """Where the batches of a sweep run (besides a Dask scheduler)."""
+
+    #: one after the other in the calling process
+    SERIAL = "serial"
+    #: a pool of local processes
+    PROCESSES = "processes"
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """The ``[sweep]`` table of a study file.
+
+    Attributes
+    ----------
+    models : tuple of str
+        Vehicle/track pairs (:data:`PAIRS`): ``2d``, ``3d``, ``3d-on-2d`` (the
+        27-DOF vehicle on the 2D track), ``2d-on-3d``.
+    speeds_kmh : tuple of float
+        Speeds (km/h).
+    profiles : tuple of str
+        Irregularity presets (or ``smooth``).
+    batch_size : int or None
+        Cases run together on one factor; ``None``: up to nine on the 3D track
+        (:data:`railvti.studies.DEFAULT_BATCH_3D`), one on the 2D track.
+    case_plots : bool
+        Write each case's PNGs too (about a second per case).
+    """
+
+    models: tuple[str, ...] = ("2d",)
+    speeds_kmh: tuple[float, ...] = tuple(float(v) for v in range(200, 361, 20))
+    profiles: tuple[str, ...] = ("D11", "D12", "D13")
+    batch_size: int | None = None
+    case_plots: bool = False
+
+    def __post_init__(self):
+        for key, values in (("models", self.models), ("speeds_kmh", self.speeds_kmh),
+                            ("profiles", self.profiles)):  # fmt: skip
+            if not values:
+                raise ConfigError(f"key 'sweep.{key}': expected at least one value, got none")
+            if len(set(values)) != len(values):
+                raise ConfigError(f"key 'sweep.{key}': expected distinct values, got "
+                                  f"{list(values)}")  # fmt: skip
+        for m in self.models:
+            if m not in PAIRS:
+                raise ConfigError(f"key 'sweep.models': expected pairs among "
+                                  f"{', '.join(PAIRS)}, got {m!r}")  # fmt: skip
+        for v in self.speeds_kmh:
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"key 'sweep.speeds_kmh': expected positive finite speeds "
+                                  f"(km/h), got {v}")  # fmt: skip
+        from railvti.contact.irregularity import preset_names
+
+        valid = {n.lower() for n in preset_names()} | {"smooth"}
+        for p in self.profiles:
+            if p.lower() not in valid:
+                raise ConfigError(f"key 'sweep.profiles': expected presets among "
+                                  f"{', '.join(preset_names())}, smooth; got {p!r}")
+        if self.batch_size is not None and self.batch_size < 1:
+            raise ConfigError(f"key 'sweep.batch_size': expected a positive number of cases, "
+                              f"got {self.batch_size}")  # fmt: skip
+
+
+def _set_key(mapping: dict, key: str, value: Any) -> None:
+    *parents, leaf = key.split(".")
+    node = mapping
+    for p in parents:
+        if not isinstance(node.get(p), dict):
+            raise ConfigError(f"key 'sweep.vary.{key}': {p!r} is not a section of the "
+                              "configuration")  # fmt: skip
+        node = node[p]
+    if leaf not in node:
+        raise ConfigError(f"key 'sweep.vary.{key}': no such configuration key")
+    node[leaf] = value
+
+
+@dataclass(frozen=True)
+class Case:
+    """One case of a study.
+
+    Attributes
+    ----------
+    config : RunConfig
+    model : str
+        Its pair (:data:`PAIRS`).
+    varied : tuple of (key, value)
+        The values of the study's ``vary`` keys.
+    name : str
+        Its folder under ``cases/``.
+    group : str
+        Its envelope group: the pair and the varied values.
+    """
+
+    config: RunConfig
+    model: str
+    varied: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def group(self) -> str:
+        return "_".join([self.model] + [f"{k.rsplit('.', 1)[-1]}={v:g}"
+                                        if isinstance(v, float) else
+                                        f"{k.rsplit('.', 1)[-1]}={v}"
+                                        for k, v in self.varied])  # fmt: skip
+
+    @property
+    def name(self) -> str:
+        c = self.config
+        return f"{self.group}_{c.irregularity}_{c.speed_kmh:g}kmh"
+
+    @functools.cached_property
+    def digest(self) -> str:
+        return case_digest(self.config)
+
+
+@dataclass(frozen=True)
+class Study:
+    """A base configuration and what a sweep varies.
+
+    Attributes
+    ----------
+    base : RunConfig
+        Everything but the swept values.
+    sweep : SweepOptions
+    vary : tuple of (key, tuple of values)
+        Further configuration keys to sweep, dotted (``"track.pad_stiffness"``);
+        every combination of their values is a group of cases.
+    """
+
+    base: RunConfig = field(default_factory=RunConfig)
+    sweep: SweepOptions = field(default_factory=SweepOptions)
+    vary: tuple[tuple[str, tuple], ...] = ()
+
+    def __post_init__(self):
+        for key, values in self.vary:
+            if key.split(".")[0] in _SWEPT_KEYS:
+                raise ConfigError(f"key 'sweep.vary.{key}': sweep it with sweep.models, "
+                                  "sweep.speeds_kmh or sweep.profiles")  # fmt: skip
+            if not values:
+                raise ConfigError(f"key 'sweep.vary.{key}': expected a non-empty list of "
+                                  "values")  # fmt: skip
+        self.cases()  # every varied value must make a valid configuration
+
+    def cases(self) -> list[Case]:
+        """Every case, by pair, varied values, profile and speed."""
+        out = []
+        base = self.base.to_mapping()
+        keys = [k for k, _ in self.vary]
+        for values in itertools.product(*(v for _, v in self.vary)):
+            mapping = json.loads(json.dumps(base))  # a deep copy of plain data
+            for k, v in zip(keys, values):
+                _set_key(mapping, k, v)
+            cfg = from_mapping(RunConfig, mapping, where="sweep.vary") if keys else self.base
+            varied = tuple(zip(keys, values))
+            for m in self.sweep.models:
+                vehicle, track = PAIRS[m]
+                pair = cfg.replace(model=track if vehicle is track else ModelKind.TWO_D,
+                                   vehicle_model=None if vehicle is track else vehicle,
+                                   track_model=None if vehicle is track else track)
+                for p in self.sweep.profiles:
+                    for s in self.sweep.speeds_kmh:
+                        c = pair.replace(speed_kmh=float(s), irregularity=p)
+                        if c.output.vtk_every:
+                            raise ConfigError("key 'output.vtk_every': a sweep writes no VTK "
+                                              "frames; run the case alone (railvti run)")
+                        out.append(Case(c, m, varied))
+        return out
+
+    def to_mapping(self) -> dict:
+        return {"base": self.base.to_mapping(), "sweep": to_mapping(self.sweep),
+                "vary": {k: list(v) for k, v in self.vary}}
+
+
+def load_study(path: str | Path) -> Study:
+    """A study from TOML: any run-configuration keys, and a ``[sweep]`` table
+    (:class:`SweepOptions`) with an optional ``[sweep.vary]`` table of dotted keys
+    and their lists of values::
+
+        [track3d]
+        mesh = "coarse"
+
+        [sweep]
+        models = ["2d", "3d"]
+        speeds_kmh = [200, 280, 360]
+        profiles = ["D11"]
+
+        [sweep.vary]
+        "track.pad_stiffness" = [100e6, 200e6]
+    """
+    import tomllib
+
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read the study: {exc.strerror or exc}") from exc
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"{p}: invalid TOML: {exc}") from exc
+    sweep = data.pop("sweep", {})
+    if not isinstance(sweep, dict):
+        raise ConfigError(f"{p}: key 'sweep': expected a table, got {type(sweep).__name__}")
+    vary = sweep.pop("vary", {})
+    if not isinstance(vary, dict):
+        raise ConfigError(f"{p}: key 'sweep.vary': expected a table, got "
+                          f"{type(vary).__name__}")  # fmt: skip
+    pairs = []
+    for k, v in vary.items():
+        if not isinstance(v, list):
+            raise ConfigError(f"{p}: key 'sweep.vary.{k}': expected a list of values, got "
+                              f"{v!r}")  # fmt: skip
+        pairs.append((k, tuple(v)))
+    base = from_mapping(RunConfig, data, where=str(p))
+    options = from_mapping(SweepOptions, sweep, where=f"{p}: [sweep]")
+    try:
+        return Study(base, options, tuple(pairs))
+    except ConfigError as exc:
+        raise ConfigError(f"{p}: {exc}") from exc
+
+
+# --------------------------------------------------------------------------- identity
+@functools.cache
+def code_version() -> str:
+    """The package version and a hash of every source file of railvti's packages:
+    a case's results are reused only from the same code."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        v = version("railvti")
+    except PackageNotFoundError:  # pragma: no cover - run from a source tree
+        v = "0+unknown"
+    h = hashlib.sha256()
+    roots = sorted({Path(importlib.import_module(p).__file__).parent for p in _SOURCE_PACKAGES})
+    files = sorted({f for r in roots for f in r.rglob("*.py")})
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return f"{v}+{h.hexdigest()[:12]}"
+
+
+def case_digest(config: RunConfig) -> str:
+    """Hash of a case's resolved configuration and of :func:`code_version`."""
+    text = json.dumps({"config": null_nan(config.to_mapping()), "code": code_version()},
+                      sort_keys=True, allow_nan=False)  # fmt: skip
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+# --------------------------------------------------------------------------- tasks
+@dataclass
+class Outcome:
+    """What a task returns for one case: its result or its error, and the task's wall
+    time (s, build and run, shared by the batch)."""
+
+    result: Any
+    error: str | None
+    task_s: float
+
+
+def _batch_key(config: RunConfig) -> tuple:
+    from .analysis.transient import integration_key
+    from .model import system_key
+
+    return system_key(config), integration_key(config)
+
+
+def plan_batches(cases: Sequence[Case], batch_size: int | None = None) -> list[list[Case]]:
+    """Group cases that share an assembled system and the integration parameters,
+    in order, into batches of at most ``batch_size`` (default: nine on the 3D track,
+    one on the 2D track)."""
+    groups: dict[tuple, list[Case]] = {}
+    for c in cases:
+        groups.setdefault(_batch_key(c.config), []).append(c)
+    batches = []
+    for members in groups.values():
+        n = batch_size or (DEFAULT_BATCH_3D
+                           if members[0].config.track_kind is ModelKind.THREE_D else 1)
+        batches += [members[i:i + n] for i in range(0, len(members), n)]
+    return batches
+
+
+def run_batch(configs: Sequence[RunConfig], progress: bool = False) -> list[Outcome]:
+    """Run configurations that share one system together; a batch that fails is run
+    again case by case so that only the failing cases are lost.
+
+    This is the unit of work of every executor (picklable, importable by workers).
+    """
+    from .analysis.transient import simulate_many
+    from .model import build_models
+
+    t0 = time.perf_counter()
+    try:
+        results = simulate_many(build_models(list(configs)), progress=progress)
+    except Exception as exc:  # noqa: BLE001 - a case's failure is data; the study goes on
+        if len(configs) > 1:
+            log.warning("batch of %d failed (%s); running its cases one by one",
+                        len(configs), exc)  # fmt: skip
+            return [o for c in configs for o in run_batch([c], progress)]
+        return [Outcome(None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)]
+    dt = time.perf_counter() - t0
+    return [Outcome(r, None, dt) for r in results]
+
+
+def _limit_threads() -> None:
+    """Process-pool initializer: one BLAS thread per worker, the workers share the cores."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+def _run_serial(batches, progress) -> Iterator[tuple[int, list[Outcome]]]:
+    for i, b in enumerate(batches):
+        yield i, run_batch([c.config for c in b], progress=progress)
+
+
+def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn, not fork: the parent may hold BLAS and matrix-product threads
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_limit_threads if workers > 1 else None) as pool:
+        futures = {pool.submit(run_batch, [c.config for c in b]): i
+                   for i, b in enumerate(batches)}  # fmt: skip
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                yield i, fut.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. a worker killed by the kernel
+                yield i, [Outcome(None, f"{type(exc).__name__}: {exc}", 0.0)] * len(batches[i])
+
+
+def _run_dask(batches, scheduler) -> Iterator[tuple[int, list[Outcome]]]:
+    from distributed import Client, as_completed
+
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    try:
+        futures = {}
+        for i, b in enumerate(batches):
+            key = "railvti-batch-" + hashlib.sha256(
+                "".join(c.digest for c in b).encode()).hexdigest()[:16]
+            futures[client.submit(run_batch, [c.config for c in b], key=key)] = i
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                yield i, fut.result()
+            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after retries
+                yield i, [Outcome(None, f"{type(exc).__name__}: {exc}", 0.0)] * len(batches[i])
+    finally:
+        if client is not scheduler:
+            client.close()
+
+
+# --------------------------------------------------------------------------- on disk
+CASE_FILE = "case.json"
+_FIXED_COLUMNS = ("case", "status", "model", "vehicle", "track", "profile", "speed_kmh")
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        elif isinstance(v, list | tuple):
+            out.update(_flatten(dict(enumerate(v)), key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _row(case: Case, status: str, **figures) -> dict:
+    c = case.config
+    return {"case": case.name, "status": status, "model": case.model,
+            "vehicle": c.vehicle_kind.value, "track": c.track_kind.value,
+            "profile": c.irregularity, "speed_kmh": c.speed_kmh,
+            **{f"vary.{k}": v for k, v in case.varied}, "digest": case.digest, **figures}
+
+
+def _completed(folder: Path, case: Case) -> dict | None:
+    """The row of a case folder written for the same digest, or None."""
+    try:
+        meta = json.loads((folder / CASE_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    return meta.get("row") if meta.get("digest") == case.digest else None
+
+
+def _write_case(cases_dir: Path, case: Case, outcome: Outcome, plots: bool) -> dict:
+    """Write one case's outputs atomically; returns its row of ``cases.csv``."""
+    from .compare import case_figures
+    from .results import Quantity
+
+    r = outcome.result
+    final = cases_dir / case.name
+    tmp = cases_dir / f".{case.name}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    r.to_dir(tmp, plots=plots)
+    summary = r.summary()
+    row = _row(case, "ok", task_s=outcome.task_s, **_flatten(summary))
+    lead = r.channels[r.indices(Quantity.CONTACT_FORCE)[0]].column()
+    write_json(tmp / CASE_FILE, {"digest": case.digest, "code_version": code_version(),
+                                 "model": case.model, "varied": dict(case.varied),
+                                 "leading_contact_column": lead, "row": row,
+                                 "figures": case_figures(r)})  # fmt: skip
+    # a case folder exists only complete: the old one goes aside, the new one in place
+    if final.exists():
+        log.warning("case %s: replacing outputs of another configuration or code version",
+                    case.name)  # fmt: skip
+        trash = cases_dir / f".{case.name}.old"
+        shutil.rmtree(trash, ignore_errors=True)
+        os.rename(final, trash)
+        os.rename(tmp, final)
+        shutil.rmtree(trash)
+    else:
+        os.rename(tmp, final)
+    return row
+
+
+def _leading_spectrum(folder: Path) -> tuple[np.ndarray, np.ndarray]:
+    """The leading wheel's contact-force spectrum of a case folder (Hz, N)."""
+    meta = json.loads((folder / CASE_FILE).read_text())
+    with open(folder / "spectra.csv", newline="") as fh:
+        header = next(csv.reader(fh))
+    j = header.index(meta["leading_contact_column"])
+    data = np.loadtxt(folder / "spectra.csv", delimiter=",", skiprows=1, usecols=(0, j),
+                      ndmin=2)  # fmt: skip
+    return data[:, 0], data[:, 1]
+
+
+def _write_csv(path: Path, rows: Sequence[dict]) -> Path:
+    columns: dict[str, None] = dict.fromkeys(_FIXED_COLUMNS)
+    for r in rows:
+        columns.update(dict.fromkeys(r))
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(columns), restval="")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+    return path
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    out : Path
+    cases : list of Case
+    rows : list of dict
+        One per case, as in ``cases.csv`` (``status`` is ``ok`` or ``failed``).
+    studies : dict
+        ``{group: EnvelopeStudy}``.
+    skipped : int
+        Cases found complete on disk and not run again.
+    wall_s : float
+    paths : list of Path
+        The files written at the top level (the case folders apart).
+    """
+
+    out: Path
+    cases: list
+    rows: list
+    studies: dict
+    skipped: int
+    wall_s: float
+    paths: list = field(default_factory=list)
+
+    @property
+    def failed(self) -> list[dict]:
+        return [r for r in self.rows if r["status"] != "ok"]
+
+
+def _envelopes(out: Path, cases: Sequence[Case], rows: Sequence[dict],
+               sweep: SweepOptions) -> dict[str, EnvelopeStudy]:
+    studies = {}
+    for group in dict.fromkeys(c.group for c in cases):
+        members = [(c, r) for c, r in zip(cases, rows) if c.group == group]
+        figures, spectra = {}, {}
+        for c, r in members:
+            if r["status"] != "ok":
+                continue
+            k = (c.config.irregularity, c.config.speed_kmh)
+            figures[k] = (r.get("contact_force_daf_max"), r.get("pad_force_daf_max"),
+                          r.get("rail_acceleration_peak_m_s2"))  # fmt: skip
+            spectra[k] = _leading_spectrum(out / "cases" / c.name)
+        studies[group] = envelope_from_cases(
+            np.asarray(sweep.speeds_kmh, dtype=float), list(sweep.profiles), figures, spectra,
+            sleeper_spacing=members[0][0].config.track.sleeper_spacing)
+    return studies
+
+
+def _envelope_table(path: Path, studies: dict[str, EnvelopeStudy]) -> Path:
+    rows = []
+    for g, s in studies.items():
+        for j, v in enumerate(s.speeds_kmh):
+            rows.append({"group": g, "speed_kmh": f"{v:g}",
+                         "contact_force_daf_envelope": f"{s.contact_envelope[j]:.6f}",
+                         "pad_force_daf_envelope": f"{s.pad_envelope[j]:.6f}",
+                         "rail_acceleration_peak_max_m_s2":
+                             f"{s.rail_acceleration_envelope[j]:.4f}"})  # fmt: skip
+    return _write_csv_plain(path, rows)
+
+
+def _write_csv_plain(path: Path, rows: list[dict]) -> Path:
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return path
+
+
+def _cleanup(cases_dir: Path) -> None:
+    """Remove what an interrupted sweep left half-written."""
+    for p in cases_dir.glob(".*.tmp"):
+        shutil.rmtree(p, ignore_errors=True)
+    for p in cases_dir.glob(".*.old"):
+        final = cases_dir / p.name[1:-4]
+        if final.exists():
+            shutil.rmtree(p, ignore_errors=True)
+        else:  # killed between the two renames: the old folder is still complete
+            os.rename(p, final)
+
+
+def run_sweep(
+    study: Study,
+    out: str | Path,
+    *,
+    scheduler: str | Executor | Any = Executor.PROCESSES,
+    workers: int | None = None,
+    progress: bool = False,
+    plots: bool = True,
+    on_case: Callable[[dict], None] | None = None,
+) -> SweepResult:
+    """Run every case of ``study`` not already complete in ``out``.
+
+    Parameters
+    ----------
+    study : Study
+    out : path
+        The sweep's folder (created; an earlier sweep's cases are reused where
+        their digest matches).
+    scheduler : Executor, str or distributed.Client
+        ``Executor.SERIAL`` / ``"serial"``, ``Executor.PROCESSES`` /
+        ``"processes"`` (default), or a Dask scheduler: its address
+        (``"tcp://host:8786"``) or a client.
+    workers : int, optional
+        Processes of the local pool; default: the CPU count for sweeps on the 2D
+        track, one when a batch is on the 3D track (a 3D batch uses both cores
+        and several GB; see the README).
+    progress : bool
+        Progress bar over the cases on stderr (and over the steps with ``serial``).
+    plots : bool
+        Write the envelope PNGs.
+    on_case : callable, optional
+        Called with each case's row once the case is written (or has failed).
+
+    Returns
+    -------
+    SweepResult
+    """
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    scheduler = _resolve(scheduler)
+    if workers is not None and workers < 1:
+        raise ConfigError(f"workers: expected a positive number of processes, got {workers}")
+    out = Path(out)
+    cases_dir = out / "cases"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    _cleanup(cases_dir)
+    cases = study.cases()
+    names = [c.name for c in cases]
+    if len(set(names)) != len(names):
+        raise ConfigError("sweep: two cases would share a folder; give distinct values")
+    rows: list[dict | None] = [_completed(cases_dir / c.name, c) for c in cases]
+    skipped = sum(r is not None for r in rows)
+    todo = [c for c, r in zip(cases, rows) if r is None]
+    batches = plan_batches(todo, study.sweep.batch_size)
+    log.info("sweep: %d cases, %d complete, %d to run in %d batches", len(cases), skipped,
+             len(todo), len(batches))  # fmt: skip
+    index = {c.name: i for i, c in enumerate(cases)}
+    runner = _runner(batches, scheduler, workers, progress)
+    with tqdm(total=len(cases), initial=skipped, disable=not progress, unit="case",
+              desc="sweep") as bar:  # fmt: skip
+        for b, outcomes in runner:
+            for case, o in zip(batches[b], outcomes):
+                if o.error is None:
+                    row = _write_case(cases_dir, case, o, study.sweep.case_plots)
+                else:
+                    log.warning("case %s failed: %s", case.name, o.error)
+                    row = _row(case, "failed", error=o.error)
+                rows[index[case.name]] = row
+                if on_case is not None:
+                    on_case(row)
+                bar.update()
+    rows_done: list[dict] = [r for r in rows if r is not None]
+    paths = [_write_csv(out / "cases.csv", rows_done)]
+    studies = _envelopes(out, cases, rows_done, study.sweep)
+    paths.append(_envelope_table(out / "envelope.csv", studies))
+    for g, s in studies.items():
+        s.to_dir(out / g, plots=plots)
+    if plots:
+        from .output.plots import plot_model_envelopes
+
+        paths += plot_model_envelopes(studies, out)
+    wall = time.perf_counter() - t0
+    failed = [r for r in rows_done if r["status"] != "ok"]
+    paths.append(write_json(out / "sweep.json", {
+        "study": study.to_mapping(), "code_version": code_version(),
+        "cases": len(cases), "skipped": skipped, "run": len(todo), "batches": len(batches),
+        "failed": [{"case": r["case"], "error": r["error"]} for r in failed],
+        "wall_s": wall,
+    }))
+    return SweepResult(out, cases, rows_done, studies, skipped, wall, paths)
+
+
+def _resolve(scheduler) -> Executor | str | Any:
+    """``scheduler`` as an :class:`Executor`, a Dask address or a client (checked)."""
+    if isinstance(scheduler, str):
+        if "://" in scheduler:
+            return scheduler
+        try:
+            return Executor(scheduler)
+        except ValueError:
+            raise ConfigError(f"scheduler: expected serial, processes or a Dask address "
+                              f"(tcp://HOST:PORT), got {scheduler!r}") from None
+    return scheduler
+
+
+def _runner(batches, scheduler, workers, progress) -> Iterable[tuple[int, list[Outcome]]]:
+    if not batches:
+        return iter(())
+    if scheduler is Executor.SERIAL:
+        return _run_serial(batches, progress)
+    if scheduler is Executor.PROCESSES:
+        if workers is None:
+            on_3d = any(b[0].config.track_kind is ModelKind.THREE_D for b in batches)
+            workers = 1 if on_3d else (os.cpu_count() or 1)
+        return _run_processes(batches, min(workers, len(batches)))
+    return _run_dask(batches, scheduler)  # an address or a distributed.Client

@@ -1,0 +1,288 @@
+"""Sweeps on disk (railvti.sweep): cases, study files, resume, failures, real kills."""
+
+import csv
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from railvti.fem.errors import ConvergenceError
+from test_studies import short_config
+
+from railvti.cli import main
+from railvti.config import ModelKind, RunConfig
+from railvti.errors import ConfigError
+from railvti.studies import daf_envelope
+from railvti.sweep import (
+    Study,
+    SweepOptions,
+    case_digest,
+    load_study,
+    plan_batches,
+    run_sweep,
+)
+from railvti.track.track3d import Track3DOptions
+
+#: summary figures that are wall times or ratios of wall times: they differ run to run
+TIMINGS = {"task_s", "runtime_s", "factor_time_s", "solve_time_s", "one_solve_s",
+           "stepping_s", "solve_ratio"}  # fmt: skip
+
+
+def small_study(**sweep) -> Study:
+    opts = {"models": ("2d",), "speeds_kmh": (250.0, 330.0), "profiles": ("D11", "D12"),
+            **sweep}  # fmt: skip
+    return Study(short_config(), SweepOptions(**opts))
+
+
+def read_rows(path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def without_timings(rows: list[dict]) -> list[dict]:
+    return [{k: v for k, v in r.items() if k not in TIMINGS} for r in rows]
+
+
+def _number(v):
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def assert_same_rows(rows: list[dict], ref: list[dict]) -> None:
+    """Rows of cases.csv (or SweepResult.rows) equal but for wall times. Figures of
+    equal histories may differ in the last bit in another process: numpy's SIMD sums
+    (a mean) depend on the array's memory alignment; 1e-13 relative is asked."""
+    rows, ref = without_timings(rows), without_timings(ref)
+    assert [list(r) for r in rows] == [list(r) for r in ref]
+    for r, q in zip(rows, ref):
+        for k in q:
+            x, y = _number(r[k]), _number(q[k])
+            if x is None or y is None:
+                assert r[k] == q[k], (q["case"], k)
+            else:
+                assert x == pytest.approx(y, rel=1e-13, abs=0, nan_ok=True), (q["case"], k)
+
+
+def test_cases_cover_pairs_varied_values_profiles_and_speeds():
+    study = Study(short_config(), SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0,),
+                                               profiles=("D11", "smooth")),
+                  vary=(("track.pad_stiffness", (100e6, 200e6)),))  # fmt: skip
+    cases = study.cases()
+    assert len(cases) == 2 * 2 * 2 * 1
+    assert len({c.name for c in cases}) == len(cases)
+    kinds = {(c.model, c.config.vehicle_kind, c.config.track_kind) for c in cases}
+    assert kinds == {("2d", ModelKind.TWO_D, ModelKind.TWO_D),
+                     ("3d-on-2d", ModelKind.THREE_D, ModelKind.TWO_D)}  # fmt: skip
+    assert {c.config.track.pad_stiffness for c in cases} == {100e6, 200e6}
+    assert {c.group for c in cases} == {"2d_pad_stiffness=1e+08", "2d_pad_stiffness=2e+08",
+                                        "3d-on-2d_pad_stiffness=1e+08",
+                                        "3d-on-2d_pad_stiffness=2e+08"}  # fmt: skip
+    # the digest is the configuration's: equal configurations, equal digests
+    assert case_digest(cases[0].config) == case_digest(dataclasses.replace(cases[0].config))
+    assert len({c.digest for c in cases}) == len(cases)
+
+
+def test_batches_share_a_system_nine_on_the_3d_track_one_on_the_2d_track():
+    t3 = Track3DOptions(mesh="coarse", length=36.0)
+    study = Study(RunConfig(track3d=t3), SweepOptions(models=("3d", "2d"),
+                                                      speeds_kmh=tuple(range(200, 361, 20))))
+    batches = plan_batches(study.cases())
+    sizes = [(b[0].model, len(b)) for b in batches]
+    assert sizes == [("3d", 9)] * 3 + [("2d", 1)] * 27
+    # cases of one system but another dt go to batches of their own
+    dt = [c if c.config.irregularity != "D12" else
+          dataclasses.replace(c, config=c.config.replace(simulation=dataclasses.replace(
+              c.config.simulation, dt=1e-4))) for c in study.cases() if c.model == "3d"]
+    assert [len(b) for b in plan_batches(dt, 4)] == [4, 4, 4, 4, 2, 4, 4, 1]
+
+
+def test_study_file_and_its_errors(tmp_path):
+    f = tmp_path / "study.toml"
+    f.write_text('irregularity = "D12"\n[track]\nlength = 50.4\n'
+                 '[sweep]\nmodels = ["2d", "3d"]\nspeeds_kmh = [200, 300]\nprofiles = ["D11"]\n'
+                 '[sweep.vary]\n"track.pad_stiffness" = [1e8, 2e8]\n')
+    study = load_study(f)
+    assert study.base.track.length == 50.4
+    assert study.sweep.models == ("2d", "3d") and study.sweep.speeds_kmh == (200.0, 300.0)
+    assert study.vary == (("track.pad_stiffness", (1e8, 2e8)),)
+    assert len(study.cases()) == 2 * 2 * 2
+    bad = {
+        '[sweep]\nspeds_kmh = [200]\n': "speeds_kmh",             # typo: a suggestion
+        '[sweep]\nmodels = ["4d"]\n': "sweep.models",
+        '[sweep]\nspeeds_kmh = [-5]\n': "sweep.speeds_kmh",
+        '[sweep]\nspeeds_kmh = []\n': "sweep.speeds_kmh",
+        '[sweep]\nprofiles = ["D99"]\n': "sweep.profiles",
+        '[sweep]\nbatch_size = 0\n': "sweep.batch_size",
+        '[sweep.vary]\n"track.pad_stifness" = [1e8]\n': "sweep.vary.track.pad_stifness",
+        '[sweep.vary]\n"speed_kmh" = [100]\n': "sweep.vary.speed_kmh",
+        '[sweep.vary]\n"track.pad_stiffness" = 1e8\n': "sweep.vary.track.pad_stiffness",
+        '[sweep.vary]\n"track.pad_stiffness" = ["stiff"]\n': "track.pad_stiffness",
+    }
+    for text, key in bad.items():
+        f.write_text(text)
+        with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+            load_study(f)
+
+
+def test_sweep_equals_the_envelope_of_separate_runs_and_writes_its_files(tmp_path, capsys):
+    """The sweep's envelope is daf_envelope's. The figures pass through JSON (exact
+    floats); the spectra through spectra.csv, 9 significant digits of frequency and
+    amplitude, and are then interpolated on the map's grid, where the steepest slopes
+    turn the frequency's rounding (5e-10 relative) into up to 1.7e-7 of the
+    spectrum's maximum (measured): 1e-6 of the maximum is asked."""
+    study = small_study()
+    ref = daf_envelope(study.base, study.sweep.speeds_kmh, study.sweep.profiles)
+    res = run_sweep(study, tmp_path, scheduler="serial")
+    s = res.studies["2d"]
+    for a, b in ((s.contact_daf, ref.contact_daf), (s.pad_daf, ref.pad_daf),
+                 (s.rail_acceleration, ref.rail_acceleration)):
+        np.testing.assert_array_equal(a, b)
+    for p in study.sweep.profiles:
+        np.testing.assert_allclose(s.spectra[p][1], ref.spectra[p][1], rtol=0,
+                                   atol=1e-6 * ref.spectra[p][1].max())  # fmt: skip
+    names = {p.name for p in res.paths}
+    assert {"cases.csv", "envelope.csv", "sweep.json", "envelope_models.png",
+            "rail_acceleration_models.png"} <= names
+    for c in res.cases:
+        folder = tmp_path / "cases" / c.name
+        assert {"summary.json", "history.csv", "spectra.csv", "case.json"} <= {
+            p.name for p in folder.iterdir()}
+    assert (tmp_path / "2d" / "envelope.csv").exists()
+    rows = read_rows(tmp_path / "cases.csv")
+    assert [r["case"] for r in rows] == [c.name for c in res.cases]
+    assert all(r["status"] == "ok" for r in rows)
+    assert float(rows[0]["contact_force_daf_max"]) == ref.contact_daf[0, 0]
+    env = read_rows(tmp_path / "envelope.csv")
+    assert [(r["group"], float(r["speed_kmh"])) for r in env] == [("2d", 250.0), ("2d", 330.0)]
+    np.testing.assert_allclose([float(r["contact_force_daf_envelope"]) for r in env],
+                               ref.contact_envelope, rtol=1e-6)  # written with 6 decimals
+    # local processes give the same figures (one BLAS thread per process)
+    other = run_sweep(study, tmp_path / "p", scheduler="processes", workers=2, plots=False)
+    np.testing.assert_allclose(other.studies["2d"].contact_daf, ref.contact_daf, rtol=1e-12)
+
+
+def test_resume_skips_complete_cases_and_reruns_changed_or_missing_ones(tmp_path):
+    study = small_study(speeds_kmh=(300.0,))
+    first = run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    assert first.skipped == 0
+    again = run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    assert again.skipped == 2
+    assert_same_rows(again.rows, first.rows)
+    a, b = (tmp_path / "cases" / c.name for c in first.cases)
+    meta = json.loads((a / "case.json").read_text())
+    meta["digest"] = "another configuration or code"
+    (a / "case.json").write_text(json.dumps(meta))
+    history = (b / "history.csv").read_bytes()
+    import shutil
+
+    shutil.rmtree(b)
+    (tmp_path / "cases" / ".left_by_a_kill.tmp").mkdir()
+    third = run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    assert third.skipped == 0
+    assert (b / "history.csv").read_bytes() == history
+    assert json.loads((a / "case.json").read_text())["digest"] == first.cases[0].digest
+    assert not list((tmp_path / "cases").glob(".*"))
+
+
+def _failing_for(speed_kmh, monkeypatch):
+    import railvti.analysis.transient as transient
+
+    real = transient.simulate_many
+
+    def simulate_many(models, **kw):
+        if any(m.config.speed_kmh == speed_kmh for m in models):
+            raise ConvergenceError("no convergence (injected)")
+        return real(models, **kw)
+
+    monkeypatch.setattr(transient, "simulate_many", simulate_many)
+
+
+def test_a_failed_case_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, capsys):
+    _failing_for(330.0, monkeypatch)
+    study = small_study(batch_size=2)  # a failing batch is rerun case by case
+    res = run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    status = {r["case"]: r["status"] for r in res.rows}
+    assert status == {"2d_D11_250kmh": "ok", "2d_D11_330kmh": "failed",
+                      "2d_D12_250kmh": "ok", "2d_D12_330kmh": "failed"}  # fmt: skip
+    assert "ConvergenceError: no convergence (injected)" in res.failed[0]["error"]
+    assert not (tmp_path / "cases" / "2d_D11_330kmh").exists()
+    assert np.isnan(res.studies["2d"].contact_envelope[1])
+    assert np.isfinite(res.studies["2d"].contact_envelope[0])
+    sweep = json.loads((tmp_path / "sweep.json").read_text())
+    assert [f["case"] for f in sweep["failed"]] == ["2d_D11_330kmh", "2d_D12_330kmh"]
+    rc = main(["envelope", "--speeds", "250", "330", "--profiles", "D11", "--scheduler",
+               "serial", "--out", str(tmp_path / "cli"), "--quiet"])
+    assert rc == 1
+    assert "case 2d_D11_330kmh failed: ConvergenceError" in capsys.readouterr().err
+    monkeypatch.undo()  # the fault is gone: the resumed sweep runs only the failed cases
+    res = run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    assert res.skipped == 2 and not res.failed
+
+
+def test_cli_sweep_and_bad_options(tmp_path, capsys):
+    f = tmp_path / "study.toml"
+    f.write_text('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
+                 '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n'
+                 '[sweep]\nspeeds_kmh = [300]\nprofiles = ["smooth", "D11"]\n')
+    assert main(["envelope", "--config", str(f), "--models", "2d", "--out",
+                 str(tmp_path / "s"), "--quiet", "--workers", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "2 cases: 2 run, 0 complete before, 0 failed" in out
+    assert main(["envelope", "--config", str(f), "--out", str(tmp_path / "s"), "--quiet"]) == 0
+    assert "0 run, 2 complete before" in capsys.readouterr().out
+    for args, key in ((["--scheduler", "nowhere"], "scheduler"), (["--workers", "0"], "workers"),
+                      (["--batch", "0"], "batch_size"), (["--speeds", "0"], "speeds_kmh")):
+        out = tmp_path / "never"
+        assert main(["envelope", "--config", str(f), "--out", str(out), *args]) == 2
+        assert key in capsys.readouterr().err
+        assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_sweep_killed_and_started_again_ends_as_an_uninterrupted_one(tmp_path):
+    """A real SIGKILL of the CLI once some cases are written (at a random point of
+    the next one: running, or writing its folder); the restart completes the sweep.
+    Every case's history.csv is then byte for byte the uninterrupted sweep's, and
+    cases.csv and envelope.csv agree apart from wall times."""
+    f = tmp_path / "study.toml"
+    f.write_text('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
+                 '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n'
+                 '[sweep]\nspeeds_kmh = [220, 280, 340]\nprofiles = ["D11", "D13"]\n')
+    cmd = [sys.executable, "-c", "import sys; from railvti.cli import main; sys.exit(main())",
+           "envelope", "--config", str(f), "--scheduler", "serial", "--quiet"]
+    ref, killed = tmp_path / "ref", tmp_path / "killed"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    subprocess.run([*cmd, "--out", str(ref)], check=True, env=env, capture_output=True)
+    proc = subprocess.Popen([*cmd, "--out", str(killed)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rng = np.random.default_rng(int(time.time()))
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and proc.poll() is None:
+        done = [p for p in (killed / "cases").glob("[!.]*")] if (killed / "cases").exists() \
+            else []  # fmt: skip
+        if len(done) >= 2:
+            time.sleep(rng.uniform(0.0, 2.0))
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (killed / "cases.csv").exists()
+    n_before = len(list((killed / "cases").glob("[!.]*")))
+    assert 2 <= n_before < 6
+    out = subprocess.run([*cmd, "--out", str(killed)], check=True, env=env,
+                         capture_output=True, text=True).stdout  # fmt: skip
+    assert f"{6 - n_before} run, {n_before} complete before, 0 failed" in out
+    for case in (ref / "cases").iterdir():
+        assert (killed / "cases" / case.name / "history.csv").read_bytes() == \
+            (case / "history.csv").read_bytes(), case.name  # fmt: skip
+    assert_same_rows(read_rows(killed / "cases.csv"), read_rows(ref / "cases.csv"))
+    assert (killed / "envelope.csv").read_bytes() == (ref / "envelope.csv").read_bytes()
+    assert not list((killed / "cases").glob(".*"))
