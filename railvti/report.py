@@ -28,10 +28,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .choices import MODEL_PAIRS
 from .compare import CONTACT_FREQUENCY, PAPER_BOGIE_FREQUENCY_HZ
 from .errors import RailvtiError
 
-__all__ = ["SweepCases", "load_sweep_cases", "compare_sweep", "PAPER_RAIL_ACCELERATION"]
+__all__ = ["SweepCases", "load_sweep_cases", "compare_sweep", "vehicle_track_split",
+           "ReportError", "PAPER_RAIL_ACCELERATION", "DAF_AGREEMENT"]
 
 #: peak rail acceleration (m/s^2) at 200 and 360 km/h read off the paper's Figs. 15-16
 PAPER_RAIL_ACCELERATION = {"2d": (167.0, 306.0), "3d": (117.0, 314.0)}
@@ -43,6 +45,9 @@ _RESOLUTION = "spectral resolution 1/T (Hz)"
 _CONTACT_DAF = "contact-force DAF, all wheels"
 _PAD_DAF = "railpad DAF, monitored pads"
 _FREQUENCIES = (CONTACT_FREQUENCY, _BOGIE_F)
+
+#: a dominant frequency counts only from records that resolve it this finely (Hz)
+FREQUENCY_RESOLVED_HZ = 0.5
 
 #: our reading of the paper's "sufficient accuracy" of the 2D dynamic increments: the
 #: DAF envelopes within 10 % of the 3D ones (a judgement, stated in the report)
@@ -70,7 +75,9 @@ class SweepCases:
 
     @property
     def models(self) -> list[str]:
-        return list(dict.fromkeys(r["model"] for r in self.records))
+        """The pairs found, in :data:`railvti.sweep.PAIRS` order."""
+        found = {r["model"] for r in self.records}
+        return [m for m in MODEL_PAIRS if m in found]
 
     def table(self, model: str) -> dict[tuple, dict]:
         """``{(profile, speed, varied): figures}`` of one model."""
@@ -107,6 +114,10 @@ def _fmt(v: float, digits: int = 4) -> str:
     return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}g}"
 
 
+def _abs_pct(v: float) -> str:
+    return "–" if not np.isfinite(v) else f"{100 * v:.1f} %"
+
+
 def _pct(v: float) -> str:
     return "–" if not np.isfinite(v) else f"{100 * v:+.1f} %"
 
@@ -141,12 +152,17 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         return float(np.median(vals)) if vals else np.nan
 
     items = []
+    # the bogie's frequency only where the records resolve it (the issue's 0.5 Hz)
+    dev[_BOGIE_F] = [d for d, (_, fa, fb) in zip(dev[_BOGIE_F], matched)
+                     if max(fa[_RESOLUTION], fb[_RESOLUTION]) <= FREQUENCY_RESOLVED_HZ]
     m_amp, m_freq = median(amplitude_keys), median(_FREQUENCIES)
     verdict = ("agrees" if m_freq < m_amp else "differs") if np.isfinite(m_amp + m_freq) else "–"
+    n_bogie = len(dev[_BOGIE_F])
     items.append(f"**Amplitudes differ more than frequencies** (paper). Median |{b}/{a} − 1| "
-                 f"over the matched cases: amplitudes {_pct(m_amp)}, frequencies "
-                 f"{_pct(m_freq)} (the contact force's dominant frequency in 40–500 Hz and the "
-                 f"bogie's). Verdict: **{verdict}**.")
+                 f"over the matched cases: amplitudes {_abs_pct(m_amp)}, frequencies "
+                 f"{_abs_pct(m_freq)} (the contact force's dominant frequency in 40–500 Hz, "
+                 f"and the bogie's in the {n_bogie} cases whose records resolve it within "
+                 f"{FREQUENCY_RESOLVED_HZ:g} Hz). Verdict: **{verdict}**.")
     sp = [(fa[_SLEEPER], fb[_SLEEPER]) for _, fa, fb in matched
           if np.isfinite(fa[_SLEEPER]) and np.isfinite(fb[_SLEEPER])]  # fmt: skip
     if sp:
@@ -154,8 +170,8 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         r = float(np.mean([y / x for x, y in sp]))
         items.append(f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
                      f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
-                     f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict: "
-                     f"**{'agrees' if stronger > len(sp) / 2 else 'differs'}**.")
+                     f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict (on "
+                     f"the mean): **{'agrees' if r < 1 else 'differs'}**.")
     at300 = [(p, fa, fb) for p, fa, fb in matched if p[1] == 300.0]
     if at300:
         p, fa, fb = next((m for m in at300 if m[0][0] == "D11"), at300[0])
@@ -220,27 +236,51 @@ def _varied_text(varied_json: str) -> str:
                      for k, v in d.items())  # fmt: skip
 
 
-def _split_rows(cases: SweepCases) -> tuple[list, list]:
-    """Vehicle and track parts of each 3D-2D difference, means over the cases."""
-    tables = {m: cases.table(m) for m in ("2d", "3d", "3d-on-2d", "2d-on-3d")}
-    points = set.intersection(*(set(t) for t in tables.values()))
-    keys = [k for k in next(iter(tables["2d"].values())) if k != _RESOLUTION]
-    header = ["quantity", "2d", "3d", "3d − 2d", "vehicle part", "track part",
-              "vehicle share"]  # fmt: skip
-    rows = []
-    for k in keys:
-        f = {m: np.array([tables[m][p][k] for p in sorted(points)]) for m in tables}
+def vehicle_track_split(cases: SweepCases) -> dict[str, dict[str, float]]:
+    """Each compared quantity's 3D-2D difference split into a vehicle and a track part.
+
+    Means over the cases run with all four pairs (same profile, speed and varied
+    values); each part is the mean of its two paths (module docstring), so that
+    ``vehicle + track == total``.
+
+    Returns
+    -------
+    dict
+        ``{quantity: {"2d", "3d", "total", "vehicle", "track"}}`` (the quantity's
+        unit); quantities undefined in some case are left out.
+    """
+    pairs = ("2d", "3d", "3d-on-2d", "2d-on-3d")
+    tables = {m: cases.table(m) for m in pairs}
+    points = sorted(set.intersection(*(set(t) for t in tables.values())))
+    if not points:
+        raise ReportError(f"{cases.folder}: no case was run with all four pairs "
+                          f"({', '.join(pairs)}); run railvti envelope --pairs all")
+    out = {}
+    for k in tables["2d"][points[0]]:
+        if k == _RESOLUTION:
+            continue
+        f = {m: np.array([tables[m][p][k] for p in points]) for m in pairs}
         ok = np.all([np.isfinite(v) for v in f.values()], axis=0)
         if not ok.any():
             continue
         f = {m: v[ok] for m, v in f.items()}
-        total = f["3d"] - f["2d"]
         vehicle = 0.5 * ((f["3d-on-2d"] - f["2d"]) + (f["3d"] - f["2d-on-3d"]))
         track = 0.5 * ((f["2d-on-3d"] - f["2d"]) + (f["3d"] - f["3d-on-2d"]))
-        t, v, tr = total.mean(), vehicle.mean(), track.mean()
-        share = abs(v) / (abs(v) + abs(tr)) if abs(v) + abs(tr) > 0 else np.nan
-        rows.append([k, _fmt(f["2d"].mean()), _fmt(f["3d"].mean()), _fmt(t), _fmt(v),
-                     _fmt(tr), _pct(share).lstrip("+")])  # fmt: skip
+        out[k] = {"2d": f["2d"].mean(), "3d": f["3d"].mean(),
+                  "total": (f["3d"] - f["2d"]).mean(), "vehicle": vehicle.mean(),
+                  "track": track.mean()}  # fmt: skip
+    return out
+
+
+def _split_rows(cases: SweepCases) -> tuple[list, list]:
+    header = ["quantity", "2d", "3d", "3d − 2d", "vehicle part", "track part",
+              "vehicle share"]  # fmt: skip
+    rows = []
+    for k, d in vehicle_track_split(cases).items():
+        v, tr = abs(d["vehicle"]), abs(d["track"])
+        share = v / (v + tr) if v + tr > 0 else np.nan
+        rows.append([k, _fmt(d["2d"]), _fmt(d["3d"]), _fmt(d["total"]), _fmt(d["vehicle"]),
+                     _fmt(d["track"]), "–" if not np.isfinite(share) else f"{100 * share:.0f} %"])
     return header, rows
 
 
