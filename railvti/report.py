@@ -89,15 +89,28 @@ def _point(r: dict) -> tuple:
 
 
 def load_sweep_cases(folder: str | Path) -> SweepCases:
-    """Read every complete case under ``folder/cases`` (:mod:`railvti.sweep`)."""
+    """Read the sweep's complete cases: the ``ok`` rows of ``cases.csv`` whose folder
+    holds the same digest (a folder of an earlier study is not this sweep's)."""
+    import csv
+
+    from .sweep import CASE_FILE, CaseStatus
+
     folder = Path(folder)
-    if not (folder / "sweep.json").is_file():
-        raise ReportError(f"{folder}: not a sweep folder (no sweep.json); run railvti "
-                          "envelope --out DIR first")  # fmt: skip
+    if not (folder / "sweep.json").is_file() or not (folder / "cases.csv").is_file():
+        raise ReportError(f"{folder}: not a sweep folder (no sweep.json and cases.csv); run "
+                          "railvti envelope --out DIR first")  # fmt: skip
     out = SweepCases(folder)
-    for f in sorted((folder / "cases").glob("[!.]*/case.json")):
-        meta = json.loads(f.read_text())
-        row = meta["row"]
+    with open(folder / "cases.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["status"] == CaseStatus.OK.value]
+    for row in rows:
+        try:
+            meta = json.loads((folder / "cases" / row["case"] / CASE_FILE).read_text())
+        except (OSError, ValueError) as exc:
+            raise ReportError(f"{folder}: case {row['case']}: cannot read its {CASE_FILE} "
+                              f"({exc}); run the sweep again to complete it") from exc
+        if meta.get("digest") != row["digest"]:
+            raise ReportError(f"{folder}: case {row['case']}: its folder holds another run "
+                              "than cases.csv; run the sweep again")  # fmt: skip
         out.records.append({"model": meta["model"], "profile": row["profile"],
                             "speed_kmh": float(row["speed_kmh"]), "varied": meta["varied"],
                             "figures": {k: (np.nan if v is None else float(v))
@@ -143,6 +156,16 @@ def _rail_key(figures: dict) -> str:
 
 
 # --------------------------------------------------------------------------- blocks
+def _tables(matched) -> tuple[dict, dict]:
+    """The two models' figures at the matched points only: envelopes over the same
+    profiles in both."""
+    return {p: fa for p, fa, _ in matched}, {p: fb for p, _, fb in matched}
+
+
+def _verdict(ok: bool | None) -> str:
+    return "–" if ok is None else ("agrees" if ok else "differs")
+
+
 def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
     amplitude_keys = [k for k in matched[0][1] if k not in _FREQUENCIES and k != _RESOLUTION]
     dev = {k: [abs(_ratio(fa[k], fb[k]) - 1) for _, fa, fb in matched] for k in matched[0][1]}
@@ -156,7 +179,7 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
     dev[_BOGIE_F] = [d for d, (_, fa, fb) in zip(dev[_BOGIE_F], matched)
                      if max(fa[_RESOLUTION], fb[_RESOLUTION]) <= FREQUENCY_RESOLVED_HZ]
     m_amp, m_freq = median(amplitude_keys), median(_FREQUENCIES)
-    verdict = ("agrees" if m_freq < m_amp else "differs") if np.isfinite(m_amp + m_freq) else "–"
+    verdict = _verdict(bool(m_freq < m_amp) if np.isfinite(m_amp + m_freq) else None)
     n_bogie = len(dev[_BOGIE_F])
     items.append(f"**Amplitudes differ more than frequencies** (paper). Median |{b}/{a} − 1| "
                  f"over the matched cases: amplitudes {_abs_pct(m_amp)}, frequencies "
@@ -171,7 +194,7 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         items.append(f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
                      f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
                      f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict (on "
-                     f"the mean): **{'agrees' if r < 1 else 'differs'}**.")
+                     f"the mean): **{_verdict(bool(r < 1))}**.")
     at300 = [(p, fa, fb) for p, fa, fb in matched if p[1] == 300.0]
     if at300:
         p, fa, fb = next((m for m in at300 if m[0][0] == "D11"), at300[0])
@@ -182,22 +205,23 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
             f"{_fmt(fa[_BOGIE_F], 3)} Hz ({a}) and {_fmt(fb[_BOGIE_F], 3)} Hz ({b}), read "
             f"from records with a resolution 1/T = {_fmt(res, 2)} Hz: differences below it "
             "are not resolved (`railvti paper` runs a long 2D track for this figure).")
-    ta, tb = cases.table(a), cases.table(b)
+    ta, tb = _tables(matched)
     worst = {}
     for key in (_CONTACT_DAF, _PAD_DAF):
         ea, eb = _envelope(ta, key), _envelope(tb, key)
         d = [abs(eb[s] / ea[s] - 1) for s in ea if s in eb]
         worst[key] = max(d) if d else np.nan
-    ok = all(np.isfinite(w) and w <= DAF_AGREEMENT for w in worst.values())
+    w = list(worst.values())
+    ok = None if not all(np.isfinite(w)) else max(w) <= DAF_AGREEMENT
     items.append(f"**The 2D model predicts the dynamic increments with sufficient accuracy** "
                  f"(paper). Largest difference of the DAF envelopes over the speeds: contact "
-                 f"force {_pct(worst[_CONTACT_DAF])}, railpad force {_pct(worst[_PAD_DAF])}. "
-                 f"Taking 'sufficient' as within {100 * DAF_AGREEMENT:.0f} % (our reading): "
-                 f"**{'agrees' if ok else 'differs'}**.")
+                 f"force {_abs_pct(worst[_CONTACT_DAF])}, railpad force "
+                 f"{_abs_pct(worst[_PAD_DAF])}. Taking 'sufficient' as within "
+                 f"{100 * DAF_AGREEMENT:.0f} % (our reading): **{_verdict(ok)}**.")
     key = _rail_key(matched[0][1])
     parts = []
     for m in (a, b):
-        env = _envelope(cases.table(m), key)
+        env = _envelope(ta if m == a else tb, key)
         speeds = sorted({s[0] for s in env})
         lo = max((v for s, v in env.items() if s[0] == speeds[0]), default=np.nan)
         hi = max((v for s, v in env.items() if s[0] == speeds[-1]), default=np.nan)
@@ -210,8 +234,8 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
     return items
 
 
-def _envelope_rows(cases: SweepCases, a: str, b: str) -> tuple[list, list]:
-    ta, tb = cases.table(a), cases.table(b)
+def _envelope_rows(matched, a: str, b: str) -> tuple[list, list]:
+    ta, tb = _tables(matched)
     key = _rail_key(next(iter(ta.values())))
     cols = [(_CONTACT_DAF, "contact DAF"), (_PAD_DAF, "railpad DAF"), (key, "rail acc. (m/s²)")]
     envs = {k: (_envelope(ta, k), _envelope(tb, k)) for k, _ in cols}
@@ -231,9 +255,9 @@ def _envelope_rows(cases: SweepCases, a: str, b: str) -> tuple[list, list]:
 
 
 def _varied_text(varied_json: str) -> str:
-    d = json.loads(varied_json)
-    return ", ".join(f"{k.rsplit('.', 1)[-1]}={v:g}" if isinstance(v, float) else f"{k}={v}"
-                     for k, v in d.items())  # fmt: skip
+    from .sweep import varied_label
+
+    return ", ".join(varied_label(k, v) for k, v in json.loads(varied_json).items())
 
 
 def vehicle_track_split(cases: SweepCases) -> dict[str, dict[str, float]]:
@@ -378,6 +402,8 @@ def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
     ReportError
         Not a sweep folder, or no case run with both models.
     """
+    if a == b:
+        raise ReportError(f"compare: the two pairs must differ, got {a!r} twice")
     cases = load_sweep_cases(folder)
     folder = cases.folder
     for m in (a, b):
@@ -397,9 +423,12 @@ def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
               f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
               "force and the pad force are the means over the rails."),
         ("h", 2, "The paper's findings against this sweep"),
+        *([] if (a, b) == ("2d", "3d") else [
+            ("p", f"The paper compares its 2D model with its 3D model; here {a} takes the "
+                  f"place of 2D and {b} that of 3D.")]),
         ("ul", _findings(cases, matched, a, b)),
         ("h", 2, "DAF envelopes and rail acceleration per speed (max over the profiles)"),
-        ("table", *_envelope_rows(cases, a, b)),
+        ("table", *_envelope_rows(matched, a, b)),
     ]
     paths = []
     if plots:

@@ -31,6 +31,7 @@ nothing was written by the worker.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import enum
 import functools
@@ -51,13 +52,14 @@ import numpy as np
 
 from .config import ModelKind, RunConfig
 from .configio import from_mapping, to_mapping
-from .errors import ConfigError
+from .errors import ConfigError, RailvtiError
 from .output.tables import null_nan, write_json
 from .studies import DEFAULT_BATCH_3D, EnvelopeStudy, envelope_from_cases
 
-__all__ = ["SweepOptions", "Study", "Case", "Outcome", "SweepResult", "Executor",
-           "PAIRS", "load_study", "run_sweep", "run_batch", "code_version", "case_digest",
-           "plan_batches"]
+__all__ = ["SweepOptions", "Study", "Case", "CaseStatus", "Outcome", "SweepResult",
+           "Executor", "PAIRS", "CASE_FILE", "DASK_TIMEOUT_S", "load_study", "run_sweep",
+           "run_batch", "batch_key", "code_version", "case_digest", "plan_batches",
+           "varied_label"]
 
 log = logging.getLogger(__name__)
 
@@ -75,6 +77,19 @@ _SWEPT_KEYS = ("model", "vehicle_model", "track_model", "speed_kmh", "irregulari
 #: the packages whose sources make up :func:`code_version`
 _SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle",
                     "railvti.contact")  # fmt: skip
+
+
+class CaseStatus(enum.Enum):
+    """A case's ``status`` in ``cases.csv``."""
+
+    OK = "ok"
+    FAILED = "failed"
+
+
+def varied_label(key: str, value: Any) -> str:
+    """``name=value`` of a varied key in folder names and reports (the key's last part)."""
+    name = key.rsplit(".", 1)[-1]
+    return f"{name}={value:g}" if isinstance(value, float) else f"{name}={value}"
 
 
 class Executor(enum.Enum):
@@ -130,11 +145,17 @@ class SweepOptions:
                                   f"(km/h), got {v}")  # fmt: skip
         from railvti.contact.irregularity import preset_names
 
-        valid = {n.lower() for n in preset_names()} | {"smooth"}
+        canonical = {n.lower(): n for n in (*preset_names(), "smooth")}
         for p in self.profiles:
-            if p.lower() not in valid:
+            if p.lower() not in canonical:
                 raise ConfigError(f"key 'sweep.profiles': expected presets among "
                                   f"{', '.join(preset_names())}, smooth; got {p!r}")
+        # one spelling per profile: 'd11' and 'D11' are one case, one folder, one digest
+        names = tuple(canonical[p.lower()] for p in self.profiles)
+        if len(set(names)) != len(names):
+            raise ConfigError(f"key 'sweep.profiles': expected distinct values, got "
+                              f"{list(self.profiles)}")  # fmt: skip
+        object.__setattr__(self, "profiles", names)
         if self.batch_size is not None and self.batch_size < 1:
             raise ConfigError(f"key 'sweep.batch_size': expected a positive number of cases, "
                               f"got {self.batch_size}")  # fmt: skip
@@ -176,10 +197,7 @@ class Case:
 
     @property
     def group(self) -> str:
-        return "_".join([self.model] + [f"{k.rsplit('.', 1)[-1]}={v:g}"
-                                        if isinstance(v, float) else
-                                        f"{k.rsplit('.', 1)[-1]}={v}"
-                                        for k, v in self.varied])  # fmt: skip
+        return "_".join([self.model] + [varied_label(k, v) for k, v in self.varied])
 
     @property
     def name(self) -> str:
@@ -287,6 +305,12 @@ def load_study(path: str | Path) -> Study:
             raise ConfigError(f"{p}: key 'sweep.vary.{k}': expected a list of values, got "
                               f"{v!r}")  # fmt: skip
         pairs.append((k, tuple(v)))
+    swept = {"model": "models", "vehicle_model": "models", "track_model": "models",
+             "speed_kmh": "speeds_kmh", "irregularity": "profiles"}
+    for key, where in swept.items():
+        if key in data:
+            raise ConfigError(f"{p}: key {key!r}: a study sweeps it; set sweep.{where} "
+                              "instead")  # fmt: skip
     base = from_mapping(RunConfig, data, where=str(p))
     options = from_mapping(SweepOptions, sweep, where=f"{p}: [sweep]")
     try:
@@ -325,12 +349,43 @@ def case_digest(config: RunConfig) -> str:
 # --------------------------------------------------------------------------- tasks
 @dataclass
 class Outcome:
-    """What a task returns for one case: its result or its error, and the task's wall
-    time (s, build and run, shared by the batch)."""
+    """What a task returns for one case.
+
+    Attributes
+    ----------
+    result : Result or None
+    error : str or None
+        ``"<ExceptionType>: <message>"`` of a failed case.
+    task_s : float
+        The task's wall time (s, build and run, shared by the batch).
+    worker : str
+        ``host:pid`` of the process that ran it.
+    code : str
+        That process's :func:`code_version` (a Dask worker may run other code).
+    trace : str
+        The traceback's last lines of a failed case.
+    """
 
     result: Any
     error: str | None
     task_s: float
+    worker: str = ""
+    code: str = ""
+    trace: str = ""
+
+    @classmethod
+    def failure(cls, exc: BaseException, task_s: float = 0.0) -> Outcome:
+        import traceback
+
+        trace = "".join(traceback.format_exception(exc, limit=-4))
+        return cls(None, f"{type(exc).__name__}: {exc}", task_s, _worker(), code_version(),
+                   trace)  # fmt: skip
+
+
+def _worker() -> str:
+    import socket
+
+    return f"{socket.gethostname()}:{os.getpid()}"
 
 
 def _batch_key(config: RunConfig) -> tuple:
@@ -355,6 +410,13 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None) -> list[l
     return batches
 
 
+def batch_key(batch: Sequence[Case]) -> str:
+    """The Dask key of a batch: its cases' digests, so that a batch resubmitted by
+    another client is recognised as the same task."""
+    return "railvti-batch-" + hashlib.sha256("".join(c.digest for c in batch).encode()
+                                             ).hexdigest()[:16]
+
+
 def run_batch(configs: Sequence[RunConfig], progress: bool = False) -> list[Outcome]:
     """Run configurations that share one system together; a batch that fails is run
     again case by case so that only the failing cases are lost.
@@ -372,9 +434,9 @@ def run_batch(configs: Sequence[RunConfig], progress: bool = False) -> list[Outc
             log.warning("batch of %d failed (%s); running its cases one by one",
                         len(configs), exc)  # fmt: skip
             return [o for c in configs for o in run_batch([c], progress)]
-        return [Outcome(None, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)]
+        return [Outcome.failure(exc, time.perf_counter() - t0)]
     dt = time.perf_counter() - t0
-    return [Outcome(r, None, dt) for r in results]
+    return [Outcome(r, None, dt, _worker(), code_version()) for r in results]
 
 
 def _limit_threads() -> None:
@@ -403,25 +465,38 @@ def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
             try:
                 yield i, fut.result()
             except Exception as exc:  # noqa: BLE001 - e.g. a worker killed by the kernel
-                yield i, [Outcome(None, f"{type(exc).__name__}: {exc}", 0.0)] * len(batches[i])
+                # a pool whose worker died is broken: its pending batches all end here
+                # and are recorded as failed; the next run of the sweep reruns them
+                yield i, [Outcome.failure(exc)] * len(batches[i])
+
+
+#: seconds to wait for a Dask scheduler
+DASK_TIMEOUT_S = 30.0
 
 
 def _run_dask(batches, scheduler) -> Iterator[tuple[int, list[Outcome]]]:
-    from distributed import Client, as_completed
-
-    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
     try:
-        futures = {}
-        for i, b in enumerate(batches):
-            key = "railvti-batch-" + hashlib.sha256(
-                "".join(c.digest for c in b).encode()).hexdigest()[:16]
-            futures[client.submit(run_batch, [c.config for c in b], key=key)] = i
+        from distributed import Client, as_completed
+    except ImportError as exc:
+        raise ConfigError("scheduler: a Dask address needs dask.distributed; install it "
+                          "with pip install 'railvti[dist]'") from exc
+    if isinstance(scheduler, Client):
+        client = scheduler
+    else:
+        try:
+            client = Client(scheduler, timeout=DASK_TIMEOUT_S)
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} "
+                              f"within {DASK_TIMEOUT_S:g} s: {exc}") from exc
+    try:
+        futures = {client.submit(run_batch, [c.config for c in b], key=batch_key(b)): i
+                   for i, b in enumerate(batches)}  # fmt: skip
         for fut in as_completed(futures):
             i = futures[fut]
             try:
                 yield i, fut.result()
             except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after retries
-                yield i, [Outcome(None, f"{type(exc).__name__}: {exc}", 0.0)] * len(batches[i])
+                yield i, [Outcome.failure(exc)] * len(batches[i])
     finally:
         if client is not scheduler:
             client.close()
@@ -445,12 +520,14 @@ def _flatten(d: dict, prefix: str = "") -> dict:
     return out
 
 
-def _row(case: Case, status: str, **figures) -> dict:
+def _row(case: Case, status: CaseStatus, **figures) -> dict:
+    """A case's row of ``cases.csv``, JSON-ready (NaN is None: the same on resume)."""
     c = case.config
-    return {"case": case.name, "status": status, "model": case.model,
-            "vehicle": c.vehicle_kind.value, "track": c.track_kind.value,
-            "profile": c.irregularity, "speed_kmh": c.speed_kmh,
-            **{f"vary.{k}": v for k, v in case.varied}, "digest": case.digest, **figures}
+    return null_nan({"case": case.name, "status": status.value, "model": case.model,
+                     "vehicle": c.vehicle_kind.value, "track": c.track_kind.value,
+                     "profile": c.irregularity, "speed_kmh": c.speed_kmh,
+                     **{f"vary.{k}": v for k, v in case.varied}, "digest": case.digest,
+                     **figures})  # fmt: skip
 
 
 def _completed(folder: Path, case: Case) -> dict | None:
@@ -473,7 +550,8 @@ def _write_case(cases_dir: Path, case: Case, outcome: Outcome, plots: bool) -> d
     shutil.rmtree(tmp, ignore_errors=True)
     r.to_dir(tmp, plots=plots)
     summary = r.summary()
-    row = _row(case, "ok", task_s=outcome.task_s, **_flatten(summary))
+    row = _row(case, CaseStatus.OK, task_s=outcome.task_s, worker=outcome.worker,
+               **_flatten(summary))
     lead = r.channels[r.indices(Quantity.CONTACT_FORCE)[0]].column()
     write_json(tmp / CASE_FILE, {"digest": case.digest, "code_version": code_version(),
                                  "model": case.model, "varied": dict(case.varied),
@@ -504,8 +582,9 @@ def _leading_spectrum(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     return data[:, 0], data[:, 1]
 
 
-def _write_csv(path: Path, rows: Sequence[dict]) -> Path:
-    columns: dict[str, None] = dict.fromkeys(_FIXED_COLUMNS)
+def _write_csv(path: Path, rows: Sequence[dict], first: Sequence[str] = _FIXED_COLUMNS) -> Path:
+    """Write ``rows`` (the union of their keys, ``first`` first) atomically."""
+    columns: dict[str, None] = dict.fromkeys(first)
     for r in rows:
         columns.update(dict.fromkeys(r))
     tmp = path.with_name(f".{path.name}.tmp")
@@ -546,7 +625,7 @@ class SweepResult:
 
     @property
     def failed(self) -> list[dict]:
-        return [r for r in self.rows if r["status"] != "ok"]
+        return [r for r in self.rows if r["status"] != CaseStatus.OK.value]
 
 
 def _envelopes(out: Path, cases: Sequence[Case], rows: Sequence[dict],
@@ -556,7 +635,7 @@ def _envelopes(out: Path, cases: Sequence[Case], rows: Sequence[dict],
         members = [(c, r) for c, r in zip(cases, rows) if c.group == group]
         figures, spectra = {}, {}
         for c, r in members:
-            if r["status"] != "ok":
+            if r["status"] != CaseStatus.OK.value:
                 continue
             k = (c.config.irregularity, c.config.speed_kmh)
             figures[k] = (r.get("contact_force_daf_max"), r.get("pad_force_daf_max"),
@@ -577,15 +656,7 @@ def _envelope_table(path: Path, studies: dict[str, EnvelopeStudy]) -> Path:
                          "pad_force_daf_envelope": f"{s.pad_envelope[j]:.6f}",
                          "rail_acceleration_peak_max_m_s2":
                              f"{s.rail_acceleration_envelope[j]:.4f}"})  # fmt: skip
-    return _write_csv_plain(path, rows)
-
-
-def _write_csv_plain(path: Path, rows: list[dict]) -> Path:
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    return path
+    return _write_csv(path, rows, first=())
 
 
 def _cleanup(cases_dir: Path) -> None:
@@ -641,56 +712,100 @@ def run_sweep(
 
     t0 = time.perf_counter()
     scheduler = _resolve(scheduler)
-    if workers is not None and workers < 1:
-        raise ConfigError(f"workers: expected a positive number of processes, got {workers}")
-    out = Path(out)
-    cases_dir = out / "cases"
-    cases_dir.mkdir(parents=True, exist_ok=True)
-    _cleanup(cases_dir)
+    if workers is not None:
+        if scheduler is not Executor.PROCESSES:
+            raise ConfigError("workers: a number of processes goes with the 'processes' "
+                              f"scheduler, not with {_scheduler_name(scheduler)}")
+        if workers < 1:
+            raise ConfigError(f"workers: expected a positive number of processes, got "
+                              f"{workers}")  # fmt: skip
     cases = study.cases()
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
         raise ConfigError("sweep: two cases would share a folder; give distinct values")
-    rows: list[dict | None] = [_completed(cases_dir / c.name, c) for c in cases]
-    skipped = sum(r is not None for r in rows)
-    todo = [c for c, r in zip(cases, rows) if r is None]
-    batches = plan_batches(todo, study.sweep.batch_size)
-    log.info("sweep: %d cases, %d complete, %d to run in %d batches", len(cases), skipped,
-             len(todo), len(batches))  # fmt: skip
-    index = {c.name: i for i, c in enumerate(cases)}
-    runner = _runner(batches, scheduler, workers, progress)
-    with tqdm(total=len(cases), initial=skipped, disable=not progress, unit="case",
-              desc="sweep") as bar:  # fmt: skip
-        for b, outcomes in runner:
-            for case, o in zip(batches[b], outcomes):
-                if o.error is None:
-                    row = _write_case(cases_dir, case, o, study.sweep.case_plots)
-                else:
-                    log.warning("case %s failed: %s", case.name, o.error)
-                    row = _row(case, "failed", error=o.error)
-                rows[index[case.name]] = row
-                if on_case is not None:
-                    on_case(row)
-                bar.update()
-    rows_done: list[dict] = [r for r in rows if r is not None]
-    paths = [_write_csv(out / "cases.csv", rows_done)]
-    studies = _envelopes(out, cases, rows_done, study.sweep)
-    paths.append(_envelope_table(out / "envelope.csv", studies))
-    for g, s in studies.items():
-        s.to_dir(out / g, plots=plots)
-    if plots:
-        from .output.plots import plot_model_envelopes
+    out = Path(out)
+    cases_dir = out / "cases"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    with _locked(out):
+        _cleanup(cases_dir)
+        rows: list[dict | None] = [_completed(cases_dir / c.name, c) for c in cases]
+        skipped = sum(r is not None for r in rows)
+        todo = [c for c, r in zip(cases, rows) if r is None]
+        batches = plan_batches(todo, study.sweep.batch_size)
+        log.info("sweep: %d cases, %d complete, %d to run in %d batches", len(cases),
+                 skipped, len(todo), len(batches))  # fmt: skip
+        index = {c.name: i for i, c in enumerate(cases)}
+        traces: dict[str, str] = {}
+        runner = _runner(batches, scheduler, workers, progress)
+        with tqdm(total=len(cases), initial=skipped, disable=not progress, unit="case",
+                  desc="sweep") as bar:  # fmt: skip
+            for b, outcomes in runner:
+                for case, o in zip(batches[b], outcomes):
+                    row = _record(cases_dir, case, o, study.sweep.case_plots, traces)
+                    rows[index[case.name]] = row
+                    if on_case is not None:
+                        on_case(row)
+                    bar.update()
+        rows_done: list[dict] = [r for r in rows if r is not None]
+        paths = [_write_csv(out / "cases.csv", rows_done)]
+        studies = _envelopes(out, cases, rows_done, study.sweep)
+        paths.append(_envelope_table(out / "envelope.csv", studies))
+        for g, s in studies.items():
+            s.to_dir(out / g, plots=plots)
+        if plots:
+            from .output.plots import plot_model_envelopes
 
-        paths += plot_model_envelopes(studies, out)
-    wall = time.perf_counter() - t0
-    failed = [r for r in rows_done if r["status"] != "ok"]
-    paths.append(write_json(out / "sweep.json", {
-        "study": study.to_mapping(), "code_version": code_version(),
-        "cases": len(cases), "skipped": skipped, "run": len(todo), "batches": len(batches),
-        "failed": [{"case": r["case"], "error": r["error"]} for r in failed],
-        "wall_s": wall,
-    }))
+            paths += plot_model_envelopes(studies, out)
+        wall = time.perf_counter() - t0
+        failed = [r for r in rows_done if r["status"] != CaseStatus.OK.value]
+        paths.append(write_json(out / "sweep.json", {
+            "study": study.to_mapping(), "code_version": code_version(),
+            "cases": len(cases), "skipped": skipped, "run": len(todo),
+            "batches": len(batches),
+            "failed": [{"case": r["case"], "error": r["error"],
+                        "traceback": traces.get(r["case"], "")} for r in failed],
+            "wall_s": wall,
+        }))  # fmt: skip
     return SweepResult(out, cases, rows_done, studies, skipped, wall, paths)
+
+
+def _record(cases_dir: Path, case: Case, o: Outcome, plots: bool,
+            traces: dict[str, str]) -> dict:  # fmt: skip
+    """Write a case that ran, or record why it did not; returns its row."""
+    error, trace = o.error, o.trace
+    if error is None and o.code != code_version():
+        error = (f"VersionError: the worker {o.worker} runs railvti {o.code}, this client "
+                 f"{code_version()}; install the same code on every worker")
+    if error is None:
+        try:
+            return _write_case(cases_dir, case, o, plots)
+        except (OSError, RailvtiError) as exc:  # a full disk costs the case, not the sweep
+            error = f"{type(exc).__name__}: {exc}"
+            shutil.rmtree(cases_dir / f".{case.name}.tmp", ignore_errors=True)
+    log.warning("case %s failed: %s", case.name, error)
+    traces[case.name] = trace
+    return _row(case, CaseStatus.FAILED, worker=o.worker, error=error)
+
+
+def _scheduler_name(scheduler) -> str:
+    return scheduler.value if isinstance(scheduler, Executor) else "a Dask scheduler"
+
+
+@contextlib.contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """Hold ``out/.lock`` exclusively: two sweeps into one folder would remove each
+    other's half-written cases."""
+    import fcntl
+
+    with open(out / ".lock", "w") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ConfigError(f"{out}: another sweep is writing into this folder") from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def _resolve(scheduler) -> Executor | str | Any:

@@ -1,6 +1,6 @@
 """The 2D-vs-3D report of a sweep (railvti.report, ``railvti compare``)."""
 
-import dataclasses
+import csv
 import json
 
 import numpy as np
@@ -13,7 +13,6 @@ from railvti.cli import main
 from railvti.compare import CONTACT_FREQUENCY, case_figures
 from railvti.report import compare_sweep, load_sweep_cases, vehicle_track_split
 from railvti.sweep import Study, SweepOptions, run_sweep
-from railvti.track.track3d import Track3DOptions
 
 SPEEDS = (200.0, 280.0, 360.0)
 
@@ -28,12 +27,20 @@ def write_sweep(folder, records) -> None:
     """A sweep folder as railvti.sweep writes it, from (model, speed, figures)."""
     (folder / "cases").mkdir(parents=True)
     (folder / "sweep.json").write_text(json.dumps({"code_version": "synthetic"}))
+    rows = []
     for model, speed, figures in records:
-        case = folder / "cases" / f"{model}_D11_{speed:g}kmh"
-        case.mkdir()
-        (case / "case.json").write_text(json.dumps({
-            "model": model, "varied": {}, "figures": figures,
-            "row": {"profile": "D11", "speed_kmh": speed}}))
+        name = f"{model}_D11_{speed:g}kmh"
+        (folder / "cases" / name).mkdir()
+        row = {"case": name, "status": "ok", "model": model, "profile": "D11",
+               "speed_kmh": speed, "digest": f"digest of {name}"}  # fmt: skip
+        (folder / "cases" / name / "case.json").write_text(json.dumps({
+            "model": model, "varied": {}, "figures": figures, "digest": row["digest"],
+            "row": row}))
+        rows.append(row)
+    with open(folder / "cases.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
 
 
 def figures(keys, base: float, **over) -> dict:
@@ -120,6 +127,17 @@ def test_report_of_a_real_sweep_and_its_cli(tmp_path, capsys):
     assert "no complete case of model '3d'" in err and len(err.strip().splitlines()) == 1
     assert main(["compare", str(tmp_path / "cases")]) == 2
     assert "not a sweep folder" in capsys.readouterr().err
+    assert main(["compare", str(tmp_path), "--against", "2d"]) == 2
+    assert "must differ" in capsys.readouterr().err
+    # a case folder rewritten by another study is not this sweep's
+    meta = tmp_path / "cases" / "2d_D11_250kmh" / "case.json"
+    meta.write_text(meta.read_text().replace(rows_digest(tmp_path, "2d_D11_250kmh"), "other"))
+    assert main(["compare", str(tmp_path), "--against", "3d-on-2d"]) == 2
+    assert "holds another run than cases.csv" in capsys.readouterr().err
+
+
+def rows_digest(folder, case) -> str:
+    return next(r["digest"] for r in read_rows(folder / "cases.csv") if r["case"] == case)
 
 
 @pytest.mark.slow
@@ -127,8 +145,6 @@ def test_all_four_pairs_through_the_cli_on_the_coarse_3d_track(tmp_path, capsys)
     """``railvti envelope --pairs all`` on a short coarse 3D track, then ``railvti
     compare``: the report splits every difference and the parts add up."""
     base = short_config()
-    base = base.replace(track3d=Track3DOptions(mesh="coarse", length=base.track.length),
-                        simulation=dataclasses.replace(base.simulation, dt=1e-3))
     f = tmp_path / "study.toml"
     f.write_text(
         f'[track]\nlength = {base.track.length}\n'

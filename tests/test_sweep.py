@@ -28,9 +28,10 @@ from railvti.sweep import (
 )
 from railvti.track.track3d import Track3DOptions
 
-#: summary figures that are wall times or ratios of wall times: they differ run to run
+#: columns that differ run to run: wall times, ratios of wall times, and the process
+#: that ran the case
 TIMINGS = {"task_s", "runtime_s", "factor_time_s", "solve_time_s", "one_solve_s",
-           "stepping_s", "solve_ratio"}  # fmt: skip
+           "stepping_s", "solve_ratio", "worker"}  # fmt: skip
 
 
 def small_study(**sweep) -> Study:
@@ -56,7 +57,7 @@ def _number(v):
 
 
 def assert_same_rows(rows: list[dict], ref: list[dict]) -> None:
-    """Rows of cases.csv (or SweepResult.rows) equal but for wall times. Figures of
+    """Rows of cases.csv (or SweepResult.rows) equal but for :data:`TIMINGS`. Figures of
     equal histories may differ in the last bit in another process: numpy's SIMD sums
     (a mean) depend on the array's memory alignment; 1e-13 relative is asked."""
     rows, ref = without_timings(rows), without_timings(ref)
@@ -105,14 +106,15 @@ def test_batches_share_a_system_nine_on_the_3d_track_one_on_the_2d_track():
 
 def test_study_file_and_its_errors(tmp_path):
     f = tmp_path / "study.toml"
-    f.write_text('irregularity = "D12"\n[track]\nlength = 50.4\n'
+    f.write_text('seed = 7\n[track]\nlength = 50.4\n'
                  '[sweep]\nmodels = ["2d", "3d"]\nspeeds_kmh = [200, 300]\nprofiles = ["D11"]\n'
                  '[sweep.vary]\n"track.pad_stiffness" = [1e8, 2e8]\n')
     study = load_study(f)
-    assert study.base.track.length == 50.4
+    assert study.base.track.length == 50.4 and study.base.seed == 7
     assert study.sweep.models == ("2d", "3d") and study.sweep.speeds_kmh == (200.0, 300.0)
     assert study.vary == (("track.pad_stiffness", (1e8, 2e8)),)
     assert len(study.cases()) == 2 * 2 * 2
+    assert SweepOptions(profiles=("d11", "SMOOTH")).profiles == ("D11", "smooth")
     bad = {
         '[sweep]\nspeds_kmh = [200]\n': "speeds_kmh",             # typo: a suggestion
         '[sweep]\nmodels = ["4d"]\n': "sweep.models",
@@ -124,6 +126,10 @@ def test_study_file_and_its_errors(tmp_path):
         '[sweep.vary]\n"speed_kmh" = [100]\n': "sweep.vary.speed_kmh",
         '[sweep.vary]\n"track.pad_stiffness" = 1e8\n': "sweep.vary.track.pad_stiffness",
         '[sweep.vary]\n"track.pad_stiffness" = ["stiff"]\n': "track.pad_stiffness",
+        'speed_kmh = 300\n': "sweep.speeds_kmh",               # swept, not a base key
+        'irregularity = "D12"\n': "sweep.profiles",
+        'model = "3d"\n': "sweep.models",
+        '[sweep]\nprofiles = ["d11", "D11"]\n': "distinct",
     }
     for text, key in bad.items():
         f.write_text(text)
@@ -191,6 +197,43 @@ def test_resume_skips_complete_cases_and_reruns_changed_or_missing_ones(tmp_path
     assert not list((tmp_path / "cases").glob(".*"))
 
 
+def test_varied_keys_make_groups_with_their_own_envelopes(tmp_path):
+    study = Study(short_config(), SweepOptions(speeds_kmh=(300.0,), profiles=("D11",)),
+                  vary=(("track.pad_stiffness", (100e6, 400e6)),))  # fmt: skip
+    res = run_sweep(study, tmp_path, scheduler="serial")
+    groups = ["2d_pad_stiffness=1e+08", "2d_pad_stiffness=4e+08"]
+    assert list(res.studies) == groups
+    for g in groups:
+        assert (tmp_path / g / "envelope.csv").exists()
+    rows = read_rows(tmp_path / "cases.csv")
+    assert [float(r["vary.track.pad_stiffness"]) for r in rows] == [100e6, 400e6]
+    for r in rows:  # each case ran with its own pad stiffness
+        config = json.loads((tmp_path / "cases" / r["case"] / "summary.json").read_text())
+        assert config["config"]["track"]["pad_stiffness"] == float(r["vary.track.pad_stiffness"])
+    # a stiffer pad carries more of the load dynamically: the groups differ
+    soft, stiff = (res.studies[g].pad_daf[0, 0] for g in groups)
+    assert soft != stiff
+    env = read_rows(tmp_path / "envelope.csv")
+    assert [r["group"] for r in env] == groups
+
+
+def test_cleanup_after_a_kill_between_the_two_renames(tmp_path):
+    """A case rewritten for a new digest goes aside as .<case>.old before the new one
+    is renamed in: a kill in between leaves the old folder, which is whole and is
+    put back; a kill after the second rename leaves a stale .old, which goes."""
+    study = small_study(speeds_kmh=(300.0,), profiles=("D11",))
+    run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    cases = tmp_path / "cases"
+    name = study.cases()[0].name
+    history = (cases / name / "history.csv").read_bytes()
+    os.rename(cases / name, cases / f".{name}.old")  # killed between the renames
+    again = run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    assert again.skipped == 1 and (cases / name / "history.csv").read_bytes() == history
+    (cases / f".{name}.old").mkdir()  # killed after the second rename
+    run_sweep(study, tmp_path, scheduler="serial", plots=False)
+    assert not list(cases.glob(".*"))
+
+
 def _failing_for(speed_kmh, monkeypatch):
     import railvti.analysis.transient as transient
 
@@ -238,6 +281,7 @@ def test_cli_sweep_and_bad_options(tmp_path, capsys):
     assert main(["envelope", "--config", str(f), "--out", str(tmp_path / "s"), "--quiet"]) == 0
     assert "0 run, 2 complete before" in capsys.readouterr().out
     for args, key in ((["--scheduler", "nowhere"], "scheduler"), (["--workers", "0"], "workers"),
+                      (["--workers", "2", "--scheduler", "serial"], "workers"),
                       (["--batch", "0"], "batch_size"), (["--speeds", "0"], "speeds_kmh")):
         out = tmp_path / "never"
         assert main(["envelope", "--config", str(f), "--out", str(out), *args]) == 2
@@ -262,7 +306,9 @@ def test_a_sweep_killed_and_started_again_ends_as_an_uninterrupted_one(tmp_path)
     subprocess.run([*cmd, "--out", str(ref)], check=True, env=env, capture_output=True)
     proc = subprocess.Popen([*cmd, "--out", str(killed)], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    rng = np.random.default_rng(int(time.time()))
+    seed = int(time.time())
+    print(f"kill delay seed {seed}")  # shown by pytest on a failure, to reproduce it
+    rng = np.random.default_rng(seed)
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
         done = [p for p in (killed / "cases").glob("[!.]*")] if (killed / "cases").exists() \

@@ -9,7 +9,7 @@ from distributed import Client, LocalCluster
 from test_sweep import assert_same_rows, read_rows, small_study
 
 from railvti.cli import main
-from railvti.sweep import run_sweep
+from railvti.sweep import batch_key, plan_batches, run_sweep
 
 pytestmark = pytest.mark.slow
 
@@ -67,18 +67,25 @@ def test_a_worker_killed_mid_sweep_costs_only_a_rerun(serial, cluster, tmp_path)
         def kill_a_busy_worker(row):
             if killed:
                 return
-            busy = [w for w, keys in client.processing().items() if keys]
+            busy = [(w, keys) for w, keys in client.processing().items() if keys]
             if not busy:
                 return
-            pid = client.run(os.getpid, workers=busy[:1])[busy[0]]
+            address, keys = busy[0]
+            pid = client.run(os.getpid, workers=[address])[address]
             os.kill(pid, signal.SIGKILL)
-            killed.append(pid)
+            killed.append((pid, set(keys)))
 
         res = run_sweep(study, tmp_path, scheduler=client, plots=False,
                         on_case=kill_a_busy_worker)  # fmt: skip
     assert killed, "no worker was busy when the first case came in"
+    pid, keys = killed[0]
     with pytest.raises(ProcessLookupError):
-        os.kill(killed[0], 0)
+        os.kill(pid, 0)
     assert not res.failed
+    # the batches the killed worker held were run again, by another process
+    lost = {c.name for b in plan_batches(study.cases()) if batch_key(b) in keys for c in b}
+    assert lost
+    workers = {r["case"]: r["worker"] for r in res.rows}
+    assert all(not workers[n].endswith(f":{pid}") for n in lost), (pid, workers)
     assert_same_rows(res.rows, ref.rows)
     _same_cases(ref_out, tmp_path)

@@ -16,10 +16,10 @@ def register(sub) -> argparse.ArgumentParser:
         "envelope", help="sweep models x speeds x profiles: DAF envelopes, resumable",
         description="Run every case of a sweep, each into DIR/cases/<case>/ (summary.json, "
         "history.csv, spectra.csv, case.json); write cases.csv, envelope.csv, sweep.json, "
-        "envelope_models.png, rail_acceleration_models.png and, per model, "
-        "DIR/<model>/envelope.csv, envelope.json and the Fig. 13/15-18 PNGs. Cases already "
-        "complete in DIR for the same configuration and code are not run again. Exit code 1 "
-        "if a case failed.",
+        "envelope_models.png, rail_acceleration_models.png and, per group (the pair and any "
+        "varied values), DIR/<group>/envelope.csv, envelope.json and the Fig. 13/15-18 PNGs. "
+        "Cases already complete in DIR for the same configuration and code are not run "
+        "again. Exit code 1 if a case failed.",
     )
     add_config_options(p, help="study file (TOML): run-configuration keys and an optional "
                        "[sweep] table (models, speeds_kmh, profiles, batch_size, vary)")
@@ -27,7 +27,6 @@ def register(sub) -> argparse.ArgumentParser:
     g.add_argument("--models", nargs="+", choices=MODEL_PAIRS, metavar="PAIR",
                    help=f"vehicle/track pairs: {', '.join(MODEL_PAIRS)} (default: the "
                    "study's, 2d)")
-    g.add_argument("--model", choices=MODEL_PAIRS, help="one pair (as --models PAIR)")
     g.add_argument("--pairs", choices=("all",),
                    help="all four vehicle/track pairs (for the vehicle/track split of "
                    "railvti compare)")
@@ -45,7 +44,9 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, metavar="N",
                    help="local processes (default: the CPU count on the 2D track, 1 when a "
                    "case is on the 3D track)")
-    p.add_argument("--case-plots", action="store_true", help="write each case's PNGs too")
+    p.add_argument("--case-plots", action=argparse.BooleanOptionalAction, default=None,
+                   help="write each case's PNGs too (default: the study's, no); cases "
+                   "already complete are not drawn again")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -57,26 +58,23 @@ def study_from_args(args):
     import dataclasses
 
     from ..config import RunConfig
-    from ..sweep import PAIRS, Study, SweepOptions, load_study
+    from ..sweep import PAIRS, Study, load_study
 
     study = load_study(args.config) if args.config else Study(RunConfig.from_preset())
     over = {}
     if args.pairs:
         over["models"] = tuple(PAIRS)
-    elif args.models or args.model:
-        over["models"] = tuple(args.models or [args.model])
+    elif args.models:
+        over["models"] = tuple(args.models)
     if args.speeds:
         over["speeds_kmh"] = tuple(args.speeds)
     if args.profiles:
         over["profiles"] = tuple(args.profiles)
     if args.batch is not None:
         over["batch_size"] = args.batch
-    if args.case_plots:
-        over["case_plots"] = True
-    sweep = study.sweep
-    if over:
-        fields = {**{f.name: getattr(sweep, f.name) for f in dataclasses.fields(sweep)}, **over}
-        sweep = SweepOptions(**fields)
+    if args.case_plots is not None:
+        over["case_plots"] = args.case_plots
+    sweep = dataclasses.replace(study.sweep, **over)
     return Study(config_from_args(args, base=study.base), sweep, study.vary)
 
 
@@ -94,7 +92,8 @@ def run(args) -> int:
           f"({result.wall_s:.1f} s)")
     for path in result.paths:
         print(f"  wrote {path}")
-    print(f"  wrote {result.out / 'cases'}/<case>/ and <model>/ folders")
+    print(f"  wrote {result.out / 'cases'}/<case>/ and the <group>/ folders "
+          f"{', '.join(result.studies)}")
     for r in result.failed:
         print(f"railvti envelope: case {r['case']} failed: {r['error']}", file=sys.stderr)
     return 1 if result.failed else 0
