@@ -90,6 +90,19 @@ def test_cases_cover_pairs_varied_values_profiles_and_speeds():
     assert len({c.digest for c in cases}) == len(cases)
 
 
+def test_the_code_version_covers_the_numerics_not_the_presentation():
+    from railvti.sweep import code_version, source_files
+
+    names = {f.relative_to(f.parents[1]).as_posix() for f in source_files()}
+    for module in ("fem/hht.py", "contact/hertz.py", "railvti/model.py", "railvti/results.py",
+                   "output/tables.py", "railvti/sweep.py", "railvti/compare.py"):
+        assert module in names, module
+    for module in ("railvti/report.py", "cli/envelope.py", "output/plots.py",
+                   "railvti/studies.py"):
+        assert module not in names, module
+    assert code_version().startswith("0.") and len(code_version().split("+")[1]) == 12
+
+
 def test_batches_share_a_system_nine_on_the_3d_track_one_on_the_2d_track():
     t3 = Track3DOptions(mesh="coarse", length=36.0)
     study = Study(RunConfig(track3d=t3), SweepOptions(models=("3d", "2d"),
