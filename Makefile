@@ -9,7 +9,7 @@ install:
 	@bash scripts/install.sh
 
 run: install
-	$(VENV)/bin/railvti paper --speed 300 --profile D11 --out $(OUT)
+	$(VENV)/bin/railvti paper --speed 300 --profile D11 --out $(OUT) --overwrite
 
 test: install
 	MPLBACKEND=Agg $(PY) -m pytest -q

@@ -307,11 +307,13 @@ def test_cli_mesh_writes_vtu(tmp_path, capsys):
     assert summary["boundary_faces"]["bottom"] == len(ref.boundary_faces[Boundary.BOTTOM])
     back = meshio.read(tmp_path / "mesh.vtu")
     np.testing.assert_array_equal(back.cell_data["material_id"][0], ref.material)
-    assert main(["mesh", "--preset", "coarse", "--length", "1.0", "--out", str(tmp_path)]) == 2
-    capsys.readouterr()
+    assert main(["mesh", "--preset", "coarse", "--length", "1.0", "--out", str(tmp_path),
+                 "--overwrite"]) == 2
+    assert "length" in capsys.readouterr().err
+    assert (tmp_path / "mesh.vtu").exists()  # a failed run leaves the earlier one
     # the box options of `static`/`receptance --model 3d` write the mesh those solve
     rc = main(["mesh", "--preset", "coarse", "--length", "3.6", "--subgrade-depth", "1.5",
-               "--half-width", "4", "--out", str(tmp_path), "--json"])
+               "--half-width", "4", "--out", str(tmp_path), "--json", "--overwrite"])
     assert rc == 0
     box = preset_mesh("coarse", length=3.6, subgrade_depth=1.5, half_width=4.0)
     assert json.loads(capsys.readouterr().out)["dofs"] == box.n_dofs

@@ -4,7 +4,10 @@ Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)`` (adds its parser) and ``run(args) -> int``. The CLI
 is a thin layer over documented Python functions; library errors
 (:class:`railvti.errors.RailvtiError`, :class:`railvti.fem.errors.FemError`) become
-one line on stderr and exit code 2.
+one line on stderr and exit code 2. Ctrl-C (SIGINT) and SIGTERM become one line and
+exit code 128 + the signal's number (130, 143); commands with ``--out`` write into a
+temporary folder renamed into place at the end (:mod:`railvti.cli._outdir`), so an
+interrupted run leaves nothing at ``--out``.
 
 Building the parser imports every subcommand module, so ``register`` uses
 argparse and plain data only (choice lists from :mod:`railvti.choices`); numpy,
@@ -18,6 +21,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -57,11 +61,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.WARNING - 10 * min(args.verbose, 2),
         format="%(levelname)s %(name)s: %(message)s",
     )
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args._run(args) or 0)
     except (RailvtiError, FemError, SolverError, ConvergenceError) as exc:
         print(f"railvti {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except (KeyboardInterrupt, Terminated) as exc:
+        signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+        after = ("the cases written so far are kept; run the same command to go on"
+                 if args.command == "envelope" else "nothing was written to --out")
+        print(f"railvti {args.command}: interrupted ({signal.Signals(signum).name}); {after}",
+              file=sys.stderr)  # fmt: skip
+        return 128 + signum
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+class Terminated(BaseException):
+    """SIGTERM (a cluster's or a service manager's stop), raised where the run is, so
+    that it unwinds as an interrupt does: the output folder is removed half-written."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
 
 
 if __name__ == "__main__":  # pragma: no cover

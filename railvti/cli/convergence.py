@@ -12,6 +12,7 @@ from ._common import (
     config_from_args,
     frequencies_from_args,
 )
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -32,19 +33,23 @@ def register(sub) -> argparse.ArgumentParser:
                    help="track length in m (default 30; infinite elements on all faces)")
     add_box_options(p)
     add_frequency_options(p, fmin=20.0, fmax=1400.0, df=0.5)
-    p.add_argument("--out", required=True, help="output directory")
+    add_out_option(p)
     return p
 
 
 def run(args) -> int:
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from railvti.mesh.track3d import Boundary
 
     from ..analysis.convergence import receptance_convergence
 
     freqs = frequencies_from_args(args)
-    study = receptance_convergence(config_from_args(args), args.meshes, length=args.length,
-                                   frequencies=freqs, boundaries=tuple(Boundary))  # fmt: skip
+    with output_folder(args.out, args.overwrite) as folder:
+        study = receptance_convergence(config_from_args(args), args.meshes,
+                                       length=args.length, frequencies=freqs,
+                                       boundaries=tuple(Boundary))  # fmt: skip
+        paths = [folder.shown(p) for p in study.to_dir(folder.path)]
     print(study.markdown_table(), end="")
-    for path in study.to_dir(args.out):
+    for path in paths:
         print(f"  wrote {path}")
     return 0

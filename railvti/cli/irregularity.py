@@ -6,6 +6,7 @@ import argparse
 
 from ..choices import IRREGULARITY_PRESETS
 from ..errors import ConfigError
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -25,7 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     p.add_argument(
         "--profile", default="D11", metavar="NAME", help=f"preset: {', '.join(names)} (default D11)"
     )
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    add_out_option(p)
     p.add_argument(
         "--length",
         type=float,
@@ -39,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Generate the profile and write the report; prints the files written."""
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from railvti.contact.irregularity import IrregularityError, profile_from_name
 
     from ..irregularity_report import write_irregularity
@@ -47,6 +49,8 @@ def run(args: argparse.Namespace) -> int:
         profile = profile_from_name(args.profile, length=args.length, seed=args.seed)
     except IrregularityError as exc:
         raise ConfigError(str(exc)) from exc
-    for path in write_irregularity(profile, args.out):
+    with output_folder(args.out, args.overwrite) as folder:
+        paths = [folder.shown(p) for p in write_irregularity(profile, folder.path)]
+    for path in paths:
         print(path)
     return 0

@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
 from ..choices import DEFAULT_MESH_PRESET, MESH_PRESETS
 from ._common import add_box_options
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -34,7 +34,7 @@ def register(subparsers) -> argparse.ArgumentParser:
         choices=MESH_PRESETS,
         help="mesh density preset (coarse: 12 m test mesh; default and fine: 90 m)",
     )
-    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
+    add_out_option(p)
     p.add_argument(
         "--length", type=float, default=None, metavar="M",
         help="track length in m (a whole number of 0.6 m sleeper bays)",
@@ -47,6 +47,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from railvti.mesh.track3d import MaterialId, Region, preset_mesh
     from railvti.mesh.vtkio import render_mesh_png, write_vtu
 
@@ -54,12 +55,13 @@ def run(args: argparse.Namespace) -> int:
     overrides = {"subgrade_depth": args.subgrade_depth, "half_width": args.half_width}
     if args.no_cribs:
         overrides["cribs"] = False
-    t0 = time.perf_counter()
-    mesh = preset_mesh(args.preset, length=args.length, **overrides)
-    t_build = time.perf_counter() - t0
-    out = Path(args.out)
-    vtu = write_vtu(out / "mesh.vtu", mesh.points, mesh.cells, mesh.cell_data())
-    png = render_mesh_png(mesh, out / "mesh.png") if args.png else None
+    with output_folder(args.out, args.overwrite) as folder:
+        t0 = time.perf_counter()
+        mesh = preset_mesh(args.preset, length=args.length, **overrides)
+        t_build = time.perf_counter() - t0
+        vtu = write_vtu(folder.path / "mesh.vtu", mesh.points, mesh.cells, mesh.cell_data())
+        png = render_mesh_png(mesh, folder.path / "mesh.png") if args.png else None
+        vtu, png = folder.shown(vtu), png and folder.shown(png)
     summary = dict(mesh.summary())
     summary.update(
         preset=args.preset,

@@ -11,6 +11,7 @@ from ._common import (
     case_overrides,
     config_from_args,
 )
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -26,16 +27,18 @@ def register(sub) -> argparse.ArgumentParser:
     add_config_options(p)
     add_track3d_options(p)
     add_case_options(p)
-    p.add_argument("--out", required=True, help="output directory")
+    add_out_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
 
 
 def run(args) -> int:
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from ..compare import paper_case
 
-    case = paper_case(args.out, config_from_args(args, **case_overrides(args)),
-                      progress=not args.quiet)
+    with output_folder(args.out, args.overwrite) as folder:
+        case = paper_case(folder.path, config_from_args(args, **case_overrides(args)),
+                          progress=not args.quiet)
     for label, r in {**case.runs, **case.frequency_runs}.items():
         s = r.summary()
         print(f"{label}: {s['dofs']} DOFs, {s['steps']} steps in {s['runtime_s']:.1f} s, "

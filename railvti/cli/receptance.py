@@ -13,6 +13,7 @@ from ._common import (
     config_from_args,
     frequencies_from_args,
 )
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -26,11 +27,12 @@ def register(sub) -> argparse.ArgumentParser:
     add_track3d_options(p)
     p.add_argument("--point", choices=LOAD_POINTS, default="midspan")
     add_frequency_options(p, fmin=1.0, fmax=2000.0, df=1.0)
-    p.add_argument("--out", required=True, help="output directory")
+    add_out_option(p)
     return p
 
 
 def run(args) -> int:
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from railvti.analysis.receptance import receptance2d, receptance3d
     from railvti.analysis.static import LoadPoint
 
@@ -39,15 +41,17 @@ def run(args) -> int:
     cfg = config_from_args(args)
     freqs = frequencies_from_args(args)
     point = LoadPoint(args.point)
-    if cfg.model is ModelKind.THREE_D:
-        res = receptance3d(cfg, point=point, frequencies=freqs)
-    else:
-        res = receptance2d(cfg, point=point, frequencies=freqs)
+    with output_folder(args.out, args.overwrite) as folder:
+        if cfg.model is ModelKind.THREE_D:
+            res = receptance3d(cfg, point=point, frequencies=freqs)
+        else:
+            res = receptance2d(cfg, point=point, frequencies=freqs)
+        paths = [folder.shown(p) for p in res.to_dir(folder.path)]
     peaks = ", ".join(f"{p:.0f}" for p in res.peaks_hz)
     print(f"{res.model.value} receptance at x = {res.load_x:.2f} m ({point.value}): "
           f"peaks {peaks} Hz")
     bands = ", ".join(f"{k.replace('_', '-')} {v:.1f}" for k, v in res.resonances_hz.items())
     print(f"  resonances (most prominent peak per band): {bands} Hz")
-    for p in res.to_dir(args.out):
+    for p in paths:
         print(f"  wrote {p}")
     return 0

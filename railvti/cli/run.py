@@ -14,6 +14,7 @@ from ._common import (
     case_overrides,
     config_from_args,
 )
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -35,7 +36,7 @@ def register(sub) -> argparse.ArgumentParser:
     add_track3d_options(p)
     add_case_options(p, smooth=True)
     p.add_argument("--seed", type=int, help="override the irregularity seed")
-    p.add_argument("--out", required=True, help="output directory")
+    add_out_option(p)
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--vtk-every", type=int, metavar="N",
                    help="write the track's displacement to track.pvd every N steps")
@@ -44,6 +45,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from ..analysis.transient import run as run_simulation
     from ..config import ModelKind
 
@@ -57,8 +59,9 @@ def run(args) -> int:
     cfg = config_from_args(args, **over)
     if args.vtk_every is not None:
         cfg = cfg.replace(output=dataclasses.replace(cfg.output, vtk_every=args.vtk_every))
-    result = run_simulation(cfg, out=args.out, progress=not args.quiet)
-    paths = result.to_dir(args.out, plots=not args.no_plots)
+    with output_folder(args.out, args.overwrite) as folder:
+        result = run_simulation(cfg, out=folder.path, progress=not args.quiet)
+        paths = [folder.shown(p) for p in result.to_dir(folder.path, plots=not args.no_plots)]
     s = result.summary()
     pad = s["pad_force_daf_max"]
     print(

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 
 from ..choices import LOAD_POINTS
 from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
+from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
 
@@ -19,28 +21,34 @@ def register(sub) -> argparse.ArgumentParser:
     add_track3d_options(p)
     p.add_argument("--load", type=float, default=85e3, help="load in N (default 85e3)")
     p.add_argument("--point", choices=LOAD_POINTS, default="midspan")
-    p.add_argument("--out", help="output directory (summary.json, static.csv, static.png)")
+    add_out_option(p, required=False,
+                   help="output directory (summary.json, static.csv, static.png)")
     return p
 
 
 def run(args) -> int:
+    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
     from railvti.analysis.static import LoadPoint, static2d, static3d
 
     from ..config import ModelKind
 
     cfg = config_from_args(args)
     point = LoadPoint(args.point)
-    if cfg.model is ModelKind.THREE_D:
-        res = static3d(cfg, load=args.load, point=point)
-    else:
-        res = static2d(cfg, load=args.load, point=point)
+    paths = []
+    with output_folder(args.out, args.overwrite) if args.out else contextlib.nullcontext() \
+            as folder:  # fmt: skip
+        if cfg.model is ModelKind.THREE_D:
+            res = static3d(cfg, load=args.load, point=point)
+        else:
+            res = static2d(cfg, load=args.load, point=point)
+        if folder is not None:
+            paths = [folder.shown(p) for p in res.to_dir(folder.path)]
     # the 3D model carries an axle: the load on each rail, as the 2D model's one rail
     per_rail = " per rail" if cfg.model is ModelKind.THREE_D else ""
     print(f"{res.model.value}: deflection under {args.load / 1e3:g} kN{per_rail} at "
           f"x = {res.load_x:.2f} m ({point.value}): {res.max_deflection * 1e3:.4f} mm")
     for k, v in res.extra.items():
         print(f"  {k}: {v}")
-    if args.out:
-        for p in res.to_dir(args.out):
-            print(f"  wrote {p}")
+    for p in paths:
+        print(f"  wrote {p}")
     return 0

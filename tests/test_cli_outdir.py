@@ -1,0 +1,84 @@
+"""``--out``: checked before any work, written whole or not at all, replaced only with
+``--overwrite``; Ctrl-C and SIGTERM end a run with one line; a killed run leaves nothing."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from railvti.cli import main
+
+CMD = [sys.executable, "-c", "import sys; from railvti.cli import main; sys.exit(main())"]
+
+
+def test_bad_out_fails_at_once(tmp_path, capsys):
+    """Each fails before any model is built (well under a second: the 2D run alone
+    takes seconds)."""
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "earlier").mkdir()
+    (tmp_path / "earlier" / "summary.json").write_text("{}")
+    ro = tmp_path / "read-only"
+    ro.mkdir()
+    ro.chmod(0o500)
+    cases = {str(tmp_path / "file"): "expected a folder",
+             str(tmp_path / "earlier"): "holds an earlier run; give --overwrite",
+             "/proc/no/such/place": "cannot create a folder"}
+    if os.geteuid() != 0:  # root writes into read-only folders
+        cases[str(ro / "out")] = "cannot create a folder"
+    for out, message in cases.items():
+        t0 = time.perf_counter()
+        assert main(["run", "--out", out, "--quiet"]) == 2
+        assert time.perf_counter() - t0 < 1.0
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1, err
+    assert (tmp_path / "earlier" / "summary.json").read_text() == "{}"
+
+
+def test_overwrite_replaces_the_folder_as_a_whole(tmp_path, capsys):
+    out = tmp_path / "irr"
+    assert main(["irregularity", "--profile", "D12", "--out", str(out)]) == 0
+    (out / "left-over.png").write_text("from an earlier run")
+    assert main(["irregularity", "--profile", "D12", "--out", str(out)]) == 2
+    assert main(["irregularity", "--profile", "D12", "--out", str(out), "--overwrite"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["irregularity.csv", "irregularity.png"]
+    assert str(out / "irregularity.csv") in capsys.readouterr().out  # the final path
+    assert not list(tmp_path.glob(".*"))
+
+
+def _start(out):
+    proc = subprocess.Popen([*CMD, "run", "--speed", "200", "--out", str(out), "--quiet"],
+                            env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 60
+    while not list(out.parent.glob(f".{out.name}.tmp-*")) and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    time.sleep(0.3)  # building or stepping: the files are not written yet
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    return proc
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_an_interrupted_run_ends_with_one_line_and_leaves_nothing(tmp_path, sig, code):
+    out = tmp_path / "run"
+    proc = _start(out)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == code, stderr
+    assert stderr.strip() == (f"railvti run: interrupted ({signal.Signals(sig).name}); "
+                              "nothing was written to --out")  # fmt: skip
+    assert not out.exists() and not list(tmp_path.glob(".*"))
+
+
+def test_a_killed_run_leaves_nothing_at_out_and_the_next_run_cleans_up(tmp_path):
+    out = tmp_path / "run"
+    proc = _start(out)
+    proc.kill()
+    proc.communicate()
+    assert not out.exists()
+    assert len(list(tmp_path.glob(".run.tmp-*"))) == 1  # the dead run's folder
+    assert main(["irregularity", "--out", str(out)]) == 0
+    assert not list(tmp_path.glob(".*"))
