@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import enum
+import math
 import types
 import typing
 from collections.abc import Mapping
@@ -88,8 +89,11 @@ class _Loader:
                 return value
             raise self.error(path, "an integer (int)", value)
         if tp is float:
+            # TOML has nan and inf; no railvti option means either
             if isinstance(value, (int, float)) and not isinstance(value, bool):
-                return float(value)
+                if math.isfinite(value):
+                    return float(value)
+                raise self.error(path, "a finite number", value)
             raise self.error(path, "a number (float)", value)
         if tp is str:
             if isinstance(value, str):

@@ -177,6 +177,16 @@ def test_load_toml_errors_name_the_file(tmp_path):
         load_toml(Run, tmp_path / "missing.toml")
 
 
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "+nan"])
+def test_non_finite_numbers_are_refused_with_their_key(tmp_path, value):
+    """TOML has nan and inf; no option of railvti means either."""
+    f = tmp_path / "nan.toml"
+    f.write_text(f"[vehicle]\nk1v = {value}\n", encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"key 'vehicle\.k1v': expected a finite number, "
+                                          r"got float (nan|inf|-inf)"):
+        load_toml(Run, f)
+
+
 def test_non_dataclass_arguments_are_programming_errors():
     with pytest.raises(TypeError):
         from_mapping(dict, {})
@@ -224,7 +234,6 @@ def test_track3d_box_size_reaches_the_mesh(tmp_path):
     [
         ("dt = 0.0", "key 'simulation.dt': expected a positive time step, got 0.0"),
         ("dt = -1e-4", "key 'simulation.dt': expected a positive time step, got -0.0001"),
-        ("dt = nan", "key 'simulation.dt': expected a positive time step, got nan"),
         ("hht_alpha = -0.5", "key 'simulation.hht_alpha': expected a value in [-1/3, 0], got -0.5"),
         ("hht_alpha = 0.1", "key 'simulation.hht_alpha': expected a value in [-1/3, 0], got 0.1"),
     ],
