@@ -22,7 +22,7 @@ at a nominal load given to the constructor).
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -38,6 +38,10 @@ __all__ = [
     "HertzLaw",
     "LinearHertzLaw",
 ]
+
+#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
+_POSITIVE = {"range": "> 0"}
+_NON_NEGATIVE = {"range": ">= 0"}
 
 
 class ContactModel(enum.Enum):
@@ -63,10 +67,10 @@ class HertzParams:
         r_w, wheel rolling radius (m).
     """
 
-    E: float = 2.1e11
-    nu: float = 0.3
-    rail_radius: float = 0.3
-    wheel_radius: float = 0.455
+    E: float = field(default=2.1e11, metadata=_POSITIVE)
+    nu: float = field(default=0.3, metadata={"range": "(-1, 0.5)"})
+    rail_radius: float = field(default=0.3, metadata=_POSITIVE)
+    wheel_radius: float = field(default=0.455, metadata=_POSITIVE)
 
     def __post_init__(self):
         if not (self.E > 0 and self.rail_radius > 0 and self.wheel_radius > 0):

@@ -31,7 +31,7 @@ from railvti.track.track2d import Track2DOptions
 from railvti.track.track3d import Track3DOptions
 from railvti.vehicle.params import VehicleParams
 
-from .configio import from_mapping, load_toml, to_mapping
+from .configio import check_ranges, from_mapping, load_toml, to_mapping
 from .errors import ConfigError
 from .presets import check_integration, get_preset
 from .units import KMH
@@ -44,6 +44,10 @@ __all__ = [
     "RunConfig",
     "load_config",
 ]
+
+#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
+_POSITIVE = {"range": "> 0"}
+_NON_NEGATIVE = {"range": ">= 0"}
 
 
 class ModelKind(enum.Enum):
@@ -91,8 +95,8 @@ class SimulationOptions:
 
     dt: float = 0.2e-3
     hht_alpha: float = -0.05
-    newton_tol: float = 1e-12
-    end_margin: float = 12.0
+    newton_tol: float = field(default=1e-12, metadata=_POSITIVE)
+    end_margin: float = field(default=12.0, metadata=_NON_NEGATIVE)
     contact: ContactModel = ContactModel.HERTZ
     start: StartState = StartState.MOVING
 
@@ -134,10 +138,10 @@ class OutputOptions:
     """
 
     monitor_x: float | None = None
-    n_pads: int = 5
-    lead_in: float = 0.1
-    acceleration_band_hz: float = 500.0
-    vtk_every: int = 0
+    n_pads: int = field(default=5, metadata=_NON_NEGATIVE)
+    lead_in: float = field(default=0.1, metadata=_NON_NEGATIVE)
+    acceleration_band_hz: float = field(default=500.0, metadata=_POSITIVE)
+    vtk_every: int = field(default=0, metadata=_NON_NEGATIVE)
 
     def __post_init__(self):
         if self.n_pads < 0:
@@ -184,9 +188,9 @@ class RunConfig:
     model: ModelKind = ModelKind.TWO_D
     vehicle_model: ModelKind | None = None
     track_model: ModelKind | None = None
-    speed_kmh: float = 300.0
+    speed_kmh: float = field(default=300.0, metadata=_POSITIVE)
     irregularity: str = "D11"
-    seed: int | None = None
+    seed: int | None = field(default=None, metadata=_NON_NEGATIVE)
     vehicle: VehicleParams = field(default_factory=VehicleParams)
     track: TrackParams = field(default_factory=TrackParams)
     rail: RailSection = field(default_factory=RailSection)
@@ -199,6 +203,8 @@ class RunConfig:
     def __post_init__(self):
         if not self.speed_kmh > 0:
             raise ConfigError(f"key 'speed_kmh': expected a positive speed, got {self.speed_kmh}")
+        # every number of every section: finite and within its field's declared range
+        check_ranges(self)
 
     @property
     def speed(self) -> float:

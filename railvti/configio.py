@@ -32,7 +32,7 @@ from typing import Any, TypeVar
 
 from .errors import ConfigError
 
-__all__ = ["from_mapping", "load_toml", "to_mapping"]
+__all__ = ["from_mapping", "load_toml", "to_mapping", "check_ranges", "RANGE"]
 
 T = TypeVar("T")
 
@@ -259,3 +259,50 @@ def to_mapping(obj: Any) -> dict[str, Any]:
     if not (dataclasses.is_dataclass(obj) and not isinstance(obj, type)):
         raise TypeError(f"to_mapping needs a dataclass instance, got {type(obj).__name__}")
     return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
+
+
+#: ``metadata`` key of a dataclass field holding its accepted range, e.g.
+#: ``field(default=1.0, metadata={"range": "> 0"})``: one of ``"> a"``, ``">= a"``,
+#: ``"< a"``, ``"<= a"`` or an interval ``"[a, b]"``, ``"(a, b)"``, ``"[a, b)"``,
+#: ``"(a, b]"``. Plain data, so that the library folders declare ranges without
+#: importing the application.
+RANGE = "range"
+
+
+def _in_range(value: float, spec: str) -> bool:
+    spec = spec.strip()
+    if spec[0] in "[(":
+        lo, hi = (float(x) for x in spec[1:-1].split(","))
+        above = value >= lo if spec[0] == "[" else value > lo
+        below = value <= hi if spec[-1] == "]" else value < hi
+        return above and below
+    op, bound = spec.split()
+    return {">": value > float(bound), ">=": value >= float(bound),
+            "<": value < float(bound), "<=": value <= float(bound)}[op]  # fmt: skip
+
+
+def check_ranges(obj: Any, prefix: str = "") -> None:
+    """Check every number of a dataclass tree: finite, and within its field's
+    declared :data:`RANGE` (each element of a tuple of numbers alike).
+
+    Raises
+    ------
+    ConfigError
+        Naming the dotted key, the value and what is accepted.
+    """
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        key = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            check_ranges(value, key + ".")
+            continue
+        values = value if isinstance(value, tuple) else (value,)
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                continue
+            if not math.isfinite(v):
+                raise ConfigError(f"key {key!r}: expected a finite number, got {v}")
+            spec = f.metadata.get(RANGE)
+            if spec is not None and not _in_range(v, spec):
+                what = f"in {spec}" if spec.strip()[0] in "[(" else spec
+                raise ConfigError(f"key {key!r}: expected a value {what}, got {v}")

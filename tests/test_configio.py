@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import enum
+import re
 from dataclasses import dataclass, field, replace
 from typing import Optional
 
@@ -185,6 +186,28 @@ def test_non_finite_numbers_are_refused_with_their_key(tmp_path, value):
     with pytest.raises(ConfigError, match=r"key 'vehicle\.k1v': expected a finite number, "
                                           r"got float (nan|inf|-inf)"):
         load_toml(Run, f)
+
+
+@pytest.mark.parametrize(("toml", "message"), [
+    ("[track]\npad_stiffness = 0", "key 'track.pad_stiffness': expected a value > 0, got 0.0"),
+    ("[track]\npad_damping = -1", "key 'track.pad_damping': expected a value >= 0, got -1.0"),
+    ("[vehicle]\ncar_inertia = [1e5, -1, 1e6]",
+     "key 'vehicle.car_inertia': expected a value > 0, got -1.0"),
+    ("[track]\nstress_angle_deg = 90", "key 'track.stress_angle_deg': expected a value in "
+                                       "(0, 90), got 90.0"),
+    ("[simulation]\nnewton_tol = 0", "key 'simulation.newton_tol': expected a value > 0"),
+    ("seed = -3", "key 'seed': expected a value >= 0, got -3"),
+])  # fmt: skip
+def test_physical_ranges_are_checked_before_any_work(tmp_path, toml, message):
+    """Values a model cannot mean (a zero pad stiffness, a negative inertia) are
+    refused when the configuration is made, naming the key: not as a failed Newton
+    or a singular factor later."""
+    from railvti.config import load_config
+
+    p = tmp_path / "run.toml"
+    p.write_text(toml + "\n")
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_config(p)
 
 
 def test_non_dataclass_arguments_are_programming_errors():

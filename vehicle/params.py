@@ -11,9 +11,13 @@ its 1/2 wheelset.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 __all__ = ["VehicleParams", "NGUYEN2014_VEHICLE", "G", "Vehicle3DGeometry"]
+
+#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
+_POSITIVE = {"range": "> 0"}
+_NON_NEGATIVE = {"range": ">= 0"}
 
 #: standard gravity (m/s^2)
 G = 9.81
@@ -45,27 +49,29 @@ class VehicleParams:
         Gravitational acceleration (m/s^2).
     """
 
-    bogie_distance: float = 17.375
-    wheelset_distance: float = 2.5
-    car_mass: float = 53_500.0
-    car_inertia: tuple[float, float, float] = (9.57e4, 1.69e6, 1.69e6)
-    bogie_mass: float = 3_500.0
-    bogie_inertia: tuple[float, float, float] = (2231.0, 4569.0, 2802.0)
-    wheelset_mass: float = 1_800.0
-    wheelset_inertia_x: float = 880.0
-    k2v: float = 410e3
-    c2v: float = 45e3
-    k2h: float = 315.6e3
-    c2h: float = 50e3
-    k2l: float = 500e3
-    c2l: float = 65.4e3
-    k1v: float = 873e3
-    c1v: float = 24e3
-    k1h: float = 5100e3
-    c1h: float = 58.86e3
-    k1l: float = 24_000e3
-    c1l: float = 19.62e3
-    gravity: float = G
+    bogie_distance: float = field(default=17.375, metadata=_POSITIVE)
+    wheelset_distance: float = field(default=2.5, metadata=_POSITIVE)
+    car_mass: float = field(default=53_500.0, metadata=_POSITIVE)
+    car_inertia: tuple[float, float, float] = field(default=(9.57e4, 1.69e6, 1.69e6),
+                                                    metadata=_POSITIVE)
+    bogie_mass: float = field(default=3_500.0, metadata=_POSITIVE)
+    bogie_inertia: tuple[float, float, float] = field(default=(2231.0, 4569.0, 2802.0),
+                                                      metadata=_POSITIVE)
+    wheelset_mass: float = field(default=1_800.0, metadata=_POSITIVE)
+    wheelset_inertia_x: float = field(default=880.0, metadata=_POSITIVE)
+    k2v: float = field(default=410e3, metadata=_POSITIVE)
+    c2v: float = field(default=45e3, metadata=_NON_NEGATIVE)
+    k2h: float = field(default=315.6e3, metadata=_POSITIVE)
+    c2h: float = field(default=50e3, metadata=_NON_NEGATIVE)
+    k2l: float = field(default=500e3, metadata=_POSITIVE)
+    c2l: float = field(default=65.4e3, metadata=_NON_NEGATIVE)
+    k1v: float = field(default=873e3, metadata=_POSITIVE)
+    c1v: float = field(default=24e3, metadata=_NON_NEGATIVE)
+    k1h: float = field(default=5100e3, metadata=_POSITIVE)
+    c1h: float = field(default=58.86e3, metadata=_NON_NEGATIVE)
+    k1l: float = field(default=24_000e3, metadata=_POSITIVE)
+    c1l: float = field(default=19.62e3, metadata=_NON_NEGATIVE)
+    gravity: float = field(default=G, metadata=_NON_NEGATIVE)
 
     @property
     def static_wheel_load(self) -> float:
@@ -117,11 +123,11 @@ class Vehicle3DGeometry:
         near 120 Hz, above the vehicle's).
     """
 
-    contact_half_spacing: float = 0.75
-    primary_half_spacing: float = 1.0
-    secondary_half_spacing: float = 1.0
-    car_cg_height: float = 1.8
-    secondary_height: float = 0.9
-    bogie_cg_height: float = 0.6
-    axle_height: float = 0.455
-    wheelset_lateral_stiffness: float = 100 * 2 * 5100e3
+    contact_half_spacing: float = field(default=0.75, metadata=_POSITIVE)
+    primary_half_spacing: float = field(default=1.0, metadata=_POSITIVE)
+    secondary_half_spacing: float = field(default=1.0, metadata=_POSITIVE)
+    car_cg_height: float = field(default=1.8, metadata=_POSITIVE)
+    secondary_height: float = field(default=0.9, metadata=_NON_NEGATIVE)
+    bogie_cg_height: float = field(default=0.6, metadata=_POSITIVE)
+    axle_height: float = field(default=0.455, metadata=_POSITIVE)
+    wheelset_lateral_stiffness: float = field(default=100 * 2 * 5100e3, metadata=_POSITIVE)

@@ -14,7 +14,7 @@ of railway ballast vibrations", J Sound Vib 270, as quoted in the paper.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 __all__ = [
     "RailSection",
@@ -26,6 +26,10 @@ __all__ = [
     "critical_damping_fraction",
     "ballast_modulus",
 ]
+
+#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
+_POSITIVE = {"range": "> 0"}
+_NON_NEGATIVE = {"range": ">= 0"}
 
 
 @dataclass(frozen=True)
@@ -52,14 +56,14 @@ class RailSection:
     """
 
     name: str = "UIC60"
-    E: float = 2.1e11
-    nu: float = 0.3
-    density: float = 7850.0
-    area: float = 76.70e-4
-    I_vertical: float = 3055e-8
-    I_lateral: float = 513e-8
-    J: float = 2.13e-6
-    shear_coefficient: float = 0.4
+    E: float = field(default=2.1e11, metadata=_POSITIVE)
+    nu: float = field(default=0.3, metadata={"range": "(-1, 0.5)"})
+    density: float = field(default=7850.0, metadata=_POSITIVE)
+    area: float = field(default=76.70e-4, metadata=_POSITIVE)
+    I_vertical: float = field(default=3055e-8, metadata=_POSITIVE)
+    I_lateral: float = field(default=513e-8, metadata=_POSITIVE)
+    J: float = field(default=2.13e-6, metadata=_POSITIVE)
+    shear_coefficient: float = field(default=0.4, metadata={"range": "(0, 1]"})
 
     @property
     def G(self) -> float:
@@ -112,28 +116,28 @@ class TrackParams:
         paper's published, rounded values of Eq. 7 (xi = 0.1 on [125, 1885] rad/s).
     """
 
-    length: float = 90.0
-    sleeper_spacing: float = 0.6
-    pad_stiffness: float = 100e6
-    pad_damping: float = 0.015e6
-    ballast_stiffness: float = 100e6
-    ballast_damping: float = 0.0253e6
-    subgrade_stiffness: float = 80e6
-    subgrade_damping: float = 0.0455e6
-    half_sleeper_mass: float = 160.0
-    ballast_mass: float = 646.0
-    ballast_depth: float = 0.40
-    sleeper_width: float = 0.3
-    effective_half_sleeper_length: float = 0.95
-    stress_angle_deg: float = 35.0
-    ballast_density: float = 1800.0
-    subgrade_density: float = 1800.0
-    sleeper_density: float = 2400.0
-    ballast_modulus: float = 68.44e6
-    subgrade_modulus: float = 90e6
-    sleeper_modulus: float = 38.45e9
-    rayleigh_alpha: float = 23.445
-    rayleigh_beta: float = 9.9502e-5
+    length: float = field(default=90.0, metadata=_POSITIVE)
+    sleeper_spacing: float = field(default=0.6, metadata=_POSITIVE)
+    pad_stiffness: float = field(default=100e6, metadata=_POSITIVE)
+    pad_damping: float = field(default=0.015e6, metadata=_NON_NEGATIVE)
+    ballast_stiffness: float = field(default=100e6, metadata=_POSITIVE)
+    ballast_damping: float = field(default=0.0253e6, metadata=_NON_NEGATIVE)
+    subgrade_stiffness: float = field(default=80e6, metadata=_POSITIVE)
+    subgrade_damping: float = field(default=0.0455e6, metadata=_NON_NEGATIVE)
+    half_sleeper_mass: float = field(default=160.0, metadata=_NON_NEGATIVE)
+    ballast_mass: float = field(default=646.0, metadata=_NON_NEGATIVE)
+    ballast_depth: float = field(default=0.40, metadata=_POSITIVE)
+    sleeper_width: float = field(default=0.3, metadata=_POSITIVE)
+    effective_half_sleeper_length: float = field(default=0.95, metadata=_POSITIVE)
+    stress_angle_deg: float = field(default=35.0, metadata={"range": "(0, 90)"})
+    ballast_density: float = field(default=1800.0, metadata=_POSITIVE)
+    subgrade_density: float = field(default=1800.0, metadata=_POSITIVE)
+    sleeper_density: float = field(default=2400.0, metadata=_POSITIVE)
+    ballast_modulus: float = field(default=68.44e6, metadata=_POSITIVE)
+    subgrade_modulus: float = field(default=90e6, metadata=_POSITIVE)
+    sleeper_modulus: float = field(default=38.45e9, metadata=_POSITIVE)
+    rayleigh_alpha: float = field(default=23.445, metadata=_NON_NEGATIVE)
+    rayleigh_beta: float = field(default=9.9502e-5, metadata=_NON_NEGATIVE)
 
 
 NGUYEN2014_TRACK = TrackParams()

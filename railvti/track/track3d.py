@@ -98,6 +98,10 @@ __all__ = [
     "Track3DOptions",
 ]
 
+#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
+_POSITIVE = {"range": "> 0"}
+_NON_NEGATIVE = {"range": ">= 0"}
+
 log = logging.getLogger(__name__)
 
 #: Height of the rail axis above the sleeper top (m): 10 mm pad + ~81 mm UIC60 neutral axis.
@@ -130,10 +134,10 @@ class Track3DOptions:
     """
 
     mesh: MeshPreset = MeshPreset.DEFAULT
-    length: float | None = None
+    length: float | None = field(default=None, metadata=_POSITIVE)
     infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
-    subgrade_depth: float | None = None
-    half_width: float | None = None
+    subgrade_depth: float | None = field(default=None, metadata=_POSITIVE)
+    half_width: float | None = field(default=None, metadata=_POSITIVE)
 
     def __post_init__(self):
         # accept the values' names too (``mesh="fine"``), as the TOML loader does
