@@ -82,3 +82,27 @@ def test_a_killed_run_leaves_nothing_at_out_and_the_next_run_cleans_up(tmp_path)
     assert len(list(tmp_path.glob(".run.tmp-*"))) == 1  # the dead run's folder
     assert main(["irregularity", "--out", str(out)]) == 0
     assert not list(tmp_path.glob(".*"))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["static", "--load", "nan"], "argument --load: expected a positive finite number"),
+    (["static", "--load=-85e3"], "argument --load: expected a positive finite number"),
+    (["run", "--speed", "inf", "--out", "x"], "argument --speed: expected a positive finite"),
+    (["run", "--seed", "-1", "--out", "x"], "argument --seed: expected an integer >= 0"),
+    (["run", "--vtk-every", "1.5", "--out", "x"], "argument --vtk-every: expected an integer"),
+    (["receptance", "--length", "0", "--out", "x"], "argument --length: expected a positive"),
+    (["receptance", "--fmin", "100", "--fmax", "50", "--out", "x"], "expected fmin < fmax"),
+    (["receptance", "--df", "5000", "--out", "x"], "--df: expected a step within"),
+    (["irregularity", "--length", "-3", "--out", "x"], "argument --length: expected a"),
+    (["envelope", "--speeds", "300", "nan", "--out", "x"], "argument --speeds: expected a"),
+])  # fmt: skip
+def test_bad_numbers_on_the_command_line_exit_2_naming_the_option(argv, message, tmp_path,
+                                                                 capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    try:
+        rc = main(argv)
+    except SystemExit as exc:  # argparse's own exit
+        rc = exc.code
+    assert rc == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

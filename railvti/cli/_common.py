@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 from typing import TYPE_CHECKING
 
 from ..choices import BOUNDARIES, IRREGULARITY_PRESETS, MESH_PRESETS, MODEL_KINDS
@@ -18,8 +19,39 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..config import RunConfig
 
-__all__ = ["add_config_options", "add_model_option", "add_track3d_options", "add_box_options",
+__all__ = ["positive", "non_negative", "positive_int", "non_negative_int",
+           "add_config_options", "add_model_option", "add_track3d_options", "add_box_options",
            "add_frequency_options", "frequencies_from_args", "config_from_args"]
+
+
+def _number(text: str, kind: type, ok, what: str):
+    try:
+        v = kind(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+    if not (math.isfinite(v) and ok(v)):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+    return v
+
+
+def positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    return _number(text, float, lambda v: v > 0, "a positive finite number")
+
+
+def non_negative(text: str) -> float:
+    """argparse type: a finite number >= 0."""
+    return _number(text, float, lambda v: v >= 0, "a finite number >= 0")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    return _number(text, int, lambda v: v >= 1, "an integer >= 1")
+
+
+def non_negative_int(text: str) -> int:
+    """argparse type: an integer >= 0."""
+    return _number(text, int, lambda v: v >= 0, "an integer >= 0")
 
 
 def add_config_options(p: argparse.ArgumentParser,
@@ -38,7 +70,7 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
     overrides of the ``[track3d]`` section."""
     p.add_argument("--mesh", choices=MESH_PRESETS,
                    help="3D mesh density preset (default: the config's, 'default')")
-    p.add_argument("--length", type=float, metavar="M",
+    p.add_argument("--length", type=positive, metavar="M",
                    help="3D track length in m, whole sleeper bays (default: the preset's)")
     p.add_argument("--infinite", nargs="+", choices=BOUNDARIES,
                    metavar="FACE", help="faces with infinite elements (default: left_side "
@@ -49,7 +81,7 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
 def add_case_options(p: argparse.ArgumentParser, *, smooth: bool = False) -> None:
     """``--speed KMH`` and ``--profile NAME`` (and, with ``smooth``, ``--smooth`` as
     the alternative to ``--profile``); read back by :func:`case_overrides`."""
-    p.add_argument("--speed", type=float, metavar="KMH", help="speed in km/h (default 300)")
+    p.add_argument("--speed", type=positive, metavar="KMH", help="speed in km/h (default 300)")
     g = p.add_mutually_exclusive_group() if smooth else p
     g.add_argument("--profile", metavar="NAME",
                    help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
@@ -71,23 +103,33 @@ def case_overrides(args) -> dict:
 
 def add_box_options(p: argparse.ArgumentParser) -> None:
     """``--subgrade-depth`` and ``--half-width``: the size of the 3D subgrade box."""
-    p.add_argument("--subgrade-depth", type=float, metavar="M",
+    p.add_argument("--subgrade-depth", type=positive, metavar="M",
                    help="3D subgrade depth below the formation in m (default 3)")
-    p.add_argument("--half-width", type=float, metavar="M",
+    p.add_argument("--half-width", type=positive, metavar="M",
                    help="3D subgrade half-width, track centre to a side face, in m (default 5)")
 
 
 def add_frequency_options(p: argparse.ArgumentParser, fmin: float, fmax: float,
                           df: float) -> None:
     """``--fmin``, ``--fmax``, ``--df`` (Hz) of a frequency sweep, with their defaults."""
-    p.add_argument("--fmin", type=float, default=fmin, help=f"lowest frequency, Hz ({fmin:g})")
-    p.add_argument("--fmax", type=float, default=fmax, help=f"highest frequency, Hz ({fmax:g})")
-    p.add_argument("--df", type=float, default=df, help=f"frequency step, Hz ({df:g})")
+    p.add_argument("--fmin", type=non_negative, default=fmin,
+                   help=f"lowest frequency, Hz ({fmin:g})")
+    p.add_argument("--fmax", type=positive, default=fmax, help=f"highest frequency, Hz ({fmax:g})")
+    p.add_argument("--df", type=positive, default=df, help=f"frequency step, Hz ({df:g})")
 
 
 def frequencies_from_args(args) -> np.ndarray:
     """The sweep of :func:`add_frequency_options`: ``fmin, fmin + df, ..., fmax`` (Hz)."""
     import numpy as np
+
+    from ..errors import ConfigError
+
+    if not args.fmin < args.fmax:
+        raise ConfigError(f"--fmin, --fmax: expected fmin < fmax, got {args.fmin:g} and "
+                          f"{args.fmax:g} Hz")  # fmt: skip
+    if args.df > args.fmax - args.fmin:
+        raise ConfigError(f"--df: expected a step within fmax - fmin = "
+                          f"{args.fmax - args.fmin:g} Hz, got {args.df:g} Hz")  # fmt: skip
 
     return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
 

@@ -11,6 +11,7 @@ from ._common import (
     add_frequency_options,
     config_from_args,
     frequencies_from_args,
+    positive,
 )
 from ._outdir import add_out_option, check_out, output_folder
 
@@ -29,7 +30,7 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--meshes", nargs="+", choices=MESH_PRESETS,
                    default=["default", "fine"], help="mesh presets, coarsest first "
                    "(default: default fine)")
-    p.add_argument("--length", type=float, default=30.0, metavar="M",
+    p.add_argument("--length", type=positive, default=30.0, metavar="M",
                    help="track length in m (default 30; infinite elements on all faces)")
     add_box_options(p)
     add_frequency_options(p, fmin=20.0, fmax=1400.0, df=0.5)

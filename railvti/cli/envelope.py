@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from ..choices import MODEL_PAIRS
-from ._common import add_config_options, add_track3d_options, config_from_args
+from ._common import add_config_options, add_track3d_options, config_from_args, positive
 
 __all__ = ["register", "run"]
 
@@ -31,7 +31,7 @@ def register(sub) -> argparse.ArgumentParser:
                    help="all four vehicle/track pairs (for the vehicle/track split of "
                    "railvti compare)")
     add_track3d_options(p)
-    p.add_argument("--speeds", type=float, nargs="+", metavar="KMH",
+    p.add_argument("--speeds", type=positive, nargs="+", metavar="KMH",
                    help="speeds in km/h (default: the study's, 200 220 ... 360)")
     p.add_argument("--profiles", nargs="+",
                    help="irregularity presets (default: the study's, D11 D12 D13)")

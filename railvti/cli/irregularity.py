@@ -6,6 +6,7 @@ import argparse
 
 from ..choices import IRREGULARITY_PRESETS
 from ..errors import ConfigError
+from ._common import non_negative_int, positive
 from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
@@ -29,12 +30,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_out_option(p)
     p.add_argument(
         "--length",
-        type=float,
+        type=positive,
         default=120.0,
         metavar="M",
         help="track length covered, m (default 120)",
     )
-    p.add_argument("--seed", type=int, default=None, help="override the preset's fixed random seed")
+    p.add_argument("--seed", type=non_negative_int, default=None,
+                   help="override the preset's fixed random seed")
     return p
 
 

@@ -12,7 +12,7 @@ import json
 import time
 
 from ..choices import DEFAULT_MESH_PRESET, MESH_PRESETS
-from ._common import add_box_options
+from ._common import add_box_options, positive
 from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
@@ -36,7 +36,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     add_out_option(p)
     p.add_argument(
-        "--length", type=float, default=None, metavar="M",
+        "--length", type=positive, default=None, metavar="M",
         help="track length in m (a whole number of 0.6 m sleeper bays)",
     )  # fmt: skip
     add_box_options(p)

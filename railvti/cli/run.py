@@ -13,6 +13,7 @@ from ._common import (
     add_track3d_options,
     case_overrides,
     config_from_args,
+    non_negative_int,
 )
 from ._outdir import add_out_option, check_out, output_folder
 
@@ -35,10 +36,10 @@ def register(sub) -> argparse.ArgumentParser:
                    "vehicle) or 3d")
     add_track3d_options(p)
     add_case_options(p, smooth=True)
-    p.add_argument("--seed", type=int, help="override the irregularity seed")
+    p.add_argument("--seed", type=non_negative_int, help="override the irregularity seed")
     add_out_option(p)
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    p.add_argument("--vtk-every", type=int, metavar="N",
+    p.add_argument("--vtk-every", type=non_negative_int, metavar="N",
                    help="write the track's displacement to track.pvd every N steps")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p

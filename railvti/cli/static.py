@@ -6,7 +6,13 @@ import argparse
 import contextlib
 
 from ..choices import LOAD_POINTS
-from ._common import add_config_options, add_model_option, add_track3d_options, config_from_args
+from ._common import (
+    add_config_options,
+    add_model_option,
+    add_track3d_options,
+    config_from_args,
+    positive,
+)
 from ._outdir import add_out_option, check_out, output_folder
 
 __all__ = ["register", "run"]
@@ -19,7 +25,7 @@ def register(sub) -> argparse.ArgumentParser:
     add_config_options(p)
     add_model_option(p)
     add_track3d_options(p)
-    p.add_argument("--load", type=float, default=85e3, help="load in N (default 85e3)")
+    p.add_argument("--load", type=positive, default=85e3, help="load in N (default 85e3)")
     p.add_argument("--point", choices=LOAD_POINTS, default="midspan")
     add_out_option(p, required=False,
                    help="output directory (summary.json, static.csv, static.png)")
