@@ -48,8 +48,18 @@ class OutputFolder:
 
 def check_out(out: str | Path | None, overwrite: bool = False) -> None:
     """Fail now (before any import of the numerics) if ``out`` cannot take a run."""
-    if out is not None:
-        _check(Path(out).absolute(), overwrite)
+    if out is None:
+        return
+    final = Path(out).absolute()
+    _check(final, overwrite)
+    try:
+        final.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out: cannot create a folder beside {final}: "
+                          f"{exc.strerror or exc}") from exc  # fmt: skip
+    if not os.access(final.parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out: cannot create a folder beside {final}: "
+                          f"{final.parent} is not writable")  # fmt: skip
 
 
 def _check(final: Path, overwrite: bool) -> None:
