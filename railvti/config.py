@@ -43,6 +43,8 @@ __all__ = [
     "OutputOptions",
     "RunConfig",
     "load_config",
+    "plausibility_warnings",
+    "CHOPRA_DT_OVER_T",
 ]
 
 #: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
@@ -245,6 +247,33 @@ class RunConfig:
     @classmethod
     def from_mapping(cls, data) -> RunConfig:
         return from_mapping(cls, data)
+
+
+#: Chopra's accuracy limit on dt / T that the paper cites (periods resolved by ten steps)
+CHOPRA_DT_OVER_T = 0.1
+
+
+def plausibility_warnings(config: RunConfig) -> list[str]:
+    """What makes a legal configuration's answer doubtful, one sentence each.
+
+    The time step against the output band: above Nyquist (``1 / (2 dt)``) the
+    band-limited rail acceleration is the unfiltered one; beyond Chopra's
+    ``dt / T <= 0.1`` the band's upper frequencies are not integrated accurately.
+    """
+    sim, out = config.simulation, config.output
+    band = out.acceleration_band_hz
+    warnings = []
+    nyquist = 0.5 / sim.dt
+    if band >= nyquist:
+        warnings.append(f"output.acceleration_band_hz = {band:g} Hz is at or above the "
+                        f"Nyquist frequency of simulation.dt = {sim.dt:g} s ({nyquist:g} Hz): "
+                        "the band-limited rail acceleration is the unfiltered one")
+    elif sim.dt * band > CHOPRA_DT_OVER_T:
+        warnings.append(f"simulation.dt = {sim.dt:g} s resolves {band:g} Hz with "
+                        f"dt/T = {sim.dt * band:.2f} > {CHOPRA_DT_OVER_T:g} (Chopra's "
+                        f"limit, cited by the paper): use dt <= "
+                        f"{CHOPRA_DT_OVER_T / band:g} s for the 0-{band:g} Hz outputs")
+    return warnings
 
 
 def load_config(path: str | Path) -> RunConfig:

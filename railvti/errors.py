@@ -1,6 +1,6 @@
 """Exception types of the railvti application layer."""
 
-__all__ = ["RailvtiError", "ConfigError"]
+__all__ = ["RailvtiError", "ConfigError", "SimulationError"]
 
 
 class RailvtiError(Exception):
@@ -9,3 +9,8 @@ class RailvtiError(Exception):
 
 class ConfigError(RailvtiError, ValueError):
     """A configuration value is missing, unknown or of the wrong type."""
+
+
+class SimulationError(RailvtiError):
+    """A run left the range where its model means anything (a non-finite state, a
+    displacement far beyond the linear track's range); the message says where."""

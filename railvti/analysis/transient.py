@@ -33,8 +33,8 @@ import numpy as np
 from railvti.fem.errors import ConvergenceError
 from railvti.fem.hht import HHT, HHTParameters
 
-from ..config import RunConfig, StartState
-from ..errors import ConfigError
+from ..config import RunConfig, StartState, plausibility_warnings
+from ..errors import ConfigError, SimulationError
 from ..model import CoupledModel, build_model
 from ..results import Result
 
@@ -155,6 +155,8 @@ def simulate_many(models: Sequence[CoupledModel], *,
                 "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
                 "'simulation.newton_tol' must agree in a batch, got "
                 f"{integration_key(first.config)} and {integration_key(m.config)}")
+    for w in dict.fromkeys(w for m in models for w in plausibility_warnings(m.config)):
+        log.warning(w)
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
     cases = [_Case(m, o) for m, o in zip(models, outs)]
@@ -171,7 +173,8 @@ def simulate_many(models: Sequence[CoupledModel], *,
                 mirror=first.mirror() if coupled else None)  # fmt: skip
     states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,
                                   coupling=c.model.coupling) for c in cases]  # fmt: skip
-    for c, st in zip(cases, states):
+    for m, c, st in zip(models, cases, states):
+        _guard(m, 0, st)  # the static start: step 0
         c.record(0, st)
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
@@ -208,6 +211,7 @@ def simulate_many(models: Sequence[CoupledModel], *,
                 raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: "
                                        f"{exc}") from exc  # fmt: skip
             for j, st in zip(active, new):
+                _guard(models[j], i, st)
                 states[j] = st
                 cases[j].record(i, st)
             bar.update()
@@ -280,6 +284,7 @@ class _Case:
         losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
         extra = dict(batch)
         extra.update({
+            "warnings": plausibility_warnings(config),
             "newton_iterations_mean": float(self.iters[1:].mean()) if n > 1 else 0.0,
             "speed_kmh": config.speed_kmh,
             "irregularity": config.irregularity,
@@ -299,6 +304,27 @@ class _Case:
             stats_start=stats_start,
             files=files,
         )
+
+
+#: largest displacement (m) a run may reach: far beyond the linear track model's range
+#: (rail deflections are millimetres), so that a diverging run stops at once
+MAX_DISPLACEMENT_M = 1.0
+
+
+def _guard(model: CoupledModel, i: int, st) -> None:
+    """Stop a run whose state is not finite or beyond :data:`MAX_DISPLACEMENT_M`,
+    saying where (step, time, leading wheel's position, case)."""
+    peak = float(np.max(np.abs(st.u)))
+    if peak <= MAX_DISPLACEMENT_M:  # False for NaN too
+        return
+    c = model.config
+    t = i * c.simulation.dt
+    what = ("a non-finite state" if not np.isfinite(peak) else
+            f"a displacement of {peak:.3g} m (> {MAX_DISPLACEMENT_M:g} m)")  # fmt: skip
+    raise SimulationError(
+        f"case {c.speed_kmh:g} km/h, {c.irregularity}: {what} at step {i} (t = {t:.4g} s, "
+        f"leading wheel at x = {float(model.positions(np.array([t]))[0]):.2f} m); check "
+        "simulation.dt and the stiffnesses of the track and the vehicle")
 
 
 def _best_solve_time(factor, b: np.ndarray, repeat: int = 3) -> float:
