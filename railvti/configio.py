@@ -234,7 +234,13 @@ def load_toml(cls: type[T], path: str | PathLike[str]) -> T:
         raise ConfigError(f"{p}: not UTF-8 text: {exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: invalid TOML: {exc}") from exc
-    return from_mapping(cls, data, where=str(p))
+    try:
+        return from_mapping(cls, data, where=str(p))
+    except ConfigError as exc:
+        if str(exc).startswith(f"{p}: "):
+            raise
+        # the checks of the built objects name no file; the cause stays the check's
+        raise ConfigError(f"{p}: {exc}") from exc.__cause__
 
 
 def _plain(value: Any) -> Any:

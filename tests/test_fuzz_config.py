@@ -1,0 +1,136 @@
+"""Property-based tests of bad input (hypothesis): every invalid number of a run
+configuration, in a TOML file given to the CLI, exits 2 with one line naming the key,
+before any work; valid perturbations run or fail cleanly, never with a traceback."""
+
+import dataclasses
+import math
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from railvti.cli import main
+from railvti.config import RunConfig
+from railvti.configio import RANGE
+
+#: sections of RunConfig whose numbers are fuzzed
+SECTIONS = ("vehicle", "track", "rail", "hertz", "simulation", "output", "track3d")
+
+
+def numeric_fields() -> list[tuple[str, str, str | None, object]]:
+    """(section, key, declared range, default) of every number of the sections."""
+    base = RunConfig()
+    out = []
+    for section in SECTIONS:
+        obj = getattr(base, section)
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if v is None and f.metadata.get(RANGE):  # optional numbers (track3d.length)
+                v = 1.0
+            is_number = isinstance(v, int | float) and not isinstance(v, bool)
+            is_vector = isinstance(v, tuple) and v and all(isinstance(x, float) for x in v)
+            if (is_number or is_vector) and f.init:
+                out.append((section, f.name, f.metadata.get(RANGE), v))
+    return out
+
+
+FIELDS = numeric_fields()
+
+
+def outside(spec: str | None) -> list[float]:
+    """Values outside a declared range, and the non-finite ones."""
+    bad = [math.nan, math.inf, -math.inf]
+    if spec is None:
+        return bad
+    spec = spec.strip()
+    if spec[0] in "[(":
+        lo, hi = (float(x) for x in spec[1:-1].split(","))
+        bad += [lo - 1.0, hi + 1.0] + ([lo] if spec[0] == "(" else []) + \
+            ([hi] if spec[-1] == ")" else [])  # fmt: skip
+    else:
+        op, bound = spec.split()
+        b = float(bound)
+        bad += {">": [b, b - 1.0], ">=": [b - 1.0], "<": [b, b + 1.0], "<=": [b + 1.0]}[op]
+    return bad
+
+
+def toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else
+                                            "-inf" if v == -math.inf else repr(v))
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, str):
+        return f'"{v}"'
+    return "[" + ", ".join(toml_value(x) for x in v) + "]"
+
+
+@st.composite
+def invalid_entry(draw):
+    section, key, spec, default = draw(st.sampled_from(FIELDS))
+    kind = draw(st.sampled_from(["number", "type"]))
+    if kind == "type":
+        value = draw(st.sampled_from(["stiff", True, [1.0, 2.0]] if not isinstance(
+            default, tuple) else ["stiff", 1.0]))  # fmt: skip
+    else:
+        bad = draw(st.sampled_from(outside(spec)))
+        if isinstance(default, int) and math.isfinite(bad):
+            bad = int(bad) if float(int(bad)) == bad else bad
+        if isinstance(default, tuple):
+            i = draw(st.integers(0, len(default) - 1))
+            value = list(default)
+            value[i] = bad
+        else:
+            value = bad
+    return section, key, value
+
+
+#: the number of invalid cases tried (reported in the closing note)
+N_INVALID = 300
+
+
+@settings(max_examples=N_INVALID, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(entry=invalid_entry())
+def test_every_invalid_number_exits_2_naming_its_key(entry, tmp_path_factory, capsys):
+    section, key, value = entry
+    d = tmp_path_factory.mktemp("fuzz")
+    f = d / "run.toml"
+    f.write_text(f"[{section}]\n{key} = {toml_value(value)}\n")
+    out = d / "out"
+    try:
+        rc = main(["run", "--config", str(f), "--out", str(out), "--quiet"])
+    except SystemExit as exc:  # pragma: no cover - argparse: not expected here
+        rc = exc.code
+    err = capsys.readouterr().err.strip()
+    assert rc == 2, (section, key, value, err)
+    assert len(err.splitlines()) == 1, err
+    assert section in err and key in err, (section, key, value, err)
+    assert not out.exists()
+
+
+@st.composite
+def valid_entry(draw):
+    section, key, spec, default = draw(st.sampled_from(
+        [f for f in FIELDS if f[0] in ("vehicle", "track", "rail", "hertz")
+         and isinstance(f[3], float) and f[3] > 0]))  # fmt: skip
+    return section, key, default * draw(st.floats(0.5, 2.0))
+
+
+@pytest.mark.slow
+@settings(max_examples=25, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@given(entry=valid_entry())
+def test_valid_perturbations_run_or_fail_cleanly(entry, tmp_path_factory, capsys):
+    """A parameter halved or doubled: the static 2D deflection runs (exit 0) or the
+    configuration is refused with one line (exit 2); no traceback."""
+    section, key, value = entry
+    d = tmp_path_factory.mktemp("valid")
+    f = d / "run.toml"
+    f.write_text(f"[{section}]\n{key} = {value!r}\n")
+    rc = main(["static", "--config", str(f)])
+    err = capsys.readouterr().err.strip()
+    assert rc in (0, 2), (section, key, value, err)
+    assert (rc == 0) == (err == "") and len(err.splitlines()) <= 1, err
