@@ -6,9 +6,9 @@ import logging
 
 import numpy as np
 import pytest
+import railvti.fem.hht as hht
 from test_studies import short_config
 
-import railvti.fem.hht as hht
 from railvti.analysis.transient import MAX_DISPLACEMENT_M, run
 from railvti.config import CHOPRA_DT_OVER_T, plausibility_warnings
 from railvti.errors import SimulationError
