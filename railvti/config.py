@@ -268,7 +268,7 @@ def plausibility_warnings(config: RunConfig) -> list[str]:
         warnings.append(f"output.acceleration_band_hz = {band:g} Hz is at or above the "
                         f"Nyquist frequency of simulation.dt = {sim.dt:g} s ({nyquist:g} Hz): "
                         "the band-limited rail acceleration is the unfiltered one")
-    elif sim.dt * band > CHOPRA_DT_OVER_T:
+    elif sim.dt * band > CHOPRA_DT_OVER_T * (1 + 1e-9):  # dt = 0.1 / band is at the limit
         warnings.append(f"simulation.dt = {sim.dt:g} s resolves {band:g} Hz with "
                         f"dt/T = {sim.dt * band:.2f} > {CHOPRA_DT_OVER_T:g} (Chopra's "
                         f"limit, cited by the paper): use dt <= "

@@ -171,6 +171,14 @@ class _Loader:
                 raise ConfigError(
                     f"{self._prefix()}missing key {sub!r} ({_type_name(hints[name])})"
                 )
+        # the declared ranges first, so that the message names the key, before the
+        # class's own checks (which know only their field's name)
+        for key, value in kwargs.items():
+            sub = f"{path}.{key}" if path else str(key)
+            try:
+                _check_value(sub, value, fields[key].metadata.get(RANGE))
+            except ConfigError as exc:
+                raise ConfigError(f"{self._prefix()}{exc}") from None
         try:
             return cls(**kwargs)
         except ConfigError:
@@ -287,6 +295,18 @@ def _in_range(value: float, spec: str) -> bool:
             "<": value < float(bound), "<=": value <= float(bound)}[op]  # fmt: skip
 
 
+def _check_value(key: str, value: Any, spec: str | None) -> None:
+    """A number (or each number of a tuple) of option ``key``: finite and in ``spec``."""
+    for v in value if isinstance(value, tuple) else (value,):
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            continue
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ConfigError(f"key {key!r}: expected a finite number, got {v}")
+        if spec is not None and not _in_range(v, spec):
+            what = f"in {spec}" if spec.strip()[0] in "[(" else spec
+            raise ConfigError(f"key {key!r}: expected a value {what}, got {v}")
+
+
 def check_ranges(obj: Any, prefix: str = "") -> None:
     """Check every number of a dataclass tree: finite, and within its field's
     declared :data:`RANGE` (each element of a tuple of numbers alike).
@@ -301,14 +321,5 @@ def check_ranges(obj: Any, prefix: str = "") -> None:
         key = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
             check_ranges(value, key + ".")
-            continue
-        values = value if isinstance(value, tuple) else (value,)
-        for v in values:
-            if isinstance(v, bool) or not isinstance(v, int | float):
-                continue
-            if not math.isfinite(v):
-                raise ConfigError(f"key {key!r}: expected a finite number, got {v}")
-            spec = f.metadata.get(RANGE)
-            if spec is not None and not _in_range(v, spec):
-                what = f"in {spec}" if spec.strip()[0] in "[(" else spec
-                raise ConfigError(f"key {key!r}: expected a value {what}, got {v}")
+        else:
+            _check_value(key, value, f.metadata.get(RANGE))

@@ -10,6 +10,7 @@ import time
 import pytest
 
 from railvti.cli import main
+from railvti.cli._outdir import MARKER
 
 CMD = [sys.executable, "-c", "import sys; from railvti.cli import main; sys.exit(main())"]
 
@@ -24,7 +25,7 @@ def test_bad_out_fails_at_once(tmp_path, capsys):
     ro.mkdir()
     ro.chmod(0o500)
     cases = {str(tmp_path / "file"): "expected a folder",
-             str(tmp_path / "earlier"): "holds an earlier run; give --overwrite",
+             str(tmp_path / "earlier"): "is not empty; give --overwrite",
              "/proc/no/such/place": "cannot create a folder"}
     if os.geteuid() != 0:  # root writes into read-only folders
         cases[str(ro / "out")] = "cannot create a folder"
@@ -43,9 +44,46 @@ def test_overwrite_replaces_the_folder_as_a_whole(tmp_path, capsys):
     (out / "left-over.png").write_text("from an earlier run")
     assert main(["irregularity", "--profile", "D12", "--out", str(out)]) == 2
     assert main(["irregularity", "--profile", "D12", "--out", str(out), "--overwrite"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["irregularity.csv", "irregularity.png"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "irregularity.csv",
+                                                     "irregularity.png"]
     assert str(out / "irregularity.csv") in capsys.readouterr().out  # the final path
     assert not list(tmp_path.glob(".*"))
+
+
+def test_overwrite_replaces_only_what_railvti_wrote(tmp_path, capsys, monkeypatch):
+    """Not a folder of other files, not the current folder or one above it; a
+    symlinked --out is replaced where it points, the link kept."""
+    mine = tmp_path / "thesis"
+    mine.mkdir()
+    (mine / "thesis.tex").write_text("years of work")
+    assert main(["irregularity", "--out", str(mine), "--overwrite"]) == 2
+    assert "holds files that no railvti run wrote" in capsys.readouterr().err
+    monkeypatch.chdir(mine)
+    (mine / MARKER).write_text("")
+    for out in (".", str(tmp_path)):
+        assert main(["irregularity", "--out", out, "--overwrite"]) == 2
+        assert "is the current folder or holds it" in capsys.readouterr().err
+    assert (mine / "thesis.tex").read_text() == "years of work"
+    target = tmp_path / "scratch" / "run"
+    assert main(["irregularity", "--out", str(target)]) == 0
+    link = tmp_path / "link"
+    link.symlink_to(target)
+    assert main(["irregularity", "--profile", "D13", "--out", str(link), "--overwrite"]) == 0
+    assert link.is_symlink() and (link / "irregularity.csv").exists()
+    assert not list((tmp_path / "scratch").glob(".*")) and not list(tmp_path.glob(".*"))
+
+
+def test_main_runs_in_a_thread_and_restores_the_sigterm_handler(capsys):
+    import threading
+
+    before = signal.getsignal(signal.SIGTERM)
+    rc = []
+    t = threading.Thread(target=lambda: rc.append(main(["params", "--json"])))
+    t.start()
+    t.join()
+    assert rc == [0]
+    assert main(["params", "--json"]) == 0
+    assert signal.getsignal(signal.SIGTERM) is before
 
 
 def _start(out):

@@ -233,10 +233,10 @@ def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
     with pytest.raises(ConfigError, match=r"track3d\.infinite_boundaries\[1\].*top"):
         load_config(p)
     p.write_text('[track3d]\nlength = -6.0\n')
-    with pytest.raises(ConfigError, match=r"track3d.*length must be positive"):
+    with pytest.raises(ConfigError, match=r"key 'track3d\.length': expected a value > 0"):
         load_config(p)
     p.write_text('[track3d]\nsubgrade_depth = 0.0\n')
-    with pytest.raises(ConfigError, match=r"track3d.*subgrade_depth must be positive"):
+    with pytest.raises(ConfigError, match=r"key 'track3d\.subgrade_depth': expected a value > 0"):
         load_config(p)
 
 

@@ -107,16 +107,26 @@ def test_every_invalid_number_exits_2_naming_its_key(entry, tmp_path_factory, ca
     err = capsys.readouterr().err.strip()
     assert rc == 2, (section, key, value, err)
     assert len(err.splitlines()) == 1, err
-    assert section in err and key in err, (section, key, value, err)
+    assert f"'{section}.{key}" in err, (section, key, value, err)  # the dotted key, quoted
     assert not out.exists()
+
+
+#: geometry that other keys must agree with (whole bays, the monitored pad, the box)
+GEOMETRY = {"length", "sleeper_spacing", "bogie_distance", "wheelset_distance",
+            "stress_angle_deg", "ballast_depth", "sleeper_width",
+            "effective_half_sleeper_length", "nu", "shear_coefficient"}  # fmt: skip
 
 
 @st.composite
 def valid_entry(draw):
     section, key, spec, default = draw(st.sampled_from(
         [f for f in FIELDS if f[0] in ("vehicle", "track", "rail", "hertz")
-         and isinstance(f[3], float) and f[3] > 0]))  # fmt: skip
+         and isinstance(f[3], float) and f[3] > 0 and f[1] not in GEOMETRY]))  # fmt: skip
     return section, key, default * draw(st.floats(0.5, 2.0))
+
+
+SHORT = ('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
+         '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n')
 
 
 @pytest.mark.slow
@@ -124,13 +134,14 @@ def valid_entry(draw):
           suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
 @given(entry=valid_entry())
 def test_valid_perturbations_run_or_fail_cleanly(entry, tmp_path_factory, capsys):
-    """A parameter halved or doubled: the static 2D deflection runs (exit 0) or the
-    configuration is refused with one line (exit 2); no traceback."""
+    """A mass, stiffness, damping or modulus of the vehicle, track, rail or contact
+    between half and twice its value: the passage runs (on the 2D track, 50 m)."""
     section, key, value = entry
     d = tmp_path_factory.mktemp("valid")
     f = d / "run.toml"
-    f.write_text(f"[{section}]\n{key} = {value!r}\n")
-    rc = main(["static", "--config", str(f)])
+    text = SHORT.replace(f"[{section}]\n", f"[{section}]\n{key} = {value!r}\n")
+    f.write_text(text if f"{key} =" in text else text + f"[{section}]\n{key} = {value!r}\n")
+    rc = main(["run", "--config", str(f), "--out", str(d / "out"), "--quiet", "--no-plots"])
     err = capsys.readouterr().err.strip()
-    assert rc in (0, 2), (section, key, value, err)
-    assert (rc == 0) == (err == "") and len(err.splitlines()) <= 1, err
+    assert rc == 0, (section, key, value, err)
+    assert (d / "out" / "summary.json").exists()

@@ -39,9 +39,20 @@ def test_the_warning_reaches_the_summary_and_the_log(caplog):
 def test_a_pad_of_one_newton_per_metre_stops_at_the_static_start():
     cfg = short_config()
     cfg = cfg.replace(track=dataclasses.replace(cfg.track, pad_stiffness=1.0))
-    with pytest.raises(SimulationError, match=r"displacement of .* m \(> 1 m\) at step 0 "
-                                              r"\(t = 0 s, leading wheel at x = "):
+    with pytest.raises(SimulationError, match=r"static deflection of the track of .* m "
+                                              r"\(> 1 m\) at step 0 \(t = 0 s, leading "
+                                              r"wheel at x = .*check the track's stiff"):
         run(cfg)
+
+
+def test_a_soft_vehicle_sagging_far_is_no_divergence():
+    """The vehicle's DOFs count from unloaded springs: a secondary suspension a
+    sixteenth as stiff sags the car body by 16 x 0.40 m; the run goes through."""
+    cfg = short_config()
+    cfg = cfg.replace(vehicle=dataclasses.replace(cfg.vehicle, k2v=cfg.vehicle.k2v / 16))
+    r = run(cfg)
+    assert np.all(np.isfinite(r.contact_force))
+    assert MAX_DISPLACEMENT_M < 16 * 0.40
 
 
 def test_a_non_finite_state_stops_the_run_where_it_happens(monkeypatch):
@@ -60,4 +71,3 @@ def test_a_non_finite_state_stops_the_run_where_it_happens(monkeypatch):
     monkeypatch.setattr(hht.HHT, "step_many", step_many)
     with pytest.raises(SimulationError, match=r"non-finite state at step 5 \(t = 0\.001 s"):
         run(short_config())
-    assert MAX_DISPLACEMENT_M == 1.0

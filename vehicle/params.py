@@ -71,7 +71,7 @@ class VehicleParams:
     c1h: float = field(default=58.86e3, metadata=_NON_NEGATIVE)
     k1l: float = field(default=24_000e3, metadata=_POSITIVE)
     c1l: float = field(default=19.62e3, metadata=_NON_NEGATIVE)
-    gravity: float = field(default=G, metadata=_NON_NEGATIVE)
+    gravity: float = field(default=G, metadata=_POSITIVE)
 
     @property
     def static_wheel_load(self) -> float:

@@ -174,7 +174,7 @@ def simulate_many(models: Sequence[CoupledModel], *,
     states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,
                                   coupling=c.model.coupling) for c in cases]  # fmt: skip
     for m, c, st in zip(models, cases, states):
-        _guard(m, 0, st)  # the static start: step 0
+        _guard(m, 0, st, c.u0)  # the static start: step 0
         c.record(0, st)
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
@@ -211,7 +211,7 @@ def simulate_many(models: Sequence[CoupledModel], *,
                 raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: "
                                        f"{exc}") from exc  # fmt: skip
             for j, st in zip(active, new):
-                _guard(models[j], i, st)
+                _guard(models[j], i, st, cases[j].u0)
                 states[j] = st
                 cases[j].record(i, st)
             bar.update()
@@ -306,25 +306,34 @@ class _Case:
         )
 
 
-#: largest displacement (m) a run may reach: far beyond the linear track model's range
-#: (rail deflections are millimetres), so that a diverging run stops at once
+#: largest displacement (m) a run may reach: the track's static deflection, and every
+#: DOF's motion from the static start (the vehicle's DOFs count from unloaded springs,
+#: so its static sag is not limited). Rail deflections are millimetres; 1 m is far
+#: beyond the linear model's range, so a diverging run stops at once.
 MAX_DISPLACEMENT_M = 1.0
 
 
-def _guard(model: CoupledModel, i: int, st) -> None:
-    """Stop a run whose state is not finite or beyond :data:`MAX_DISPLACEMENT_M`,
-    saying where (step, time, leading wheel's position, case)."""
-    peak = float(np.max(np.abs(st.u)))
+def _guard(model: CoupledModel, i: int, st, u0: np.ndarray) -> None:
+    """Stop a run whose state is not finite or moves beyond :data:`MAX_DISPLACEMENT_M`
+    (step 0: the track's static deflection), saying where."""
+    u = st.u[:model.n_track] if i == 0 else st.u - u0
+    peak = float(np.max(np.abs(u)))
     if peak <= MAX_DISPLACEMENT_M:  # False for NaN too
         return
     c = model.config
     t = i * c.simulation.dt
-    what = ("a non-finite state" if not np.isfinite(peak) else
-            f"a displacement of {peak:.3g} m (> {MAX_DISPLACEMENT_M:g} m)")  # fmt: skip
-    raise SimulationError(
-        f"case {c.speed_kmh:g} km/h, {c.irregularity}: {what} at step {i} (t = {t:.4g} s, "
-        f"leading wheel at x = {float(model.positions(np.array([t]))[0]):.2f} m); check "
-        "simulation.dt and the stiffnesses of the track and the vehicle")
+    x = float(model.positions(np.array([t]))[0])
+    case = f"case {c.speed_kmh:g} km/h, {c.irregularity}"
+    if not np.isfinite(peak):
+        what, hint = "a non-finite state", "simulation.dt and the stiffnesses"
+    elif i == 0:
+        what = f"a static deflection of the track of {peak:.3g} m (> {MAX_DISPLACEMENT_M:g} m)"
+        hint = "the track's stiffnesses (pads, ballast, subgrade) and the vehicle's weight"
+    else:
+        what = f"a motion of {peak:.3g} m from the static start (> {MAX_DISPLACEMENT_M:g} m)"
+        hint = "simulation.dt and the stiffnesses of the track and the vehicle"
+    raise SimulationError(f"{case}: {what} at step {i} (t = {t:.4g} s, leading wheel at "
+                          f"x = {x:.2f} m); check {hint}")
 
 
 def _best_solve_time(factor, b: np.ndarray, repeat: int = 3) -> float:

@@ -23,6 +23,7 @@ import importlib
 import logging
 import signal
 import sys
+import threading
 from collections.abc import Sequence
 
 from railvti.fem.errors import ConvergenceError, FemError, SolverError
@@ -61,7 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.WARNING - 10 * min(args.verbose, 2),
         format="%(levelname)s %(name)s: %(message)s",
     )
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    # signal handlers belong to the main thread (main() may run in another, e.g. a
+    # notebook's worker thread: there SIGTERM keeps its default)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None
     try:
         return int(args._run(args) or 0)
     except (RailvtiError, FemError, SolverError, ConvergenceError) as exc:
@@ -69,13 +73,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except (KeyboardInterrupt, Terminated) as exc:
         signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
-        after = ("the cases written so far are kept; run the same command to go on"
-                 if args.command == "envelope" else "nothing was written to --out")
-        print(f"railvti {args.command}: interrupted ({signal.Signals(signum).name}); {after}",
+        if args.command == "envelope":
+            after = "; the cases written so far are kept, run the same command to go on"
+        elif getattr(args, "out", None):
+            after = "; nothing was written to --out"
+        else:
+            after = ""
+        print(f"railvti {args.command}: interrupted ({signal.Signals(signum).name}){after}",
               file=sys.stderr)  # fmt: skip
         return 128 + signum
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 class Terminated(BaseException):

@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..config import RunConfig
 
-__all__ = ["positive", "non_negative", "positive_int", "non_negative_int",
+__all__ = ["positive", "non_negative", "non_negative_int",
            "add_config_options", "add_model_option", "add_track3d_options", "add_box_options",
            "add_frequency_options", "frequencies_from_args", "config_from_args"]
 
@@ -29,7 +29,7 @@ def _number(text: str, kind: type, ok, what: str):
         v = kind(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-    if not (math.isfinite(v) and ok(v)):
+    if not ((kind is not float or math.isfinite(v)) and ok(v)):
         raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
     return v
 
@@ -42,11 +42,6 @@ def positive(text: str) -> float:
 def non_negative(text: str) -> float:
     """argparse type: a finite number >= 0."""
     return _number(text, float, lambda v: v >= 0, "a finite number >= 0")
-
-
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    return _number(text, int, lambda v: v >= 1, "an integer >= 1")
 
 
 def non_negative_int(text: str) -> int:

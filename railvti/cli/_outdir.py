@@ -3,22 +3,37 @@
 The command writes into a temporary folder beside ``--out`` and renames it into
 place when it has written everything, so an interrupted or failed run leaves no
 ``summary.json`` (nor any other file) at ``--out``. ``--out`` is checked before
-any work: an existing file, a folder that holds files (unless ``--overwrite``,
-which replaces it as a whole) or a path that cannot be created fail at once.
+any work: an existing file, a folder that holds files (unless ``--overwrite``)
+or a path that cannot be created fail at once. ``--overwrite`` replaces only a
+folder that a railvti command wrote (it holds :data:`MARKER`), never the current
+folder or one above it.
+
+A temporary folder holds a lock (``flock``) while its run lives; the next run
+into the same ``--out`` removes the temporary folders whose lock it can take
+(killed runs), and puts back a replaced folder if a run was stopped between
+the two renames of the swap (which blocks SIGINT and SIGTERM).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import fcntl
+import glob
 import os
 import shutil
+import signal
+import socket
 from collections.abc import Iterator
 from pathlib import Path
 
 from ..errors import ConfigError
 
-__all__ = ["add_out_option", "check_out", "OutputFolder", "output_folder"]
+__all__ = ["add_out_option", "check_out", "OutputFolder", "output_folder", "MARKER"]
+
+#: the file that marks a folder as a railvti command's output
+MARKER = ".railvti-output"
+_LOCK = ".lock"
 
 
 def add_out_option(p: argparse.ArgumentParser, *, required: bool = True,
@@ -26,7 +41,7 @@ def add_out_option(p: argparse.ArgumentParser, *, required: bool = True,
     """``--out DIR`` and ``--overwrite``."""
     p.add_argument("--out", required=required, metavar="DIR", help=help)
     p.add_argument("--overwrite", action="store_true",
-                   help="replace an --out folder that holds an earlier run, as a whole")
+                   help="replace an --out folder that an earlier railvti run wrote, as a whole")
 
 
 class OutputFolder:
@@ -46,47 +61,74 @@ class OutputFolder:
             return p
 
 
-def check_out(out: str | Path | None, overwrite: bool = False) -> None:
-    """Fail now (before any import of the numerics) if ``out`` cannot take a run."""
-    if out is None:
-        return
-    final = Path(out).absolute()
-    _check(final, overwrite)
-    try:
-        final.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"--out: cannot create a folder beside {final}: "
-                          f"{exc.strerror or exc}") from exc  # fmt: skip
-    if not os.access(final.parent, os.W_OK | os.X_OK):
-        raise ConfigError(f"--out: cannot create a folder beside {final}: "
-                          f"{final.parent} is not writable")  # fmt: skip
+def _final(out: str | Path) -> Path:
+    # a symlinked --out (out -> /scratch/run) is replaced where it points
+    return Path(out).expanduser().resolve()
 
 
 def _check(final: Path, overwrite: bool) -> None:
     if final.exists() and not final.is_dir():
         raise ConfigError(f"--out: expected a folder, got the existing file {final}")
-    if final.is_dir() and any(final.iterdir()) and not overwrite:
-        raise ConfigError(f"--out: {final} holds an earlier run; give --overwrite to "
-                          "replace it, or another folder")  # fmt: skip
+    if not (final.is_dir() and any(final.iterdir())):
+        return
+    if not overwrite:
+        raise ConfigError(f"--out: {final} is not empty; give --overwrite to replace an "
+                          "earlier run's folder, or another folder")  # fmt: skip
+    cwd = Path.cwd().resolve()
+    if cwd == final or final in cwd.parents:
+        raise ConfigError(f"--out: {final} is the current folder or holds it; it is not "
+                          "replaced")  # fmt: skip
+    if not (final / MARKER).exists():
+        raise ConfigError(f"--out: {final} holds files that no railvti run wrote; it is "
+                          "not replaced, give another folder")  # fmt: skip
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process
-        return True
-    return True
+def check_out(out: str | Path | None, overwrite: bool = False) -> None:
+    """Fail now (before any import of the numerics) if ``out`` cannot take a run;
+    creates nothing."""
+    if out is None:
+        return
+    final = _final(out)
+    _check(final, overwrite)
+    parent = final.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out: cannot create {final}: {parent} is not a writable folder")
 
 
-def _remove_stale(final: Path) -> None:
-    """Remove the temporary folders of runs into ``final`` that were killed (SIGKILL,
-    power loss): their process is gone."""
-    for p in final.parent.glob(f".{final.name}.tmp-*"):
-        pid = p.name.rsplit("-", 1)[-1]
-        if pid.isdigit() and not _alive(int(pid)):
+def _tmp_glob(final: Path, kind: str) -> list[Path]:
+    return [Path(p) for p in glob.glob(glob.escape(str(final.parent / f".{final.name}."))
+                                       + f"{kind}-*")]  # fmt: skip
+
+
+def _cleanup(final: Path) -> None:
+    """Remove killed runs' temporary folders (their lock is free) and put back a folder
+    replaced by a run stopped during its swap."""
+    for p in _tmp_glob(final, "tmp"):
+        try:
+            with open(p / _LOCK, "a") as fh:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            continue  # a live run
+        except OSError:
+            pass  # no lock file: created and killed at once
+        shutil.rmtree(p, ignore_errors=True)
+    for p in _tmp_glob(final, "old"):
+        if final.exists():
             shutil.rmtree(p, ignore_errors=True)
+        else:
+            os.rename(p, final)
+
+
+@contextlib.contextmanager
+def _signals_blocked() -> Iterator[None]:
+    mask = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, mask)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 @contextlib.contextmanager
@@ -97,33 +139,48 @@ def output_folder(out: str | Path, overwrite: bool = False) -> Iterator[OutputFo
     Raises
     ------
     ConfigError
-        ``out`` is a file, holds files (without ``overwrite``), or its temporary
-        sibling cannot be created (a read-only or missing parent that cannot be made).
+        As :func:`check_out`; or the temporary sibling cannot be created; or the
+        finished run cannot be moved into place (the message says where it is).
     """
-    final = Path(out).absolute()
-    _check(final, overwrite)
-    tmp = final.parent / f".{final.name}.tmp-{os.getpid()}"
+    check_out(out, overwrite)
+    final = _final(out)
+    tag = f"{socket.gethostname()}-{os.getpid()}"
+    tmp = final.parent / f".{final.name}.tmp-{tag}"
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
-        _remove_stale(final)
+        _cleanup(final)
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
+        lock = open(tmp / _LOCK, "w")  # noqa: SIM115 - held for the whole run
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        (tmp / MARKER).write_text("written by railvti\n")
     except OSError as exc:
         raise ConfigError(f"--out: cannot create a folder beside {final}: "
                           f"{exc.strerror or exc}") from exc  # fmt: skip
     try:
-        yield OutputFolder(final, tmp)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    try:
-        _check(final, overwrite)  # another process may have written there meanwhile
-    except ConfigError as exc:
-        raise ConfigError(f"{exc}; this run's files are in {tmp}") from None
-    if final.exists():
-        old = final.parent / f".{final.name}.old-{os.getpid()}"
-        os.rename(final, old)
-        os.rename(tmp, final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.rename(tmp, final)
+        try:
+            yield OutputFolder(final, tmp)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        try:
+            _check(final, overwrite)  # another process may have written there meanwhile
+        except ConfigError as exc:
+            raise ConfigError(f"{exc}; this run's files are in {tmp}") from None
+        (tmp / _LOCK).unlink()
+        with _signals_blocked():
+            try:
+                if final.exists():
+                    old = final.parent / f".{final.name}.old-{tag}"
+                    os.rename(final, old)
+                    os.rename(tmp, final)
+                    shutil.rmtree(old, ignore_errors=True)
+                else:
+                    os.rename(tmp, final)
+            except OSError as exc:
+                kept = final.parent / f".{final.name}.kept-{tag}"  # not cleaned up
+                os.rename(tmp, kept)
+                raise ConfigError(f"--out: cannot move the run into {final} "
+                                  f"({exc.strerror or exc}); its files are in {kept}") from exc
+    finally:
+        lock.close()
