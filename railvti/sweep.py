@@ -471,8 +471,9 @@ def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     # spawn, not fork: the parent may hold BLAS and matrix-product threads
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_limit_threads if workers > 1 else None) as pool:
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_limit_threads if workers > 1 else None)
+    try:
         futures = {pool.submit(run_batch, [c.config for c in b]): i
                    for i, b in enumerate(batches)}  # fmt: skip
         for fut in as_completed(futures):
@@ -483,6 +484,14 @@ def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
                 # a pool whose worker died is broken: its pending batches all end here
                 # and are recorded as failed; the next run of the sweep reruns them
                 yield i, [Outcome.failure(exc)] * len(batches[i])
+    except BaseException:
+        # interrupted (Ctrl-C, SIGTERM): stop the workers now rather than let them
+        # finish every queued batch; the cases written so far are kept
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            proc.terminate()
+        raise
+    pool.shutdown(wait=True)
 
 
 #: seconds to wait for a Dask scheduler
