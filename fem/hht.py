@@ -300,6 +300,13 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
+def _forget_slot(ref: weakref.ref, slot: int) -> None:
+    """Finalizer of a coupling: free its slot in the integrator, if that still lives."""
+    integ = ref()
+    if integ is not None:
+        integ._forget(slot)
+
+
 class HHT:
     """HHT-alpha integrator with one factorisation per run.
 
@@ -564,6 +571,7 @@ class HHT:
             self.cache.release(id(coupling))
 
     def _forget(self, slot: int) -> None:
+        """Drop the cache's matrix of a system whose coupling is gone."""
         self._watched.discard(slot)
         if self.cache is not None:
             self.cache.release(slot)
@@ -577,7 +585,9 @@ class HHT:
         if slot not in self._watched:
             # a system dropped without release() frees its matrix with its coupling
             self._watched.add(slot)
-            weakref.finalize(coupling, self._forget, slot)
+            # the finalizer holds the integrator weakly: a coupling that outlives it
+            # (a model kept by the caller) must not keep its factor alive
+            weakref.finalize(coupling, _forget_slot, weakref.ref(self), slot)
         geom = self._geometry(coupling, t1)
         nc, k = geom.dofs.shape
         if isinstance(coupling, LookAhead) and not self.cache.has(geom.dofs, slot):

@@ -329,3 +329,12 @@ def test_systems_stepped_in_lockstep_equal_separate_runs():
         np.testing.assert_allclose(a.coupling_force, b.coupling_force, rtol=1e-9)
     with pytest.raises(FemError, match="one of each per system"):
         integ.step_many(states, [f], cps)
+    # the couplings (the caller's models) outlive the integrator: they must not keep it,
+    # and its factor, alive (a benchmark holding 9 models grew to 23 GB)
+    import gc
+    import weakref
+
+    ref = weakref.ref(integ)
+    del integ
+    gc.collect()
+    assert ref() is None and all(cp is not None for cp in cps)
