@@ -331,7 +331,7 @@ def source_files() -> list[Path]:
     packages but the :data:`PRESENTATION_SOURCES`."""
     roots = sorted({Path(importlib.import_module(p).__file__).parent for p in _SOURCE_PACKAGES})
     files = sorted({f for r in roots for f in r.rglob("*.py")})
-    top = Path(importlib.import_module("railvti").__file__).parent.parent
+    top = Path(__file__).resolve().parents[1]  # the folder that holds railvti/
     return [f for f in files
             if not any(f.is_relative_to(top) and f.relative_to(top).as_posix().startswith(s)
                        for s in PRESENTATION_SOURCES)]  # fmt: skip
