@@ -86,10 +86,17 @@ def test_main_runs_in_a_thread_and_restores_the_sigterm_handler(capsys):
     assert signal.getsignal(signal.SIGTERM) is before
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(out):
+    # a shell without job control starts background commands with SIGINT ignored, and
+    # the child would inherit that: give it the default disposition, as a terminal does
     proc = subprocess.Popen([*CMD, "run", "--speed", "200", "--out", str(out), "--quiet"],
                             env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)  # fmt: skip
     deadline = time.monotonic() + 60
     while not list(out.parent.glob(f".{out.name}.tmp-*")) and time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()

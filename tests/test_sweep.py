@@ -295,9 +295,13 @@ def test_cli_sweep_and_bad_options(tmp_path, capsys):
     assert "0 run, 2 complete before" in capsys.readouterr().out
     for args, key in ((["--scheduler", "nowhere"], "scheduler"), (["--workers", "0"], "workers"),
                       (["--workers", "2", "--scheduler", "serial"], "workers"),
-                      (["--batch", "0"], "batch_size"), (["--speeds", "0"], "speeds_kmh")):
+                      (["--batch", "0"], "batch_size"), (["--speeds", "0"], "--speeds")):
         out = tmp_path / "never"
-        assert main(["envelope", "--config", str(f), "--out", str(out), *args]) == 2
+        try:
+            rc = main(["envelope", "--config", str(f), "--out", str(out), *args])
+        except SystemExit as exc:  # argparse refuses a bad number itself
+            rc = exc.code
+        assert rc == 2
         assert key in capsys.readouterr().err
         assert not out.exists()
 
