@@ -466,6 +466,19 @@ def _run_serial(batches, progress) -> Iterator[tuple[int, list[Outcome]]]:
         yield i, run_batch([c.config for c in b], progress=progress)
 
 
+def _collect(futures: dict, completed, batches) -> Iterator[tuple[int, list[Outcome]]]:
+    """``(batch index, outcomes)`` as the futures complete (``completed``: the
+    executor's ``as_completed``); a task that raised fails its batch's cases: a local
+    worker killed by the kernel breaks the pool, and every pending batch ends here
+    (the next run of the sweep reruns them); Dask raises KilledWorker after retries."""
+    for fut in completed(futures):
+        i = futures[fut]
+        try:
+            yield i, fut.result()
+        except Exception as exc:  # noqa: BLE001 - the task's failure is the cases' data
+            yield i, [Outcome.failure(exc)] * len(batches[i])
+
+
 def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -476,14 +489,7 @@ def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
     try:
         futures = {pool.submit(run_batch, [c.config for c in b]): i
                    for i, b in enumerate(batches)}  # fmt: skip
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                yield i, fut.result()
-            except Exception as exc:  # noqa: BLE001 - e.g. a worker killed by the kernel
-                # a pool whose worker died is broken: its pending batches all end here
-                # and are recorded as failed; the next run of the sweep reruns them
-                yield i, [Outcome.failure(exc)] * len(batches[i])
+        yield from _collect(futures, as_completed, batches)
     except BaseException:
         # interrupted (Ctrl-C, SIGTERM): stop the workers now rather than let them
         # finish every queued batch; the cases written so far are kept
@@ -515,12 +521,7 @@ def _run_dask(batches, scheduler) -> Iterator[tuple[int, list[Outcome]]]:
     try:
         futures = {client.submit(run_batch, [c.config for c in b], key=batch_key(b)): i
                    for i, b in enumerate(batches)}  # fmt: skip
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                yield i, fut.result()
-            except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker after retries
-                yield i, [Outcome.failure(exc)] * len(batches[i])
+        yield from _collect(futures, as_completed, batches)
     finally:
         if client is not scheduler:
             client.close()

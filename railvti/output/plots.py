@@ -374,19 +374,25 @@ def plot_envelope(study, out: Path) -> list[Path]:
 
 def plot_rail_acceleration(study, out: Path) -> list[Path]:
     """Peak band-limited rail acceleration per profile against speed (cf. Figs. 15-16)."""
+    lines = [(p, study.speeds_kmh, study.rail_acceleration[i], 1.0)
+             for i, p in enumerate(study.profiles)]  # fmt: skip
+    return [_rail_acceleration_figure(lines, Path(out) / "rail_acceleration.png")]
+
+
+def _rail_acceleration_figure(lines, path: Path) -> Path:
+    """Peak rail acceleration against speed, ``lines`` of (label, speeds, peaks, width)."""
     fig = _new_figure((7, 4.2))
     ax = fig.subplots()
-    for i, p in enumerate(study.profiles):
-        ax.plot(study.speeds_kmh, study.rail_acceleration[i], "o-", lw=1, ms=4, label=p)
+    for label, speeds, peaks, lw in lines:
+        ax.plot(speeds, peaks, "o-", lw=lw, ms=4, label=label)
     ax.set_xlabel("speed (km/h)")
     ax.set_ylabel("peak rail acceleration (m/s²)")
     ax.set_title("Rail acceleration at mid-span")
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    path = Path(out) / "rail_acceleration.png"
     fig.savefig(path, dpi=DPI)
-    return [path]
+    return path
 
 
 def plot_spectrum_map(study, out: Path) -> list[Path]:
@@ -429,19 +435,9 @@ def plot_model_envelopes(studies: dict, out: Path) -> list[Path]:
     fig.tight_layout()
     paths = [Path(out) / "envelope_models.png"]
     fig.savefig(paths[0], dpi=DPI)
-    fig = _new_figure((7, 4.2))
-    ax = fig.subplots()
-    for g, s in studies.items():
-        ax.plot(s.speeds_kmh, s.rail_acceleration_envelope, "o-", lw=1.2, ms=4,
-                label=f"{g} (max over {', '.join(s.profiles)})")
-    ax.set_xlabel("speed (km/h)")
-    ax.set_ylabel("peak rail acceleration (m/s²)")
-    ax.set_title("Rail acceleration at mid-span")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    paths.append(Path(out) / "rail_acceleration_models.png")
-    fig.savefig(paths[1], dpi=DPI)
+    lines = [(f"{g} (max over {', '.join(s.profiles)})", s.speeds_kmh,
+              s.rail_acceleration_envelope, 1.2) for g, s in studies.items()]  # fmt: skip
+    paths.append(_rail_acceleration_figure(lines, Path(out) / "rail_acceleration_models.png"))
     return paths
 
 
