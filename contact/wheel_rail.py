@@ -28,6 +28,7 @@ the HHT integrator solves the contact forces by Newton inside each step.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -171,6 +172,18 @@ class WheelRailCoupling:
 
     def reference_stiffness(self) -> np.ndarray:
         return np.full(self.n_wheels, float(self.law.reference_stiffness))
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The approach of the last force evaluation (where the next series solve
+        starts; :class:`railvti.fem.coupling.Stateful`); empty before the first."""
+        return {"delta": np.zeros(0) if self._delta is None else self._delta.copy()}
+
+    def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:
+        d = np.asarray(state["delta"], dtype=float)
+        if d.size and d.shape != (self.n_wheels,):
+            raise FemError(f"wheel-rail coupling state: expected {self.n_wheels} approaches, "
+                           f"got shape {d.shape}")  # fmt: skip
+        self._delta = d.copy() if d.size else None
 
 
 def series_force(law: ContactLaw, f: np.ndarray, g: np.ndarray, *, tol: float = 1e-15,

@@ -20,6 +20,7 @@ solve per step.
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -33,6 +34,7 @@ __all__ = [
     "PointCoupling",
     "InverseColumns",
     "LookAhead",
+    "Stateful",
     "scatter_coupling_force",
     "solve_gaps",
     "check_geometry",
@@ -86,6 +88,21 @@ class LookAhead(Protocol):
 
     def upcoming_dofs(self, t: float) -> np.ndarray:
         """DOFs the coupling will involve from time ``t`` (s) on, shortly; shape (m,)."""
+        ...
+
+
+@runtime_checkable
+class Stateful(Protocol):
+    """Optional for a :class:`PointCoupling` that keeps state between calls (e.g. the
+    starting point of an inner solve): a checkpoint saves it and a resumed run puts it
+    back, so that the resumed steps repeat the uninterrupted ones bit for bit."""
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The state, as arrays (copies)."""
+        ...
+
+    def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:
+        """Put back a state of :meth:`state_dict`."""
         ...
 
 
@@ -143,28 +160,33 @@ class InverseColumns:
         self._slots: dict[int, _Slot] = {}
 
     def _ensure(self, flat: list[int]) -> list[np.ndarray]:
-        """The cached columns of ``flat`` (computing missing ones in one solve)."""
+        """The cached columns of ``flat`` (computing missing ones in one solve).
+
+        A column's bits do not depend on which columns were asked for before, nor
+        with it, so that a run resumed from a checkpoint with an empty cache
+        recomputes the same numbers: of a DOF and its mirror image the lower one is
+        always the one solved for, and the block of right-hand sides has an even
+        width (padded with a zero column). Measured with OpenBLAS on one thread (as
+        the integrator's steps run): a multi-RHS solve computes its columns in
+        pairs, and a column solved in an odd-width block differs in its last bits
+        (1e-26 of 1e-9) from the same column in an even-width one
+        (``tests/test_checkpoint.py``)."""
         missing = [d for d in dict.fromkeys(flat) if d not in self._cols]
         if missing:
             self.misses += len(missing)
             images: list[int] = []
             if self._mirror is not None:
-                # a missing column whose mirror image is cached or solved for now is mapped
                 p = self._mirror[0]
-                solve, chosen = [], set()
-                for d in missing:
-                    q = int(p[d])
-                    if q in self._cols or q in chosen:
-                        images.append(d)
-                    else:
-                        solve.append(d)
-                        chosen.add(d)
-                missing = solve
-            rhs = np.zeros((self.factor.n, len(missing)))
-            rhs[missing, np.arange(len(missing))] = 1.0
-            sol = self.factor.solve(rhs) if missing else rhs
-            for i, d in enumerate(missing):
-                self._cols[d] = np.ascontiguousarray(sol[:, i])
+                images = [d for d in missing if p[d] < d]
+                solve = [int(p[d]) for d in images if int(p[d]) not in self._cols]
+                solve += [d for d in missing if p[d] >= d]
+                missing = list(dict.fromkeys(solve))
+            if missing:
+                rhs = np.zeros((self.factor.n, len(missing) + len(missing) % 2))
+                rhs[missing, np.arange(len(missing))] = 1.0
+                sol = self.factor.solve(rhs).reshape(rhs.shape)
+                for i, d in enumerate(missing):
+                    self._cols[d] = np.ascontiguousarray(sol[:, i])
             for d in images:
                 p, sg = self._mirror
                 self._cols[d] = sg[d] * sg * self._cols[int(p[d])][p]

@@ -12,6 +12,7 @@ from __future__ import annotations
 __all__ = [
     "MODEL_KINDS", "MODEL_PAIRS", "MESH_PRESETS", "DEFAULT_MESH_PRESET", "BOUNDARIES",
     "LOAD_POINTS", "IRREGULARITY_PRESETS", "PARAMETER_PRESETS", "DEFAULT_PARAMETER_PRESET",
+    "CHECKPOINT_FILE",
 ]
 
 #: :class:`railvti.config.ModelKind` values
@@ -43,3 +44,7 @@ PARAMETER_PRESETS: tuple[str, ...] = ("nguyen2014",)
 
 #: the parameter preset a run uses unless told otherwise
 DEFAULT_PARAMETER_PRESET = "nguyen2014"
+
+#: a run's checkpoint in its output folder (:mod:`railvti.checkpoint`); the CLI looks
+#: for it beside ``--out`` before it imports the models
+CHECKPOINT_FILE = "checkpoint.npz"

@@ -1,6 +1,6 @@
 """Exception types of the railvti application layer."""
 
-__all__ = ["RailvtiError", "ConfigError", "SimulationError"]
+__all__ = ["RailvtiError", "ConfigError", "SimulationError", "CheckpointError"]
 
 
 class RailvtiError(Exception):
@@ -14,3 +14,8 @@ class ConfigError(RailvtiError, ValueError):
 class SimulationError(RailvtiError):
     """A run left the range where its model means anything (a non-finite state, a
     displacement far beyond the linear track's range); the message says where."""
+
+
+class CheckpointError(RailvtiError):
+    """A checkpoint is missing, truncated or corrupt, or does not belong to the run
+    resumed from it (another configuration or code version)."""

@@ -36,7 +36,6 @@ import csv
 import enum
 import functools
 import hashlib
-import importlib
 import itertools
 import json
 import logging
@@ -54,12 +53,12 @@ from .config import ModelKind, RunConfig
 from .configio import from_mapping, to_mapping
 from .errors import ConfigError, RailvtiError
 from .output.tables import null_nan, write_json
+from .provenance import code_version
 from .studies import DEFAULT_BATCH_3D, EnvelopeStudy, envelope_from_cases
 
 __all__ = ["SweepOptions", "Study", "Case", "CaseStatus", "Outcome", "SweepResult",
            "Executor", "PAIRS", "CASE_FILE", "DASK_TIMEOUT_S", "load_study", "run_sweep",
-           "run_batch", "batch_key", "code_version", "source_files", "case_digest",
-           "plan_batches", "varied_label", "PRESENTATION_SOURCES"]
+           "run_batch", "batch_key", "case_digest", "plan_batches", "varied_label"]
 
 log = logging.getLogger(__name__)
 
@@ -73,17 +72,6 @@ PAIRS: dict[str, tuple[ModelKind, ModelKind]] = {
 
 #: keys a study sets through its own fields, not through ``vary``
 _SWEPT_KEYS = ("model", "vehicle_model", "track_model", "speed_kmh", "irregularity")
-
-#: the packages whose sources make up :func:`code_version`
-_SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle",
-                    "railvti.contact")  # fmt: skip
-
-#: sources that only present what the cases wrote (the command line, figures, the
-#: envelopes and reports drawn from the case folders on every run): left out of
-#: :func:`code_version`, so that editing a report does not run a study again
-PRESENTATION_SOURCES = ("railvti/cli/", "railvti/report.py", "railvti/studies.py",
-                        "railvti/output/plots.py", "railvti/irregularity_report.py")
-
 
 class CaseStatus(enum.Enum):
     """A case's ``status`` in ``cases.csv``."""
@@ -326,34 +314,6 @@ def load_study(path: str | Path) -> Study:
 
 
 # --------------------------------------------------------------------------- identity
-def source_files() -> list[Path]:
-    """The source files :func:`code_version` hashes: every ``.py`` file of railvti's
-    packages but the :data:`PRESENTATION_SOURCES`."""
-    roots = sorted({Path(importlib.import_module(p).__file__).parent for p in _SOURCE_PACKAGES})
-    files = sorted({f for r in roots for f in r.rglob("*.py")})
-    top = Path(__file__).resolve().parents[1]  # the folder that holds railvti/
-    return [f for f in files
-            if not any(f.is_relative_to(top) and f.relative_to(top).as_posix().startswith(s)
-                       for s in PRESENTATION_SOURCES)]  # fmt: skip
-
-
-@functools.cache
-def code_version() -> str:
-    """The package version and a hash of the sources a case's outputs depend on
-    (:func:`source_files`): a case's results are reused only from the same code."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        v = version("railvti")
-    except PackageNotFoundError:  # pragma: no cover - run from a source tree
-        v = "0+unknown"
-    h = hashlib.sha256()
-    for f in source_files():
-        h.update(f.name.encode())
-        h.update(f.read_bytes())
-    return f"{v}+{h.hexdigest()[:12]}"
-
-
 def case_digest(config: RunConfig) -> str:
     """Hash of a case's resolved configuration and of :func:`code_version`."""
     text = json.dumps({"config": null_nan(config.to_mapping()), "code": code_version()},

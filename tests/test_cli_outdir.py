@@ -92,8 +92,10 @@ def _default_sigint():
 
 def _start(out):
     # a shell without job control starts background commands with SIGINT ignored, and
-    # the child would inherit that: give it the default disposition, as a terminal does
-    proc = subprocess.Popen([*CMD, "run", "--speed", "200", "--out", str(out), "--quiet"],
+    # the child would inherit that: give it the default disposition, as a terminal does;
+    # without checkpoints (tests/test_checkpoint.py: what an interrupt keeps with them)
+    proc = subprocess.Popen([*CMD, "run", "--speed", "200", "--out", str(out), "--quiet",
+                             "--no-checkpoint"],
                             env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True,
                             preexec_fn=_default_sigint)  # fmt: skip

@@ -91,7 +91,7 @@ def test_cases_cover_pairs_varied_values_profiles_and_speeds():
 
 
 def test_the_code_version_covers_the_numerics_not_the_presentation():
-    from railvti.sweep import code_version, source_files
+    from railvti.provenance import code_version, source_files
 
     names = {f.relative_to(f.parents[1]).as_posix() for f in source_files()}
     for module in ("fem/hht.py", "contact/hertz.py", "railvti/model.py", "railvti/results.py",

@@ -18,7 +18,10 @@ channels, linear in the state) and its VTK frames. It
    band-limited accelerations) and VTK frames of the track to
    ``<out>/track.pvd`` every ``output.vtk_every`` steps as it goes (nothing of
    the full field is held in memory);
-4. returns a :class:`~railvti.results.Result` with the named channels.
+4. with an output folder, writes a checkpoint (:mod:`railvti.checkpoint`) as
+   :class:`~railvti.checkpoint.Checkpointing` says and on an interrupt, from which
+   :func:`resume` continues bit for bit;
+5. returns a :class:`~railvti.results.Result` with the named channels.
 """
 
 from __future__ import annotations
@@ -30,21 +33,32 @@ from pathlib import Path
 
 import numpy as np
 
+from railvti.fem.coupling import Stateful
 from railvti.fem.errors import ConvergenceError
-from railvti.fem.hht import HHT, HHTParameters
+from railvti.fem.hht import HHT, HHTParameters, HHTState
 
+from ..checkpoint import (
+    CHECKPOINT_FILE,
+    Checkpoint,
+    Checkpointing,
+    config_differences,
+    default_checkpointing,
+    read_checkpoint,
+    write_checkpoint,
+)
 from ..config import RunConfig, StartState, plausibility_warnings
-from ..errors import ConfigError, SimulationError
+from ..errors import CheckpointError, ConfigError, SimulationError
 from ..model import CoupledModel, build_model
+from ..provenance import code_version
 from ..results import Result
 
-__all__ = ["run", "simulate", "simulate_many", "moving_start", "integration_key"]
+__all__ = ["run", "simulate", "simulate_many", "resume", "moving_start", "integration_key"]
 
 log = logging.getLogger(__name__)
 
 
 def run(config: RunConfig | None = None, *, out: str | Path | None = None,
-        progress: bool = False) -> Result:  # fmt: skip
+        progress: bool = False, checkpointing: Checkpointing | None = None) -> Result:  # fmt: skip
     """Simulate one vehicle passage.
 
     Parameters
@@ -54,20 +68,24 @@ def run(config: RunConfig | None = None, *, out: str | Path | None = None,
         ``model = "3d"``: the 27-DOF vehicle on the 3D track.
     out : path, optional
         Folder for the files written during the run (``probes.npy``, VTK frames
-        with ``output.vtk_every``); required when frames are asked for.
+        with ``output.vtk_every``, ``checkpoint.npz``); required when frames are
+        asked for.
     progress : bool
         Show a tqdm progress bar on stderr for runs longer than a second.
+    checkpointing : Checkpointing, optional
+        With ``out``: when to write ``<out>/checkpoint.npz`` (default:
+        :func:`~railvti.checkpoint.default_checkpointing`); see :func:`simulate`.
 
     Returns
     -------
     Result
     """
     config = RunConfig() if config is None else config
-    return simulate(build_model(config), out=out, progress=progress)
+    return simulate(build_model(config), out=out, progress=progress, checkpointing=checkpointing)
 
 
-def simulate(model: CoupledModel, *, out: str | Path | None = None,
-             progress: bool = False) -> Result:  # fmt: skip
+def simulate(model: CoupledModel, *, out: str | Path | None = None, progress: bool = False,
+             checkpointing: Checkpointing | None = None) -> Result:  # fmt: skip
     """Integrate a coupled model from static equilibrium over ``model.n_steps`` steps.
 
     Parameters
@@ -76,10 +94,16 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
         Any track with a vehicle or with moving loads
         (:func:`railvti.model.build_model`).
     out : path, optional
-        Folder of the files written while the run goes: ``probes.npy`` and, with
-        ``model.config.output.vtk_every > 0``, the VTK frames.
+        Folder of the files written while the run goes: ``probes.npy``, with
+        ``model.config.output.vtk_every > 0`` the VTK frames, and the checkpoint.
     progress : bool
         tqdm progress bar on stderr.
+    checkpointing : Checkpointing, optional
+        With ``out``: when to write ``<out>/checkpoint.npz`` (default:
+        :func:`~railvti.checkpoint.default_checkpointing`: every minute on the 3D
+        track, and on an interrupt). A run that ends removes it; an interrupted one
+        (Ctrl-C, SIGTERM) writes the last completed step's before it stops, and
+        :func:`resume` goes on from there. Ignored without ``out``.
 
     Notes
     -----
@@ -87,7 +111,62 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None,
     (:meth:`~railvti.model.CoupledModel.release_factors`, for every model on the same
     system) to make room for the HHT factor; a later static call factorises again.
     """
-    return simulate_many([model], outs=[out], progress=progress)[0]
+    policy = None if out is None else (checkpointing or default_checkpointing(model.config))
+    return _integrate([model], [out], progress, policy, None)[0]
+
+
+def resume(folder: str | Path, *, config: RunConfig | None = None, progress: bool = False,
+           checkpointing: Checkpointing | None = None) -> Result:  # fmt: skip
+    """Continue an interrupted run from ``folder/checkpoint.npz``.
+
+    The run ends as the uninterrupted one would have: its channels, statistics and
+    files are equal bit for bit, but for the timings and solve counts (the columns
+    of ``A^{-1}`` that the checkpoint does not hold are solved for again).
+
+    Parameters
+    ----------
+    folder : path
+        The interrupted run's output folder (``out`` of :func:`run`): it holds
+        ``checkpoint.npz`` and ``probes.npy``.
+    config : RunConfig, optional
+        The configuration the caller means to resume; refused unless it is the
+        checkpoint's (default: the checkpoint's).
+    progress : bool
+        tqdm progress bar on stderr.
+    checkpointing : Checkpointing, optional
+        As for :func:`simulate`.
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    CheckpointError
+        No readable checkpoint; written by another code version; another
+        configuration than ``config``; or ``probes.npy`` is missing or does not fit.
+    """
+    folder = Path(folder)
+    ckpt = read_checkpoint(folder)
+    where = folder / CHECKPOINT_FILE
+    if ckpt.code_version != code_version():
+        raise CheckpointError(f"{where}: written by railvti {ckpt.code_version}, this is "
+                              f"{code_version()}; a run resumes only with the code that "
+                              "started it: start it again")  # fmt: skip
+    if config is not None:
+        diff = config_differences(config.to_mapping(), ckpt.config)
+        if diff:
+            raise CheckpointError(f"{where}: the checkpoint is of another configuration "
+                                  f"(keys {', '.join(diff)} differ); resume it without "
+                                  "changing the configuration, or start afresh")  # fmt: skip
+    saved = RunConfig.from_mapping(ckpt.config)
+    model = build_model(saved)
+    if model.n_steps != ckpt.n_steps or model.n_dofs != ckpt.u0.size:
+        raise CheckpointError(f"{where}: {ckpt.n_steps} steps of {ckpt.u0.size} DOFs, but its "
+                              f"configuration gives {model.n_steps} of {model.n_dofs}")  # fmt: skip
+    policy = checkpointing or default_checkpointing(saved)
+    log.info("resuming %s at step %d of %d", folder, ckpt.step, ckpt.n_steps)
+    return _integrate([model], [folder], progress, policy, ckpt)[0]
 
 
 def integration_key(config: RunConfig) -> tuple:
@@ -127,9 +206,17 @@ def simulate_many(models: Sequence[CoupledModel], *,
     Notes
     -----
     As :func:`simulate`, the run drops the factors the models keep once their
-    static starts are computed.
+    static starts are computed. A batch writes no checkpoint (a sweep resumes case
+    by case).
     """
-    models = list(models)
+    return _integrate(list(models), outs, progress, None, None)
+
+
+def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | None,
+               progress: bool, policy: Checkpointing | None,
+               restart: Checkpoint | None) -> list[Result]:  # fmt: skip
+    """:func:`simulate_many`, and for one model with a folder its checkpoints
+    (``policy``) and its continuation from ``restart``."""
     if not models:
         return []
     outs = [None] * len(models) if outs is None else list(outs)
@@ -159,10 +246,13 @@ def simulate_many(models: Sequence[CoupledModel], *,
         log.warning(w)
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
+    if (policy is not None or restart is not None) and (len(models) > 1 or outs[0] is None):
+        raise ConfigError("checkpoints are written and read for one run with an output "
+                          "folder, not for a batch")  # fmt: skip
     cases = [_Case(m, o) for m, o in zip(models, outs)]
     first.system.derived.pop("track_factor", None)
     for c in cases:
-        c.start()
+        c.start(restart)
     for m in models:
         m.release_factors()
     sim = first.config.simulation
@@ -171,11 +261,17 @@ def simulate_many(models: Sequence[CoupledModel], *,
     integ = HHT(first.M, first.C, first.K, sim.dt, HHTParameters(sim.hht_alpha),
                 newton_tol=sim.newton_tol,
                 mirror=first.mirror() if coupled else None)  # fmt: skip
-    states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,
-                                  coupling=c.model.coupling) for c in cases]  # fmt: skip
-    for m, c, st in zip(models, cases, states):
-        _guard(m, 0, st, c.u0)  # the static start: step 0
-        c.record(0, st)
+    if restart is None:
+        states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,
+                                      coupling=c.model.coupling) for c in cases]  # fmt: skip
+        for m, c, st in zip(models, cases, states):
+            _guard(m, 0, st, c.u0)  # the static start: step 0
+            c.record(0, st)
+    else:
+        states = [restart.state]
+        if isinstance(first.coupling, Stateful):
+            first.coupling.load_state_dict(restart.coupling)
+    saver = None if policy is None else _Checkpointer(policy, cases[0], integ, restart, t_start)
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
@@ -194,45 +290,107 @@ def simulate_many(models: Sequence[CoupledModel], *,
         # machine's noise only ever slows a solve down)
         one_solve = _best_solve_time(integ.factor, cases[0].u0)
         t_steps = time.perf_counter()
+        first_step = 1 if restart is None else restart.step + 1
+        bar.update(first_step - 1)
         active = list(range(len(cases)))
-        for i in range(1, n_max + 1):
-            for j in [j for j in active if models[j].n_steps < i]:
-                if models[j].coupling is not None:
-                    integ.release(models[j].coupling)
-                active.remove(j)
-            try:
-                new = integ.step_many([states[j] for j in active],
-                                      [models[j].load for j in active],
-                                      [models[j].coupling for j in active])  # fmt: skip
-            except ConvergenceError as exc:
-                if len(active) == 1:
-                    raise
-                c = models[active[getattr(exc, "system", 0)]].config
-                raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: "
-                                       f"{exc}") from exc  # fmt: skip
-            for j, st in zip(active, new):
-                _guard(models[j], i, st, cases[j].u0)
-                states[j] = st
-                cases[j].record(i, st)
-            bar.update()
+        try:
+            for i in range(first_step, n_max + 1):
+                for j in [j for j in active if models[j].n_steps < i]:
+                    if models[j].coupling is not None:
+                        integ.release(models[j].coupling)
+                    active.remove(j)
+                try:
+                    new = integ.step_many([states[j] for j in active],
+                                          [models[j].load for j in active],
+                                          [models[j].coupling for j in active])  # fmt: skip
+                except ConvergenceError as exc:
+                    if len(active) == 1:
+                        raise
+                    c = models[active[getattr(exc, "system", 0)]].config
+                    raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: "
+                                           f"{exc}") from exc  # fmt: skip
+                for j, st in zip(active, new):
+                    _guard(models[j], i, st, cases[j].u0)
+                    states[j] = st
+                    cases[j].record(i, st)
+                if saver is not None:
+                    saver.completed(i, states[0], t_steps)
+                bar.update()
+        except BaseException as exc:
+            # an interrupt (Ctrl-C, SIGTERM), not an error: the last completed step is
+            # a state to go on from; after an error the last periodic checkpoint stays
+            if saver is not None and not isinstance(exc, Exception):
+                saver.interrupted(t_steps)
+            raise
         stepping = time.perf_counter() - t_steps
         one_solve = min(one_solve, _best_solve_time(integ.factor, cases[0].u0))
     runtime = time.perf_counter() - t_start
+    work = _work(integ, runtime, stepping, restart)
     batch = {
         "factor_time_s": integ.factor.factor_time,
-        "solve_time_s": integ.factor.solve_time,
-        "n_solves": integ.factor.n_solves,
-        "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
-        "solves_per_step": integ.factor.n_solves / max(n_max, 1),
+        "solve_time_s": work["solve_time_s"],
+        "n_solves": int(work["n_solves"]),
+        "mirrored_columns": int(work["mirrored_columns"]),
+        "solves_per_step": work["n_solves"] / max(n_max, 1),
         "one_solve_s": one_solve,
-        "stepping_s": stepping,
+        "stepping_s": work["stepping_s"],
         # mean wall time of a whole step of the batch (the factorisation before them
         # left out) over that of one solve (1 is the floor for one case)
-        "solve_ratio": stepping / max(n_max, 1) / one_solve,
+        "solve_ratio": work["stepping_s"] / max(n_max, 1) / one_solve,
         "batch_size": len(models),
     }
+    runtime = work["runtime_s"]
+    if saver is not None:  # the run is complete: nothing to resume
+        (Path(outs[0]) / CHECKPOINT_FILE).unlink(missing_ok=True)
     log.info("%s: %d DOFs, %d steps in %.2f s", desc, first.n_dofs, n_max, runtime)
     return [c.result(batch, runtime) for c in cases]
+
+
+def _work(integ: HHT, runtime: float, stepping: float,
+          restart: Checkpoint | None) -> dict[str, float]:  # fmt: skip
+    """Wall times and solve counts of the run so far, the part before ``restart`` included."""
+    prior = {} if restart is None else restart.counters
+    now = {"runtime_s": runtime, "stepping_s": stepping,
+           "n_solves": integ.factor.n_solves, "solve_time_s": integ.factor.solve_time,
+           "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0}  # fmt: skip
+    return {k: float(v) + prior.get(k, 0.0) for k, v in now.items()}
+
+
+class _Checkpointer:
+    """Writes one run's checkpoints: when :class:`Checkpointing` says and on an interrupt."""
+
+    def __init__(self, policy: Checkpointing, case: _Case, integ: HHT,
+                 restart: Checkpoint | None, t_start: float):  # fmt: skip
+        self.policy, self.case, self.integ = policy, case, integ
+        self.restart, self.t_start = restart, t_start
+        self.last: tuple[int, HHTState, dict] | None = None
+        self.written = (0 if restart is None else restart.step, time.perf_counter())
+
+    def completed(self, i: int, state: HHTState, t_steps: float) -> None:
+        """Step ``i`` is recorded: it is the one to go on from; write it if due."""
+        c = self.case.model.coupling
+        # one assignment: an interrupt sees the previous step whole, or this one
+        self.last = (i, state, c.state_dict() if isinstance(c, Stateful) else {})
+        step, at = self.written
+        if self.policy.due(i - step, time.perf_counter() - at):
+            self.write(t_steps)
+
+    def interrupted(self, t_steps: float) -> None:
+        if self.policy.on_interrupt and self.last is not None:
+            self.write(t_steps)
+
+    def write(self, t_steps: float) -> None:
+        i, state, coupling = self.last
+        case = self.case
+        now = time.perf_counter()
+        case.flush()  # the channels up to step i are on disk before the checkpoint says so
+        write_checkpoint(case.out, Checkpoint(
+            step=i, n_steps=case.model.n_steps, state=state, coupling=coupling, u0=case.u0,
+            iterations=case.iters[:i + 1].copy(), frames=case.frame_steps(i),
+            config=case.model.config.to_mapping(), code_version=code_version(),
+            counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart)))
+        self.written = (i, time.perf_counter())
+        log.info("checkpoint at step %d of %d", i, case.model.n_steps)
 
 
 class _Case:
@@ -243,24 +401,52 @@ class _Case:
         self.every = model.config.output.vtk_every
         self.probes = model.probes()
 
-    def start(self) -> None:
-        """The static start, the arrays and files of the records."""
+    def start(self, restart: Checkpoint | None = None) -> None:
+        """The static start (or ``restart``'s), the arrays and files of the records."""
         model, out = self.model, self.out
         sim = model.config.simulation
-        self.u0 = model.static(0.0)
-        if sim.start is StartState.MOVING:
-            self.v0, self.a0 = moving_start(model, self.u0, sim.dt)
-        else:
-            self.v0, self.a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
         n = model.n_steps + 1
+        shape = (n, len(self.probes.channels))
+        if restart is None:
+            self.u0 = model.static(0.0)
+            if sim.start is StartState.MOVING:
+                self.v0, self.a0 = moving_start(model, self.u0, sim.dt)
+            else:
+                self.v0, self.a0 = np.zeros(model.n_dofs), np.zeros(model.n_dofs)
+        else:
+            self.u0 = restart.u0
         if out is None:
-            self.data = np.empty((n, len(self.probes.channels)))
-        else:  # the channels go to disk as the run goes: <out>/probes.npy, one row per step
+            self.data = np.empty(shape)
+        elif restart is None:  # the channels go to disk as the run goes: one row per step
             Path(out).mkdir(parents=True, exist_ok=True)
             self.data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
-                                                  shape=(n, len(self.probes.channels)))  # fmt: skip
+                                                  shape=shape)  # fmt: skip
+        else:
+            path = Path(out) / "probes.npy"
+            try:
+                self.data = np.lib.format.open_memmap(path, mode="r+")
+            except (OSError, ValueError) as exc:
+                raise CheckpointError(f"{path}: the channels recorded before the checkpoint "
+                                      f"cannot be read ({exc}); start the run again") from exc
+            if self.data.shape != shape:
+                raise CheckpointError(f"{path}: expected {shape[0]} steps of {shape[1]} "
+                                      f"channels, got shape {self.data.shape}")  # fmt: skip
         self.iters = np.zeros(n, dtype=np.int64)
-        self.frames = _FrameWriter(model, Path(out)) if self.every else None
+        if restart is not None:
+            self.iters[:restart.step + 1] = restart.iterations
+        self.frames = (_FrameWriter(model, Path(out), None if restart is None else restart.frames)
+                       if self.every else None)  # fmt: skip
+
+    def flush(self) -> None:
+        """Write the recorded channels through to ``probes.npy``."""
+        if isinstance(self.data, np.memmap):
+            self.data.flush()
+
+    def frame_steps(self, i: int) -> list[list[tuple[float, str]]]:
+        """Per VTK series, the frames of steps 0 to ``i``."""
+        if self.frames is None:
+            return []
+        return [w.steps[:i // self.every + 1] for w in self.frames.writers]
 
     def record(self, i: int, st) -> None:
         self.data[i] = self.probes(st)
@@ -388,7 +574,8 @@ class _FrameWriter:
     (``track.pvd``) and, when the vehicle draws its bodies, ``vehicle.pvd`` (the
     bodies as boxes, moving along the track: displacement = travel + rigid motion)."""
 
-    def __init__(self, model: CoupledModel, out: Path):
+    def __init__(self, model: CoupledModel, out: Path,
+                 steps: list[list[tuple[float, str]]] | None = None):  # fmt: skip
         from railvti.mesh.vtkio import PVDWriter
 
         self.spec = model.track.frames()
@@ -405,6 +592,12 @@ class _FrameWriter:
             self.writers.append(PVDWriter(self.paths[1], points, [("hexahedron",
                                                                     self.boxes.cells)],
                                           {"body_id": [np.arange(len(self.boxes.names))]}))
+        if steps is not None:  # a resumed run: the frames written before its checkpoint
+            if len(steps) != len(self.writers):
+                raise CheckpointError(f"{out}: the checkpoint lists {len(steps)} VTK series, "
+                                      f"the run writes {len(self.writers)}")  # fmt: skip
+            for w, s in zip(self.writers, steps):
+                w.steps = list(s)
 
     def write(self, state) -> None:
         u, v = state.u, state.v

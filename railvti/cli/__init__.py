@@ -29,6 +29,7 @@ from collections.abc import Sequence
 from railvti.fem.errors import ConvergenceError, FemError, SolverError
 
 from ..errors import RailvtiError
+from ._outdir import resume_hint
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -69,13 +70,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except (RailvtiError, FemError, SolverError, ConvergenceError) as exc:
-        print(f"railvti {args.command}: error: {exc}", file=sys.stderr)
+        print(f"railvti {args.command}: error: {exc}{resume_hint(exc)}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, Terminated) as exc:
         signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
         if args.command == "envelope":
             after = "; the cases written so far are kept, run the same command to go on"
-        elif getattr(args, "out", None):
+        elif resume_hint(exc):
+            after = resume_hint(exc)
+        elif getattr(args, "out", None) or getattr(args, "resume", None):
             after = "; nothing was written to --out"
         else:
             after = ""

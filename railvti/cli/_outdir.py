@@ -12,6 +12,10 @@ A temporary folder holds a lock (``flock``) while its run lives; the next run
 into the same ``--out`` removes the temporary folders whose lock it can take
 (killed runs), and puts back a replaced folder if a run was stopped between
 the two renames of the swap (which blocks SIGINT and SIGTERM).
+
+A stopped run whose temporary folder holds a checkpoint (:mod:`railvti.checkpoint`)
+is kept: ``--resume`` takes it over and finishes it into ``--out``; a new run into
+that ``--out`` is refused unless ``--overwrite`` discards it.
 """
 
 from __future__ import annotations
@@ -27,9 +31,11 @@ import socket
 from collections.abc import Iterator
 from pathlib import Path
 
+from ..choices import CHECKPOINT_FILE
 from ..errors import ConfigError
 
-__all__ = ["add_out_option", "check_out", "OutputFolder", "output_folder", "MARKER"]
+__all__ = ["add_out_option", "check_out", "OutputFolder", "output_folder", "partial_runs",
+           "resume_hint", "MARKER"]
 
 #: the file that marks a folder as a railvti command's output
 MARKER = ".railvti-output"
@@ -83,13 +89,19 @@ def _check(final: Path, overwrite: bool) -> None:
                           "not replaced, give another folder")  # fmt: skip
 
 
-def check_out(out: str | Path | None, overwrite: bool = False) -> None:
-    """Fail now (before any import of the numerics) if ``out`` cannot take a run;
-    creates nothing."""
+def check_out(out: str | Path | None, overwrite: bool = False, *, resume: bool = False) -> None:
+    """Fail now (before any import of the numerics) if ``out`` cannot take a run (or,
+    with ``resume``, has no stopped run to go on from); creates nothing."""
     if out is None:
         return
     final = _final(out)
     _check(final, overwrite)
+    if resume and not partial_runs(final):
+        raise ConfigError(f"--resume: {final} has no stopped run to go on from (no "
+                          "temporary folder with a checkpoint beside it)")  # fmt: skip
+    if not resume and not overwrite and partial_runs(final):
+        raise ConfigError(f"--out: a stopped run of {final} can go on: railvti run --resume "
+                          f"{out}; or give --overwrite to start afresh (it is discarded)")
     parent = final.parent
     while not parent.exists():
         parent = parent.parent
@@ -102,17 +114,33 @@ def _tmp_glob(final: Path, kind: str) -> list[Path]:
                                        + f"{kind}-*")]  # fmt: skip
 
 
-def _cleanup(final: Path) -> None:
-    """Remove killed runs' temporary folders (their lock is free) and put back a folder
-    replaced by a run stopped during its swap."""
+def _live(p: Path) -> bool:
+    """Whether a running process holds the lock of the temporary folder ``p``."""
+    try:
+        with open(p / _LOCK, "a") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        pass  # no lock file: created and killed at once
+    return False
+
+
+def partial_runs(out: str | Path) -> list[Path]:
+    """The temporary folders beside ``out`` of stopped runs that hold a checkpoint,
+    the latest checkpoint first."""
+    final = _final(out)
+    found = [p for p in _tmp_glob(final, "tmp") if (p / CHECKPOINT_FILE).is_file() and not _live(p)]
+    return sorted(found, key=lambda p: (p / CHECKPOINT_FILE).stat().st_mtime, reverse=True)
+
+
+def _cleanup(final: Path, discard: bool = False) -> None:
+    """Remove killed runs' temporary folders (their lock is free) but those holding a
+    checkpoint (unless ``discard``), and put back a folder replaced by a run stopped
+    during its swap."""
     for p in _tmp_glob(final, "tmp"):
-        try:
-            with open(p / _LOCK, "a") as fh:
-                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            continue  # a live run
-        except OSError:
-            pass  # no lock file: created and killed at once
+        if _live(p) or ((p / CHECKPOINT_FILE).is_file() and not discard):
+            continue
         shutil.rmtree(p, ignore_errors=True)
     for p in _tmp_glob(final, "old"):
         if final.exists():
@@ -132,36 +160,50 @@ def _signals_blocked() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def output_folder(out: str | Path, overwrite: bool = False) -> Iterator[OutputFolder]:
-    """Check ``out`` now and yield a temporary folder beside it; on success the
-    temporary folder replaces ``out``; on any error or interrupt it is removed.
+def output_folder(out: str | Path, overwrite: bool = False, *,
+                  resume: bool = False) -> Iterator[OutputFolder]:  # fmt: skip
+    """Check ``out`` now and yield a temporary folder beside it (with ``resume``: the
+    latest stopped run's, taken over); on success the temporary folder replaces
+    ``out``. On an error or interrupt it is removed, unless it holds a checkpoint:
+    then it is kept for ``--resume`` and the exception carries ``resumable = out``.
 
     Raises
     ------
     ConfigError
-        As :func:`check_out`; or the temporary sibling cannot be created; or the
-        finished run cannot be moved into place (the message says where it is).
+        As :func:`check_out`; or the temporary sibling cannot be created or taken
+        over; or the finished run cannot be moved into place (the message says
+        where it is).
     """
-    check_out(out, overwrite)
+    check_out(out, overwrite, resume=resume)
     final = _final(out)
     tag = f"{socket.gethostname()}-{os.getpid()}"
     tmp = final.parent / f".{final.name}.tmp-{tag}"
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
-        _cleanup(final)
-        shutil.rmtree(tmp, ignore_errors=True)
-        tmp.mkdir()
-        lock = open(tmp / _LOCK, "w")  # noqa: SIM115 - held for the whole run
-        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        (tmp / MARKER).write_text("written by railvti\n")
-    except OSError as exc:
+        _cleanup(final, discard=overwrite and not resume)
+        if resume:
+            stopped = partial_runs(final)[0]
+            lock = open(stopped / _LOCK, "a")  # noqa: SIM115 - held for the whole run
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if stopped != tmp:
+                os.rename(stopped, tmp)
+        else:
+            shutil.rmtree(tmp, ignore_errors=True)
+            tmp.mkdir()
+            lock = open(tmp / _LOCK, "w")  # noqa: SIM115 - held for the whole run
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            (tmp / MARKER).write_text("written by railvti\n")
+    except OSError as exc:  # BlockingIOError: another process took the stopped run
         raise ConfigError(f"--out: cannot create a folder beside {final}: "
                           f"{exc.strerror or exc}") from exc  # fmt: skip
     try:
         try:
             yield OutputFolder(final, tmp)
-        except BaseException:
-            shutil.rmtree(tmp, ignore_errors=True)
+        except BaseException as exc:
+            if (tmp / CHECKPOINT_FILE).is_file():
+                exc.resumable = out  # kept: railvti run --resume OUT goes on from it
+            else:
+                shutil.rmtree(tmp, ignore_errors=True)
             raise
         try:
             _check(final, overwrite)  # another process may have written there meanwhile
@@ -184,3 +226,16 @@ def output_folder(out: str | Path, overwrite: bool = False) -> Iterator[OutputFo
                                   f"({exc.strerror or exc}); its files are in {kept}") from exc
     finally:
         lock.close()
+
+
+def resume_hint(exc: BaseException) -> str:
+    """What to tell the user about a stopped run that ``exc`` left resumable, or ''."""
+    out = getattr(exc, "resumable", None)
+    if out is None:
+        return ""
+    from ..checkpoint import checkpoint_step
+
+    runs = partial_runs(out)
+    at = checkpoint_step(runs[0]) if runs else None
+    where = "" if at is None else f" at step {at[0]} of {at[1]}"
+    return f"; the run is checkpointed{where}: go on with railvti run --resume {out}"

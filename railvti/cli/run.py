@@ -13,9 +13,17 @@ from ._common import (
     add_track3d_options,
     case_overrides,
     config_from_args,
+    non_negative,
     non_negative_int,
 )
 from ._outdir import add_out_option, check_out, output_folder
+
+#: :data:`railvti.checkpoint.DEFAULT_3D_SECONDS` (the parser imports no numerics)
+_DEFAULT_3D = 60.0
+#: the options that set the configuration (with --resume: they must give the checkpoint's)
+_CONFIG_OPTIONS = ("config", "model", "vehicle", "track", "mesh", "length", "infinite",
+                   "subgrade_depth", "half_width", "speed", "profile", "smooth", "seed",
+                   "vtk_every")  # fmt: skip
 
 __all__ = ["register", "run"]
 
@@ -25,7 +33,8 @@ def register(sub) -> argparse.ArgumentParser:
         "run",
         help="simulate a vehicle passage",
         description="Simulate one vehicle passage and write summary.json, history.csv, "
-        "spectra.csv and PNG figures to --out.",
+        "spectra.csv and PNG figures to --out. A run is checkpointed on Ctrl-C or SIGTERM "
+        "(and every minute on the 3D track); --resume DIR finishes a stopped run.",
     )
     add_config_options(p)
     add_model_option(p)
@@ -37,7 +46,17 @@ def register(sub) -> argparse.ArgumentParser:
     add_track3d_options(p)
     add_case_options(p, smooth=True)
     p.add_argument("--seed", type=non_negative_int, help="override the irregularity seed")
-    add_out_option(p)
+    add_out_option(p, required=False, help="output directory (or --resume)")
+    p.add_argument("--resume", metavar="DIR",
+                   help="finish the stopped run whose --out was DIR, from its checkpoint "
+                   "(options, if any, must give the same configuration)")
+    p.add_argument("--checkpoint-every", type=non_negative_int, metavar="N",
+                   help="write a checkpoint every N steps (default 0: off)")
+    p.add_argument("--checkpoint-seconds", type=non_negative, metavar="S",
+                   help=f"write a checkpoint every S s of wall time (default {_DEFAULT_3D:g} on "
+                   "the 3D track, 0: off, on the 2D track)")
+    p.add_argument("--no-checkpoint", action="store_true",
+                   help="no checkpoint at all, not even on Ctrl-C (a stopped run is lost)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--vtk-every", type=non_negative_int, metavar="N",
                    help="write the track's displacement to track.pvd every N steps")
@@ -46,23 +65,39 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from ..analysis.transient import run as run_simulation
-    from ..config import ModelKind
+    from ..errors import ConfigError
 
-    over = case_overrides(args)
-    if args.vehicle:
-        over["vehicle_model"] = ModelKind(args.vehicle)
-    if args.track:
-        over["track_model"] = ModelKind(args.track)
-    if args.seed is not None:
-        over["seed"] = args.seed
-    cfg = config_from_args(args, **over)
-    if args.vtk_every is not None:
-        cfg = cfg.replace(output=dataclasses.replace(cfg.output, vtk_every=args.vtk_every))
-    with output_folder(args.out, args.overwrite) as folder:
-        result = run_simulation(cfg, out=folder.path, progress=not args.quiet)
+    if (args.out is None) == (args.resume is None):
+        raise ConfigError("give --out DIR for a new run, or --resume DIR to finish a stopped one")
+    out = args.out or args.resume
+    # before the imports: a bad --out, or nothing to resume, fails at once
+    check_out(out, args.overwrite, resume=args.resume is not None)
+    from ..analysis.transient import resume, simulate
+    from ..checkpoint import Checkpointing
+    from ..model import build_model
+
+    policy = None
+    if args.no_checkpoint:
+        if args.checkpoint_every or args.checkpoint_seconds:
+            raise ConfigError("--no-checkpoint: not with --checkpoint-every or "
+                              "--checkpoint-seconds")  # fmt: skip
+        policy = Checkpointing.off()
+    elif args.checkpoint_every is not None or args.checkpoint_seconds is not None:
+        policy = Checkpointing(every_steps=args.checkpoint_every or 0,
+                               every_seconds=args.checkpoint_seconds or 0.0)  # fmt: skip
+    given = any(getattr(args, k, None) not in (None, False) for k in _CONFIG_OPTIONS)
+    cfg = _config(args) if args.resume is None or given else None
+    with output_folder(out, args.overwrite, resume=args.resume is not None) as folder:
+        if args.resume is None:
+            result = simulate(build_model(cfg), out=folder.path, progress=not args.quiet,
+                              checkpointing=policy)  # fmt: skip
+        else:
+            result = resume(folder.path, config=cfg, progress=not args.quiet,
+                            checkpointing=policy)  # fmt: skip
         paths = [folder.shown(p) for p in result.to_dir(folder.path, plots=not args.no_plots)]
+    from ..config import RunConfig
+
+    cfg = RunConfig.from_mapping(result.config)
     s = result.summary()
     pad = s["pad_force_daf_max"]
     print(
@@ -75,3 +110,20 @@ def run(args) -> int:
     for p in paths:
         print(f"  wrote {p}")
     return 0
+
+
+def _config(args):
+    """The configuration the options give."""
+    from ..config import ModelKind
+
+    over = case_overrides(args)
+    if args.vehicle:
+        over["vehicle_model"] = ModelKind(args.vehicle)
+    if args.track:
+        over["track_model"] = ModelKind(args.track)
+    if args.seed is not None:
+        over["seed"] = args.seed
+    cfg = config_from_args(args, **over)
+    if args.vtk_every is not None:
+        cfg = cfg.replace(output=dataclasses.replace(cfg.output, vtk_every=args.vtk_every))
+    return cfg

@@ -1,0 +1,230 @@
+"""Checkpoints of a transient run: when to write them, what they hold, written atomically.
+
+A run with an output folder writes ``<out>/checkpoint.npz`` every
+:attr:`Checkpointing.every_steps` steps or :attr:`Checkpointing.every_seconds`
+of wall time, and when it is interrupted (Ctrl-C, SIGTERM). The file holds what
+the next step needs and what the outputs so far do not: the integrator's state
+(:class:`railvti.fem.hht.HHTState`), the wheel-rail coupling's own state, the
+static start, the Newton iterations per step, the VTK frames written, the
+resolved configuration and the :func:`~railvti.provenance.code_version`. The
+recorded channels are in ``<out>/probes.npy`` already (flushed before each
+checkpoint). :func:`railvti.analysis.transient.resume` continues from it and
+ends with the outputs of an uninterrupted run, bit for bit but for the timings
+and solve counts.
+
+A checkpoint is written into a temporary file in the same folder, flushed to
+disk (``fsync``) and renamed over the previous one, so that a kill at any moment
+leaves either the previous checkpoint or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from railvti.fem.hht import HHTState
+
+from .choices import CHECKPOINT_FILE
+from .config import ModelKind, RunConfig
+from .configio import RANGE, check_ranges
+from .errors import CheckpointError
+from .output.tables import null_nan
+
+__all__ = ["Checkpointing", "Checkpoint", "CHECKPOINT_FILE", "DEFAULT_3D_SECONDS",
+           "default_checkpointing", "write_checkpoint", "read_checkpoint", "checkpoint_step",
+           "config_differences"]
+
+#: wall time (s) between two checkpoints of a run on the 3D track, by default: a
+#: checkpoint of the default mesh (~110 MB) takes about a second to write
+DEFAULT_3D_SECONDS = 60.0
+_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class Checkpointing:
+    """When a run with an output folder writes its checkpoint.
+
+    Attributes
+    ----------
+    every_steps : int
+        Every this many steps (0: not by steps).
+    every_seconds : float
+        Every this much wall time, s (0: not by time).
+    on_interrupt : bool
+        On an interrupt (Ctrl-C or SIGTERM: an exception that is not an
+        :class:`Exception`), the state of the last completed step.
+    """
+
+    every_steps: int = field(default=0, metadata={RANGE: ">= 0"})
+    every_seconds: float = field(default=0.0, metadata={RANGE: ">= 0"})
+    on_interrupt: bool = True
+
+    def __post_init__(self):
+        check_ranges(self, "checkpoint.")
+
+    @classmethod
+    def off(cls) -> Checkpointing:
+        """No checkpoint at all."""
+        return cls(on_interrupt=False)
+
+    def due(self, steps_since: int, seconds_since: float) -> bool:
+        """Whether a checkpoint is due ``steps_since`` steps and ``seconds_since`` s
+        after the last one."""
+        return ((self.every_steps > 0 and steps_since >= self.every_steps)
+                or (self.every_seconds > 0 and seconds_since >= self.every_seconds))  # fmt: skip
+
+
+def default_checkpointing(config: RunConfig) -> Checkpointing:
+    """Every :data:`DEFAULT_3D_SECONDS` of wall time on the 3D track (a run of minutes);
+    on an interrupt only on the 2D track (a run of seconds)."""
+    if config.track_kind is ModelKind.THREE_D:
+        return Checkpointing(every_seconds=DEFAULT_3D_SECONDS)
+    return Checkpointing()
+
+
+@dataclass
+class Checkpoint:
+    """A run's state after step :attr:`step`.
+
+    Attributes
+    ----------
+    step : int
+        The last completed step.
+    n_steps : int
+        The run's number of steps.
+    state : HHTState
+        The integrator's state after :attr:`step`.
+    coupling : dict of str to ndarray
+        The coupling's own state (:class:`railvti.fem.coupling.Stateful`).
+    u0 : ndarray, shape (n,)
+        The static start (m, rad), the reference of the run's guards.
+    iterations : ndarray of int, shape (step + 1,)
+        Newton iterations per step so far.
+    frames : list of list of (float, str)
+        Per VTK series, the (time, file) of each frame written so far.
+    config : dict
+        The resolved configuration (:meth:`RunConfig.to_mapping`).
+    code_version : str
+        :func:`railvti.provenance.code_version` of the code that wrote it.
+    counters : dict of str to float
+        Elapsed wall time and solve counts so far (``runtime_s``, ``stepping_s``,
+        ``n_solves``, ``solve_time_s``, ``mirrored_columns``).
+    """
+
+    step: int
+    n_steps: int
+    state: HHTState
+    coupling: dict[str, np.ndarray]
+    u0: np.ndarray
+    iterations: np.ndarray
+    frames: list[list[tuple[float, str]]]
+    config: dict
+    code_version: str
+    counters: dict[str, float]
+
+
+def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
+    """Write ``ckpt`` to ``folder/checkpoint.npz`` atomically (temporary file, fsync,
+    rename, fsync of the folder); returns the path."""
+    folder = Path(folder)
+    path = folder / CHECKPOINT_FILE
+    tmp = folder / f".{CHECKPOINT_FILE}.tmp"
+    meta = {"format": _FORMAT, "step": ckpt.step, "n_steps": ckpt.n_steps,
+            "frames": ckpt.frames, "config": null_nan(ckpt.config),
+            "code_version": ckpt.code_version, "counters": ckpt.counters}  # fmt: skip
+    arrays = {f"state.{k}": v for k, v in ckpt.state.to_dict().items()}
+    arrays.update({f"coupling.{k}": np.asarray(v) for k, v in ckpt.coupling.items()})
+    arrays.update(u0=ckpt.u0, iterations=ckpt.iterations,
+                  meta=np.array(json.dumps(meta, allow_nan=False)))
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    _fsync_folder(folder)
+    return path
+
+
+def _fsync_folder(folder: Path) -> None:
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def read_checkpoint(folder: str | Path) -> Checkpoint:
+    """Read ``folder/checkpoint.npz``.
+
+    Raises
+    ------
+    CheckpointError
+        The file is missing, truncated or corrupt, of another format, or its
+        arrays do not fit together; the message names the file and what is wrong.
+    """
+    path = Path(folder) / CHECKPOINT_FILE
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no checkpoint here")
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            arrays = {k: d[k] for k in d.files}
+        meta = json.loads(str(arrays.pop("meta")))
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise CheckpointError(f"{path}: not a readable checkpoint (truncated or corrupt: "
+                              f"{exc}); start the run again") from exc  # fmt: skip
+    if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
+        got = meta.get("format") if isinstance(meta, dict) else meta
+        raise CheckpointError(f"{path}: expected checkpoint format {_FORMAT}, got {got!r}")
+    try:
+        state = HHTState.from_dict({k.removeprefix("state."): v for k, v in arrays.items()
+                                    if k.startswith("state.")})  # fmt: skip
+        ckpt = Checkpoint(
+            step=int(meta["step"]), n_steps=int(meta["n_steps"]), state=state,
+            coupling={k.removeprefix("coupling."): v for k, v in arrays.items()
+                      if k.startswith("coupling.")},
+            u0=arrays["u0"], iterations=arrays["iterations"],
+            frames=[[(float(t), str(n)) for t, n in series] for series in meta["frames"]],
+            config=meta["config"], code_version=str(meta["code_version"]),
+            counters={k: float(v) for k, v in meta["counters"].items()},
+        )  # fmt: skip
+    except (KeyError, TypeError, ValueError) as exc:
+        raise CheckpointError(f"{path}: incomplete checkpoint (missing or invalid {exc})") from exc
+    n = ckpt.u0.shape
+    if not (ckpt.state.step == ckpt.step and ckpt.state.u.shape == n and ckpt.state.v.shape == n
+            and ckpt.iterations.shape == (ckpt.step + 1,) and 0 <= ckpt.step <= ckpt.n_steps):
+        raise CheckpointError(f"{path}: inconsistent checkpoint (step {ckpt.step} of "
+                              f"{ckpt.n_steps}, state of step {ckpt.state.step}, "
+                              f"{ckpt.iterations.size} iteration counts, state size "
+                              f"{ckpt.state.u.size} for {ckpt.u0.size} DOFs)")  # fmt: skip
+    return ckpt
+
+
+def checkpoint_step(folder: str | Path) -> tuple[int, int] | None:
+    """``(step, n_steps)`` of ``folder``'s checkpoint (its small header only), or None
+    if there is none or it cannot be read."""
+    try:
+        with np.load(Path(folder) / CHECKPOINT_FILE, allow_pickle=False) as d:
+            meta = json.loads(str(d["meta"]))
+        return int(meta["step"]), int(meta["n_steps"])
+    except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
+        return None
+
+
+def config_differences(a: Mapping, b: Mapping, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two configuration mappings."""
+    out = []
+    for k in sorted(set(a) | set(b)):
+        va, vb = a.get(k), b.get(k)
+        key = f"{prefix}{k}"
+        if isinstance(va, Mapping) and isinstance(vb, Mapping):
+            out += config_differences(va, vb, f"{key}.")
+        elif null_nan(va) != null_nan(vb):
+            out.append(key)
+    return out
+
