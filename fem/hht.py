@@ -367,7 +367,9 @@ class HHT:
         # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
         rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
-        self.factor = factorize(A, backend)
+        self.factor = factorize(A, backend, name="the HHT effective matrix c0 M + (1 + alpha) "
+                                "(c1 C + K)", hint="a DOF with neither mass nor stiffness, "
+                                "or a negative mass, damping or stiffness")  # fmt: skip
         self.M, self.C, self.K = rows
         self._cache_bytes, self._mirror = cache_bytes, mirror
         self._watched: set[int] = set()  # slots of the cache with a finalizer

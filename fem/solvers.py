@@ -127,7 +127,8 @@ def fill_reducing_ordering(A) -> np.ndarray:
 
 
 def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = True,
-              ordering: np.ndarray | None = None) -> Factor:  # fmt: skip
+              ordering: np.ndarray | None = None, name: str = "matrix",
+              hint: str = "") -> Factor:  # fmt: skip
     """Factorise a sparse matrix once for repeated solves.
 
     Parameters
@@ -151,6 +152,9 @@ def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = Tru
         26.6 M nonzeros in L + U, ~2.5 s per factorisation
         (``docs/receptance3d.md``), far less fill than SuperLU's own orderings.
         Ignored by CHOLMOD, which orders by itself.
+    name, hint : str
+        What the matrix is and where to look if it cannot be factorised: the
+        :class:`SolverError` says both.
 
     Returns
     -------
@@ -184,7 +188,8 @@ def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = Tru
         try:
             impl = _cholmod.cholesky(A)
         except _cholmod.CholmodNotPositiveDefiniteError as exc:
-            raise SolverError(f"matrix is not positive definite: {exc}") from exc
+            raise SolverError(f"{name} ({A.shape[0]} DOFs) is not positive definite "
+                              f"(CHOLMOD: {exc})" + (f"; {hint}" if hint else "")) from exc
     else:
         try:
             if perm is not None:
@@ -199,7 +204,8 @@ def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = Tru
             else:
                 impl = spla.splu(A, permc_spec="COLAMD")
         except RuntimeError as exc:
-            raise SolverError(f"SuperLU failed: {exc}") from exc
+            raise SolverError(f"{name} ({A.shape[0]} DOFs): SuperLU failed ({exc})"
+                              + (f"; {hint}" if hint else "")) from exc
     dt = time.perf_counter() - t0
     log.debug("factorised %d x %d (nnz %d) with %s in %.3f s", *A.shape, A.nnz, backend.value, dt)
     return Factor(backend, A.shape[0], impl, A.dtype, dt, perm)

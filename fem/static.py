@@ -80,6 +80,11 @@ def _operator(geom, n: int) -> sp.csc_matrix:
     return sp.csc_matrix((geom.coeffs.ravel(), (rows, geom.dofs.ravel())), shape=(nc, n))
 
 
+#: where to look when a stiffness matrix is singular or indefinite
+_HINT = ("a body or DOF without support (a rigid-body motion), or a zero or negative "
+         "stiffness")
+
+
 class StaticSolver:
     """Static equilibria of one stiffness with a coupling at several instants, on one factor.
 
@@ -115,7 +120,7 @@ class StaticSolver:
         self.n = self.K.shape[0]
         self._geom0 = None
         if coupling is None:
-            self.factor = factorize(self.K, backend)
+            self.factor = factorize(self.K, backend, name="the stiffness matrix K", hint=_HINT)
             return
         geom = coupling.geometry(t0)
         check_geometry(geom, self.n)
@@ -123,7 +128,8 @@ class StaticSolver:
         self._k0 = np.asarray(coupling.reference_stiffness(), dtype=float)
         self._G0 = _operator(geom, self.n)
         self.factor = factorize((self.K + self._G0.T @ sp.diags(self._k0) @ self._G0).tocsc(),
-                                backend)  # fmt: skip
+                                backend, name="the stiffness matrix K with the coupling's "
+                                "reference springs", hint=_HINT)  # fmt: skip
         self._Z0: np.ndarray | None = None  # K_0^{-1} G_0^T, on first need
 
     def _same_points(self, geom) -> bool:

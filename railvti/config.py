@@ -259,6 +259,9 @@ def plausibility_warnings(config: RunConfig) -> list[str]:
     The time step against the output band: above Nyquist (``1 / (2 dt)``) the
     band-limited rail acceleration is the unfiltered one; beyond Chopra's
     ``dt / T <= 0.1`` the band's upper frequencies are not integrated accurately.
+    The speed against the track's critical speed (:mod:`railvti.track.critical`):
+    above it the response is resonant. A built model adds what needs it
+    (:meth:`railvti.model.CoupledModel.warnings`).
     """
     sim, out = config.simulation, config.output
     band = out.acceleration_band_hz
@@ -273,7 +276,25 @@ def plausibility_warnings(config: RunConfig) -> list[str]:
                         f"dt/T = {sim.dt * band:.2f} > {CHOPRA_DT_OVER_T:g} (Chopra's "
                         f"limit, cited by the paper): use dt <= "
                         f"{CHOPRA_DT_OVER_T / band:g} s for the 0-{band:g} Hz outputs")
+    critical, what = _critical_speed(config)
+    if config.speed > critical:
+        warnings.append(f"speed_kmh = {config.speed_kmh:g} km/h is above {what} "
+                        f"({critical / KMH:.0f} km/h): the track's response there is "
+                        "resonant, and the answer of a linear model doubtful")  # fmt: skip
     return warnings
+
+
+def _critical_speed(config: RunConfig) -> tuple[float, str]:
+    """The track's critical speed (m/s) and what it is."""
+    from railvti.mesh.track3d import MaterialId
+    from railvti.track.critical import rayleigh_wave_speed, winkler_critical_speed
+    from railvti.track.materials import Materials
+
+    if config.track_kind is ModelKind.TWO_D:
+        return (winkler_critical_speed(config.track, config.rail),
+                "the 2D track's critical speed (a beam on a Winkler foundation)")  # fmt: skip
+    subgrade = Materials.from_params(config.track)[MaterialId.SUBGRADE].solid
+    return rayleigh_wave_speed(subgrade), "the Rayleigh wave speed of the subgrade"
 
 
 def load_config(path: str | Path) -> RunConfig:

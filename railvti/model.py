@@ -43,7 +43,7 @@ from railvti.vehicle.eighth_car import EighthCarVehicle
 from railvti.vehicle.parts import Vehicle, VehicleParts
 from railvti.vehicle.rigid27 import RigidVehicle
 
-from .config import ModelKind, RunConfig, StartState
+from .config import ModelKind, RunConfig, StartState, plausibility_warnings
 from .errors import ConfigError
 from .results import Channel, Quantity
 
@@ -342,7 +342,9 @@ class CoupledModel(_Assembled):
         cache = self.system.derived
         if "track_factor" not in cache:
             nt = self.n_track
-            cache["track_factor"] = factorize(self.K if nt == self.n_dofs else self.K[:nt, :nt])
+            cache["track_factor"] = factorize(
+                self.K if nt == self.n_dofs else self.K[:nt, :nt], name="the track's stiffness "
+                "matrix", hint="check the stiffnesses of the rail, pads, ballast and subgrade")
         return cache["track_factor"]
 
     def release_factors(self) -> None:
@@ -379,6 +381,23 @@ class CoupledModel(_Assembled):
     def _monitor_x(self) -> float:
         x = self.config.output.monitor_x
         return 0.5 * self.track.length if x is None else x
+
+    def warnings(self) -> list[str]:
+        """:func:`~railvti.config.plausibility_warnings` of the configuration, and a
+        profile whose longest wavelength is longer than the distance the wheels travel
+        after ``output.lead_in`` (the statistics see less than one wave of it)."""
+        out = plausibility_warnings(self.config)
+        spec = None if self.profile is None else self.profile.spec
+        if spec is not None and self.coupling is not None:
+            c = self.config
+            seen = self.speed * max(self.n_steps * c.simulation.dt - c.output.lead_in, 0.0)
+            longest = max(spec.wavelength_band)
+            if seen < longest:
+                key = "track.length" if c.track_kind is ModelKind.TWO_D else "track3d.length"
+                out.append(f"the wheels travel {seen:.3g} m after output.lead_in, less than the "
+                           f"longest wavelength of profile {c.irregularity} ({longest:g} m): "
+                           f"the statistics see part of one wave of it; lengthen {key}")
+        return out
 
     def probes(self) -> Probes:
         """The channels of ``config.output``: contact force per wheel, the ``n_pads``

@@ -46,7 +46,7 @@ from ..checkpoint import (
     read_checkpoint,
     write_checkpoint,
 )
-from ..config import RunConfig, StartState, plausibility_warnings
+from ..config import RunConfig, StartState
 from ..errors import CheckpointError, ConfigError, SimulationError
 from ..model import CoupledModel, build_model
 from ..provenance import code_version
@@ -242,7 +242,7 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                 "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
                 "'simulation.newton_tol' must agree in a batch, got "
                 f"{integration_key(first.config)} and {integration_key(m.config)}")
-    for w in dict.fromkeys(w for m in models for w in plausibility_warnings(m.config)):
+    for w in dict.fromkeys(w for m in models for w in m.warnings()):
         log.warning(w)
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
@@ -470,7 +470,7 @@ class _Case:
         losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
         extra = dict(batch)
         extra.update({
-            "warnings": plausibility_warnings(config),
+            "warnings": model.warnings(),
             "newton_iterations_mean": float(self.iters[1:].mean()) if n > 1 else 0.0,
             "speed_kmh": config.speed_kmh,
             "irregularity": config.irregularity,
