@@ -41,7 +41,7 @@ __all__ = ["Checkpointing", "Checkpoint", "CHECKPOINT_FILE", "DEFAULT_3D_SECONDS
            "config_differences"]
 
 #: wall time (s) between two checkpoints of a run on the 3D track, by default: a
-#: checkpoint of the default mesh (~110 MB) takes about a second to write
+#: checkpoint of the default mesh (13 vectors of 247 908 DOFs, 26 MB) takes under a second
 DEFAULT_3D_SECONDS = 60.0
 _FORMAT = 1
 
