@@ -19,6 +19,7 @@ leaves either the previous checkpoint or the new one, never half of one.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import zipfile
@@ -30,6 +31,7 @@ import numpy as np
 
 from railvti.fem.hht import HHTState
 
+from ._signals import signals_deferred
 from .choices import CHECKPOINT_FILE
 from .config import ModelKind, RunConfig
 from .configio import RANGE, check_ranges
@@ -38,7 +40,7 @@ from .output.tables import null_nan
 
 __all__ = ["Checkpointing", "Checkpoint", "CHECKPOINT_FILE", "DEFAULT_3D_SECONDS",
            "default_checkpointing", "write_checkpoint", "read_checkpoint", "checkpoint_step",
-           "config_differences"]
+           "config_differences", "platform"]
 
 #: wall time (s) between two checkpoints of a run on the 3D track, by default: a
 #: checkpoint of the default mesh (13 vectors of 247 908 DOFs, 26 MB) takes under a second
@@ -59,11 +61,17 @@ class Checkpointing:
     on_interrupt : bool
         On an interrupt (Ctrl-C or SIGTERM: an exception that is not an
         :class:`Exception`), the state of the last completed step.
+    keep_final : bool
+        Write the last step's checkpoint when the run is complete and keep it, for a
+        caller that removes it once it has written the outputs (the CLI: a kill while
+        the figures are drawn then loses nothing); by default a complete run
+        removes its checkpoint.
     """
 
     every_steps: int = field(default=0, metadata={RANGE: ">= 0"})
     every_seconds: float = field(default=0.0, metadata={RANGE: ">= 0"})
     on_interrupt: bool = True
+    keep_final: bool = False
 
     def __post_init__(self):
         check_ranges(self, "checkpoint.")
@@ -115,6 +123,11 @@ class Checkpoint:
     counters : dict of str to float
         Elapsed wall time and solve counts so far (``runtime_s``, ``stepping_s``,
         ``n_solves``, ``solve_time_s``, ``mirrored_columns``).
+    policy : Checkpointing
+        When the run writes checkpoints: a resumed run goes on as it did.
+    platform : dict of str to str
+        :func:`platform` of the process that wrote it (a resumed run elsewhere
+        gives the same answer, but not necessarily the same bits).
     """
 
     step: int
@@ -127,27 +140,63 @@ class Checkpoint:
     config: dict
     code_version: str
     counters: dict[str, float]
+    policy: Checkpointing = field(default_factory=Checkpointing)
+    platform: dict[str, str] = field(default_factory=dict)
+
+
+def platform() -> dict[str, str]:
+    """The numerical libraries a run's bits depend on: numpy, scipy, scikit-sparse and
+    the BLAS builds loaded (API, version and the CPU kernels they chose)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from threadpoolctl import threadpool_info
+
+    out = {}
+    for name in ("numpy", "scipy", "scikit-sparse"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "absent"
+    blas = sorted({f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
+                   for i in threadpool_info() if i.get("user_api") == "blas"})  # fmt: skip
+    out["blas"] = "; ".join(blas)
+    return out
 
 
 def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
     """Write ``ckpt`` to ``folder/checkpoint.npz`` atomically (temporary file, fsync,
-    rename, fsync of the folder); returns the path."""
+    rename, fsync of the folder), with SIGINT and SIGTERM deferred until it is done (a
+    second Ctrl-C must not cut the checkpoint of the first); returns the path.
+
+    Raises
+    ------
+    CheckpointError
+        The file cannot be written (e.g. the disk is full); the previous checkpoint
+        is left as it was.
+    """
     folder = Path(folder)
     path = folder / CHECKPOINT_FILE
     tmp = folder / f".{CHECKPOINT_FILE}.tmp"
     meta = {"format": _FORMAT, "step": ckpt.step, "n_steps": ckpt.n_steps,
             "frames": ckpt.frames, "config": null_nan(ckpt.config),
-            "code_version": ckpt.code_version, "counters": ckpt.counters}  # fmt: skip
+            "code_version": ckpt.code_version, "counters": ckpt.counters,
+            "policy": dataclasses.asdict(ckpt.policy), "platform": ckpt.platform}  # fmt: skip
     arrays = {f"state.{k}": v for k, v in ckpt.state.to_dict().items()}
     arrays.update({f"coupling.{k}": np.asarray(v) for k, v in ckpt.coupling.items()})
     arrays.update(u0=ckpt.u0, iterations=ckpt.iterations,
                   meta=np.array(json.dumps(meta, allow_nan=False)))
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    _fsync_folder(folder)
+    with signals_deferred():
+        try:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **arrays)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+            _fsync_folder(folder)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise CheckpointError(f"{path}: cannot write the checkpoint "
+                                  f"({exc.strerror or exc})") from exc  # fmt: skip
     return path
 
 
@@ -177,7 +226,7 @@ def read_checkpoint(folder: str | Path) -> Checkpoint:
         meta = json.loads(str(arrays.pop("meta")))
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         raise CheckpointError(f"{path}: not a readable checkpoint (truncated or corrupt: "
-                              f"{exc}); start the run again") from exc  # fmt: skip
+                              f"{type(exc).__name__})") from exc  # fmt: skip
     if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
         got = meta.get("format") if isinstance(meta, dict) else meta
         raise CheckpointError(f"{path}: expected checkpoint format {_FORMAT}, got {got!r}")
@@ -190,18 +239,24 @@ def read_checkpoint(folder: str | Path) -> Checkpoint:
                       if k.startswith("coupling.")},
             u0=arrays["u0"], iterations=arrays["iterations"],
             frames=[[(float(t), str(n)) for t, n in series] for series in meta["frames"]],
-            config=meta["config"], code_version=str(meta["code_version"]),
+            config=dict(meta["config"]), code_version=str(meta["code_version"]),
             counters={k: float(v) for k, v in meta["counters"].items()},
+            policy=Checkpointing(**meta["policy"]),
+            platform={str(k): str(v) for k, v in meta["platform"].items()},
         )  # fmt: skip
-    except (KeyError, TypeError, ValueError) as exc:
-        raise CheckpointError(f"{path}: incomplete checkpoint (missing or invalid {exc})") from exc
-    n = ckpt.u0.shape
-    if not (ckpt.state.step == ckpt.step and ckpt.state.u.shape == n and ckpt.state.v.shape == n
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise CheckpointError(f"{path}: incomplete checkpoint (missing or invalid "
+                              f"{type(exc).__name__}: {exc})") from exc  # fmt: skip
+    st, n = ckpt.state, ckpt.u0.shape
+    vectors = all(getattr(st, k).shape == n for k in ("u", "v", "a", "f", "fc"))
+    products = st.products.shape in ((7, *n), (0, 0))
+    if not (st.step == ckpt.step and vectors and products
             and ckpt.iterations.shape == (ckpt.step + 1,) and 0 <= ckpt.step <= ckpt.n_steps):
         raise CheckpointError(f"{path}: inconsistent checkpoint (step {ckpt.step} of "
-                              f"{ckpt.n_steps}, state of step {ckpt.state.step}, "
-                              f"{ckpt.iterations.size} iteration counts, state size "
-                              f"{ckpt.state.u.size} for {ckpt.u0.size} DOFs)")  # fmt: skip
+                              f"{ckpt.n_steps}, state of step {st.step}, "
+                              f"{ckpt.iterations.size} iteration counts, state of "
+                              f"{st.u.size} DOFs and products of shape {st.products.shape} "
+                              f"for {ckpt.u0.size} DOFs)")  # fmt: skip
     return ckpt
 
 

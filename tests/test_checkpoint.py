@@ -6,6 +6,7 @@ another code version is refused with one line."""
 from __future__ import annotations
 
 import json
+import logging
 import os
 import random
 import signal
@@ -26,6 +27,7 @@ from railvti.analysis.transient import resume, run
 from railvti.checkpoint import (
     CHECKPOINT_FILE,
     Checkpointing,
+    checkpoint_step,
     config_differences,
     read_checkpoint,
     write_checkpoint,
@@ -127,6 +129,42 @@ def test_an_error_keeps_the_last_periodic_checkpoint(tmp_path, monkeypatch):
     assert read_checkpoint(tmp_path).step == 600
 
 
+def test_a_second_ctrl_c_waits_until_the_checkpoint_is_written(checkpointed, monkeypatch):
+    """SIGINT while the checkpoint is written is held until it is complete."""
+    import railvti.checkpoint as module
+
+    ckpt = read_checkpoint(checkpointed)
+    savez = np.savez
+
+    def interrupted_savez(fh, **arrays):
+        os.kill(os.getpid(), signal.SIGINT)  # the second Ctrl-C, in the middle
+        savez(fh, **arrays)
+
+    monkeypatch.setattr(module.np, "savez", interrupted_savez)
+    ckpt.step, ckpt.state.step = ckpt.step - 1, ckpt.step - 1
+    ckpt.iterations = ckpt.iterations[:-1]
+    with pytest.raises(KeyboardInterrupt):
+        write_checkpoint(checkpointed, ckpt)
+    monkeypatch.undo()
+    assert read_checkpoint(checkpointed).step == ckpt.step  # the new one, whole
+    assert not list(checkpointed.glob(".*.tmp"))
+
+
+def test_a_checkpoint_that_cannot_be_written_does_not_stop_the_run(tmp_path, monkeypatch,
+                                                                   caplog):  # fmt: skip
+    import railvti.checkpoint as module
+
+    def full_disk(fh, **arrays):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(module.np, "savez", full_disk)
+    with caplog.at_level(logging.WARNING, logger="railvti.analysis.transient"):
+        r = run(RunConfig(), out=tmp_path, checkpointing=Checkpointing(every_steps=1000))
+    # one attempt per 1000 steps, not one per step after the first failure
+    assert r.steps == 2768 and caplog.text.count("(No space left on device); the run goes on") == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["probes.npy"]
+
+
 def test_checkpointing_options_are_checked():
     assert Checkpointing(every_steps=10).due(10, 0.0) and not Checkpointing().due(10**6, 1e6)
     assert Checkpointing(every_seconds=5.0).due(1, 5.0)
@@ -199,8 +237,8 @@ def _start(args: list[str]) -> subprocess.Popen:
                             preexec_fn=_default_sigint)  # fmt: skip
 
 
-def _wait_for_checkpoint(proc: subprocess.Popen, out: Path, timeout: float = 300) -> Path:
-    """The stopped run's temporary folder once it holds a checkpoint."""
+def _stopped_folder(proc: subprocess.Popen, out: Path, timeout: float = 300) -> Path:
+    """The run's temporary folder once it holds a checkpoint."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         found = list(out.parent.glob(f".{out.name}.tmp-*/{CHECKPOINT_FILE}"))
@@ -211,19 +249,52 @@ def _wait_for_checkpoint(proc: subprocess.Popen, out: Path, timeout: float = 300
     raise AssertionError("no checkpoint was written")
 
 
-def _kill_and_resume(tmp_path: Path, args: list[str], every: int, seed: int) -> Path:
-    """Run ``railvti run`` with a checkpoint every ``every`` steps, SIGKILL it at a
-    random moment after its first checkpoint, resume it; returns its --out."""
-    out = tmp_path / "killed"
-    proc = _start([*args, "--checkpoint-every", str(every), "--out", str(out)])
-    tmp = _wait_for_checkpoint(proc, out)
-    time.sleep(random.Random(seed).uniform(0.0, 1.0))  # another checkpoint, or half of one
+def _checkpointed(out: Path) -> tuple[Path, int, int] | None:
+    """(folder, step, steps) of the checkpoint beside ``out``, if one can be read (a
+    resumed run renames the folder it took over)."""
+    for f in out.parent.glob(f".{out.name}.tmp-*/{CHECKPOINT_FILE}"):
+        at = checkpoint_step(f.parent)
+        if at is not None:
+            return f.parent, *at
+    return None
+
+
+def _kill_at_a_random_step(proc: subprocess.Popen, out: Path, after: int,
+                           rng: random.Random) -> int:  # fmt: skip
+    """SIGKILL the run once it has checkpointed a random step beyond ``after`` (before
+    the last fifth of its steps); returns that step."""
+    target = None
+    while True:
+        assert proc.poll() is None, f"the run ended before the kill: {proc.communicate()}"
+        found = _checkpointed(out)
+        if found is not None and target is None:
+            target = rng.randrange(after + 1, int(0.8 * found[2]))
+        if found is not None and found[1] >= target:
+            break
+        time.sleep(0.002)
+    time.sleep(rng.uniform(0.0, 0.1))  # anywhere before the next checkpoint, or in it
     proc.kill()
     proc.communicate()
     assert proc.returncode == -signal.SIGKILL, "the run ended before the kill"
-    assert not out.exists() and (tmp / CHECKPOINT_FILE).is_file()
+    assert _checkpointed(out) is not None and not out.exists()
+    return found[1]
+
+
+def _kill_and_resume(tmp_path: Path, args: list[str], every: int, kills: int) -> Path:
+    """Run ``railvti run`` with a checkpoint every ``every`` steps, SIGKILL it at a
+    random step, resume it (``kills - 1`` times killing the resumed run again at a later
+    random step) to its end; returns its --out."""
+    seed = time.time_ns()
+    print(f"random seed {seed}")  # shown with a failure, to repeat it
+    rng = random.Random(seed)
+    out = tmp_path / "killed"
+    proc = _start([*args, "--checkpoint-every", str(every), "--out", str(out)])
+    step = _kill_at_a_random_step(proc, out, 0, rng)
     # a new run into the same --out is refused: the stopped one would be lost
     assert main(["run", "--out", str(out), "--quiet"]) == 2
+    for _ in range(kills - 1):
+        proc = _start(["--resume", str(out)])  # the stopped run's policy: every `every`
+        step = _kill_at_a_random_step(proc, out, step, rng)
     resumed = subprocess.run([*CMD, "run", "--quiet", "--no-plots", "--resume", str(out)],
                              capture_output=True, text=True, timeout=600)  # fmt: skip
     assert resumed.returncode == 0, resumed.stderr
@@ -232,16 +303,28 @@ def _kill_and_resume(tmp_path: Path, args: list[str], every: int, seed: int) -> 
     return out
 
 
-def test_a_2d_run_killed_at_a_random_step_resumes_to_the_same_outputs(tmp_path):
-    args = ["--speed", "200", "--profile", "D12"]
+def _assert_same_files(ref: Path, out: Path) -> None:
+    """Every file equal byte for byte (the VTK series, the channels, the tables), and
+    summary.json but for :data:`WORK`."""
+    names = sorted(p.name for p in ref.iterdir())
+    assert sorted(p.name for p in out.iterdir()) == names
+    for name in names:
+        if name != "summary.json":
+            assert (ref / name).read_bytes() == (out / name).read_bytes(), name
+    assert _summary(ref) == _summary(out)
+
+
+def test_a_2d_run_killed_twice_at_random_steps_resumes_to_the_same_files(tmp_path):
+    args = ["--speed", "200", "--profile", "D12", "--vtk-every", "100"]
     ref = tmp_path / "ref"
     assert main(["run", *args, "--out", str(ref), "--quiet", "--no-plots"]) == 0
-    out = _kill_and_resume(tmp_path, args, every=250, seed=os.getpid())
-    _assert_same_outputs(ref, out)
+    out = _kill_and_resume(tmp_path, args, every=250, kills=2)
+    _assert_same_files(ref, out)
+    assert len(list(out.glob("track_*.vtu"))) == 4152 // 100 + 1
 
 
 @pytest.mark.slow
-def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_outputs(tmp_path):
+def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_files(tmp_path):
     config = tmp_path / "coarse.toml"
     config.write_text('model = "3d"\nspeed_kmh = 300.0\n[track3d]\nmesh = "coarse"\n'
                       'length = 36.0\n[simulation]\nend_margin = 4.0\n'
@@ -249,15 +332,15 @@ def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_outputs(tmp
     args = ["--config", str(config)]
     ref = tmp_path / "ref"
     assert main(["run", *args, "--out", str(ref), "--quiet", "--no-plots"]) == 0
-    out = _kill_and_resume(tmp_path, args, every=40, seed=os.getpid())
-    _assert_same_outputs(ref, out)
+    out = _kill_and_resume(tmp_path, args, every=40, kills=1)
+    _assert_same_files(ref, out)
 
 
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupt_writes_a_checkpoint_and_says_how_to_resume(tmp_path, sig, code):
     out = tmp_path / "run"
     proc = _start(["--speed", "200", "--checkpoint-every", "100", "--out", str(out)])
-    tmp = _wait_for_checkpoint(proc, out)
+    tmp = _stopped_folder(proc, out)
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == code, stderr
@@ -283,9 +366,27 @@ def test_resume_refuses_nothing_to_resume_and_another_configuration(tmp_path, ca
     assert main(["run", "--out", str(out), "--quiet", "--no-plots"]) == 130
     assert "go on with railvti run --resume" in capsys.readouterr().err
     monkeypatch.undo()
-    assert main(["run", "--resume", str(out), "--speed", "250", "--quiet"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "keys speed_kmh differ" in err[0]
+    # --seed 0 is an option given (0 is not "not given"): the preset's seed is 3
+    for option, key in [(["--speed", "250"], "speed_kmh"), (["--seed", "0"], "seed")]:
+        assert main(["run", "--resume", str(out), *option, "--quiet"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"keys {key} differ" in err[0]
+        assert "is kept: railvti run --resume" in err[0]
     # the same options as the stopped run's are accepted
     assert main(["run", "--resume", str(out), "--speed", "300", "--quiet", "--no-plots"]) == 0
     assert (out / "summary.json").is_file() and not list(tmp_path.glob(".*"))
+
+
+def test_a_run_started_with_overwrite_resumes_over_the_earlier_folder(tmp_path, capsys,
+                                                                      monkeypatch):  # fmt: skip
+    out = tmp_path / "run"
+    assert main(["run", "--smooth", "--out", str(out), "--quiet", "--no-plots"]) == 0
+    _stop_at(monkeypatch, 300, KeyboardInterrupt)
+    assert main(["run", "--out", str(out), "--overwrite", "--quiet", "--no-plots"]) == 130
+    monkeypatch.undo()
+    assert json.loads((out / "summary.json").read_text())["config"]["irregularity"] == "smooth"
+    capsys.readouterr()
+    assert main(["run", "--resume", str(out), "--quiet", "--no-plots"]) == 0, \
+        capsys.readouterr().err  # fmt: skip
+    assert json.loads((out / "summary.json").read_text())["config"]["irregularity"] == "D11"
+    assert not list(tmp_path.glob(".*"))

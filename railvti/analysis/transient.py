@@ -43,6 +43,7 @@ from ..checkpoint import (
     Checkpointing,
     config_differences,
     default_checkpointing,
+    platform,
     read_checkpoint,
     write_checkpoint,
 )
@@ -134,7 +135,7 @@ def resume(folder: str | Path, *, config: RunConfig | None = None, progress: boo
     progress : bool
         tqdm progress bar on stderr.
     checkpointing : Checkpointing, optional
-        As for :func:`simulate`.
+        As for :func:`simulate` (default: the stopped run's).
 
     Returns
     -------
@@ -159,14 +160,21 @@ def resume(folder: str | Path, *, config: RunConfig | None = None, progress: boo
             raise CheckpointError(f"{where}: the checkpoint is of another configuration "
                                   f"(keys {', '.join(diff)} differ); resume it without "
                                   "changing the configuration, or start afresh")  # fmt: skip
-    saved = RunConfig.from_mapping(ckpt.config)
+    try:
+        saved = RunConfig.from_mapping(ckpt.config)
+    except ConfigError as exc:
+        raise CheckpointError(f"{where}: invalid configuration ({exc})") from exc
     model = build_model(saved)
     if model.n_steps != ckpt.n_steps or model.n_dofs != ckpt.u0.size:
         raise CheckpointError(f"{where}: {ckpt.n_steps} steps of {ckpt.u0.size} DOFs, but its "
                               f"configuration gives {model.n_steps} of {model.n_dofs}")  # fmt: skip
-    policy = checkpointing or default_checkpointing(saved)
+    here = platform()
+    if ckpt.platform != here:
+        log.warning("%s was written with %s, this process has %s: the resumed steps give the "
+                    "same answer, but not necessarily the same bits", where, ckpt.platform,
+                    here)  # fmt: skip
     log.info("resuming %s at step %d of %d", folder, ckpt.step, ckpt.n_steps)
-    return _integrate([model], [folder], progress, policy, ckpt)[0]
+    return _integrate([model], [folder], progress, checkpointing or ckpt.policy, ckpt)[0]
 
 
 def integration_key(config: RunConfig) -> tuple:
@@ -242,13 +250,15 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                 "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
                 "'simulation.newton_tol' must agree in a batch, got "
                 f"{integration_key(first.config)} and {integration_key(m.config)}")
+    if (policy is not None or restart is not None) and (len(models) > 1 or outs[0] is None):
+        raise ConfigError("checkpoints are written and read for one run with an output "
+                          "folder, not for a batch")  # fmt: skip
+    # the code that runs is the code at the start (a source edited meanwhile is not it)
+    version = code_version() if policy is not None else ""
     for w in dict.fromkeys(w for m in models for w in m.warnings()):
         log.warning(w)
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
-    if (policy is not None or restart is not None) and (len(models) > 1 or outs[0] is None):
-        raise ConfigError("checkpoints are written and read for one run with an output "
-                          "folder, not for a batch")  # fmt: skip
     cases = [_Case(m, o) for m, o in zip(models, outs)]
     first.system.derived.pop("track_factor", None)
     for c in cases:
@@ -271,7 +281,8 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
         states = [restart.state]
         if isinstance(first.coupling, Stateful):
             first.coupling.load_state_dict(restart.coupling)
-    saver = None if policy is None else _Checkpointer(policy, cases[0], integ, restart, t_start)
+    saver = (None if policy is None else
+             _Checkpointer(policy, cases[0], integ, restart, t_start, version))  # fmt: skip
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
@@ -281,17 +292,16 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     # One BLAS thread while stepping: measured on the 3D coarse track, two threads
     # made the step's single-RHS solve 5x slower (the BLAS threads of the other
     # dense products spin against the triangular solve) and no column batch faster.
+    first_step = 1 if restart is None else restart.step + 1
     with threadpool_limits(limits=1, user_api="blas"), \
-            tqdm(total=n_max, disable=not progress, delay=1.0, unit="step",
-                 desc=desc) as bar:  # fmt: skip
+            tqdm(total=n_max, initial=first_step - 1, disable=not progress, delay=1.0,
+                 unit="step", desc=desc) as bar:  # fmt: skip
         # the yardstick of a step's cost: one triangular solve of the same factor, with
         # the same threads as the steps; the best of three before and three after the
         # steps (the first after a factorisation also sets up workspace, and a shared
         # machine's noise only ever slows a solve down)
         one_solve = _best_solve_time(integ.factor, cases[0].u0)
         t_steps = time.perf_counter()
-        first_step = 1 if restart is None else restart.step + 1
-        bar.update(first_step - 1)
         active = list(range(len(cases)))
         try:
             for i in range(first_step, n_max + 1):
@@ -340,8 +350,8 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
         "batch_size": len(models),
     }
     runtime = work["runtime_s"]
-    if saver is not None:  # the run is complete: nothing to resume
-        (Path(outs[0]) / CHECKPOINT_FILE).unlink(missing_ok=True)
+    if saver is not None:
+        saver.finished(t_steps)
     log.info("%s: %d DOFs, %d steps in %.2f s", desc, first.n_dofs, n_max, runtime)
     return [c.result(batch, runtime) for c in cases]
 
@@ -360,11 +370,12 @@ class _Checkpointer:
     """Writes one run's checkpoints: when :class:`Checkpointing` says and on an interrupt."""
 
     def __init__(self, policy: Checkpointing, case: _Case, integ: HHT,
-                 restart: Checkpoint | None, t_start: float):  # fmt: skip
+                 restart: Checkpoint | None, t_start: float, version: str):  # fmt: skip
         self.policy, self.case, self.integ = policy, case, integ
-        self.restart, self.t_start = restart, t_start
+        self.restart, self.t_start, self.version = restart, t_start, version
         self.last: tuple[int, HHTState, dict] | None = None
         self.written = (0 if restart is None else restart.step, time.perf_counter())
+        self.platform = platform()
 
     def completed(self, i: int, state: HHTState, t_steps: float) -> None:
         """Step ``i`` is recorded: it is the one to go on from; write it if due."""
@@ -379,18 +390,32 @@ class _Checkpointer:
         if self.policy.on_interrupt and self.last is not None:
             self.write(t_steps)
 
+    def finished(self, t_steps: float) -> None:
+        """The run is complete: keep the last step's checkpoint, or remove it."""
+        if not self.policy.keep_final:
+            (Path(self.case.out) / CHECKPOINT_FILE).unlink(missing_ok=True)
+        elif self.last is not None and self.written[0] != self.last[0]:
+            self.write(t_steps)
+
     def write(self, t_steps: float) -> None:
+        """Write the checkpoint of the last completed step; a failed write (a full disk)
+        is logged and the run goes on with the previous checkpoint."""
         i, state, coupling = self.last
         case = self.case
         now = time.perf_counter()
         case.flush()  # the channels up to step i are on disk before the checkpoint says so
-        write_checkpoint(case.out, Checkpoint(
-            step=i, n_steps=case.model.n_steps, state=state, coupling=coupling, u0=case.u0,
-            iterations=case.iters[:i + 1].copy(), frames=case.frame_steps(i),
-            config=case.model.config.to_mapping(), code_version=code_version(),
-            counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart)))
+        try:
+            write_checkpoint(case.out, Checkpoint(
+                step=i, n_steps=case.model.n_steps, state=state, coupling=coupling,
+                u0=case.u0, iterations=case.iters[:i + 1].copy(), frames=case.frame_steps(i),
+                config=case.model.config.to_mapping(), code_version=self.version,
+                counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart),
+                policy=self.policy, platform=self.platform))  # fmt: skip
+        except CheckpointError as exc:
+            log.warning("%s; the run goes on, and tries again when the next is due", exc)
+        else:
+            log.info("checkpoint at step %d of %d", i, case.model.n_steps)
         self.written = (i, time.perf_counter())
-        log.info("checkpoint at step %d of %d", i, case.model.n_steps)
 
 
 class _Case:
@@ -419,6 +444,9 @@ class _Case:
             self.data = np.empty(shape)
         elif restart is None:  # the channels go to disk as the run goes: one row per step
             Path(out).mkdir(parents=True, exist_ok=True)
+            # an earlier run's checkpoint would resume into this run's channels
+            for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp"):
+                (Path(out) / name).unlink(missing_ok=True)
             self.data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
                                                   shape=shape)  # fmt: skip
         else:

@@ -26,11 +26,11 @@ import fcntl
 import glob
 import os
 import shutil
-import signal
 import socket
 from collections.abc import Iterator
 from pathlib import Path
 
+from .._signals import signals_deferred
 from ..choices import CHECKPOINT_FILE
 from ..errors import ConfigError
 
@@ -40,6 +40,9 @@ __all__ = ["add_out_option", "check_out", "OutputFolder", "output_folder", "part
 #: the file that marks a folder as a railvti command's output
 MARKER = ".railvti-output"
 _LOCK = ".lock"
+#: in a temporary folder: the run was started with --overwrite (its resumption replaces
+#: --out as the run would have)
+_REPLACES = ".replaces-out"
 
 
 def add_out_option(p: argparse.ArgumentParser, *, required: bool = True,
@@ -95,13 +98,15 @@ def check_out(out: str | Path | None, overwrite: bool = False, *, resume: bool =
     if out is None:
         return
     final = _final(out)
-    _check(final, overwrite)
-    if resume and not partial_runs(final):
+    stopped = partial_runs(final)
+    if resume and not stopped:
         raise ConfigError(f"--resume: {final} has no stopped run to go on from (no "
                           "temporary folder with a checkpoint beside it)")  # fmt: skip
-    if not resume and not overwrite and partial_runs(final):
+    if not resume and not overwrite and stopped:
         raise ConfigError(f"--out: a stopped run of {final} can go on: railvti run --resume "
                           f"{out}; or give --overwrite to start afresh (it is discarded)")
+    # a resumed run replaces --out if the run it goes on was started to
+    _check(final, overwrite or (resume and (stopped[0] / _REPLACES).exists()))
     parent = final.parent
     while not parent.exists():
         parent = parent.parent
@@ -115,14 +120,18 @@ def _tmp_glob(final: Path, kind: str) -> list[Path]:
 
 
 def _live(p: Path) -> bool:
-    """Whether a running process holds the lock of the temporary folder ``p``."""
+    """Whether a running process holds the lock of the temporary folder ``p`` (a shared
+    lock tests it, creating nothing)."""
     try:
-        with open(p / _LOCK, "a") as fh:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fd = os.open(p / _LOCK, os.O_RDONLY)
+    except OSError:
+        return False  # no lock file: created and killed at once
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
     except BlockingIOError:
         return True
-    except OSError:
-        pass  # no lock file: created and killed at once
+    finally:
+        os.close(fd)
     return False
 
 
@@ -150,16 +159,6 @@ def _cleanup(final: Path, discard: bool = False) -> None:
 
 
 @contextlib.contextmanager
-def _signals_blocked() -> Iterator[None]:
-    mask = {signal.SIGINT, signal.SIGTERM}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, mask)
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-@contextlib.contextmanager
 def output_folder(out: str | Path, overwrite: bool = False, *,
                   resume: bool = False) -> Iterator[OutputFolder]:  # fmt: skip
     """Check ``out`` now and yield a temporary folder beside it (with ``resume``: the
@@ -182,18 +181,17 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
         final.parent.mkdir(parents=True, exist_ok=True)
         _cleanup(final, discard=overwrite and not resume)
         if resume:
-            stopped = partial_runs(final)[0]
-            lock = open(stopped / _LOCK, "a")  # noqa: SIM115 - held for the whole run
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            if stopped != tmp:
-                os.rename(stopped, tmp)
+            lock = _take_over(final, tmp)
+            overwrite = overwrite or (tmp / _REPLACES).exists()
         else:
             shutil.rmtree(tmp, ignore_errors=True)
             tmp.mkdir()
             lock = open(tmp / _LOCK, "w")  # noqa: SIM115 - held for the whole run
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             (tmp / MARKER).write_text("written by railvti\n")
-    except OSError as exc:  # BlockingIOError: another process took the stopped run
+            if overwrite:
+                (tmp / _REPLACES).touch()
+    except OSError as exc:
         raise ConfigError(f"--out: cannot create a folder beside {final}: "
                           f"{exc.strerror or exc}") from exc  # fmt: skip
     try:
@@ -201,16 +199,18 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
             yield OutputFolder(final, tmp)
         except BaseException as exc:
             if (tmp / CHECKPOINT_FILE).is_file():
-                exc.resumable = out  # kept: railvti run --resume OUT goes on from it
+                exc.railvti_stopped = out  # kept for --resume (resume_hint says so)
             else:
                 shutil.rmtree(tmp, ignore_errors=True)
             raise
+        for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
+            (tmp / name).unlink(missing_ok=True)  # the outputs are complete
         try:
             _check(final, overwrite)  # another process may have written there meanwhile
         except ConfigError as exc:
             raise ConfigError(f"{exc}; this run's files are in {tmp}") from None
         (tmp / _LOCK).unlink()
-        with _signals_blocked():
+        with signals_deferred():
             try:
                 if final.exists():
                     old = final.parent / f".{final.name}.old-{tag}"
@@ -228,14 +228,37 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
         lock.close()
 
 
+def _take_over(final: Path, tmp: Path):
+    """Lock the latest stopped run of ``final`` and rename its folder to ``tmp``; returns
+    the lock's file (held for the run)."""
+    for stopped in partial_runs(final):
+        lock = open(stopped / _LOCK, "a")  # noqa: SIM115 - held for the whole run
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if stopped != tmp:
+                os.rename(stopped, tmp)
+            return lock
+        except OSError:  # another process took it (or it went) meanwhile
+            lock.close()
+    raise ConfigError(f"--resume: the stopped run of {final} was taken by another process")
+
+
 def resume_hint(exc: BaseException) -> str:
-    """What to tell the user about a stopped run that ``exc`` left resumable, or ''."""
-    out = getattr(exc, "resumable", None)
+    """What to tell the user about the stopped run ``exc`` left beside ``--out``, or ''.
+
+    After an interrupt (Ctrl-C, SIGTERM) the run goes on with ``--resume``; after an
+    error the last checkpoint is kept, but going on may meet the error again."""
+    out = getattr(exc, "railvti_stopped", None)
     if out is None:
         return ""
     from ..checkpoint import checkpoint_step
 
     runs = partial_runs(out)
     at = checkpoint_step(runs[0]) if runs else None
-    where = "" if at is None else f" at step {at[0]} of {at[1]}"
-    return f"; the run is checkpointed{where}: go on with railvti run --resume {out}"
+    if at is None:
+        return f"; its folder is kept beside {out}: give --overwrite to discard it"
+    if isinstance(exc, Exception):
+        return (f"; the last checkpoint (step {at[0]} of {at[1]}) is kept: railvti run "
+                f"--resume {out} goes on from it, --overwrite discards it")  # fmt: skip
+    return (f"; the run is checkpointed at step {at[0]} of {at[1]}: go on with railvti run "
+            f"--resume {out}")  # fmt: skip

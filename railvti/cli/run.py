@@ -18,12 +18,10 @@ from ._common import (
 )
 from ._outdir import add_out_option, check_out, output_folder
 
-#: :data:`railvti.checkpoint.DEFAULT_3D_SECONDS` (the parser imports no numerics)
-_DEFAULT_3D = 60.0
-#: the options that set the configuration (with --resume: they must give the checkpoint's)
-_CONFIG_OPTIONS = ("config", "model", "vehicle", "track", "mesh", "length", "infinite",
-                   "subgrade_depth", "half_width", "speed", "profile", "smooth", "seed",
-                   "vtk_every")  # fmt: skip
+#: the options that say how and where to run, not what: every other option sets the
+#: configuration (with --resume, those given must give the checkpoint's)
+_RUN_OPTIONS = {"help", "out", "overwrite", "resume", "checkpoint_every",
+                "checkpoint_seconds", "no_checkpoint", "no_plots", "quiet"}  # fmt: skip
 
 __all__ = ["register", "run"]
 
@@ -53,14 +51,16 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--checkpoint-every", type=non_negative_int, metavar="N",
                    help="write a checkpoint every N steps (default 0: off)")
     p.add_argument("--checkpoint-seconds", type=non_negative, metavar="S",
-                   help=f"write a checkpoint every S s of wall time (default {_DEFAULT_3D:g} on "
-                   "the 3D track, 0: off, on the 2D track)")
+                   help="write a checkpoint every S s of wall time (default: every minute on "
+                   "the 3D track, off on the 2D track; 0: off)")
     p.add_argument("--no-checkpoint", action="store_true",
                    help="no checkpoint at all, not even on Ctrl-C (a stopped run is lost)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--vtk-every", type=non_negative_int, metavar="N",
                    help="write the track's displacement to track.pvd every N steps")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(_config_options=tuple(a.dest for a in p._actions
+                                         if a.dest not in _RUN_OPTIONS))  # fmt: skip
     return p
 
 
@@ -73,9 +73,11 @@ def run(args) -> int:
     # before the imports: a bad --out, or nothing to resume, fails at once
     check_out(out, args.overwrite, resume=args.resume is not None)
     from ..analysis.transient import resume, simulate
-    from ..checkpoint import Checkpointing
+    from ..checkpoint import Checkpointing, default_checkpointing
     from ..model import build_model
 
+    # the last step's checkpoint is kept until the outputs are written and in place
+    # (output_folder removes it): a kill while the figures are drawn loses nothing
     policy = None
     if args.no_checkpoint:
         if args.checkpoint_every or args.checkpoint_seconds:
@@ -84,14 +86,19 @@ def run(args) -> int:
         policy = Checkpointing.off()
     elif args.checkpoint_every is not None or args.checkpoint_seconds is not None:
         policy = Checkpointing(every_steps=args.checkpoint_every or 0,
-                               every_seconds=args.checkpoint_seconds or 0.0)  # fmt: skip
-    given = any(getattr(args, k, None) not in (None, False) for k in _CONFIG_OPTIONS)
+                               every_seconds=args.checkpoint_seconds or 0.0,
+                               keep_final=True)  # fmt: skip
+    # an option given (a store_true one as True) sets the configuration
+    given = [k for k in args._config_options
+             if getattr(args, k) is not None and getattr(args, k) is not False]
     cfg = _config(args) if args.resume is None or given else None
     with output_folder(out, args.overwrite, resume=args.resume is not None) as folder:
         if args.resume is None:
+            if policy is None:
+                policy = dataclasses.replace(default_checkpointing(cfg), keep_final=True)
             result = simulate(build_model(cfg), out=folder.path, progress=not args.quiet,
                               checkpointing=policy)  # fmt: skip
-        else:
+        else:  # without checkpoint options: the stopped run's (kept final, as here)
             result = resume(folder.path, config=cfg, progress=not args.quiet,
                             checkpointing=policy)  # fmt: skip
         paths = [folder.shown(p) for p in result.to_dir(folder.path, plots=not args.no_plots)]
