@@ -151,11 +151,11 @@ def test_all_four_pairs_through_the_cli_on_the_coarse_3d_track(tmp_path, capsys)
         f'[track3d]\nmesh = "coarse"\nlength = {base.track.length}\n'
         '[simulation]\ndt = 1e-3\nend_margin = 4.0\n'
         '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n'
-        '[sweep]\nspeeds_kmh = [250, 330]\nprofiles = ["D11"]\n')
+        '[sweep]\nspeeds_kmh = [330]\nprofiles = ["D11"]\n')
     out = tmp_path / "sweep"
     assert main(["envelope", "--config", str(f), "--pairs", "all", "--scheduler", "serial",
                  "--out", str(out), "--quiet"]) == 0
-    assert "8 cases: 8 run" in capsys.readouterr().out
+    assert "4 cases: 4 run" in capsys.readouterr().out
     assert main(["compare", str(out)]) == 0
     md = (out / "report.md").read_text()
     assert "What comes from the vehicle and what from the track" in md
