@@ -82,14 +82,17 @@ def test_eighth_cars_on_the_3d_track_carry_their_static_load():
 def test_track_ends_12_m_further_out_change_the_peak_contact_force_below_half_a_percent():
     """Issue 11: the track ends (free; infinite elements on the sides and the bottom) are
     far enough. The same rail surface (``Profile.shifted``) and the same travel at 300 km/h,
-    on a 54 m ``coarse`` track with 4 m end margins (the shortest on which every wheel
-    passes the monitored pads after the lead-in) and on one 24 m longer (16 m margins)."""
+    on a 54 m ``coarse`` track with 4 m end margins (about the shortest on which every
+    wheel passes the monitored pads, at 29.1 m, after the lead-in) and on one 24 m longer
+    (16 m margins, the pads 12 m further on)."""
     base = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11",
                      track3d=Track3DOptions(mesh="coarse", length=54.0))
     base = base.replace(simulation=dataclasses.replace(base.simulation, end_margin=4.0),
-                        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05))
+                        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05,
+                                                   monitor_x=29.1))  # fmt: skip
     longer = base.replace(track3d=Track3DOptions(mesh="coarse", length=78.0),
-                          simulation=dataclasses.replace(base.simulation, end_margin=16.0))
+                          simulation=dataclasses.replace(base.simulation, end_margin=16.0),
+                          output=dataclasses.replace(base.output, monitor_x=41.1))
     p = profile_from_name("D11", length=54.0)
     ra = simulate(build_model(base, profile=p))
     rb = simulate(build_model(longer, profile=p.shifted(12.0, 78.0)))
