@@ -11,11 +11,13 @@ install:
 run: install
 	$(VENV)/bin/railvti paper --speed 300 --profile D11 --out $(OUT) --overwrite
 
+# two processes (pytest-xdist), one per core of the 2-core machines the suite is sized
+# for; a file's tests stay in one process (its module fixtures are built once)
 test: install
-	MPLBACKEND=Agg $(PY) -m pytest -q
+	MPLBACKEND=Agg $(PY) -m pytest -q -n 2 --dist loadfile
 
 test-fast: install
-	MPLBACKEND=Agg $(PY) -m pytest -q -m "not slow"
+	MPLBACKEND=Agg $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
 
 bench: install
 	$(PY) -m benchmarks
