@@ -28,12 +28,22 @@ def signals_deferred() -> Iterator[None]:
     def note(signum, frame):
         pending.append(signum)
 
-    sigs = (signal.SIGINT, signal.SIGTERM)
-    old = {s: signal.signal(s, note) for s in sigs}
+    old_int = signal.signal(signal.SIGINT, note)
     try:
-        yield
+        old_term = signal.signal(signal.SIGTERM, note)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGTERM, _restorable(old_term))
     finally:
-        for s, handler in old.items():
-            signal.signal(s, signal.SIG_DFL if handler is None else handler)
-        for s in dict.fromkeys(pending):
+        signal.signal(signal.SIGINT, _restorable(old_int))
+    # a stop (SIGTERM) outranks an interrupt: deliver the one that says most
+    for s in (signal.SIGTERM, signal.SIGINT):
+        if s in pending:
             signal.raise_signal(s)
+            break
+
+
+def _restorable(handler):
+    """A handler ``signal.signal`` returned, as one it accepts back (None: set from C)."""
+    return signal.SIG_DFL if handler is None else handler

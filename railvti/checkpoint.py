@@ -40,12 +40,13 @@ from .output.tables import null_nan
 
 __all__ = ["Checkpointing", "Checkpoint", "CHECKPOINT_FILE", "DEFAULT_3D_SECONDS",
            "default_checkpointing", "write_checkpoint", "read_checkpoint", "checkpoint_step",
+           "checkpoint_header",
            "config_differences", "platform"]
 
 #: wall time (s) between two checkpoints of a run on the 3D track, by default: a
 #: checkpoint of the default mesh (13 vectors of 247 908 DOFs, 26 MB) takes under a second
 DEFAULT_3D_SECONDS = 60.0
-_FORMAT = 1
+_FORMAT = 2  # 2: with the policy and the platform
 
 
 @dataclass(frozen=True)
@@ -260,15 +261,22 @@ def read_checkpoint(folder: str | Path) -> Checkpoint:
     return ckpt
 
 
-def checkpoint_step(folder: str | Path) -> tuple[int, int] | None:
-    """``(step, n_steps)`` of ``folder``'s checkpoint (its small header only), or None
-    if there is none or it cannot be read."""
+def checkpoint_header(folder: str | Path) -> dict | None:
+    """The header of ``folder``'s checkpoint (step, n_steps, config, ...; not its arrays),
+    or None if there is none or it cannot be read."""
     try:
         with np.load(Path(folder) / CHECKPOINT_FILE, allow_pickle=False) as d:
             meta = json.loads(str(d["meta"]))
-        return int(meta["step"]), int(meta["n_steps"])
+        int(meta["step"]), int(meta["n_steps"]), dict(meta["config"])
     except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
         return None
+    return meta
+
+
+def checkpoint_step(folder: str | Path) -> tuple[int, int] | None:
+    """``(step, n_steps)`` of ``folder``'s checkpoint, or None (:func:`checkpoint_header`)."""
+    meta = checkpoint_header(folder)
+    return None if meta is None else (int(meta["step"]), int(meta["n_steps"]))
 
 
 def config_differences(a: Mapping, b: Mapping, prefix: str = "") -> list[str]:

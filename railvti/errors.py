@@ -1,6 +1,7 @@
 """Exception types of the railvti application layer."""
 
-__all__ = ["RailvtiError", "ConfigError", "SimulationError", "CheckpointError"]
+__all__ = ["RailvtiError", "ConfigError", "SimulationError", "CheckpointError",
+           "CheckpointMismatch"]
 
 
 class RailvtiError(Exception):
@@ -19,3 +20,8 @@ class SimulationError(RailvtiError):
 class CheckpointError(RailvtiError):
     """A checkpoint is missing, truncated or corrupt, or does not belong to the run
     resumed from it (another configuration or code version)."""
+
+
+class CheckpointMismatch(CheckpointError):
+    """A readable checkpoint of another configuration than the one asked for: the run
+    goes on with its own configuration."""

@@ -36,7 +36,10 @@ from railvti.cli import main
 from railvti.config import RunConfig
 from railvti.errors import CheckpointError, ConfigError
 
-CMD = [sys.executable, "-c", "import sys; from railvti.cli import main; sys.exit(main())"]
+#: the CLI in a child process, with SIGINT's default handler (a shell without job
+#: control, nohup or CI may start the tests with SIGINT ignored, which a child inherits)
+CMD = [sys.executable, "-c", "import signal, sys; signal.signal(signal.SIGINT, "
+       "signal.default_int_handler); from railvti.cli import main; sys.exit(main())"]
 
 #: what describes the computation rather than its answer: wall times, and the solve
 #: counts (a resumed run solves the columns of A^-1 its checkpoint does not hold again)
@@ -141,10 +144,15 @@ def test_a_second_ctrl_c_waits_until_the_checkpoint_is_written(checkpointed, mon
         savez(fh, **arrays)
 
     monkeypatch.setattr(module.np, "savez", interrupted_savez)
+    # Python's own handler, whatever the tests were started with (SIGINT may be ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     ckpt.step, ckpt.state.step = ckpt.step - 1, ckpt.step - 1
     ckpt.iterations = ckpt.iterations[:-1]
-    with pytest.raises(KeyboardInterrupt):
-        write_checkpoint(checkpointed, ckpt)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            write_checkpoint(checkpointed, ckpt)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     monkeypatch.undo()
     assert read_checkpoint(checkpointed).step == ckpt.step  # the new one, whole
     assert not list(checkpointed.glob(".*.tmp"))
@@ -161,7 +169,8 @@ def test_a_checkpoint_that_cannot_be_written_does_not_stop_the_run(tmp_path, mon
     with caplog.at_level(logging.WARNING, logger="railvti.analysis.transient"):
         r = run(RunConfig(), out=tmp_path, checkpointing=Checkpointing(every_steps=1000))
     # one attempt per 1000 steps, not one per step after the first failure
-    assert r.steps == 2768 and caplog.text.count("(No space left on device); the run goes on") == 2
+    warned = caplog.text.count("(No space left on device); the previous checkpoint stays")
+    assert r.steps == 2768 and warned == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["probes.npy"]
 
 
@@ -225,16 +234,10 @@ def test_an_inconsistent_checkpoint_is_refused(checkpointed):
 
 
 # --------------------------------------------------------------------------- CLI, real signals
-def _default_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _start(args: list[str]) -> subprocess.Popen:
-    # SIGINT's default disposition, as a terminal gives (tests/test_cli_outdir.py)
     return subprocess.Popen([*CMD, "run", "--quiet", "--no-plots", *args],
                             env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_default_sigint)  # fmt: skip
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
 
 
 def _stopped_folder(proc: subprocess.Popen, out: Path, timeout: float = 300) -> Path:
@@ -268,7 +271,7 @@ def _kill_at_a_random_step(proc: subprocess.Popen, out: Path, after: int,
         assert proc.poll() is None, f"the run ended before the kill: {proc.communicate()}"
         found = _checkpointed(out)
         if found is not None and target is None:
-            target = rng.randrange(after + 1, int(0.8 * found[2]))
+            target = rng.randint(after + 1, max(after + 1, int(0.8 * found[2])))
         if found is not None and found[1] >= target:
             break
         time.sleep(0.002)

@@ -12,7 +12,10 @@ import pytest
 from railvti.cli import main
 from railvti.cli._outdir import MARKER
 
-CMD = [sys.executable, "-c", "import sys; from railvti.cli import main; sys.exit(main())"]
+#: the CLI in a child process, with SIGINT's default handler (a shell without job
+#: control, nohup or CI may start the tests with SIGINT ignored, which a child inherits)
+CMD = [sys.executable, "-c", "import signal, sys; signal.signal(signal.SIGINT, "
+       "signal.default_int_handler); from railvti.cli import main; sys.exit(main())"]
 
 
 def test_bad_out_fails_at_once(tmp_path, capsys):
@@ -86,19 +89,12 @@ def test_main_runs_in_a_thread_and_restores_the_sigterm_handler(capsys):
     assert signal.getsignal(signal.SIGTERM) is before
 
 
-def _default_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def _start(out):
-    # a shell without job control starts background commands with SIGINT ignored, and
-    # the child would inherit that: give it the default disposition, as a terminal does;
     # without checkpoints (tests/test_checkpoint.py: what an interrupt keeps with them)
     proc = subprocess.Popen([*CMD, "run", "--speed", "200", "--out", str(out), "--quiet",
                              "--no-checkpoint"],
                             env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_default_sigint)  # fmt: skip
+                            stderr=subprocess.PIPE, text=True)  # fmt: skip
     deadline = time.monotonic() + 60
     while not list(out.parent.glob(f".{out.name}.tmp-*")) and time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()

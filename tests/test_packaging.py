@@ -45,7 +45,7 @@ SUBPACKAGES = tuple(n.removeprefix("railvti.") for n in _tree_packages() if n !=
 #: not copied into the build tree: venvs, VCS data, build and run products
 IGNORE = shutil.ignore_patterns(
     ".venv", ".git", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache",
-    ".ruff_cache", "out", "results",
+    ".ruff_cache", ".hypothesis", "out", "results",
 )
 
 

@@ -48,7 +48,7 @@ from ..checkpoint import (
     write_checkpoint,
 )
 from ..config import RunConfig, StartState
-from ..errors import CheckpointError, ConfigError, SimulationError
+from ..errors import CheckpointError, CheckpointMismatch, ConfigError, SimulationError
 from ..model import CoupledModel, build_model
 from ..provenance import code_version
 from ..results import Result
@@ -102,9 +102,10 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None, progress: bo
     checkpointing : Checkpointing, optional
         With ``out``: when to write ``<out>/checkpoint.npz`` (default:
         :func:`~railvti.checkpoint.default_checkpointing`: every minute on the 3D
-        track, and on an interrupt). A run that ends removes it; an interrupted one
-        (Ctrl-C, SIGTERM) writes the last completed step's before it stops, and
-        :func:`resume` goes on from there. Ignored without ``out``.
+        track, and on an interrupt). A run that ends removes it (unless
+        ``keep_final``); an interrupted one (Ctrl-C, SIGTERM) writes the last
+        completed step's before it stops, and :func:`resume` goes on from there.
+        Ignored without ``out``.
 
     Notes
     -----
@@ -157,7 +158,7 @@ def resume(folder: str | Path, *, config: RunConfig | None = None, progress: boo
     if config is not None:
         diff = config_differences(config.to_mapping(), ckpt.config)
         if diff:
-            raise CheckpointError(f"{where}: the checkpoint is of another configuration "
+            raise CheckpointMismatch(f"{where}: the checkpoint is of another configuration "
                                   f"(keys {', '.join(diff)} differ); resume it without "
                                   "changing the configuration, or start afresh")  # fmt: skip
     try:
@@ -326,14 +327,16 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                 if saver is not None:
                     saver.completed(i, states[0], t_steps)
                 bar.update()
+            stepping = time.perf_counter() - t_steps
+            if saver is not None:
+                saver.finished(t_steps)
+            one_solve = min(one_solve, _best_solve_time(integ.factor, cases[0].u0))
         except BaseException as exc:
             # an interrupt (Ctrl-C, SIGTERM), not an error: the last completed step is
             # a state to go on from; after an error the last periodic checkpoint stays
             if saver is not None and not isinstance(exc, Exception):
                 saver.interrupted(t_steps)
             raise
-        stepping = time.perf_counter() - t_steps
-        one_solve = min(one_solve, _best_solve_time(integ.factor, cases[0].u0))
     runtime = time.perf_counter() - t_start
     work = _work(integ, runtime, stepping, restart)
     batch = {
@@ -350,8 +353,6 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
         "batch_size": len(models),
     }
     runtime = work["runtime_s"]
-    if saver is not None:
-        saver.finished(t_steps)
     log.info("%s: %d DOFs, %d steps in %.2f s", desc, first.n_dofs, n_max, runtime)
     return [c.result(batch, runtime) for c in cases]
 
@@ -374,7 +375,10 @@ class _Checkpointer:
         self.policy, self.case, self.integ = policy, case, integ
         self.restart, self.t_start, self.version = restart, t_start, version
         self.last: tuple[int, HHTState, dict] | None = None
+        # the step of the last attempt and when (the next is due from there), and the
+        # step the checkpoint on disk holds
         self.written = (0 if restart is None else restart.step, time.perf_counter())
+        self.saved: int | None = None if restart is None else restart.step
         self.platform = platform()
 
     def completed(self, i: int, state: HHTState, t_steps: float) -> None:
@@ -387,33 +391,38 @@ class _Checkpointer:
             self.write(t_steps)
 
     def interrupted(self, t_steps: float) -> None:
-        if self.policy.on_interrupt and self.last is not None:
+        if self.policy.on_interrupt:
             self.write(t_steps)
 
     def finished(self, t_steps: float) -> None:
         """The run is complete: keep the last step's checkpoint, or remove it."""
-        if not self.policy.keep_final:
-            (Path(self.case.out) / CHECKPOINT_FILE).unlink(missing_ok=True)
-        elif self.last is not None and self.written[0] != self.last[0]:
+        if self.policy.keep_final:
             self.write(t_steps)
+        else:
+            (Path(self.case.out) / CHECKPOINT_FILE).unlink(missing_ok=True)
+            self.saved = None
 
     def write(self, t_steps: float) -> None:
-        """Write the checkpoint of the last completed step; a failed write (a full disk)
-        is logged and the run goes on with the previous checkpoint."""
+        """Write the checkpoint of the last completed step (unless it is on disk
+        already); a failed write (a full disk) is logged, and the previous checkpoint
+        stays."""
+        if self.last is None or self.last[0] == self.saved:
+            return
         i, state, coupling = self.last
         case = self.case
         now = time.perf_counter()
-        case.flush()  # the channels up to step i are on disk before the checkpoint says so
         try:
+            case.flush()  # the channels up to step i are on disk before the checkpoint
             write_checkpoint(case.out, Checkpoint(
                 step=i, n_steps=case.model.n_steps, state=state, coupling=coupling,
                 u0=case.u0, iterations=case.iters[:i + 1].copy(), frames=case.frame_steps(i),
                 config=case.model.config.to_mapping(), code_version=self.version,
                 counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart),
                 policy=self.policy, platform=self.platform))  # fmt: skip
-        except CheckpointError as exc:
-            log.warning("%s; the run goes on, and tries again when the next is due", exc)
+        except (CheckpointError, OSError) as exc:
+            log.warning("%s; the previous checkpoint stays (the next is tried when due)", exc)
         else:
+            self.saved = i
             log.info("checkpoint at step %d of %d", i, case.model.n_steps)
         self.written = (i, time.perf_counter())
 

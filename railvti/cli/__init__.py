@@ -3,8 +3,9 @@
 Each subcommand lives in its own module of this package and exposes
 ``register(subparsers)`` (adds its parser) and ``run(args) -> int``. The CLI
 is a thin layer over documented Python functions; library errors
-(:class:`railvti.errors.RailvtiError`, :class:`railvti.fem.errors.FemError`) become
-one line on stderr and exit code 2. Ctrl-C (SIGINT) and SIGTERM become one line and
+(:class:`railvti.errors.RailvtiError`, :class:`railvti.fem.errors.FemError`) and
+the machine's (``OSError``) become one line on stderr and exit code 2 (``--debug``:
+the traceback). Ctrl-C (SIGINT) and SIGTERM become one line and
 exit code 128 + the signal's number (130, 143); commands with ``--out`` write into a
 temporary folder renamed into place at the end (:mod:`railvti.cli._outdir`), so an
 interrupted run leaves nothing at ``--out``.
@@ -46,6 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Railway vehicle-track interaction on ballasted track (2D and 3D FE models).",
     )
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the traceback of an error instead of one line")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMANDS:
@@ -69,13 +72,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _terminate) if in_main else None
     try:
         return int(args._run(args) or 0)
-    except (RailvtiError, FemError, SolverError, ConvergenceError) as exc:
-        print(f"railvti {args.command}: error: {exc}{resume_hint(exc)}", file=sys.stderr)
+    except (RailvtiError, FemError, SolverError, ConvergenceError, OSError) as exc:
+        if args.debug:
+            raise
+        # an OSError (a full disk, a vanished folder) is the machine's, not railvti's
+        what = f"{type(exc).__name__}: {exc}" if isinstance(exc, OSError) else str(exc)
+        print(f"railvti {args.command}: error: {what}{resume_hint(exc)}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, Terminated) as exc:
         signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
         if args.command == "envelope":
             after = "; the cases written so far are kept, run the same command to go on"
+        elif getattr(exc, "railvti_completed", None):
+            after = f" as the run ended: it is complete in {exc.railvti_completed}"
         elif resume_hint(exc):
             after = resume_hint(exc)
         elif getattr(args, "out", None) or getattr(args, "resume", None):

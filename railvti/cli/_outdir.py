@@ -11,7 +11,7 @@ folder or one above it.
 A temporary folder holds a lock (``flock``) while its run lives; the next run
 into the same ``--out`` removes the temporary folders whose lock it can take
 (killed runs), and puts back a replaced folder if a run was stopped between
-the two renames of the swap (which blocks SIGINT and SIGTERM).
+the two renames of the swap (which defers SIGINT and SIGTERM).
 
 A stopped run whose temporary folder holds a checkpoint (:mod:`railvti.checkpoint`)
 is kept: ``--resume`` takes it over and finishes it into ``--out``; a new run into
@@ -139,8 +139,13 @@ def partial_runs(out: str | Path) -> list[Path]:
     """The temporary folders beside ``out`` of stopped runs that hold a checkpoint,
     the latest checkpoint first."""
     final = _final(out)
-    found = [p for p in _tmp_glob(final, "tmp") if (p / CHECKPOINT_FILE).is_file() and not _live(p)]
-    return sorted(found, key=lambda p: (p / CHECKPOINT_FILE).stat().st_mtime, reverse=True)
+    found = []
+    for p in _tmp_glob(final, "tmp"):
+        try:  # a folder may go (taken over, or cleaned) while we look
+            found.append(((p / CHECKPOINT_FILE).stat().st_mtime, p))
+        except OSError:
+            continue
+    return [p for _, p in sorted(found, reverse=True) if not _live(p)]
 
 
 def _cleanup(final: Path, discard: bool = False) -> None:
@@ -164,7 +169,8 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
     """Check ``out`` now and yield a temporary folder beside it (with ``resume``: the
     latest stopped run's, taken over); on success the temporary folder replaces
     ``out``. On an error or interrupt it is removed, unless it holds a checkpoint:
-    then it is kept for ``--resume`` and the exception carries ``resumable = out``.
+    then it is kept for ``--resume`` and the exception carries ``railvti_stopped = out``
+    (:func:`resume_hint`). A checkpoint is removed only once the run is in place.
 
     Raises
     ------
@@ -203,43 +209,62 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
             else:
                 shutil.rmtree(tmp, ignore_errors=True)
             raise
-        for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
-            (tmp / name).unlink(missing_ok=True)  # the outputs are complete
         try:
             _check(final, overwrite)  # another process may have written there meanwhile
         except ConfigError as exc:
-            raise ConfigError(f"{exc}; this run's files are in {tmp}") from None
-        (tmp / _LOCK).unlink()
-        with signals_deferred():
-            try:
-                if final.exists():
-                    old = final.parent / f".{final.name}.old-{tag}"
-                    os.rename(final, old)
+            raise ConfigError(f"{exc}; this run's files are in {_keep(tmp, final, tag)}") from None
+        old = final.parent / f".{final.name}.old-{tag}"
+        swapped = False
+        try:
+            with signals_deferred():  # the swap, whole or not at all
+                (tmp / _LOCK).unlink()
+                try:
+                    if final.exists():
+                        os.rename(final, old)
                     os.rename(tmp, final)
-                    shutil.rmtree(old, ignore_errors=True)
-                else:
-                    os.rename(tmp, final)
-            except OSError as exc:
-                kept = final.parent / f".{final.name}.kept-{tag}"  # not cleaned up
-                os.rename(tmp, kept)
-                raise ConfigError(f"--out: cannot move the run into {final} "
-                                  f"({exc.strerror or exc}); its files are in {kept}") from exc
+                    swapped = True
+                except OSError as exc:
+                    if old.exists() and not final.exists():
+                        os.rename(old, final)  # the earlier run back in its place
+                    raise ConfigError(f"--out: cannot move the run into {final} "
+                                      f"({exc.strerror or exc}); its files are in "
+                                      f"{_keep(tmp, final, tag)}") from exc  # fmt: skip
+                # in place and complete: nothing to resume (kept until now, so that a
+                # kill before the swap left a stopped run to go on from)
+                for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
+                    (final / name).unlink(missing_ok=True)
+        except BaseException as exc:
+            if swapped and not isinstance(exc, Exception):  # held during the swap: done
+                exc.railvti_completed = out
+            raise
+        finally:
+            if swapped:
+                shutil.rmtree(old, ignore_errors=True)
     finally:
         lock.close()
+
+
+def _keep(tmp: Path, final: Path, tag: str) -> Path:
+    """Rename a run's temporary folder to one no later run removes; returns it."""
+    kept = final.parent / f".{final.name}.kept-{tag}"
+    os.rename(tmp, kept)
+    return kept
 
 
 def _take_over(final: Path, tmp: Path):
     """Lock the latest stopped run of ``final`` and rename its folder to ``tmp``; returns
     the lock's file (held for the run)."""
     for stopped in partial_runs(final):
-        lock = open(stopped / _LOCK, "a")  # noqa: SIM115 - held for the whole run
+        lock = None
         try:
+            lock = open(stopped / _LOCK, "a")  # noqa: SIM115 - held for the whole run
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             if stopped != tmp:
                 os.rename(stopped, tmp)
             return lock
         except OSError:  # another process took it (or it went) meanwhile
-            lock.close()
+            if lock is not None:
+                lock.close()
     raise ConfigError(f"--resume: the stopped run of {final} was taken by another process")
 
 
@@ -247,7 +272,11 @@ def resume_hint(exc: BaseException) -> str:
     """What to tell the user about the stopped run ``exc`` left beside ``--out``, or ''.
 
     After an interrupt (Ctrl-C, SIGTERM) the run goes on with ``--resume``; after an
-    error the last checkpoint is kept, but going on may meet the error again."""
+    error the last checkpoint is kept (going on may meet the error again); a
+    checkpoint that cannot be resumed (unreadable, of other code) is discarded by
+    ``--overwrite``."""
+    from ..errors import CheckpointError, CheckpointMismatch
+
     out = getattr(exc, "railvti_stopped", None)
     if out is None:
         return ""
@@ -255,8 +284,13 @@ def resume_hint(exc: BaseException) -> str:
 
     runs = partial_runs(out)
     at = checkpoint_step(runs[0]) if runs else None
-    if at is None:
-        return f"; its folder is kept beside {out}: give --overwrite to discard it"
+    if at is None or (isinstance(exc, CheckpointError)
+                      and not isinstance(exc, CheckpointMismatch)):  # fmt: skip
+        return (f"; the stopped run beside {out} cannot go on: --overwrite starts afresh "
+                "and discards it")  # fmt: skip
+    if isinstance(exc, CheckpointMismatch):
+        return (f"; its checkpoint (step {at[0]} of {at[1]}) is kept: railvti run --resume "
+                f"{out} goes on with the configuration it was started with")  # fmt: skip
     if isinstance(exc, Exception):
         return (f"; the last checkpoint (step {at[0]} of {at[1]}) is kept: railvti run "
                 f"--resume {out} goes on from it, --overwrite discards it")  # fmt: skip

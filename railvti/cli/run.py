@@ -73,37 +73,48 @@ def run(args) -> int:
     # before the imports: a bad --out, or nothing to resume, fails at once
     check_out(out, args.overwrite, resume=args.resume is not None)
     from ..analysis.transient import resume, simulate
-    from ..checkpoint import Checkpointing, default_checkpointing
+    from ..checkpoint import Checkpointing, checkpoint_header, default_checkpointing
+    from ..config import RunConfig
     from ..model import build_model
+    from ._outdir import partial_runs
 
+    # the stopped run's configuration and checkpointing (with --resume)
+    header = checkpoint_header(partial_runs(out)[0]) if args.resume else None
+    # an option given (a store_true one as True) sets the configuration: laid over the
+    # stopped run's (or --config), it must give the stopped run's again
+    given = [k for k in args._config_options
+             if getattr(args, k) is not None and getattr(args, k) is not False]
+    base = (RunConfig.from_mapping(header["config"])
+            if header is not None and not args.config else None)  # fmt: skip
+    cfg = _config(args, base) if args.resume is None or given else None
+    if args.resume is None:
+        before = default_checkpointing(cfg)
+    else:  # an unreadable header: resume() says what is wrong with the checkpoint
+        try:
+            before = Checkpointing(**header["policy"])
+        except (TypeError, KeyError, ValueError):
+            before = Checkpointing()
     # the last step's checkpoint is kept until the outputs are written and in place
     # (output_folder removes it): a kill while the figures are drawn loses nothing
-    policy = None
     if args.no_checkpoint:
         if args.checkpoint_every or args.checkpoint_seconds:
             raise ConfigError("--no-checkpoint: not with --checkpoint-every or "
                               "--checkpoint-seconds")  # fmt: skip
         policy = Checkpointing.off()
-    elif args.checkpoint_every is not None or args.checkpoint_seconds is not None:
-        policy = Checkpointing(every_steps=args.checkpoint_every or 0,
-                               every_seconds=args.checkpoint_seconds or 0.0,
-                               keep_final=True)  # fmt: skip
-    # an option given (a store_true one as True) sets the configuration
-    given = [k for k in args._config_options
-             if getattr(args, k) is not None and getattr(args, k) is not False]
-    cfg = _config(args) if args.resume is None or given else None
+    else:  # the options given replace what they say, the rest stays the default's
+        steps, seconds = args.checkpoint_every, args.checkpoint_seconds
+        policy = dataclasses.replace(
+            before, keep_final=True,
+            every_steps=before.every_steps if steps is None else steps,
+            every_seconds=before.every_seconds if seconds is None else seconds)
     with output_folder(out, args.overwrite, resume=args.resume is not None) as folder:
         if args.resume is None:
-            if policy is None:
-                policy = dataclasses.replace(default_checkpointing(cfg), keep_final=True)
             result = simulate(build_model(cfg), out=folder.path, progress=not args.quiet,
                               checkpointing=policy)  # fmt: skip
-        else:  # without checkpoint options: the stopped run's (kept final, as here)
+        else:
             result = resume(folder.path, config=cfg, progress=not args.quiet,
                             checkpointing=policy)  # fmt: skip
         paths = [folder.shown(p) for p in result.to_dir(folder.path, plots=not args.no_plots)]
-    from ..config import RunConfig
-
     cfg = RunConfig.from_mapping(result.config)
     s = result.summary()
     pad = s["pad_force_daf_max"]
@@ -119,8 +130,9 @@ def run(args) -> int:
     return 0
 
 
-def _config(args):
-    """The configuration the options give."""
+def _config(args, base=None):
+    """The configuration the options give, over ``base`` (default: --config's, or the
+    preset's)."""
     from ..config import ModelKind
 
     over = case_overrides(args)
@@ -130,7 +142,7 @@ def _config(args):
         over["track_model"] = ModelKind(args.track)
     if args.seed is not None:
         over["seed"] = args.seed
-    cfg = config_from_args(args, **over)
+    cfg = config_from_args(args, base, **over)
     if args.vtk_every is not None:
         cfg = cfg.replace(output=dataclasses.replace(cfg.output, vtk_every=args.vtk_every))
     return cfg
