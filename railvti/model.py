@@ -387,7 +387,7 @@ class CoupledModel(_Assembled):
         profile whose longest wavelength is longer than the distance the wheels travel
         after ``output.lead_in`` (the statistics see less than one wave of it)."""
         out = plausibility_warnings(self.config)
-        spec = None if self.profile is None else self.profile.spec
+        spec = getattr(self.profile, "spec", None)  # a profile of measured heights has none
         if spec is not None and self.coupling is not None:
             c = self.config
             seen = self.speed * max(self.n_steps * c.simulation.dt - c.output.lead_in, 0.0)
