@@ -393,10 +393,10 @@ class CoupledModel(_Assembled):
             seen = self.speed * max(self.n_steps * c.simulation.dt - c.output.lead_in, 0.0)
             longest = max(spec.wavelength_band)
             if seen < longest:
-                key = "track.length" if c.track_kind is ModelKind.TWO_D else "track3d.length"
                 out.append(f"the wheels travel {seen:.3g} m after output.lead_in, less than the "
                            f"longest wavelength of profile {c.irregularity} ({longest:g} m): "
-                           f"the statistics see part of one wave of it; lengthen {key}")
+                           f"the statistics see part of one wave of it; lengthen "
+                           f"{_track_length_key(c)}")
         return out
 
     def probes(self) -> Probes:
@@ -485,9 +485,8 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
     length = _track_length(config)
     travel = length - 2 * margin - span
     if travel <= 0:
-        key = "track.length" if config.track_kind is ModelKind.TWO_D else "track3d.length"
         raise ConfigError(
-            f"key '{key}': {length} m leaves no travel for a "
+            f"key '{_track_length_key(config)}': {length} m leaves no travel for a "
             f"{span:.3f} m wheel base with end_margin {margin} m on both sides"
         )
     return margin + (rel - rel.min()), travel
@@ -509,6 +508,11 @@ def _track_length(config: RunConfig) -> float:
     if config.track_kind is ModelKind.TWO_D:
         return config.track.length
     return config.track3d.resolved_length()
+
+
+def _track_length_key(config: RunConfig) -> str:
+    """The configuration key of :func:`_track_length`."""
+    return "track.length" if config.track_kind is ModelKind.TWO_D else "track3d.length"
 
 
 def _profile(config: RunConfig) -> Profile:

@@ -274,7 +274,7 @@ def _kill_at_a_random_step(proc: subprocess.Popen, out: Path, after: int,
             target = rng.randint(after + 1, max(after + 1, int(0.8 * found[2])))
         if found is not None and found[1] >= target:
             break
-        time.sleep(0.002)
+        time.sleep(0.01)  # a poll reads the checkpoint's header: keep it light
     time.sleep(rng.uniform(0.0, 0.1))  # anywhere before the next checkpoint, or in it
     proc.kill()
     proc.communicate()

@@ -159,8 +159,8 @@ def resume(folder: str | Path, *, config: RunConfig | None = None, progress: boo
         diff = config_differences(config.to_mapping(), ckpt.config)
         if diff:
             raise CheckpointMismatch(f"{where}: the checkpoint is of another configuration "
-                                  f"(keys {', '.join(diff)} differ); resume it without "
-                                  "changing the configuration, or start afresh")  # fmt: skip
+                                     f"(keys {', '.join(diff)} differ); resume it without "
+                                     "changing the configuration, or start afresh")  # fmt: skip
     try:
         saved = RunConfig.from_mapping(ckpt.config)
     except ConfigError as exc:
@@ -256,11 +256,12 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                           "folder, not for a batch")  # fmt: skip
     # the code that runs is the code at the start (a source edited meanwhile is not it)
     version = code_version() if policy is not None else ""
-    for w in dict.fromkeys(w for m in models for w in m.warnings()):
+    warnings = [m.warnings() for m in models]
+    for w in dict.fromkeys(w for ws in warnings for w in ws):
         log.warning(w)
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
-    cases = [_Case(m, o) for m, o in zip(models, outs)]
+    cases = [_Case(m, o, ws) for m, o, ws in zip(models, outs, warnings)]
     first.system.derived.pop("track_factor", None)
     for c in cases:
         c.start(restart)
@@ -430,8 +431,8 @@ class _Checkpointer:
 class _Case:
     """One model of a :func:`simulate_many` batch: its start, its records and files."""
 
-    def __init__(self, model: CoupledModel, out: str | Path | None):
-        self.model, self.out = model, out
+    def __init__(self, model: CoupledModel, out: str | Path | None, warnings: list[str]):
+        self.model, self.out, self.warnings = model, out, warnings
         self.every = model.config.output.vtk_every
         self.probes = model.probes()
 
@@ -507,7 +508,7 @@ class _Case:
         losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
         extra = dict(batch)
         extra.update({
-            "warnings": model.warnings(),
+            "warnings": self.warnings,
             "newton_iterations_mean": float(self.iters[1:].mean()) if n > 1 else 0.0,
             "speed_kmh": config.speed_kmh,
             "irregularity": config.irregularity,
