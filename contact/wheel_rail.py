@@ -82,7 +82,10 @@ class WheelRailCoupling:
     look_ahead : float
         Distance (m) ahead of the wheels whose rail DOFs :meth:`upcoming_dofs`
         names (:class:`railvti.fem.coupling.LookAhead`): the integrator computes
-        their columns of ``A^{-1}`` in one batch. One sleeper bay by default.
+        their columns of ``A^{-1}`` in one batch. Four sleeper bays (2.4 m) by
+        default: on the 3D ``default`` track that is a batch of about 64 columns, and
+        a column costs 31 ms in a batch of 64 against 43 ms in one of 18 (one bay) and
+        136 ms alone (the full factor, OpenBLAS on one thread).
     """
 
     rails: tuple
@@ -93,7 +96,7 @@ class WheelRailCoupling:
     law: ContactLaw
     wheel_coeffs: np.ndarray | None = None
     local_flexibility: bool = True
-    look_ahead: float = 0.6
+    look_ahead: float = 2.4
 
     def __post_init__(self):
         d = np.asarray(self.wheel_dofs, dtype=np.int64)
@@ -148,10 +151,12 @@ class WheelRailCoupling:
     def upcoming_dofs(self, t: float) -> np.ndarray:
         """Rail DOFs under the wheels from ``x(t)`` to ``look_ahead`` further on, and the
         wheels' DOFs (:class:`railvti.fem.coupling.LookAhead`)."""
-        ahead = np.linspace(0.0, self.look_ahead, 9)
         x = self.positions(t)
         out = [self.wheel_dofs.ravel()]
         for idx, rail in self._rail_groups:
+            # points half an element apart: every element ahead is named
+            n_pts = int(np.ceil(2.0 * self.look_ahead / np.min(np.diff(rail.x)))) + 1
+            ahead = np.linspace(0.0, self.look_ahead, max(n_pts, 2))
             xs = (x[idx][:, None] + ahead[None, :]).ravel()
             lo, hi = rail.x[0], rail.x[-1]  # a wheel near the end looks no further
             out.append(rail.under(np.clip(xs, lo, hi))[0].ravel())

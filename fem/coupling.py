@@ -27,6 +27,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .errors import ConvergenceError, FemError
+from .mirror import validate_mirror
 from .solvers import Factor
 
 __all__ = [
@@ -131,7 +132,7 @@ class InverseColumns:
 
     Parameters
     ----------
-    factor : Factor
+    factor : Factor or MirrorFactor
         Factorisation of ``A``.
     max_bytes : float
         Memory budget of the cache (bytes). At least 64 columns are kept.
@@ -149,14 +150,7 @@ class InverseColumns:
         self.mirrored = 0
         self._mirror = None
         if mirror is not None:
-            p, sg = (np.asarray(a) for a in mirror)
-            n = factor.n
-            valid = (p.shape == (n,) and sg.shape == (n,) and p.min() >= 0 and p.max() < n
-                     and np.array_equal(p[p], np.arange(n)) and np.all(np.abs(sg) == 1.0))
-            if not valid:
-                raise FemError(f"mirror must be an involution of range({n}) with a sign "
-                               "+1 or -1 per DOF")  # fmt: skip
-            self._mirror = (p.astype(np.int64), sg.astype(float))
+            self._mirror = validate_mirror(mirror, factor.n)
         self._slots: dict[int, _Slot] = {}
 
     def _ensure(self, flat: list[int]) -> list[np.ndarray]:
@@ -182,11 +176,11 @@ class InverseColumns:
                 solve += [d for d in missing if p[d] >= d]
                 missing = list(dict.fromkeys(solve))
             if missing:
-                rhs = np.zeros((self.factor.n, len(missing) + len(missing) % 2))
-                rhs[missing, np.arange(len(missing))] = 1.0
-                sol = self.factor.solve(rhs).reshape(rhs.shape)
+                sol = self.factor.unit_columns(np.array(missing), len(missing) + len(missing) % 2)
+                sol = np.asfortranarray(sol)
                 for i, d in enumerate(missing):
-                    self._cols[d] = np.ascontiguousarray(sol[:, i])
+                    # a copy: a view would keep the whole block alive past the budget
+                    self._cols[d] = sol[:, i].copy()
             for d in images:
                 p, sg = self._mirror
                 self._cols[d] = sg[d] * sg * self._cols[int(p[d])][p]

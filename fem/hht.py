@@ -88,7 +88,8 @@ from .coupling import (
     solve_gaps,
 )
 from .errors import ConvergenceError, FemError
-from .solvers import Backend, factorize
+from .mirror import MirrorFactor, factorize_mirrored
+from .solvers import Backend, Factor, factorize
 
 __all__ = [
     "HHTParameters", "HHTState", "HHT", "LoadFunction", "effective_matrix", "validate_dt",
@@ -300,6 +301,22 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
+def _row_halves(X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
+    """``(r, X[:r], X[r:])`` with ``r`` the row that halves the nonzeros of ``X``.
+
+    The two blocks share ``X``'s ``data`` and ``indices`` (slices, not copies); only
+    their row pointers are new."""
+    ip = X.indptr
+    r = int(np.searchsorted(ip, ip[-1] // 2))
+
+    def rows(a: int, b: int) -> sp.csr_matrix:
+        lo, hi = ip[a], ip[b]
+        return sp.csr_matrix((X.data[lo:hi], X.indices[lo:hi], ip[a:b + 1] - lo),
+                             shape=(b - a, X.shape[1]), copy=False)  # fmt: skip
+
+    return r, rows(0, r), rows(r, X.shape[0])
+
+
 def _forget_slot(ref: weakref.ref, slot: int) -> None:
     """Finalizer of a coupling: free its slot in the integrator, if that still lives."""
     integ = ref()
@@ -337,8 +354,11 @@ class HHT:
         27-DOF vehicle on ``default``), outside this budget.
     mirror : (ndarray of int, ndarray), optional
         A mirror symmetry ``(p, s)`` of ``M``, ``C`` and ``K`` (signed permutation,
-        see :class:`~railvti.fem.coupling.InverseColumns`): mirror-image columns of
-        the cache are mapped instead of solved for.
+        see :mod:`~railvti.fem.mirror`; checked on ``A``). ``A`` is then factorised
+        as its symmetric and antisymmetric halves
+        (:func:`~railvti.fem.mirror.factorize_mirrored`: on the 3D ``default``
+        track 59 % of the full factor's nonzeros, a solve 64 % of the full one's),
+        and mirror-image columns of the cache are mapped instead of solved for.
     """
 
     def __init__(
@@ -364,13 +384,24 @@ class HHT:
         self.newton_tol = newton_tol
         self.newton_max_iter = newton_max_iter
         self._c0, self._c1 = _newmark_coefficients(self.dt, params)
+        al, ga, c0, c1, dt = params.alpha, params.gamma, self._c0, self._c1, self.dt
+        h = dt * dt * (0.5 - params.beta)
+        # the right-hand side on the carried (Mu, Mv, Ma, Cu, Cv, Ca, Ku); see step_many
+        self._rhs_coef = np.array([c0, c0 * dt, c0 * h, (1 + al) * c1, (1 + al) * c1 * dt - 1.0,
+                                   (1 + al) * (c1 * h - dt * (1 - ga)), al])  # fmt: skip
+        # Newmark's predictors u_p = u + dt v + h a and v_p = v + dt (1 - ga) a on (u, v, a)
+        self._predictor_coef = (np.array([1.0, dt, h]), np.array([0.0, 1.0, dt * (1 - ga)]))
         # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
         rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
-        self.factor = factorize(A, backend, name="the HHT effective matrix c0 M + (1 + alpha) "
-                                "(c1 C + K)", hint="a DOF with neither mass nor stiffness, "
-                                "or a negative mass, damping or stiffness")  # fmt: skip
+        what = dict(name="the HHT effective matrix c0 M + (1 + alpha) (c1 C + K)",
+                    hint="a DOF with neither mass nor stiffness, or a negative mass, "
+                    "damping or stiffness")  # fmt: skip
+        self.factor: Factor | MirrorFactor = (
+            factorize(A, backend, **what) if mirror is None
+            else factorize_mirrored(A, mirror, backend, **what))  # fmt: skip
         self.M, self.C, self.K = rows
+        self._row_cuts: dict[int, tuple[int, sp.csr_matrix, sp.csr_matrix]] = {}
         self._cache_bytes, self._mirror = cache_bytes, mirror
         self._watched: set[int] = set()  # slots of the cache with a finalizer
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
@@ -431,27 +462,35 @@ class HHT:
 
     # ------------------------------------------------------------------ stepping
     def _matvecs(self, pairs, out) -> None:
-        """``out[i][:] = X_i @ x_i`` for ``pairs = [(X_i, x_i), ...]``, two at a time.
+        """``out[i][:] = X_i @ x_i`` for ``pairs = [(X_i, x_i), ...]`` on two threads.
 
         scipy's CSR product releases the GIL, and a step's BLAS runs on one thread,
-        so a second thread takes every other product (measured on a 13.6 M-nonzero
-        matrix with the other core busy: two products 35 -> 22 ms). Below
-        :data:`_THREADED_NNZ` nonzeros handing a product over costs more than it
-        saves (2D track: 35 against 100 us for two).
+        so a second thread takes the lower rows of every product: each matrix is cut
+        once at the row that halves its nonzeros (:func:`_row_halves`, views of its
+        arrays). Giving whole products to the two threads instead left the main one
+        waiting for ``C`` (2.5 times the nonzeros of ``M`` on the 3D track): 9 ms of a
+        17 ms pair on the 90 m ``default`` track. Below :data:`_THREADED_NNZ`
+        nonzeros handing work over costs more than it saves (2D track: 35 against
+        100 us for two products).
         """
-        threaded = self.K.nnz >= _THREADED_NNZ
-        for i in range(0, len(pairs), 2):
-            later = None
-            if threaded and i + 1 < len(pairs):
-                X, x = pairs[i + 1]
-                later = _matvec_pool().submit(X.dot, x)
-            X, x = pairs[i]
-            out[i][:] = X @ x
-            if later is not None:
-                out[i + 1][:] = later.result()
-            elif i + 1 < len(pairs):
-                X, x = pairs[i + 1]
-                out[i + 1][:] = X @ x
+        if self.K.nnz < _THREADED_NNZ:
+            for (X, x), y in zip(pairs, out):
+                y[:] = X @ x
+            return
+        halves = [self._halves(X) for X, _ in pairs]
+        later = [_matvec_pool().submit(lower.dot, x) for (_, x), (_, _, lower) in
+                 zip(pairs, halves)]  # fmt: skip
+        for (_, x), (r, upper, _), y in zip(pairs, halves, out):
+            y[:r] = upper @ x
+        for fut, (r, _, _), y in zip(later, halves, out):
+            y[r:] = fut.result()
+
+    def _halves(self, X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
+        """``X``'s row halves (:func:`_row_halves`), cut once per matrix."""
+        key = id(X)
+        if key not in self._row_cuts:
+            self._row_cuts[key] = _row_halves(X)
+        return self._row_cuts[key]
 
     def products(self, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``M u, M v, M a, C u, C v, C a, K u`` as rows of one array, shape (7, n)."""
@@ -515,14 +554,15 @@ class HHT:
             fresh = (s.products.shape != (7, self.n)
                      or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
             P = self.products(s.u, s.v, s.a) if fresh else s.products
-            Mu, Mv, Ma, Cu, Cv, Ca, Ku = P
             f1 = self._load(loads[j], s.t + dt)
-            Mu_p = Mu + dt * Mv + h * Ma
-            Cu_p = Cu + dt * Cv + h * Ca
-            Cv_p = Cv + dt * (1 - ga) * Ca
-            B[:, j] = (1 + al) * f1 - al * s.f + al * (Ku + s.fc + Cv) + c0 * Mu_p \
-                - (1 + al) * (Cv_p - c1 * Cu_p)
-            pred.append((P, f1, Mu_p, Cu_p, Cv_p))
+            # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
+            # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
+            # carried products (a BLAS gemv, measured 6x faster than the numpy terms)
+            b = B[:, j]
+            np.dot(self._rhs_coef, P, out=b)
+            b += (1 + al) * f1
+            b += al * (s.fc - s.f)
+            pred.append((P, f1))
         # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
         U = np.asfortranarray(self.factor.solve(B[:, 0] if k == 1 else B).reshape(self.n, k))
         out = []
@@ -544,23 +584,34 @@ class HHT:
         Uc = np.ascontiguousarray(U)  # CSR times a C-ordered block: no copy per product
         self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, CU])
         new = []
-        for j, (s, (P, f1, Mu_p, Cu_p, Cv_p), (t1, F, g, fc1, iters)) in enumerate(
-                zip(states, pred, out)):  # fmt: skip
+        pu, pv = self._predictor_coef
+        for j, (s, (P, f1), (t1, F, g, fc1, iters)) in enumerate(zip(states, pred, out)):
             u1 = U[:, j].copy()
-            u_p = s.u + dt * s.v + h * s.a
-            v_p = s.v + dt * (1 - ga) * s.a
-            a1 = c0 * (u1 - u_p)
-            v1 = v_p + ga * dt * a1
-            Mv, Ma = P[1], P[2]
+            # a1 = c0 (u1 - u_p), v1 = v_p + ga dt a1: in place, no temporaries of u_p, v_p
+            a1 = u1 - s.u
+            a1 -= dt * s.v
+            a1 -= h * s.a
+            a1 *= c0
+            v1 = s.a * (dt * (1 - ga))
+            v1 += s.v
+            v1 += (ga * dt) * a1
             P1 = np.empty((7, self.n))
             Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1 = P1
             Mu1[:], Cu1[:] = MU[:, j], CU[:, j]
-            np.multiply(Mu1 - Mu_p, c0, out=Ma1)
-            Mv1[:] = Mv + dt * (1 - ga) * Ma + ga * dt * Ma1
-            np.multiply(Cu1 - Cu_p, c0, out=Ca1)
-            Cv1[:] = Cv_p + ga * dt * Ca1
+            # the same recursion on M and C: X a1 = c0 (X u1 - X u_p),
+            # X v1 = X v_p + ga dt X a1; X u_p, X v_p are gemvs over (X u, X v, X a)
+            for Xu1, Xv1, Xa1, rows in ((Mu1, Mv1, Ma1, P[0:3]), (Cu1, Cv1, Ca1, P[3:6])):
+                np.dot(pu, rows, out=Xa1)
+                np.subtract(Xu1, Xa1, out=Xa1)
+                Xa1 *= c0
+                np.dot(pv, rows, out=Xv1)
+                Xv1 += (ga * dt) * Xa1
             # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
-            Ku1[:] = (B[:, j] - c0 * Mu1) / (1 + al) - fc1 - c1 * Cu1
+            np.multiply(Mu1, -c0, out=Ku1)
+            Ku1 += B[:, j]
+            Ku1 *= 1.0 / (1 + al)
+            Ku1 -= fc1
+            Ku1 -= c1 * Cu1
             new.append(HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1))
         return new
 

@@ -92,11 +92,43 @@ class Factor:
 
     __call__ = solve
 
+    def unit_columns(self, dofs: np.ndarray, width: int | None = None) -> np.ndarray:
+        """Columns ``A^{-1} e_d`` of the inverse, one multi-RHS solve.
+
+        Parameters
+        ----------
+        dofs : ndarray of int, shape (m,)
+            The DOFs ``d``.
+        width : int, optional
+            Columns of the block solved (at least ``m``; default ``m``): the last
+            ``width - m`` right-hand sides are zero, so are their solutions.
+
+        Returns
+        -------
+        ndarray, shape (n, width)
+        """
+        rhs = _unit_block(self.n, dofs, width)
+        return self.solve(rhs).reshape(rhs.shape)
+
     def nnz_factor(self) -> int:
         """Number of nonzeros in the triangular factor(s) (L, or L + U)."""
         if self.backend is Backend.CHOLMOD:
             return int(self._impl.L().nnz)
         return int(self._impl.L.nnz + self._impl.U.nnz)
+
+
+def _unit_block(n: int, dofs, width: int | None) -> np.ndarray:
+    """``[e_d0, e_d1, ..., 0, ...]``, shape (n, width): the right-hand sides of
+    :meth:`Factor.unit_columns`."""
+    d = np.asarray(dofs, dtype=np.int64).ravel()
+    width = d.size if width is None else int(width)
+    if width < d.size or (d.size and (d.min() < 0 or d.max() >= n)):
+        raise FemError(f"unit columns: {d.size} DOFs in range({n}) and a width of at "
+                       f"least {d.size}, got DOFs in [{d.min(initial=0)}, "
+                       f"{d.max(initial=0)}] and width {width}")  # fmt: skip
+    rhs = np.zeros((n, width))
+    rhs[d, np.arange(d.size)] = 1.0
+    return rhs
 
 
 def fill_reducing_ordering(A) -> np.ndarray:

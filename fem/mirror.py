@@ -1,0 +1,241 @@
+"""Mirror-symmetric matrices: the symmetric and antisymmetric halves, factorised apart.
+
+A mirror is a signed permutation ``Q``, ``(Q u)[i] = s_i u[p_i]``, with ``p`` an
+involution and ``s_i s_{p_i} = 1`` (so ``Q^2 = I`` and ``Q`` is orthogonal and
+symmetric). A matrix with ``Q A Q^T = A`` commutes with ``Q``, so it maps the
+symmetric fields (``Q u = u``) and the antisymmetric ones (``Q u = -u``) into
+themselves. With orthonormal bases ``Ts`` (n, ns) and ``Ta`` (n, na) of the two
+(``ns + na = n``; for a pair ``i < p_i`` the columns ``(e_i +- s_{p_i} e_{p_i}) / sqrt 2``,
+for a fixed point ``p_i = i`` the column ``e_i`` in the half its sign ``s_i`` puts it
+in),
+
+    A^{-1} = Ts As^{-1} Ts^T + Ta Aa^{-1} Ta^T,    As = Ts^T A Ts,  Aa = Ta^T A Ta,
+
+exactly. Each half is a matrix on half the mesh, and the fill of a nested-dissection
+factor of a long slab grows with the square of its cross-section, so the two half
+factors hold fewer nonzeros than the full one. Measured on the HHT matrix of the
+90 m 3D ``default`` track (247 908 DOFs, CHOLMOD, OpenBLAS on one thread): 77.3 M
+nonzeros in L against 23.8 M + 21.9 M for the halves; one solve 0.160 s against
+0.060 + 0.043 s; 18 right-hand sides 0.68 s against 0.19 + 0.20 s; factorisation
+11.5 s against 4.3 + 4.2 s.
+
+:func:`mirror_bases` builds ``Ts`` and ``Ta``; :func:`factorize_mirrored` returns a
+:class:`MirrorFactor`, which solves ``A x = b`` through the two halves and has the
+interface of :class:`~railvti.fem.solvers.Factor`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from .errors import FemError
+from .solvers import Backend, Factor, factorize
+
+__all__ = ["validate_mirror", "mirror_bases", "check_mirror_symmetric", "MirrorFactor", "factorize_mirrored"]
+
+Mirror = tuple[np.ndarray, np.ndarray]
+
+#: relative gap ``|Q A Q^T x - A x| / |A x|`` (max norms, random x) above which a matrix
+#: is not taken as mirror-symmetric: mirrored elements integrate to the same matrices
+#: up to round-off (~1e-15 of the product), an asymmetric model differs at O(1)
+MIRROR_TOL = 1e-9
+
+
+def validate_mirror(mirror: Mirror, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(p, s)`` as int64 and float arrays, checked to be a mirror of ``n`` DOFs.
+
+    Raises
+    ------
+    FemError
+        Unless ``p`` is an involution of ``range(n)`` and every sign is +1 or -1 with
+        ``s[i] s[p[i]] = 1``.
+    """
+    p, s = (np.asarray(a) for a in mirror)
+    valid = (p.shape == (n,) and s.shape == (n,) and np.issubdtype(p.dtype, np.integer)
+             and (n == 0 or (p.min() >= 0 and p.max() < n)))  # fmt: skip
+    if valid:
+        p = p.astype(np.int64)
+        valid = (np.array_equal(p[p], np.arange(n)) and np.all(np.abs(s) == 1.0)
+                 and np.all(s * s[p] == 1.0))  # fmt: skip
+    if not valid:
+        raise FemError(f"a mirror must be (p, s) with p an involution of range({n}) and "
+                       "signs s of +1 or -1 with s[i] s[p[i]] = 1")  # fmt: skip
+    return p, s.astype(float)
+
+
+def mirror_bases(mirror: Mirror, n: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """Orthonormal bases of the symmetric and antisymmetric fields of a mirror.
+
+    Parameters
+    ----------
+    mirror : (ndarray of int, ndarray), shapes (n,) and (n,)
+        ``(p, s)``: ``(Q u)[i] = s[i] u[p[i]]``.
+    n : int
+        Number of DOFs.
+
+    Returns
+    -------
+    Ts : scipy.sparse.csr_matrix, shape (n, ns)
+        Columns spanning ``Q u = u``: one per pair ``i < p[i]`` and per fixed point
+        with ``s[i] = +1``, in increasing order of ``i``.
+    Ta : scipy.sparse.csr_matrix, shape (n, na)
+        Columns spanning ``Q u = -u``: one per pair and per fixed point with
+        ``s[i] = -1``. ``ns + na = n`` and ``[Ts Ta]`` is orthogonal.
+
+    Raises
+    ------
+    FemError
+        If ``(p, s)`` is not a mirror (``p`` not an involution, a sign not +-1, or
+        ``s[i] s[p[i]] != 1``).
+    """
+    p, s = validate_mirror(mirror, n)
+    i = np.arange(n)
+    pair, fixed = i < p, i == p
+
+    def basis(sign: float) -> sp.csr_matrix:
+        lead = np.flatnonzero(pair | (fixed & (s == sign)))
+        single = p[lead] == lead
+        r = np.sqrt(0.5)
+        rows = np.concatenate([lead, p[lead[~single]]])
+        cols = np.concatenate([np.arange(lead.size), np.flatnonzero(~single)])
+        vals = np.concatenate([np.where(single, 1.0, r), sign * s[p[lead[~single]]] * r])
+        return sp.csr_matrix((vals, (rows, cols)), shape=(n, lead.size))
+
+    return basis(1.0), basis(-1.0)
+
+
+def check_mirror_symmetric(A, mirror: Mirror, name: str = "matrix",
+                           tol: float = MIRROR_TOL) -> None:  # fmt: skip
+    """Refuse ``A`` unless ``Q A Q^T = A`` (checked with a random vector).
+
+    Raises
+    ------
+    FemError
+        If ``max |Q A Q^T x - A x| > tol max |A x|`` for a random ``x``, naming ``name``.
+    """
+    n = A.shape[0]
+    p, s = validate_mirror(mirror, n)
+    x = np.random.default_rng(0).standard_normal(n)
+    qx = s * x[p]  # Q x (= Q^T x: Q is symmetric)
+    ax = A @ x
+    gap = np.max(np.abs(s * (A @ qx)[p] - ax), initial=0.0)
+    scale = np.max(np.abs(ax), initial=0.0)
+    if gap > tol * scale:
+        raise FemError(f"{name} is not symmetric under the mirror given: |Q A Q^T x - A x| "
+                       f"= {gap:.3e} against |A x| = {scale:.3e} (tolerance {tol:g})")
+
+
+class MirrorFactor:
+    """Factors of the two halves of a mirror-symmetric matrix, solving as one.
+
+    ``solve(b) = Ts As^{-1} Ts^T b + Ta Aa^{-1} Ta^T b``. The attributes are those of
+    :class:`~railvti.fem.solvers.Factor`; ``n_solves`` counts columns of the full
+    system (one per column of ``b``, not two).
+
+    Attributes
+    ----------
+    halves : (Factor, Factor)
+        The symmetric and the antisymmetric half.
+    bases : (scipy.sparse.csr_matrix, scipy.sparse.csr_matrix)
+        ``Ts`` (n, ns) and ``Ta`` (n, na).
+    """
+
+    def __init__(self, halves: tuple[Factor, Factor], bases: tuple[sp.csr_matrix, sp.csr_matrix],
+                 factor_time: float):  # fmt: skip
+        self.halves = halves
+        self.bases = bases
+        self._bases_t = tuple(sp.csr_matrix(T.T) for T in bases)
+        # (column, value) of each row's one nonzero (column 0, value 0 for an empty row)
+        self._rows = []
+        for T in bases:
+            T = sp.csr_matrix(T)
+            counts = np.diff(T.indptr)
+            if np.any(counts > 1):
+                raise FemError("a mirror basis has a row with two nonzeros")
+            col, w = np.zeros(T.shape[0], dtype=np.int64), np.zeros(T.shape[0])
+            has = counts == 1
+            col[has], w[has] = T.indices[T.indptr[:-1][has]], T.data[T.indptr[:-1][has]]
+            self._rows.append((col, w))
+        self.n = bases[0].shape[0]
+        self.backend: Backend = halves[0].backend
+        self.dtype = halves[0].dtype
+        self.factor_time = factor_time
+        self.n_solves = 0
+        self.solve_time = 0.0
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
+        b = np.asarray(b)
+        if b.shape[0] != self.n:
+            raise FemError(f"right-hand side has {b.shape[0]} rows, the matrix has {self.n}")
+        t0 = time.perf_counter()
+        (Fs, Fa), (Ts, Ta), (Tst, Tat) = self.halves, self.bases, self._bases_t
+        x = Ts @ Fs.solve(Tst @ b)
+        x += Ta @ Fa.solve(Tat @ b)
+        self.solve_time += time.perf_counter() - t0
+        self.n_solves += 1 if b.ndim == 1 else b.shape[1]
+        return x
+
+    __call__ = solve
+
+    def unit_columns(self, dofs: np.ndarray, width: int | None = None) -> np.ndarray:
+        """Columns ``A^{-1} e_d``, shape (n, width), as
+        :meth:`~railvti.fem.solvers.Factor.unit_columns`.
+
+        A row of ``Ts`` or ``Ta`` has at most one nonzero, so ``T^T e_d`` is that one
+        entry and ``T Y`` a scaled gather of rows of ``Y``: the half blocks are built
+        and mapped back directly, not by sparse products over the block.
+        """
+        d = np.asarray(dofs, dtype=np.int64).ravel()
+        width = d.size if width is None else int(width)
+        if width < d.size or (d.size and (d.min() < 0 or d.max() >= self.n)):
+            raise FemError(f"unit columns: {d.size} DOFs in range({self.n}) and a width of "
+                           f"at least {d.size}, got width {width}")  # fmt: skip
+        t0 = time.perf_counter()
+        x = np.zeros((self.n, width))
+        j = np.arange(d.size)
+        for F, (col, w) in zip(self.halves, self._rows):
+            rhs = np.zeros((F.n, width))
+            on = w[d] != 0.0
+            rhs[col[d[on]], j[on]] = w[d[on]]
+            y = F.solve(rhs).reshape(rhs.shape)
+            x += w[:, None] * y[col]
+        self.solve_time += time.perf_counter() - t0
+        self.n_solves += width
+        return x
+
+    def nnz_factor(self) -> int:
+        """Nonzeros of the two halves' factors together."""
+        return sum(F.nnz_factor() for F in self.halves)
+
+
+def factorize_mirrored(A, mirror: Mirror, backend: Backend | str = Backend.AUTO, *,
+                       name: str = "matrix", hint: str = "") -> MirrorFactor:  # fmt: skip
+    """Factorise a mirror-symmetric matrix as its two halves.
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (n, n)
+        Real symmetric positive definite with ``Q A Q^T = A`` (checked,
+        :func:`check_mirror_symmetric`).
+    mirror : (ndarray of int, ndarray)
+        ``(p, s)`` of :func:`mirror_bases`.
+    backend, name, hint
+        As for :func:`~railvti.fem.solvers.factorize`, for each half.
+
+    Returns
+    -------
+    MirrorFactor
+    """
+    A = sp.csc_matrix(A)
+    check_mirror_symmetric(A, mirror, name)
+    t0 = time.perf_counter()
+    bases = mirror_bases(mirror, A.shape[0])
+    halves = tuple(
+        factorize((T.T @ A @ T).tocsc(), backend, name=f"the {half} half of {name}", hint=hint)
+        for T, half in zip(bases, ("symmetric", "antisymmetric"))
+    )
+    return MirrorFactor(halves, bases, time.perf_counter() - t0)

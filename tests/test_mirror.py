@@ -1,0 +1,142 @@
+"""Mirror-symmetric matrices factorised as their two halves (``railvti.fem.mirror``)."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from railvti.fem.errors import FemError
+from railvti.fem.hht import HHT, HHTParameters
+from railvti.fem.mirror import (
+    MirrorFactor,
+    check_mirror_symmetric,
+    factorize_mirrored,
+    mirror_bases,
+    validate_mirror,
+)
+from railvti.fem.solvers import factorize
+
+
+def _mirror(n_pairs: int, n_plus: int, n_minus: int, seed: int = 0):
+    """A random mirror: ``n_pairs`` swapped pairs (random signs, equal within a pair),
+    and fixed points of sign +1 and -1, in shuffled order."""
+    rng = np.random.default_rng(seed)
+    n = 2 * n_pairs + n_plus + n_minus
+    order = rng.permutation(n)
+    a, b = order[:n_pairs], order[n_pairs:2 * n_pairs]
+    p = np.arange(n)
+    p[a], p[b] = b, a
+    s = np.ones(n)
+    flip = rng.random(n_pairs) < 0.5
+    s[a[flip]] = s[b[flip]] = -1.0
+    s[order[2 * n_pairs + n_plus:]] = -1.0
+    return p, s
+
+
+def _q(p, s):
+    n = p.size
+    return sp.csr_matrix((s, (np.arange(n), p)), shape=(n, n))
+
+
+def _symmetric_spd(p, s, seed: int = 1):
+    n = p.size
+    rng = np.random.default_rng(seed)
+    B = sp.random(n, n, density=0.1, random_state=rng)
+    A0 = B @ B.T + n * sp.eye(n)
+    Q = _q(p, s)
+    return sp.csc_matrix(0.5 * (A0 + Q @ A0 @ Q.T))
+
+
+def test_the_bases_are_orthonormal_and_split_the_space():
+    p, s = _mirror(20, 3, 4)
+    Ts, Ta = mirror_bases((p, s), p.size)
+    assert Ts.shape == (p.size, 23) and Ta.shape == (p.size, 24)
+    T = sp.hstack([Ts, Ta]).toarray()
+    # [Ts Ta] is orthogonal: round-off of 1/sqrt(2)^2 only
+    np.testing.assert_allclose(T.T @ T, np.eye(p.size), atol=1e-15)
+    Q = _q(p, s)
+    np.testing.assert_allclose((Q @ Ts).toarray(), Ts.toarray(), atol=0)
+    np.testing.assert_allclose((Q @ Ta).toarray(), -Ta.toarray(), atol=0)
+
+
+def test_the_halves_solve_as_the_full_factor():
+    p, s = _mirror(40, 5, 6)
+    A = _symmetric_spd(p, s)
+    full, half = factorize(A), factorize_mirrored(A, (p, s))
+    assert isinstance(half, MirrorFactor) and half.n == A.shape[0]
+    rng = np.random.default_rng(2)
+    b, B = rng.standard_normal(A.shape[0]), rng.standard_normal((A.shape[0], 5))
+    # both are backward stable for a matrix of condition ~10: 1e-12 is round-off
+    np.testing.assert_allclose(half.solve(b), full.solve(b), rtol=1e-12, atol=0)
+    np.testing.assert_allclose(half(B), full(B), rtol=1e-12, atol=0)
+    assert half.n_solves == 6  # columns of the full system, not of the halves
+    assert half.nnz_factor() == sum(h.nnz_factor() for h in half.halves) > 0
+    with pytest.raises(FemError, match="rows"):
+        half.solve(b[:-1])
+
+
+def test_a_matrix_without_the_symmetry_is_refused_by_name():
+    p, s = _mirror(10, 2, 2)
+    A = _symmetric_spd(p, s).tolil()
+    i = int(np.flatnonzero(p != np.arange(p.size))[0])
+    A[i, i] *= 1.01  # one diagonal entry no longer equals its image's
+    with pytest.raises(FemError, match="the test matrix is not symmetric under the mirror"):
+        check_mirror_symmetric(sp.csc_matrix(A), (p, s), "the test matrix")
+    with pytest.raises(FemError, match="not symmetric under the mirror"):
+        factorize_mirrored(sp.csc_matrix(A), (p, s))
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda p, s: (np.roll(p, 1), s), "involution"),
+    (lambda p, s: (p, np.where(np.arange(p.size) == 0, 2.0, s)), "signs"),
+    (lambda p, s: (p, np.where(np.arange(p.size) == int(np.flatnonzero(p != np.arange(p.size))[0]),
+                               -s, s)), "s\\[i\\] s\\[p\\[i\\]\\] = 1"),
+    (lambda p, s: (p[:-1], s[:-1]), "range"),
+])  # fmt: skip
+def test_what_is_not_a_mirror_is_refused(change, match):
+    p, s = _mirror(6, 1, 1)
+    with pytest.raises(FemError, match=match):
+        validate_mirror(change(p, s), p.size)
+
+
+def test_hht_on_the_halves_steps_as_on_the_full_factor():
+    # a chain of masses symmetric under the mirror: 100 steps of a loaded system
+    p, s = _mirror(30, 4, 4, seed=5)
+    K = _symmetric_spd(p, s, seed=6)
+    M = sp.csc_matrix(sp.diags(1.0 + 0.5 * (s * s[p] > 0))) * 1e-3
+    C = sp.csc_matrix(1e-4 * K)
+    f = np.random.default_rng(7).standard_normal(p.size)
+    runs, factors = [], []
+    for mirror in (None, (p, s)):
+        integ = HHT(M, C, K, 1e-3, HHTParameters(-0.1), mirror=mirror)
+        st = integ.initial_state(np.zeros(p.size), load=f)
+        runs.append(integ.run(st, 100, load=f))
+        factors.append(type(integ.factor).__name__)
+    assert factors == ["Factor", "MirrorFactor"]
+    scale = np.max(np.abs(runs[0].u))
+    # 100 steps of a stable scheme, each backward stable: the states agree to ~1e-13
+    np.testing.assert_allclose(runs[1].u, runs[0].u, rtol=0, atol=1e-11 * scale)
+    np.testing.assert_allclose(runs[1].a, runs[0].a, rtol=0, atol=1e-11 * np.max(np.abs(runs[0].a)))
+
+
+def test_hht_refuses_a_mirror_the_matrices_do_not_have():
+    p, s = _mirror(8, 1, 1)
+    K = _symmetric_spd(p, s).tolil()
+    i = int(np.flatnonzero(p != np.arange(p.size))[0])
+    K[i, i] *= 2.0
+    K = sp.csc_matrix(K)
+    with pytest.raises(FemError, match="HHT effective matrix .* not symmetric under the mirror"):
+        HHT(sp.eye(p.size, format="csc"), 0 * K, K, 1e-3, mirror=(p, s))
+
+
+def test_unit_columns_of_the_halves_equal_the_full_inverse():
+    p, s = _mirror(25, 3, 3, seed=8)
+    A = _symmetric_spd(p, s, seed=9)
+    Ainv = np.linalg.inv(A.toarray())
+    d = np.array([0, 7, int(np.flatnonzero(p == np.arange(p.size))[0]), 7])
+    for fac in (factorize(A), factorize_mirrored(A, (p, s))):
+        X = fac.unit_columns(d, width=6)
+        assert X.shape == (p.size, 6)
+        np.testing.assert_allclose(X[:, :4], Ainv[:, d], rtol=1e-12, atol=1e-15 * np.abs(Ainv).max())
+        assert np.all(X[:, 4:] == 0.0)  # the padding: zero right-hand sides
+        with pytest.raises(FemError, match="width"):
+            fac.unit_columns(d, width=3)
