@@ -9,7 +9,9 @@ mean wall time of a whole step (solve, products, contact Newton, cached
 columns, outputs) over the time of one triangular solve of the same factor,
 measured in the same process (``summary.json``'s ``solve_ratio``). The run
 goes in a subprocess (``--worker``) so that its peak memory (``ru_maxrss``,
-CHOLMOD's allocations included) is its own. ``--small``: the ``coarse`` mesh on
+CHOLMOD's allocations included) is its own. A second subprocess factorises the
+case's HHT matrix whole and as its two mirror halves (``factors``: nonzeros, times
+and their ratios, :func:`compare_factors`), since the run uses the halves. ``--small``: the ``coarse`` mesh on
 a 30 m track (2 m of travel), for the smoke test.
 
 Targets of issue 11 on 2 cores: solve ratio <= 1.5, wall < 10 min, peak memory
@@ -29,7 +31,7 @@ from pathlib import Path
 
 from . import RESULTS_DIR, baseline_seconds, machine_info, write_json
 
-__all__ = ["main", "run_case", "TARGETS"]
+__all__ = ["main", "run_case", "compare_factors", "TARGETS"]
 
 NAME = "passage3d"
 
@@ -40,15 +42,10 @@ TARGETS = {"solve_ratio": (1.5, ""), "wall_s": (600.0, "s"), "peak_rss_gb": (12.
 def run_case(small: bool) -> dict:
     """Run the passage in this process; returns its figures (SI units)."""
     from railvti.analysis.transient import simulate
-    from railvti.config import ModelKind, RunConfig
     from railvti.model import build_model
-    from railvti.track.track3d import Track3DOptions
 
-    t3 = Track3DOptions(mesh="coarse", length=30.0) if small else Track3DOptions()
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11", track3d=t3)
-    if small:
-        cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
-                          output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.01))
+    cfg = _config(small)
+    t3 = cfg.track3d
     t0 = time.perf_counter()
     model = build_model(cfg)
     t_build = time.perf_counter() - t0
@@ -74,30 +71,84 @@ def run_case(small: bool) -> dict:
     }
 
 
+def compare_factors(small: bool) -> dict:
+    """The HHT matrix of the case factorised whole and as its two mirror halves, in this
+    process: nonzeros of L, factorisation time, the best of five one-column solves and
+    a block of 64 unit columns (:mod:`railvti.fem.mirror`), with one BLAS thread as the
+    steps run. Solve times are ratios within one process, so a shared machine's noise
+    cancels."""
+    import numpy as np
+    from threadpoolctl import threadpool_limits
+
+    from railvti.fem.hht import HHTParameters, effective_matrix
+    from railvti.fem.mirror import factorize_mirrored
+    from railvti.fem.solvers import factorize
+    from railvti.model import build_model
+
+    from . import best_time
+
+    cfg = _config(small)
+    model = build_model(cfg)
+    A = effective_matrix(model.M, model.C, model.K, cfg.simulation.dt,
+                         HHTParameters(cfg.simulation.hht_alpha))  # fmt: skip
+    mirror = model.mirror()
+    b = np.random.default_rng(0).standard_normal(A.shape[0])
+    rail = model.track.rails[0].v_dofs[: 32]
+    out = {}
+    for name, make in (("full", lambda: factorize(A)),
+                       ("halves", lambda: factorize_mirrored(A, mirror))):  # fmt: skip
+        F = make()
+        with threadpool_limits(limits=1, user_api="blas"):
+            out[name] = {"nnz_L": F.nnz_factor(), "factor_s": F.factor_time,
+                         "one_solve_s": best_time(lambda: F.solve(b), 5),
+                         "unit64_s": best_time(lambda: F.unit_columns(np.r_[rail, rail + 1]), 2)}
+        del F
+    out["ratios"] = {k: out["halves"][k] / out["full"][k] for k in out["full"]}
+    return out
+
+
+def _config(small: bool):
+    from railvti.config import ModelKind, RunConfig
+    from railvti.track.track3d import Track3DOptions
+
+    t3 = Track3DOptions(mesh="coarse", length=30.0) if small else Track3DOptions()
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11", track3d=t3)
+    if small:
+        cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+                          output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.01))
+    return cfg
+
+
 def main(argv=None, small: bool = False) -> dict:
     """Benchmark the 3D passage; returns the result mapping (also ``<out>/passage3d.json``)."""
     ap = argparse.ArgumentParser(prog="benchmarks.bench_passage3d", description=__doc__)
     ap.add_argument("--small", action="store_true", help="coarse mesh, 30 m")
     ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
-    ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--worker", choices=("run", "factors"), help=argparse.SUPPRESS)
     args = ap.parse_args([] if argv is None else argv)
     small = small or args.small
     if args.worker:
-        res = run_case(small)
+        res = run_case(small) if args.worker == "run" else compare_factors(small)
         sys.stdout.write(json.dumps(res) + "\n")
         return res
     base = baseline_seconds(repeat=2 if small else 5)
-    cmd = [sys.executable, "-m", "benchmarks.bench_passage3d", "--worker"]
-    cmd += ["--small"] if small else []
     root = Path(__file__).resolve().parent.parent
-    proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        raise RuntimeError(f"bench_passage3d worker failed:\n{proc.stderr[-2000:]}")
-    res = json.loads(proc.stdout.strip().splitlines()[-1])
+
+    def worker(kind: str) -> dict:
+        cmd = [sys.executable, "-m", "benchmarks.bench_passage3d", "--worker", kind]
+        cmd += ["--small"] if small else []
+        proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise RuntimeError(f"bench_passage3d {kind} worker failed:\n{proc.stderr[-2000:]}")
+        return json.loads(proc.stdout.strip().splitlines()[-1])
+
+    res = worker("run")
     out = {
         "benchmark": NAME,
         "small": small,
         **res,
+        # the run's own peak memory is measured without the full factor of the comparison
+        "factors": worker("factors"),
         "baseline_s": base,
         "wall_ratio": res["wall_s"] / base,
         "step_ratio": res["s_per_step"] / base,

@@ -195,17 +195,19 @@ class MirrorFactor:
             raise FemError(f"unit columns: {d.size} DOFs in range({self.n}) and a width of "
                            f"at least {d.size}, got width {width}")  # fmt: skip
         t0 = time.perf_counter()
-        x = np.zeros((self.n, width))
         j = np.arange(d.size)
+        xt = None  # x transposed, (width, n): each column of x is a contiguous row
         for F, (col, w) in zip(self.halves, self._rows):
-            rhs = np.zeros((F.n, width))
+            rhs = np.zeros((F.n, width), order="F")
             on = w[d] != 0.0
             rhs[col[d[on]], j[on]] = w[d[on]]
-            y = F.solve(rhs).reshape(rhs.shape)
-            x += w[:, None] * y[col]
+            yt = np.asfortranarray(F.solve(rhs).reshape(rhs.shape)).T  # (width, nh), rows
+            part = yt[:, col]
+            part *= w
+            xt = part if xt is None else np.add(xt, part, out=xt)
         self.solve_time += time.perf_counter() - t0
         self.n_solves += width
-        return x
+        return xt.T
 
     def nnz_factor(self) -> int:
         """Nonzeros of the two halves' factors together."""

@@ -30,7 +30,7 @@ KEYS = {
     "bench_passage3d": {"steps", "wall_s", "s_per_step", "factor_s", "one_solve_s",
                         "solve_ratio", "solves_per_step", "peak_rss_gb", "targets",
                         "wall_ratio", "step_ratio", "build_s", "stepping_s", "mesh",
-                        "length_m", "contact_force_daf_max"},
+                        "length_m", "contact_force_daf_max", "factors"},
     "bench_batch": {"cases", "speeds_kmh", "steps", "steps_per_case", "build_s", "batched_s",
                     "one_by_one_s",
                     "speedup", "batched_solve_ratio", "max_contact_force_difference_N",
@@ -90,6 +90,12 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
     assert rp["mesh"] == "coarse" and rp["length_m"] < 90.0 and rp["steps"] < 500
     # the ratio's floor is 1 (a step is at least its solve) and it is finite
     assert 1.0 <= rp["solve_ratio"] < 1e3 and 0 < rp["peak_rss_gb"] < 1e3
+    fac = rp["factors"]
+    assert set(fac) == {"full", "halves", "ratios"}
+    # the halves of the 30 m coarse track fill less than the whole (0.89 measured; 0.59
+    # on the 90 m default track, whose cross-section is larger): a property of the
+    # orderings, not a timing
+    assert 0 < fac["ratios"]["nnz_L"] < 0.95
     rb = res["bench_batch"]
     assert rb["mesh"] == "coarse" and rb["cases"] == 2 and rb["steps"] < 500
     # batched and one by one are the same runs (round-off; tests/test_batch.py)
