@@ -11,8 +11,13 @@ measured in the same process (``summary.json``'s ``solve_ratio``). The run
 goes in a subprocess (``--worker``) so that its peak memory (``ru_maxrss``,
 CHOLMOD's allocations included) is its own. A second subprocess factorises the
 case's HHT matrix whole and as its two mirror halves (``factors``: nonzeros, times
-and their ratios, :func:`compare_factors`), since the run uses the halves. ``--small``: the ``coarse`` mesh on
-a 30 m track (2 m of travel), for the smoke test.
+and their ratios, :func:`compare_factors`), since the run uses the halves.
+``--small``: the ``coarse`` mesh on a 30 m track (2 m of travel), for the smoke test.
+
+The solve ratio divides by one solve of the factor the run uses. Since the run
+factorises A as its mirror halves (session 14), that yardstick is about 30 % cheaper
+than the full factor's, so ratios from before and after are not comparable; the
+``step_ratio`` (a step against the in-process numpy baseline) is.
 
 Targets of issue 11 on 2 cores: solve ratio <= 1.5, wall < 10 min, peak memory
 < 12 GB (aims: ratio <= 1.1, wall < 4 min).
@@ -77,12 +82,14 @@ def compare_factors(small: bool) -> dict:
     a block of 64 unit columns (:mod:`railvti.fem.mirror`), with one BLAS thread as the
     steps run. Solve times are ratios within one process, so a shared machine's noise
     cancels."""
-    import numpy as np
-    from threadpoolctl import threadpool_limits
+    from functools import partial
 
+    import numpy as np
     from railvti.fem.hht import HHTParameters, effective_matrix
     from railvti.fem.mirror import factorize_mirrored
     from railvti.fem.solvers import factorize
+    from threadpoolctl import threadpool_limits
+
     from railvti.model import build_model
 
     from . import best_time
@@ -93,16 +100,19 @@ def compare_factors(small: bool) -> dict:
                          HHTParameters(cfg.simulation.hht_alpha))  # fmt: skip
     mirror = model.mirror()
     b = np.random.default_rng(0).standard_normal(A.shape[0])
-    rail = model.track.rails[0].v_dofs[: 32]
+    # 32 rail nodes' vertical displacements and rotations (the DOF after a vertical
+    # one): the columns a batch of the look-ahead solves
+    v = model.track.rails[0].v_dofs[:32]
+    unit = np.r_[v, model.track.rails[0].r_dofs[:32]]
     out = {}
     for name, make in (("full", lambda: factorize(A)),
                        ("halves", lambda: factorize_mirrored(A, mirror))):  # fmt: skip
-        F = make()
+        fac = make()
         with threadpool_limits(limits=1, user_api="blas"):
-            out[name] = {"nnz_L": F.nnz_factor(), "factor_s": F.factor_time,
-                         "one_solve_s": best_time(lambda: F.solve(b), 5),
-                         "unit64_s": best_time(lambda: F.unit_columns(np.r_[rail, rail + 1]), 2)}
-        del F
+            out[name] = {"nnz_L": fac.nnz_factor(), "factor_s": fac.factor_time,
+                         "one_solve_s": best_time(partial(fac.solve, b), 5),
+                         "unit64_s": best_time(partial(fac.unit_columns, unit), 2)}
+        fac = None  # the next factor is made without this one in memory
     out["ratios"] = {k: out["halves"][k] / out["full"][k] for k in out["full"]}
     return out
 

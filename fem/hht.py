@@ -311,8 +311,12 @@ def _row_halves(X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
 
     def rows(a: int, b: int) -> sp.csr_matrix:
         lo, hi = ip[a], ip[b]
-        return sp.csr_matrix((X.data[lo:hi], X.indices[lo:hi], ip[a:b + 1] - lo),
-                             shape=(b - a, X.shape[1]), copy=False)  # fmt: skip
+        # the arrays are set on an empty matrix: the constructor would prune (copy) a
+        # slice that is less than half of its base array
+        block = sp.csr_matrix((b - a, X.shape[1]), dtype=X.dtype)
+        block.indptr = (ip[a:b + 1] - lo).astype(X.indptr.dtype)
+        block.indices, block.data = X.indices[lo:hi], X.data[lo:hi]
+        return block
 
     return r, rows(0, r), rows(r, X.shape[0])
 
@@ -389,8 +393,9 @@ class HHT:
         # the right-hand side on the carried (Mu, Mv, Ma, Cu, Cv, Ca, Ku); see step_many
         self._rhs_coef = np.array([c0, c0 * dt, c0 * h, (1 + al) * c1, (1 + al) * c1 * dt - 1.0,
                                    (1 + al) * (c1 * h - dt * (1 - ga)), al])  # fmt: skip
-        # Newmark's predictors u_p = u + dt v + h a and v_p = v + dt (1 - ga) a on (u, v, a)
-        self._predictor_coef = (np.array([1.0, dt, h]), np.array([0.0, 1.0, dt * (1 - ga)]))
+        # Newmark's predictors u_p = u + dt v + h a on (u, v, a), v_p = v + dt (1 - ga) a
+        # on (v, a)
+        self._predictor_coef = (np.array([1.0, dt, h]), np.array([1.0, dt * (1 - ga)]))
         # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
         rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
@@ -401,7 +406,7 @@ class HHT:
             factorize(A, backend, **what) if mirror is None
             else factorize_mirrored(A, mirror, backend, **what))  # fmt: skip
         self.M, self.C, self.K = rows
-        self._row_cuts: dict[int, tuple[int, sp.csr_matrix, sp.csr_matrix]] = {}
+        self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
         self._cache_bytes, self._mirror = cache_bytes, mirror
         self._watched: set[int] = set()  # slots of the cache with a finalizer
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
@@ -487,10 +492,10 @@ class HHT:
 
     def _halves(self, X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
         """``X``'s row halves (:func:`_row_halves`), cut once per matrix."""
-        key = id(X)
-        if key not in self._row_cuts:
-            self._row_cuts[key] = _row_halves(X)
-        return self._row_cuts[key]
+        entry = self._row_cuts.get(id(X))
+        if entry is None or entry[0] is not X:  # the entry holds X: its id is not reused
+            entry = self._row_cuts[id(X)] = (X, *_row_halves(X))
+        return entry[1:]
 
     def products(self, u: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """``M u, M v, M a, C u, C v, C a, K u`` as rows of one array, shape (7, n)."""
@@ -604,7 +609,7 @@ class HHT:
                 np.dot(pu, rows, out=Xa1)
                 np.subtract(Xu1, Xa1, out=Xa1)
                 Xa1 *= c0
-                np.dot(pv, rows, out=Xv1)
+                np.dot(pv, rows[1:3], out=Xv1)
                 Xv1 += (ga * dt) * Xa1
             # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
             np.multiply(Mu1, -c0, out=Ku1)

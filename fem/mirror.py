@@ -32,37 +32,57 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import FemError
-from .solvers import Backend, Factor, factorize
+from .solvers import Backend, Factor, _unit_dofs, factorize
 
-__all__ = ["validate_mirror", "mirror_bases", "check_mirror_symmetric", "MirrorFactor", "factorize_mirrored"]
+__all__ = [
+    "validate_mirror", "mirror_bases", "check_mirror_symmetric", "MirrorFactor",
+    "factorize_mirrored", "MIRROR_TOL",
+]
 
 Mirror = tuple[np.ndarray, np.ndarray]
 
-#: relative gap ``|Q A Q^T x - A x| / |A x|`` (max norms, random x) above which a matrix
-#: is not taken as mirror-symmetric: mirrored elements integrate to the same matrices
-#: up to round-off (~1e-15 of the product), an asymmetric model differs at O(1)
+#: relative gap per row, ``|Q A Q^T x - A x| / (|A| |x|)`` (random x), above which a
+#: matrix is not taken as mirror-symmetric: mirrored elements integrate to the same
+#: matrices up to round-off (~1e-15 of an entry), an asymmetric part differs at O(1)
+#: of its rows however small they are against the rest of the matrix
 MIRROR_TOL = 1e-9
 
 
 def validate_mirror(mirror: Mirror, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """``(p, s)`` as int64 and float arrays, checked to be a mirror of ``n`` DOFs.
+    """Check that ``(p, s)`` is a mirror of ``n`` DOFs.
+
+    Parameters
+    ----------
+    mirror : (array of int, array of float), shapes (n,) and (n,)
+        ``(p, s)``: ``(Q u)[i] = s[i] u[p[i]]``.
+    n : int
+        Number of DOFs.
+
+    Returns
+    -------
+    p : ndarray of int64, shape (n,)
+    s : ndarray of float, shape (n,)
 
     Raises
     ------
     FemError
-        Unless ``p`` is an involution of ``range(n)`` and every sign is +1 or -1 with
-        ``s[i] s[p[i]] = 1``.
+        Naming what fails: the shapes, ``p`` not an involution of ``range(n)``, a sign
+        other than +1 or -1, or ``s[i] s[p[i]] != 1``.
     """
     p, s = (np.asarray(a) for a in mirror)
-    valid = (p.shape == (n,) and s.shape == (n,) and np.issubdtype(p.dtype, np.integer)
-             and (n == 0 or (p.min() >= 0 and p.max() < n)))  # fmt: skip
-    if valid:
-        p = p.astype(np.int64)
-        valid = (np.array_equal(p[p], np.arange(n)) and np.all(np.abs(s) == 1.0)
-                 and np.all(s * s[p] == 1.0))  # fmt: skip
-    if not valid:
-        raise FemError(f"a mirror must be (p, s) with p an involution of range({n}) and "
-                       "signs s of +1 or -1 with s[i] s[p[i]] = 1")  # fmt: skip
+    if p.shape != (n,) or s.shape != (n,) or not np.issubdtype(p.dtype, np.integer):
+        raise FemError(f"a mirror (p, s) needs integer p and signs s of shape ({n},), got "
+                       f"{p.dtype} {p.shape} and {s.shape}")  # fmt: skip
+    p = p.astype(np.int64)
+    if n and (p.min() < 0 or p.max() >= n or not np.array_equal(p[p], np.arange(n))):
+        raise FemError(f"a mirror's p must be an involution of range({n}) (p[p[i]] = i)")
+    if not np.all(np.abs(s) == 1.0):
+        i = int(np.flatnonzero(np.abs(s) != 1.0)[0])
+        raise FemError(f"a mirror's signs must be +1 or -1, got {s[i]:g} at DOF {i}")
+    if not np.all(s * s[p] == 1.0):
+        i = int(np.flatnonzero(s * s[p] != 1.0)[0])
+        raise FemError(f"a mirror's signs must agree within a pair: s[i] s[p[i]] = 1, but "
+                       f"DOF {i} has {s[i]:+g} and its image {int(p[i])} {s[p[i]]:+g}")
     return p, s.astype(float)
 
 
@@ -109,23 +129,42 @@ def mirror_bases(mirror: Mirror, n: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
 
 def check_mirror_symmetric(A, mirror: Mirror, name: str = "matrix",
                            tol: float = MIRROR_TOL) -> None:  # fmt: skip
-    """Refuse ``A`` unless ``Q A Q^T = A`` (checked with a random vector).
+    """Refuse ``A`` unless ``Q A Q^T = A``, row by row.
+
+    The halves of :class:`MirrorFactor` drop the coupling ``Ts^T A Ta``, which is
+    zero only for a symmetric ``A``; so the check bounds every row, not the largest:
+    ``|Q A Q^T x - A x| <= tol |A| |x|`` for a random ``x`` (two products and one
+    of ``|A|``).
+
+    Parameters
+    ----------
+    A : sparse matrix, shape (n, n)
+    mirror : (array of int, array of float)
+        ``(p, s)`` (:func:`validate_mirror`).
+    name : str
+        What ``A`` is, for the message.
+    tol : float
+        Relative tolerance per row (:data:`MIRROR_TOL`).
 
     Raises
     ------
     FemError
-        If ``max |Q A Q^T x - A x| > tol max |A x|`` for a random ``x``, naming ``name``.
+        Naming ``name`` and the first row that breaks the bound.
     """
+    A = sp.csr_matrix(A)
     n = A.shape[0]
     p, s = validate_mirror(mirror, n)
     x = np.random.default_rng(0).standard_normal(n)
     qx = s * x[p]  # Q x (= Q^T x: Q is symmetric)
-    ax = A @ x
-    gap = np.max(np.abs(s * (A @ qx)[p] - ax), initial=0.0)
-    scale = np.max(np.abs(ax), initial=0.0)
-    if gap > tol * scale:
-        raise FemError(f"{name} is not symmetric under the mirror given: |Q A Q^T x - A x| "
-                       f"= {gap:.3e} against |A x| = {scale:.3e} (tolerance {tol:g})")
+    gap = np.abs(s * (A @ qx)[p] - A @ x)
+    absA = sp.csr_matrix((np.abs(A.data), A.indices, A.indptr), shape=A.shape)
+    bound = tol * (absA @ np.abs(x))
+    if np.any(gap > bound):
+        i = int(np.argmax(gap - bound))
+        rel = gap[i] / max(bound[i], 1e-300) * tol
+        raise FemError(f"{name} is not symmetric under the mirror given: row {i} of "
+                       f"Q A Q^T x - A x is {gap[i]:.3e}, {rel:.1e} of |A| |x| "
+                       f"(tolerance {tol:g})")  # fmt: skip
 
 
 class MirrorFactor:
@@ -151,7 +190,6 @@ class MirrorFactor:
         # (column, value) of each row's one nonzero (column 0, value 0 for an empty row)
         self._rows = []
         for T in bases:
-            T = sp.csr_matrix(T)
             counts = np.diff(T.indptr)
             if np.any(counts > 1):
                 raise FemError("a mirror basis has a row with two nonzeros")
@@ -189,11 +227,7 @@ class MirrorFactor:
         entry and ``T Y`` a scaled gather of rows of ``Y``: the half blocks are built
         and mapped back directly, not by sparse products over the block.
         """
-        d = np.asarray(dofs, dtype=np.int64).ravel()
-        width = d.size if width is None else int(width)
-        if width < d.size or (d.size and (d.min() < 0 or d.max() >= self.n)):
-            raise FemError(f"unit columns: {d.size} DOFs in range({self.n}) and a width of "
-                           f"at least {d.size}, got width {width}")  # fmt: skip
+        d, width = _unit_dofs(self.n, dofs, width)
         t0 = time.perf_counter()
         j = np.arange(d.size)
         xt = None  # x transposed, (width, n): each column of x is a contiguous row

@@ -117,16 +117,23 @@ class Factor:
         return int(self._impl.L.nnz + self._impl.U.nnz)
 
 
-def _unit_block(n: int, dofs, width: int | None) -> np.ndarray:
-    """``[e_d0, e_d1, ..., 0, ...]``, shape (n, width): the right-hand sides of
-    :meth:`Factor.unit_columns`."""
+def _unit_dofs(n: int, dofs, width: int | None) -> tuple[np.ndarray, int]:
+    """``dofs`` as int64 and the block width of a unit-column solve, checked: the DOFs
+    in ``range(n)``, the width at least their number (default: their number)."""
     d = np.asarray(dofs, dtype=np.int64).ravel()
     width = d.size if width is None else int(width)
     if width < d.size or (d.size and (d.min() < 0 or d.max() >= n)):
         raise FemError(f"unit columns: {d.size} DOFs in range({n}) and a width of at "
                        f"least {d.size}, got DOFs in [{d.min(initial=0)}, "
                        f"{d.max(initial=0)}] and width {width}")  # fmt: skip
-    rhs = np.zeros((n, width))
+    return d, width
+
+
+def _unit_block(n: int, dofs, width: int | None) -> np.ndarray:
+    """``[e_d0, e_d1, ..., 0, ...]``, shape (n, width): the right-hand sides of
+    :meth:`Factor.unit_columns`."""
+    d, width = _unit_dofs(n, dofs, width)
+    rhs = np.zeros((n, width), order="F")
     rhs[d, np.arange(d.size)] = 1.0
     return rhs
 

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
 from railvti.fem.errors import FemError
 from railvti.fem.hht import HHT, HHTParameters
 from railvti.fem.mirror import (
@@ -85,12 +84,18 @@ def test_a_matrix_without_the_symmetry_is_refused_by_name():
         factorize_mirrored(sp.csc_matrix(A), (p, s))
 
 
+def _first_pair(p):
+    return int(np.flatnonzero(p != np.arange(p.size))[0])
+
+
 @pytest.mark.parametrize("change, match", [
-    (lambda p, s: (np.roll(p, 1), s), "involution"),
-    (lambda p, s: (p, np.where(np.arange(p.size) == 0, 2.0, s)), "signs"),
-    (lambda p, s: (p, np.where(np.arange(p.size) == int(np.flatnonzero(p != np.arange(p.size))[0]),
-                               -s, s)), "s\\[i\\] s\\[p\\[i\\]\\] = 1"),
-    (lambda p, s: (p[:-1], s[:-1]), "range"),
+    (lambda p, s: (np.roll(p, 1), s), "must be an involution"),
+    (lambda p, s: (p, np.where(np.arange(p.size) == 0, 2.0, s)),
+     "must be \\+1 or -1, got 2 at DOF 0"),
+    (lambda p, s: (p, np.where(np.arange(p.size) == _first_pair(p), -s, s)),
+     "must agree within a pair"),
+    (lambda p, s: (p[:-1], s[:-1]), "of shape \\(14,\\)"),
+    (lambda p, s: (p.astype(float), s), "integer p"),
 ])  # fmt: skip
 def test_what_is_not_a_mirror_is_refused(change, match):
     p, s = _mirror(6, 1, 1)
@@ -99,10 +104,11 @@ def test_what_is_not_a_mirror_is_refused(change, match):
 
 
 def test_hht_on_the_halves_steps_as_on_the_full_factor():
-    # a chain of masses symmetric under the mirror: 100 steps of a loaded system
+    # a random mirror-symmetric system under a constant load, 100 steps
     p, s = _mirror(30, 4, 4, seed=5)
     K = _symmetric_spd(p, s, seed=6)
-    M = sp.csc_matrix(sp.diags(1.0 + 0.5 * (s * s[p] > 0))) * 1e-3
+    m = np.random.default_rng(10).uniform(0.5, 2.0, p.size) * 1e-3
+    M = sp.csc_matrix(sp.diags(0.5 * (m + m[p])))  # a lumped mass with the mirror's symmetry
     C = sp.csc_matrix(1e-4 * K)
     f = np.random.default_rng(7).standard_normal(p.size)
     runs, factors = [], []
@@ -128,15 +134,68 @@ def test_hht_refuses_a_mirror_the_matrices_do_not_have():
         HHT(sp.eye(p.size, format="csc"), 0 * K, K, 1e-3, mirror=(p, s))
 
 
+def _unit_dof_choice(p, s):
+    """Both DOFs of a pair, a fixed point of each sign, and a repeat."""
+    i = _first_pair(p)
+    fixed = p == np.arange(p.size)
+    plus, minus = np.flatnonzero(fixed & (s > 0))[0], np.flatnonzero(fixed & (s < 0))[0]
+    return np.array([i, p[i], plus, minus, i])
+
+
 def test_unit_columns_of_the_halves_equal_the_full_inverse():
     p, s = _mirror(25, 3, 3, seed=8)
     A = _symmetric_spd(p, s, seed=9)
     Ainv = np.linalg.inv(A.toarray())
-    d = np.array([0, 7, int(np.flatnonzero(p == np.arange(p.size))[0]), 7])
+    d = _unit_dof_choice(p, s)
     for fac in (factorize(A), factorize_mirrored(A, (p, s))):
         X = fac.unit_columns(d, width=6)
         assert X.shape == (p.size, 6)
-        np.testing.assert_allclose(X[:, :4], Ainv[:, d], rtol=1e-12, atol=1e-15 * np.abs(Ainv).max())
-        assert np.all(X[:, 4:] == 0.0)  # the padding: zero right-hand sides
+        # condition ~10: round-off of the solves
+        np.testing.assert_allclose(X[:, :5], Ainv[:, d], rtol=1e-12,
+                                   atol=1e-15 * np.abs(Ainv).max())  # fmt: skip
+        assert np.all(X[:, 5:] == 0.0)  # the padding: zero right-hand sides
         with pytest.raises(FemError, match="width"):
             fac.unit_columns(d, width=3)
+
+
+def test_a_column_of_the_halves_has_the_same_bits_whatever_is_solved_with_it():
+    # what a resumed run relies on (docs/theory.md, checkpoint and restart): a column
+    # solved in another even-width block, or mapped from its image, is bit for bit
+    # the same; a mesh large enough for CHOLMOD's supernodal solve
+    from railvti.fem.coupling import InverseColumns
+
+    nx = 24
+    lap = sp.diags([-1.0, 2.05, -1.0], [-1, 0, 1], shape=(nx, nx))
+    A = sp.csc_matrix(sp.kronsum(sp.kronsum(lap, lap), lap))  # 3D grid, 13 824 DOFs
+    n = A.shape[0]
+    idx = np.arange(n).reshape(nx, nx, nx)
+    p = idx[:, :, ::-1].ravel()  # the mirror z -> -z of the grid
+    s = np.ones(n)
+    fac = factorize_mirrored(A, (p, s))
+    d = int(idx[3, 5, 2])
+    alone = fac.unit_columns([d, int(idx[9, 9, 9])])[:, 0]
+    other = fac.unit_columns([int(idx[1, 2, 3]), d, int(idx[20, 1, 7]), int(idx[4, 4, 0])])
+    assert np.array_equal(other[:, 1], alone)
+    cache = InverseColumns(fac, mirror=(p, s))
+    image = cache.combine([int(p[d])], [1.0])  # mapped from the column of d
+    assert np.array_equal(image, s[p[d]] * s * alone[p])
+
+
+def test_the_threaded_row_halves_give_the_products_bit_for_bit(monkeypatch):
+    import railvti.fem.hht as hht
+
+    p, s = _mirror(40, 2, 2, seed=11)
+    K = _symmetric_spd(p, s, seed=12)
+    M, C = sp.csc_matrix(sp.eye(p.size) * 1e-3), sp.csc_matrix(1e-4 * K)
+    rng = np.random.default_rng(13)
+    u, v, a = rng.standard_normal((3, p.size))
+    serial = HHT(M, C, K, 1e-3).products(u, v, a)
+    monkeypatch.setattr(hht, "_THREADED_NNZ", 0)  # every product on two threads
+    integ = HHT(M, C, K, 1e-3)
+    threaded = integ.products(u, v, a)
+    # each row of a CSR product is one serial sum, whichever thread computes it
+    assert np.array_equal(threaded, serial)
+    r, upper, lower = integ._halves(integ.K)
+    assert 0 < r < p.size and upper.nnz + lower.nnz == integ.K.nnz
+    # the halves are views of the matrix's arrays, not copies
+    assert all(np.shares_memory(h.data, integ.K.data) for h in (upper, lower))
