@@ -224,11 +224,17 @@ class GroupMatrices:
         Element ``e`` uses matrix ``index[e]`` of ``K``, ``C``, ``M``, which then hold
         only the ``U`` distinct matrices of a mesh with congruent elements
         (:func:`railvti.fem.congruence.unique_elements`).
+    rayleigh : (float, float), optional
+        ``(alpha, beta)`` when ``C = alpha M + beta K`` for every element of the group
+        (Rayleigh damping): an integrator may then take the group's share of ``C u``
+        from ``M u`` and ``K u`` (:class:`railvti.fem.hht.RayleighSplit`).
     """
 
-    def __init__(self, group: ElementGroup, K=None, C=None, M=None, index=None):
+    def __init__(self, group: ElementGroup, K=None, C=None, M=None, index=None,
+                 rayleigh: tuple[float, float] | None = None):  # fmt: skip
         self.group = group
         self.K, self.C, self.M = K, C, M
+        self.rayleigh = None if rayleigh is None else (float(rayleigh[0]), float(rayleigh[1]))
         self.index = None if index is None else np.asarray(index, dtype=np.int64)
         if self.index is not None and self.index.shape != (group.n_elements,):
             raise FemError(f"group {group.name!r}: index must have shape "

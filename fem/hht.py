@@ -92,8 +92,8 @@ from .mirror import MirrorFactor, factorize_mirrored
 from .solvers import Backend, Factor, factorize
 
 __all__ = [
-    "HHTParameters", "HHTState", "HHT", "LoadFunction", "effective_matrix", "validate_dt",
-    "REFRESH_PRODUCTS",
+    "HHTParameters", "HHTState", "HHT", "LoadFunction", "RayleighSplit", "effective_matrix",
+    "validate_dt", "REFRESH_PRODUCTS",
 ]
 
 #: steps between recomputations of the carried products: bounds their round-off drift
@@ -277,6 +277,39 @@ class HHTState:
             return cls.from_dict(d)
 
 
+@dataclass(frozen=True)
+class RayleighSplit:
+    """``C = alpha (M - M0) + beta (K - K0) + C0``: Rayleigh damping outside a rest.
+
+    The system's parts split into Rayleigh-damped ones (one ``alpha``, ``beta``) and a
+    rest with mass ``M0``, stiffness ``K0`` and damping ``C0`` (on the 3D track: the
+    ballast and subgrade against the sleepers, rails, pads, far field and vehicle).
+    The step then needs ``M u`` and the rest's three small products instead of ``M u``
+    and ``C u`` (:class:`HHT`).
+
+    Attributes
+    ----------
+    alpha : float
+        Mass-proportional coefficient (1/s).
+    beta : float
+        Stiffness-proportional coefficient (s).
+    M0, K0, C0 : sparse matrices, shape (n, n)
+        The rest's mass, stiffness and damping, symmetric.
+    """
+
+    alpha: float
+    beta: float
+    M0: sp.spmatrix
+    K0: sp.spmatrix
+    C0: sp.spmatrix
+
+
+#: relative gap per row, ``|C x - C' x| / (|C| |x|)``, above which a RayleighSplit is
+#: refused (``C'`` the split's damping): the two assemble the same element matrices in
+#: another order, ~1e-15 apart; a split of another system differs at O(1)
+_SPLIT_TOL = 1e-9
+
+
 #: nonzeros of K from which the step's two products run on two threads
 _THREADED_NNZ = 200_000
 _POOL: ThreadPoolExecutor | None = None
@@ -356,6 +389,11 @@ class HHT:
         rail then shares. Each system of :meth:`step_many` also keeps its own
         matrix of the columns its points touch (n x 4 nc doubles, ~64 MB for the
         27-DOF vehicle on ``default``), outside this budget.
+    rayleigh : RayleighSplit, optional
+        ``C`` as Rayleigh damping plus a rest (checked row by row against ``C``). The
+        step then forms ``M u1`` and the rest's products ``M0 u1, K0 u1, C0 u1``, and
+        ``K u1``, ``C u1`` from the step's equation: on the 90 m 3D ``default`` track
+        a quarter of the nonzeros of ``M`` and ``C`` (see ``docs/theory.md`` §5).
     mirror : (ndarray of int, ndarray), optional
         A mirror symmetry ``(p, s)`` of ``M``, ``C`` and ``K`` (signed permutation,
         see :mod:`~railvti.fem.mirror`; checked on ``A``). ``A`` is then factorised
@@ -379,6 +417,7 @@ class HHT:
         newton_max_iter: int = 50,
         cache_bytes: float = 4e9,
         mirror: tuple[np.ndarray, np.ndarray] | None = None,
+        rayleigh: RayleighSplit | None = None,
     ):
         self.dt = validate_dt(dt)
         self.M, self.C, self.K = _csc_system(M, C, K)
@@ -407,10 +446,30 @@ class HHT:
             else factorize_mirrored(A, mirror, backend, **what))  # fmt: skip
         self.M, self.C, self.K = rows
         self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
+        self.rayleigh = None if rayleigh is None else self._checked_split(rayleigh)
         self._cache_bytes, self._mirror = cache_bytes, mirror
         self._watched: set[int] = set()  # slots of the cache with a finalizer
         self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
                       else None)  # fmt: skip
+
+    def _checked_split(self, r: RayleighSplit) -> RayleighSplit:
+        """``r`` with its rest in CSR, refused unless it gives ``C`` row by row."""
+        rest = [_rowwise(sp.csc_matrix(X), name)
+                for X, name in zip((r.M0, r.K0, r.C0), ("M0", "K0", "C0"))]
+        if any(X.shape != self.K.shape for X in rest):
+            raise FemError(f"Rayleigh split: M0, K0, C0 must have shape {self.K.shape}")
+        x = np.random.default_rng(1).standard_normal(self.n)
+        M0x, K0x, C0x = (X @ x for X in rest)
+        split = r.alpha * (self.M @ x - M0x) + r.beta * (self.K @ x - K0x) + C0x
+        absC = sp.csr_matrix((np.abs(self.C.data), self.C.indices, self.C.indptr),
+                             shape=self.C.shape)  # fmt: skip
+        gap, bound = np.abs(self.C @ x - split), _SPLIT_TOL * (absC @ np.abs(x))
+        if np.any(gap > bound):
+            i = int(np.argmax(gap - bound))
+            raise FemError(f"Rayleigh split: alpha (M - M0) + beta (K - K0) + C0 is not C "
+                           f"(row {i}: {gap[i]:.3e} apart); give the rest's matrices of "
+                           "this system")  # fmt: skip
+        return RayleighSplit(r.alpha, r.beta, *rest)
 
     # ------------------------------------------------------------------ setup
     def initial_state(
@@ -584,10 +643,18 @@ class HHT:
                     err.system = j  # which of ``states`` failed, for the caller
                     raise err from exc
             out.append((t1, F, g, fc1, iters))
-        # the carried products: two sparse products, the rest by Newmark's recursion
-        MU, CU = np.empty((self.n, k)), np.empty((self.n, k))
+        # the carried products: M u1 and C u1 (or, with a Rayleigh split, M u1 and the
+        # rest's products), the others by Newmark's recursion and the step's equation
+        MU = np.empty((self.n, k))
         Uc = np.ascontiguousarray(U)  # CSR times a C-ordered block: no copy per product
-        self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, CU])
+        if self.rayleigh is None:
+            CU = np.empty((self.n, k))
+            self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, CU])
+        else:
+            R = self.rayleigh
+            rest = np.empty((3, self.n, k))
+            self._matvecs([(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)],
+                          [MU, rest[0], rest[1], rest[2]])  # fmt: skip
         new = []
         pu, pv = self._predictor_coef
         for j, (s, (P, f1), (t1, F, g, fc1, iters)) in enumerate(zip(states, pred, out)):
@@ -602,7 +669,11 @@ class HHT:
             v1 += (ga * dt) * a1
             P1 = np.empty((7, self.n))
             Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1 = P1
-            Mu1[:], Cu1[:] = MU[:, j], CU[:, j]
+            Mu1[:] = MU[:, j]
+            if self.rayleigh is None:
+                Cu1[:] = CU[:, j]
+            else:
+                self._split_products(B[:, j], fc1, rest[:, :, j], Mu1, Cu1, Ku1)
             # the same recursion on M and C: X a1 = c0 (X u1 - X u_p),
             # X v1 = X v_p + ga dt X a1; X u_p, X v_p are gemvs over (X u, X v, X a)
             for Xu1, Xv1, Xa1, rows in ((Mu1, Mv1, Ma1, P[0:3]), (Cu1, Cv1, Ca1, P[3:6])):
@@ -611,14 +682,41 @@ class HHT:
                 Xa1 *= c0
                 np.dot(pv, rows[1:3], out=Xv1)
                 Xv1 += (ga * dt) * Xa1
-            # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
-            np.multiply(Mu1, -c0, out=Ku1)
-            Ku1 += B[:, j]
-            Ku1 *= 1.0 / (1 + al)
-            Ku1 -= fc1
-            Ku1 -= c1 * Cu1
+            if self.rayleigh is None:
+                # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
+                np.multiply(Mu1, -c0, out=Ku1)
+                Ku1 += B[:, j]
+                Ku1 *= 1.0 / (1 + al)
+                Ku1 -= fc1
+                Ku1 -= c1 * Cu1
             new.append(HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1))
         return new
+
+    def _split_products(self, b: np.ndarray, fc1: np.ndarray, rest: np.ndarray,
+                        Mu1: np.ndarray, Cu1: np.ndarray, Ku1: np.ndarray) -> None:  # fmt: skip
+        """``K u1`` and ``C u1`` into ``Ku1``, ``Cu1`` from ``M u1`` and the rest's products
+        ``rest = (M0 u1, K0 u1, C0 u1)``, by the step's equation ``A u1 = b - (1+al) G^T F``
+        with ``C = aR (M - M0) + bR (K - K0) + C0``:
+
+            (1 + c1 bR) K u1 = b / (1+al) - G^T F - c0 / (1+al) M u1
+                               - c1 (aR (M u1 - M0 u1) - bR K0 u1 + C0 u1),
+            C u1 = aR (M u1 - M0 u1) + bR (K u1 - K0 u1) + C0 u1.
+        """
+        al, c0, c1 = self.params.alpha, self._c0, self._c1
+        aR, bR = self.rayleigh.alpha, self.rayleigh.beta
+        M0u, K0u, C0u = rest
+        # Cu1 holds aR (M u1 - M0 u1) + C0 u1 - bR K0 u1 (the part without K u1) first
+        np.subtract(Mu1, M0u, out=Cu1)
+        Cu1 *= aR
+        Cu1 += C0u
+        Cu1 -= bR * K0u
+        np.multiply(Mu1, -c0, out=Ku1)
+        Ku1 += b
+        Ku1 *= 1.0 / (1 + al)
+        Ku1 -= fc1
+        Ku1 -= c1 * Cu1
+        Ku1 *= 1.0 / (1 + c1 * bR)
+        Cu1 += bR * Ku1
 
     def release(self, coupling: PointCoupling) -> None:
         """Free the cache's matrix of columns for ``coupling``'s system.

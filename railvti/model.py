@@ -36,6 +36,7 @@ from railvti.contact.wheel_rail import WheelRailCoupling
 from railvti.fem.assembly import assemble_system
 from railvti.fem.constraints import apply_ties, tie_matrix
 from railvti.fem.dofs import DofMap
+from railvti.fem.hht import RayleighSplit
 from railvti.fem.solvers import factorize
 from railvti.fem.static import StaticSolver, solve_static
 from railvti.track.parts import Track
@@ -73,6 +74,9 @@ class AssembledSystem:
     M: sp.csc_matrix
     C: sp.csc_matrix
     K: sp.csc_matrix
+    #: C as Rayleigh damping plus a rest (:class:`~railvti.fem.hht.RayleighSplit`), when
+    #: the Rayleigh-damped parts share one (alpha, beta); the step's products use it
+    rayleigh: RayleighSplit | None = None
     #: what models built on this system derive from it once (a factor of the track's
     #: stiffness, static pad forces), shared by every model of a batch (:func:`build_models`)
     derived: dict = field(default_factory=dict, repr=False)
@@ -85,15 +89,29 @@ class AssembledSystem:
 def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
     """Assemble ``parts`` (:class:`~railvti.fem.assembly.GroupMatrices`) and apply ``ties``
     (:class:`~railvti.track.parts.Ties` or None)."""
+    parts = list(parts)
     M, C, K, _ = assemble_system(ndofs, parts)
-    if ties is None:
-        return AssembledSystem(M, C, K)
-    hd = ties.dofs
-    Q = tie_matrix(ndofs, hd, ties.masters, ties.weights)
-    M, C = (apply_ties(Q, A, hd) for A in (M, C))
-    # any positive value decouples a tied DOF; the mean diagonal keeps the scale of K
-    K = apply_ties(Q, K, hd, diagonal=float(K.diagonal()[hd].mean()))
-    return AssembledSystem(M, C, K)
+    pairs = {p.rayleigh for p in parts if p.rayleigh is not None}
+    # the rest: every part but the Rayleigh-damped ones (assembled apart, not as a
+    # difference, so that its pattern is its own)
+    rest = assemble_system(ndofs, [p for p in parts if p.rayleigh is None])[:3] \
+        if len(pairs) == 1 else None
+    if ties is not None:
+        hd = ties.dofs
+        Q = tie_matrix(ndofs, hd, ties.masters, ties.weights)
+        M, C = (apply_ties(Q, A, hd) for A in (M, C))
+        # any positive value decouples a tied DOF; the mean diagonal keeps the scale of K
+        diagonal = float(K.diagonal()[hd].mean())
+        K = apply_ties(Q, K, hd, diagonal=diagonal)
+        if rest is not None:
+            # K0 gets K's diagonal on the tied DOFs, so that K - K0 is zero there
+            rest = (apply_ties(Q, rest[0], hd), apply_ties(Q, rest[1], hd),
+                    apply_ties(Q, rest[2], hd, diagonal=diagonal))  # fmt: skip
+    split = None
+    if rest is not None:
+        (alpha, beta), (M0, C0, K0) = pairs.pop(), rest
+        split = RayleighSplit(alpha, beta, M0, K0, C0)
+    return AssembledSystem(M, C, K, split)
 
 
 class _Assembled:

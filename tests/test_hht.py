@@ -5,7 +5,14 @@ import pytest
 import scipy.sparse as sp
 from railvti.fem.coupling import CouplingGeometry
 from railvti.fem.errors import FemError
-from railvti.fem.hht import HHT, HHTParameters, HHTState, effective_matrix, validate_dt
+from railvti.fem.hht import (
+    HHT,
+    HHTParameters,
+    HHTState,
+    RayleighSplit,
+    effective_matrix,
+    validate_dt,
+)
 from railvti.fem.static import solve_static
 from scipy.integrate import solve_ivp
 
@@ -338,3 +345,42 @@ def test_systems_stepped_in_lockstep_equal_separate_runs():
     del integ
     gc.collect()
     assert ref() is None and all(cp is not None for cp in cps)
+
+
+def _rayleigh_system(n: int = 60, seed: int = 20):
+    """M, C, K with C = a M_D + b K_D + C0: a damped part and a rest (M0, K0, C0)."""
+    rng = np.random.default_rng(seed)
+
+    def spd(scale):
+        B = sp.random(n, n, density=0.08, random_state=rng)
+        return sp.csc_matrix(scale * (B @ B.T + 0.1 * n * sp.eye(n)))
+
+    a, b = 23.445, 9.95e-5
+    MD, M0 = (sp.csc_matrix(sp.diags(rng.uniform(lo, lo + 1, n))) for lo in (1.0, 0.0))
+    KD, K0, C0 = spd(1e4), spd(1e3), spd(1.0)
+    return MD + M0, a * MD + b * KD + C0, KD + K0, RayleighSplit(a, b, M0, K0, C0)
+
+
+def test_a_rayleigh_split_steps_as_the_full_damping_matrix():
+    M, C, K, split = _rayleigh_system()
+    f = np.random.default_rng(21).standard_normal(M.shape[0])
+    runs = []
+    for r in (None, split):
+        integ = HHT(M, C, K, 1e-3, HHTParameters(-0.05), rayleigh=r)
+        runs.append(integ.run(integ.initial_state(np.zeros(M.shape[0]), load=f), 150, load=f))
+    exact = HHT(M, C, K, 1e-3).products(runs[1].u, runs[1].v, runs[1].a)
+    for x in ("u", "v", "a"):
+        ref = getattr(runs[0], x)
+        # the same scheme; K u1 and C u1 come from the step's equation in both, by other
+        # sums: round-off, carried over 150 steps and one refresh of the products
+        np.testing.assert_allclose(getattr(runs[1], x), ref, rtol=0, atol=1e-10 * np.abs(ref).max())
+    # the carried products are those of the state (the recursion holds with the split)
+    scale = np.abs(exact).max(axis=1, keepdims=True)
+    assert np.all(np.abs(runs[1].products - exact) <= 1e-8 * scale)
+
+
+def test_a_rayleigh_split_of_another_system_is_refused():
+    M, C, K, split = _rayleigh_system()
+    wrong = RayleighSplit(split.alpha, 2 * split.beta, split.M0, split.K0, split.C0)
+    with pytest.raises(FemError, match="alpha \\(M - M0\\) \\+ beta \\(K - K0\\) \\+ C0 is not C"):
+        HHT(M, C, K, 1e-3, rayleigh=wrong)

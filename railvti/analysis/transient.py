@@ -271,7 +271,7 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     t_start = time.perf_counter()
     coupled = any(m.coupling is not None for m in models)
     integ = HHT(first.M, first.C, first.K, sim.dt, HHTParameters(sim.hht_alpha),
-                newton_tol=sim.newton_tol,
+                newton_tol=sim.newton_tol, rayleigh=first.system.rayleigh,
                 mirror=first.mirror() if coupled else None)  # fmt: skip
     if restart is None:
         states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,

@@ -568,8 +568,17 @@ def build_track3d(
     # index, so the E x 24 x 24 arrays exist only one at a time, during assembly
     log.debug("3D track: %d distinct hex8 matrices for %d cells", rep.size, inv.size)
     hex_dofs = soil.dofs(mesh.cells).reshape(-1, 24)
-    parts.append(GroupMatrices(ElementGroup(hex_dofs, "hex8"), K=Ku, C=a * Mu + b * Ku, M=Mu,
-                               index=inv))  # fmt: skip
+    # the cells of each Rayleigh pair (alpha, beta) in a group of their own, tagged, so
+    # that the step can take their share of C u from M u and K u (RayleighSplit);
+    # undamped cells (the sleepers) carry no C
+    pairs = np.stack([props["rayleigh_alpha"], props["rayleigh_beta"]], axis=1)[inv]
+    for ab in np.unique(pairs, axis=0):
+        cells = np.flatnonzero(np.all(pairs == ab, axis=1))
+        damped = bool(np.any(ab > 0))
+        parts.append(GroupMatrices(
+            ElementGroup(hex_dofs[cells], "hex8"), K=Ku, M=Mu, index=inv[cells],
+            C=a * Mu + b * Ku if damped else None,
+            rayleigh=(float(ab[0]), float(ab[1])) if damped else None))  # fmt: skip
     timings["hex8_s"] = time.perf_counter() - t0
     kmax = float(np.max(np.einsum("eii->ei", Ku)))
 
