@@ -42,7 +42,11 @@ The right-hand side needs ``K u_n``, ``M u_p`` and ``C`` times a combination of
 C a, K u`` (:attr:`HHTState.products`), and a step takes only two sparse
 products, ``M u_{n+1}`` and ``C u_{n+1}``: the others follow from Newmark's
 update formulas, which are linear, and ``K u_{n+1}`` from the step's own
-equation ``A u_{n+1} = b - (1+alpha) G^T F``. Round-off in the carried ``M a,
+equation ``A u_{n+1} = b - (1+alpha) G^T F``. With a :class:`RayleighSplit`
+(``C`` Rayleigh damping plus a rest ``M0, K0, C0``) the step takes ``M u_{n+1}``
+and the rest's three smaller products instead, and ``C u_{n+1}`` from the same
+equation. A mirror symmetry of the system (``mirror``) factorises ``A`` as its
+symmetric and antisymmetric halves (:mod:`railvti.fem.mirror`). Round-off in the carried ``M a,
 M v`` (and ``C a, C v``) propagates with the amplification matrix of the scheme's
 ``dt/T -> infinity`` limit: a double eigenvalue ``-(1+alpha)/(1-alpha)``, so it
 stays bounded for ``alpha < 0`` but grows linearly for ``alpha = 0``. Every
@@ -57,7 +61,7 @@ move.
 
 Systems that share ``M, C, K`` and ``dt`` but not their loads, couplings or states
 (one vehicle at several speeds on one track) step in lockstep with
-:meth:`HHT.step_many`: one multi-RHS solve and one pass of ``M`` and ``C`` per
+:meth:`HHT.step_many`: one multi-RHS solve and one pass of the step's products per
 step for all of them, and one cache of columns.
 
 The state (:class:`HHTState`) is a plain set of arrays, so a run can be
@@ -277,7 +281,7 @@ class HHTState:
             return cls.from_dict(d)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RayleighSplit:
     """``C = alpha (M - M0) + beta (K - K0) + C0``: Rayleigh damping outside a rest.
 
@@ -285,7 +289,12 @@ class RayleighSplit:
     rest with mass ``M0``, stiffness ``K0`` and damping ``C0`` (on the 3D track: the
     ballast and subgrade against the sleepers, rails, pads, far field and vehicle).
     The step then needs ``M u`` and the rest's three small products instead of ``M u``
-    and ``C u`` (:class:`HHT`).
+    and ``C u`` (:class:`HHT`). ``C u`` is then derived, not a product: its round-off
+    is ``b_R`` times that of the derived ``K u``, and the carried ``C a``, ``C v`` drift
+    between refreshes by up to ~1e-10 of their size at dt = 50 us (3e-8 at alpha = 0),
+    against ~1e-12 without the split. Their weight in the right-hand side is
+    ``(1+alpha) (c1 h - dt (1-gamma))`` (zero at alpha = 0, ~-0.002 dt at -0.05), so
+    the displacements move by ~1e-13 of their size.
 
     Attributes
     ----------
@@ -463,7 +472,12 @@ class HHT:
         split = r.alpha * (self.M @ x - M0x) + r.beta * (self.K @ x - K0x) + C0x
         absC = sp.csr_matrix((np.abs(self.C.data), self.C.indices, self.C.indptr),
                              shape=self.C.shape)  # fmt: skip
-        gap, bound = np.abs(self.C @ x - split), _SPLIT_TOL * (absC @ np.abs(x))
+        # the bound holds every term's size, so rows where C is empty (the rest's, tied
+        # DOFs) are bounded by the round-off of M - M0 and K - K0, not by zero
+        absx = np.abs(x)
+        size = absC @ absx + r.alpha * (abs(self.M) @ absx + abs(rest[0]) @ absx) \
+            + r.beta * (abs(self.K) @ absx + abs(rest[1]) @ absx) + abs(rest[2]) @ absx
+        gap, bound = np.abs(self.C @ x - split), _SPLIT_TOL * size
         if np.any(gap > bound):
             i = int(np.argmax(gap - bound))
             raise FemError(f"Rayleigh split: alpha (M - M0) + beta (K - K0) + C0 is not C "
@@ -580,7 +594,7 @@ class HHT:
         one vehicle at several speeds or on several profiles, on one track). They
         share the factor and the cache of ``A^{-1}`` columns (a column does not
         depend on the system), and per step take one multi-RHS solve of shape
-        (n, k) and one pass of ``M`` and of ``C`` over the ``k`` displacements;
+        (n, k) and one pass of the products over the ``k`` displacements;
         each system's Newton runs on its own gaps. With ``k = 1`` this is
         :meth:`step`. The results equal ``k`` separate runs to round-off.
 

@@ -94,8 +94,10 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
     pairs = {p.rayleigh for p in parts if p.rayleigh is not None}
     # the rest: every part but the Rayleigh-damped ones (assembled apart, not as a
     # difference, so that its pattern is its own)
-    rest = assemble_system(ndofs, [p for p in parts if p.rayleigh is None])[:3] \
-        if len(pairs) == 1 else None
+    rest = None
+    if len(pairs) == 1:
+        M0, C0, K0, _ = assemble_system(ndofs, [p for p in parts if p.rayleigh is None])
+        rest = (M0, C0, K0)
     if ties is not None:
         hd = ties.dofs
         Q = tie_matrix(ndofs, hd, ties.masters, ties.weights)
@@ -105,12 +107,13 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
         K = apply_ties(Q, K, hd, diagonal=diagonal)
         if rest is not None:
             # K0 gets K's diagonal on the tied DOFs, so that K - K0 is zero there
-            rest = (apply_ties(Q, rest[0], hd), apply_ties(Q, rest[1], hd),
-                    apply_ties(Q, rest[2], hd, diagonal=diagonal))  # fmt: skip
+            M0, C0, K0 = rest
+            rest = (apply_ties(Q, M0, hd), apply_ties(Q, C0, hd),
+                    apply_ties(Q, K0, hd, diagonal=diagonal))  # fmt: skip
     split = None
     if rest is not None:
         (alpha, beta), (M0, C0, K0) = pairs.pop(), rest
-        split = RayleighSplit(alpha, beta, M0, K0, C0)
+        split = RayleighSplit(alpha, beta, M0=M0, K0=K0, C0=C0)
     return AssembledSystem(M, C, K, split)
 
 

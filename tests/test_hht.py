@@ -384,3 +384,22 @@ def test_a_rayleigh_split_of_another_system_is_refused():
     wrong = RayleighSplit(split.alpha, 2 * split.beta, split.M0, split.K0, split.C0)
     with pytest.raises(FemError, match="alpha \\(M - M0\\) \\+ beta \\(K - K0\\) \\+ C0 is not C"):
         HHT(M, C, K, 1e-3, rayleigh=wrong)
+
+
+def test_the_split_products_solve_the_step_equation_with_a_coupling_force():
+    # A u1 = b - (1+al) G^T F: given u1 and G^T F, K u1 and C u1 from M u1 and the rest's
+    # products equal the exact ones (the coupling force's sign and the 1 + c1 bR
+    # division enter here; the run above has no coupling)
+    M, C, K, split = _rayleigh_system(seed=22)
+    integ = HHT(M, C, K, 2e-4, HHTParameters(-0.1), rayleigh=split)
+    rng = np.random.default_rng(23)
+    u1, fc1 = rng.standard_normal((2, M.shape[0]))
+    A = effective_matrix(M, C, K, 2e-4, HHTParameters(-0.1))
+    b = A @ u1 + (1 - 0.1) * fc1
+    Mu1, Cu1, Ku1 = M @ u1, np.empty_like(u1), np.empty_like(u1)
+    rest = np.stack([split.M0 @ u1, split.K0 @ u1, split.C0 @ u1])
+    integ._split_products(b, fc1, rest, Mu1, Cu1, Ku1)
+    # b is c0 M u1 ~ 2.6e7 |u1| against K u1 ~ 1e4 |u1|: round-off of b, ~1e-16 x 2.6e7
+    # / 1e4, is what K u1 and C u1 can hold (1e-11 relative)
+    np.testing.assert_allclose(Ku1, K @ u1, rtol=0, atol=1e-9 * np.abs(K @ u1).max())
+    np.testing.assert_allclose(Cu1, C @ u1, rtol=0, atol=1e-9 * np.abs(C @ u1).max())

@@ -226,3 +226,26 @@ def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
     assert abs(us[d] - u[d]) < 1e-9 * abs(u[d])
     np.testing.assert_allclose(tr.track.soil_displacement(us), tr.track.soil_displacement(u),
                                atol=1e-9 * np.abs(u).max())  # fmt: skip
+
+
+def test_the_rayleigh_split_of_a_tied_mesh_gives_its_damping(pair):
+    # railvti.model.assemble: the rest (sleepers, rails, pads, far field) assembled apart
+    # and tied like the whole; C = aR (M - M0) + bR (K - K0) + C0, and K0 keeps K's
+    # diagonal on the tied DOFs (K - K0 is zero there)
+    from railvti.fem.hht import HHT
+
+    mesh = pair[1]
+    model = _assembled(mesh)
+    split = model.system.rayleigh
+    assert split is not None and (split.alpha, split.beta) == (23.445, 9.9502e-5)
+    M, C, K = model.M, model.C, model.K
+    x = np.random.default_rng(3).standard_normal(M.shape[0])
+    cx = split.alpha * (M @ x - split.M0 @ x) + split.beta * (K @ x - split.K0 @ x) \
+        + split.C0 @ x
+    # two assemblies of the same element matrices in another order: round-off
+    assert np.max(np.abs(cx - C @ x)) <= 1e-12 * np.max(np.abs(C) @ np.abs(x))
+    tied = model.track.ties.dofs
+    assert tied.size and np.array_equal(split.K0.diagonal()[tied], K.diagonal()[tied])
+    # the rest is a minority of the damped system's nonzeros
+    assert split.K0.nnz < 0.5 * K.nnz
+    HHT(M, C, K, 2e-4, rayleigh=split)  # the integrator's check accepts it

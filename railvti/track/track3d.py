@@ -210,8 +210,9 @@ class Track3D:
         The caller's DOF map; the track added blocks ``soil``, ``rail_left``,
         ``rail_right`` to it.
     parts : list of GroupMatrices
-        Element matrices: hex8 continuum (Rayleigh damped), far-field elements,
-        rails, railpads.
+        Element matrices: the hex8 continuum in one group per Rayleigh pair (the
+        ballast and subgrade, tagged ``rayleigh``) and one undamped (the sleepers),
+        far-field elements, rails, railpads.
     ties : Ties or None
         Hanging nodes of the mesh (:attr:`TrackMesh3D.hanging`) tied to their
         masters; a coupled model applies them as ``Q^T A Q``, after which a
@@ -572,13 +573,16 @@ def build_track3d(
     # that the step can take their share of C u from M u and K u (RayleighSplit);
     # undamped cells (the sleepers) carry no C
     pairs = np.stack([props["rayleigh_alpha"], props["rayleigh_beta"]], axis=1)[inv]
+    Cu = a * Mu + b * Ku
     for ab in np.unique(pairs, axis=0):
         cells = np.flatnonzero(np.all(pairs == ab, axis=1))
         damped = bool(np.any(ab > 0))
+        name = f"hex8 Rayleigh ({ab[0]:g}, {ab[1]:g})" if damped else "hex8 undamped"
         parts.append(GroupMatrices(
-            ElementGroup(hex_dofs[cells], "hex8"), K=Ku, M=Mu, index=inv[cells],
-            C=a * Mu + b * Ku if damped else None,
+            ElementGroup(hex_dofs[cells], name), K=Ku, M=Mu, index=inv[cells],
+            C=Cu if damped else None,
             rayleigh=(float(ab[0]), float(ab[1])) if damped else None))  # fmt: skip
+    del Cu
     timings["hex8_s"] = time.perf_counter() - t0
     kmax = float(np.max(np.einsum("eii->ei", Ku)))
 
