@@ -132,7 +132,7 @@ class InverseColumns:
 
     Parameters
     ----------
-    factor : Factor or MirrorFactor
+    factor : Factor
         Factorisation of ``A``.
     max_bytes : float
         Memory budget of the cache (bytes). At least 64 columns are kept.

@@ -92,7 +92,7 @@ from .coupling import (
     solve_gaps,
 )
 from .errors import ConvergenceError, FemError
-from .mirror import MirrorFactor, factorize_mirrored
+from .mirror import factorize_mirrored
 from .solvers import Backend, Factor, factorize
 
 __all__ = [
@@ -450,7 +450,7 @@ class HHT:
         what = dict(name="the HHT effective matrix c0 M + (1 + alpha) (c1 C + K)",
                     hint="a DOF with neither mass nor stiffness, or a negative mass, "
                     "damping or stiffness")  # fmt: skip
-        self.factor: Factor | MirrorFactor = (
+        self.factor: Factor = (
             factorize(A, backend, **what) if mirror is None
             else factorize_mirrored(A, mirror, backend, **what))  # fmt: skip
         self.M, self.C, self.K = rows

@@ -167,12 +167,12 @@ def check_mirror_symmetric(A, mirror: Mirror, name: str = "matrix",
                        f"(tolerance {tol:g})")  # fmt: skip
 
 
-class MirrorFactor:
+class MirrorFactor(Factor):
     """Factors of the two halves of a mirror-symmetric matrix, solving as one.
 
-    ``solve(b) = Ts As^{-1} Ts^T b + Ta Aa^{-1} Ta^T b``. The attributes are those of
-    :class:`~railvti.fem.solvers.Factor`; ``n_solves`` counts columns of the full
-    system (one per column of ``b``, not two).
+    ``solve(b) = Ts As^{-1} Ts^T b + Ta Aa^{-1} Ta^T b``. A
+    :class:`~railvti.fem.solvers.Factor` with its attributes; ``n_solves`` counts
+    columns of the full system (one per column of ``b``, not two).
 
     Attributes
     ----------
@@ -197,18 +197,12 @@ class MirrorFactor:
             has = counts == 1
             col[has], w[has] = T.indices[T.indptr[:-1][has]], T.data[T.indptr[:-1][has]]
             self._rows.append((col, w))
-        self.n = bases[0].shape[0]
-        self.backend: Backend = halves[0].backend
-        self.dtype = halves[0].dtype
-        self.factor_time = factor_time
-        self.n_solves = 0
-        self.solve_time = 0.0
+        super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype,
+                         factor_time)  # fmt: skip
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
-        b = np.asarray(b)
-        if b.shape[0] != self.n:
-            raise FemError(f"right-hand side has {b.shape[0]} rows, the matrix has {self.n}")
+        b = self._rhs(b)
         t0 = time.perf_counter()
         (Fs, Fa), (Ts, Ta), (Tst, Tat) = self.halves, self.bases, self._bases_t
         x = Ts @ Fs.solve(Tst @ b)

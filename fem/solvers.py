@@ -67,11 +67,16 @@ class Factor:
         self.n_solves = 0
         self.solve_time = 0.0
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
+    def _rhs(self, b) -> np.ndarray:
+        """``b`` as an array, refused unless it has ``n`` rows."""
         b = np.asarray(b)
         if b.shape[0] != self.n:
             raise FemError(f"right-hand side has {b.shape[0]} rows, the matrix has {self.n}")
+        return b
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
+        b = self._rhs(b)
         t0 = time.perf_counter()
         if self.backend is Backend.CHOLMOD and np.iscomplexobj(b):
             # the factor is real: solve the real and imaginary parts (one 2k-column solve)
