@@ -402,13 +402,14 @@ class HHT:
         ``C`` as Rayleigh damping plus a rest (checked row by row against ``C``). The
         step then forms ``M u1`` and the rest's products ``M0 u1, K0 u1, C0 u1``, and
         ``K u1``, ``C u1`` from the step's equation: on the 90 m 3D ``default`` track
-        a quarter of the nonzeros of ``M`` and ``C`` (see ``docs/theory.md`` §5).
+        9.9 M nonzeros instead of the 16.3 M of ``M`` and ``C`` (``docs/theory.md`` §5).
     mirror : (ndarray of int, ndarray), optional
         A mirror symmetry ``(p, s)`` of ``M``, ``C`` and ``K`` (signed permutation,
         see :mod:`~railvti.fem.mirror`; checked on ``A``). ``A`` is then factorised
         as its symmetric and antisymmetric halves
         (:func:`~railvti.fem.mirror.factorize_mirrored`: on the 3D ``default``
-        track 59 % of the full factor's nonzeros, a solve 64 % of the full one's),
+        track 59 % of the full factor's nonzeros, a solve 64-86 % of the full
+        one's in four runs on a shared machine),
         and mirror-image columns of the cache are mapped instead of solved for.
     """
 
