@@ -27,7 +27,6 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .errors import ConvergenceError, FemError
-from .mirror import validate_mirror
 from .solvers import Factor
 
 __all__ = [
@@ -115,83 +114,107 @@ def scatter_coupling_force(ndofs: int, geom: CouplingGeometry, F: np.ndarray) ->
 
 
 class InverseColumns:
-    """Cache of columns ``A^{-1} e_d`` of a factorised matrix.
+    """Cache of columns ``A^{-1} e_d`` of a factorised matrix, kept by the parts of
+    the factor's inverse.
 
-    Columns are computed on demand, several at once (one multi-RHS solve), and
-    kept in least-recently-used order within a memory budget. The columns of the
-    last DOF set asked for are also kept side by side as a matrix ``Z`` (n, m):
-    coupling points stay in one element for several steps, and then
-    :meth:`block` and :meth:`combine` are one gather and one matrix-vector product.
-    Several systems sharing ``A`` (:meth:`~railvti.fem.hht.HHT.step_many`) share the
-    columns and keep one ``Z`` each, by ``slot``.
+    A factor's inverse is a sum of parts, ``A^{-1} = sum_h T_h F_h^{-1} T_h^T``, each
+    ``T_h`` with at most one nonzero per row (:attr:`Factor.parts
+    <railvti.fem.solvers.Factor.parts>`): one part, ``T = I``, for a plain factor;
+    the symmetric and the antisymmetric half for a mirror-symmetric matrix
+    (:class:`~railvti.fem.mirror.MirrorFactor`). With ``T_h^T e_d = w_h[d]
+    e_{c_h[d]}``,
 
-    A mirror symmetry of ``A`` halves the solves: with ``Q`` the signed permutation
-    ``(Q u)[i] = s_i u[p_i]`` (``p`` an involution) and ``Q A Q^T = A``, the column
-    of ``d`` is ``s_d Q A^{-1} e_{p_d}``, so of a DOF and its mirror image (the
-    two rails under one axle) only one column is solved for.
+        A^{-1} e_d = sum_h w_h[d] T_h y_h[c_h[d]],     y_h[c] = F_h^{-1} e_c,
+
+    and the cache keeps the part columns ``y_h[c]``. Of a mirror pair (the two rails
+    under one axle) both DOFs have the same ``c_h``, so their columns share one
+    solve and one copy in memory; a DOF on the mirror plane (a wheelset's vertical
+    motion) has a column in one half only.
+
+    Columns are computed on demand, several at once (one multi-RHS solve per part),
+    and kept in least-recently-used order within a memory budget. The part columns of
+    the last DOF set asked for are also kept side by side, one matrix ``Z_h`` per
+    part: coupling points stay in one element for several steps, and then
+    :meth:`block` is one gather and :meth:`combine` one matrix-vector product per
+    part and the map ``T_h``. Several systems sharing ``A``
+    (:meth:`~railvti.fem.hht.HHT.step_many`) share the columns and keep their own
+    ``Z_h``, by ``slot``.
 
     Parameters
     ----------
     factor : Factor
         Factorisation of ``A``.
     max_bytes : float
-        Memory budget of the cache (bytes). At least 64 columns are kept.
-    mirror : (ndarray of int, ndarray), optional
-        ``(p, s)``, both shape (n,): a symmetry ``Q A Q^T = A`` as above (the
-        caller guarantees it).
+        Memory budget of the cache (bytes). At least 64 columns of ``n`` doubles
+        are kept.
+
+    Attributes
+    ----------
+    capacity : int
+        The budget in columns of ``n`` doubles.
+    misses : int
+        Part columns solved for.
+    mirrored : int
+        DOFs whose columns were all there when first asked for, solved for another
+        DOF with the same part columns (its mirror image).
     """
 
-    def __init__(self, factor: Factor, max_bytes: float = 4e9,
-                 mirror: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
+    def __init__(self, factor: Factor, max_bytes: float = 4e9):
         self.factor = factor
+        self.parts = factor.parts
         self.capacity = max(64, int(max_bytes // (8 * factor.n)))
-        self._cols: OrderedDict[int, np.ndarray] = OrderedDict()
+        self._budget = self.capacity * factor.n  # doubles
+        self._stored = 0
+        self._cols: OrderedDict[tuple[int, int], np.ndarray] = OrderedDict()
+        self._served: set[int] = set()
         self.misses = 0
         self.mirrored = 0
-        self._mirror = None
-        if mirror is not None:
-            self._mirror = validate_mirror(mirror, factor.n)
         self._slots: dict[int, _Slot] = {}
 
-    def _ensure(self, flat: list[int]) -> list[np.ndarray]:
-        """The cached columns of ``flat`` (computing missing ones in one solve).
+    def _keys(self, d: np.ndarray) -> list[list[int]]:
+        """Per part, the indices ``c_h[d]`` the DOFs ``d`` need, first occurrences in order."""
+        keys = []
+        for part in self.parts:
+            c, w = part.entries(d)
+            keys.append(list(dict.fromkeys(c[w != 0.0].tolist())))
+        return keys
+
+    def _ensure(self, d: np.ndarray) -> None:
+        """Compute the missing part columns of the DOFs ``d`` (one solve per part).
 
         A column's bits do not depend on which columns were asked for before, nor
         with it, so that a run resumed from a checkpoint with an empty cache
-        recomputes the same numbers: of a DOF and its mirror image the lower one is
-        always the one solved for, and the block of right-hand sides has an even
-        width (padded with a zero column). Measured with OpenBLAS on one thread (as
-        the integrator's steps run): a multi-RHS solve computes its columns in
-        pairs, and a column solved in an odd-width block differs in its last bits
-        (1e-26 of 1e-9) from the same column in an even-width one
-        (``tests/test_checkpoint.py``)."""
-        missing = [d for d in dict.fromkeys(flat) if d not in self._cols]
-        if missing:
-            self.misses += len(missing)
-            images: list[int] = []
-            if self._mirror is not None:
-                p = self._mirror[0]
-                images = [d for d in missing if p[d] < d]
-                solve = [int(p[d]) for d in images if int(p[d]) not in self._cols]
-                solve += [d for d in missing if p[d] >= d]
-                missing = list(dict.fromkeys(solve))
+        recomputes the same numbers: each is the solution for a unit vector of its
+        part, and the block of right-hand sides has an even width (padded with a
+        zero column). Measured with OpenBLAS on one thread (as the integrator's
+        steps run): a multi-RHS solve computes its columns in pairs, and a column
+        solved in an odd-width block differs in its last bits (1e-26 of 1e-9) from
+        the same column in an even-width one (``tests/test_checkpoint.py``)."""
+        keys = self._keys(d)
+        solved: set[tuple[int, int]] = set()  # in this call, for a DOF before
+        for x in dict.fromkeys(d.tolist()):
+            if x in self._served:
+                continue
+            self._served.add(x)
+            ks = [(h, c) for h, part in enumerate(self.parts)
+                  for c, w in zip(*part.entries(np.array([x]))) if w != 0.0]  # fmt: skip
+            self.mirrored += all(k in self._cols or k in solved for k in ks)
+            solved.update(ks)
+        for h, (part, cs) in enumerate(zip(self.parts, keys)):
+            missing = [c for c in cs if (h, c) not in self._cols]
             if missing:
-                sol = self.factor.unit_columns(np.array(missing), len(missing) + len(missing) % 2)
-                sol = np.asfortranarray(sol)
-                for i, d in enumerate(missing):
+                self.misses += len(missing)
+                Y = np.asfortranarray(self.factor.part_columns(
+                    h, np.array(missing, dtype=np.int64), len(missing) + len(missing) % 2))
+                for i, c in enumerate(missing):
                     # a copy: a view would keep the whole block alive past the budget
-                    self._cols[d] = sol[:, i].copy()
-            for d in images:
-                p, sg = self._mirror
-                self._cols[d] = sg[d] * sg * self._cols[int(p[d])][p]
-            self.mirrored += len(images)
-        cols = []
-        for d in flat:
-            self._cols.move_to_end(d)
-            cols.append(self._cols[d])
-        while len(self._cols) > self.capacity:
-            self._cols.popitem(last=False)
-        return cols
+                    self._cols[(h, c)] = Y[:, i].copy()
+                self._stored += len(missing) * part.m
+            for c in cs:
+                self._cols.move_to_end((h, c))
+        while self._stored > self._budget and len(self._cols) > sum(map(len, keys)):
+            (h, _), y = self._cols.popitem(last=False)
+            self._stored -= y.size
 
     def has(self, dofs, slot: int = 0) -> bool:
         """Whether every column of ``dofs`` is cached (``slot``: the system asking)."""
@@ -199,61 +222,89 @@ class InverseColumns:
         sl = self._slots.get(slot)
         if sl is not None and d.tobytes() == sl.key:  # the set of the last step
             return True
-        return all(x in self._cols for x in d.tolist())
+        return all((h, c) in self._cols for h, cs in enumerate(self._keys(d)) for c in cs)
 
     def prefetch(self, dofs) -> None:
-        """Compute the missing columns of ``dofs`` in one multi-RHS solve (at most
-        :attr:`capacity` of them are kept)."""
+        """Compute the missing columns of ``dofs`` in one multi-RHS solve per part (at
+        most :attr:`capacity` DOFs are taken)."""
         flat = list(dict.fromkeys(np.ravel(dofs).tolist()))[: self.capacity]
-        self._ensure(flat)
+        self._ensure(np.array(flat, dtype=np.int64))
 
     @property
     def n_slots(self) -> int:
-        """Number of systems whose matrix of columns is kept."""
+        """Number of systems whose matrices of columns are kept."""
         return len(self._slots)
 
     def release(self, slot: int) -> None:
-        """Drop the matrix ``Z`` of ``slot`` (the cached columns stay)."""
+        """Drop the matrices ``Z_h`` of ``slot`` (the cached columns stay)."""
         self._slots.pop(slot, None)
 
-    def _gather(self, dofs, slot: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(B, Z)`` of the flat DOF list: ``Z[:, j] = A^{-1} e_{d_j}``, ``B = Z[d]``."""
+    def _gather(self, dofs, slot: int) -> _Slot:
+        """The slot of ``slot`` with its ``Z_h`` and ``B = A^{-1}[d, d]`` for the flat DOF
+        list ``dofs``."""
         d = np.asarray(dofs, dtype=np.int64).ravel()
         key = d.tobytes()
         sl = self._slots.setdefault(slot, _Slot())
-        if key != sl.key:
-            cols = self._ensure(d.tolist())
-            # a wheel entering the next element changes a few of the m columns: Z
-            # (column-major, so that a column is contiguous) is patched, not rebuilt
-            if sl.d is not None and sl.d.shape == d.shape:
-                changed = np.flatnonzero(d != sl.d)
+        if key == sl.key:
+            return sl
+        self._ensure(d)
+        keys = self._keys(d)
+        if len(sl.Z) != len(self.parts):
+            sl.Z = [np.empty((part.m, 0), order="F") for part in self.parts]
+        B = np.zeros((d.size, d.size))
+        sl.cols, sl.w = [], []
+        for h, (part, cs) in enumerate(zip(self.parts, keys)):
+            # the columns in the order of first use in d, whatever came before: the
+            # sums of combine() then round alike in a run resumed with a fresh cache
+            if len(cs) != sl.Z[h].shape[1]:
+                sl.Z[h] = np.empty((part.m, len(cs)), order="F")
+                fill = list(enumerate(cs))
             else:
-                sl.Z = np.empty((self.factor.n, d.size), order="F")
-                changed = np.arange(d.size)
-            for j in changed:
-                sl.Z[:, j] = cols[j]
-            sl.B = sl.Z[d]
-            sl.d = d
-            sl.key = key
-        return sl.B, sl.Z
+                # a wheel entering the next element changes a few of the columns: Z_h
+                # (column-major, so that a column is contiguous) is patched, not rebuilt
+                fill = [(j, c) for j, (c, old) in enumerate(zip(cs, sl.keys[h])) if c != old]
+            for j, c in fill:
+                sl.Z[h][:, j] = self._cols[(h, c)]
+            pos = {c: j for j, c in enumerate(cs)}
+            c, w = part.entries(d)
+            j = np.array([pos.get(x, 0) for x in c.tolist()], dtype=np.int64)
+            sl.cols.append(j)
+            sl.w.append(w)
+            # A^{-1}[d_i, d_j] = sum_h w_h[d_i] w_h[d_j] y_h[c_h[d_j]][c_h[d_i]]
+            if len(cs):
+                B += np.outer(w, w) * sl.Z[h][c][:, j]
+        sl.B, sl.d, sl.key, sl.keys = B, d, key, keys
+        return sl
 
     def block(self, dofs: np.ndarray, slot: int = 0) -> np.ndarray:
         """``A^{-1}[d_i, d_j]`` for the flat DOF list ``dofs``, shape (m, m), from the
-        matrix of columns of system ``slot``."""
-        return self._gather(dofs, slot)[0]
+        matrices of columns of system ``slot``."""
+        return self._gather(dofs, slot).B
 
     def combine(self, dofs: np.ndarray, weights: np.ndarray, slot: int = 0) -> np.ndarray:
-        """``sum_j w_j A^{-1} e_{d_j}``, shape (n,), from the matrix of system ``slot``."""
-        return self._gather(dofs, slot)[1] @ np.ravel(weights)
+        """``sum_j w_j A^{-1} e_{d_j}``, shape (n,), from the matrices of system ``slot``:
+        ``sum_h T_h Z_h z_h`` with ``z_h`` the weights summed per column of ``Z_h``."""
+        sl = self._gather(dofs, slot)
+        wt = np.ravel(weights)
+        out = None
+        for part, Z, j, w in zip(self.parts, sl.Z, sl.cols, sl.w):
+            if Z.shape[1]:
+                out = part.expand(Z @ np.bincount(j, weights=wt * w, minlength=Z.shape[1]), out)
+        return np.zeros(self.factor.n) if out is None else out
 
 
 @dataclass
 class _Slot:
-    """One system's matrix ``Z`` of the columns of its last DOF set (and ``B = Z[d]``)."""
+    """One system's matrices ``Z_h`` of the part columns of its last DOF set ``d``:
+    ``keys[h]`` lists the indices ``c`` of the columns of ``Z_h``, ``cols[h]`` and
+    ``w[h]`` give each DOF's column and weight, ``B = A^{-1}[d, d]``."""
 
     key: bytes | None = None
     d: np.ndarray | None = None
-    Z: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    Z: list[np.ndarray] = field(default_factory=list)
+    keys: list[list[int]] = field(default_factory=list)
+    cols: list[np.ndarray] = field(default_factory=list)
+    w: list[np.ndarray] = field(default_factory=list)
     B: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
 
 

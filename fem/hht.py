@@ -394,10 +394,11 @@ class HHT:
     cache_bytes : float
         Memory budget of the cache of ``A^{-1}`` columns (bytes). The default 4 GB
         holds the columns of the 20 m between the paper's front and rear wheels on
-        the 3D ``default`` mesh (about 1070 columns of 2 MB), which every wheel of a
-        rail then shares. Each system of :meth:`step_many` also keeps its own
-        matrix of the columns its points touch (n x 4 nc doubles, ~64 MB for the
-        27-DOF vehicle on ``default``), outside this budget.
+        the 3D ``default`` mesh (about 1070 columns of 2 MB; half of that with a
+        ``mirror``), which every wheel of a rail then shares. Each system of
+        :meth:`step_many` also keeps its own matrices of the columns its points
+        touch (at most n x 4 nc doubles, ~64 MB for the 27-DOF vehicle on
+        ``default``; ~27 MB with a ``mirror``), outside this budget.
     rayleigh : RayleighSplit, optional
         ``C`` as Rayleigh damping plus a rest (checked row by row against ``C``). The
         step then forms ``M u1`` and the rest's products ``M0 u1, K0 u1, C0 u1``, and
@@ -409,8 +410,9 @@ class HHT:
         as its symmetric and antisymmetric halves
         (:func:`~railvti.fem.mirror.factorize_mirrored`: on the 3D ``default``
         track 59 % of the full factor's nonzeros, a solve 64-86 % of the full
-        one's in four runs on a shared machine),
-        and mirror-image columns of the cache are mapped instead of solved for.
+        one's in four runs on a shared machine), and the cache keeps the halves'
+        columns, which a DOF and its mirror image share
+        (:class:`~railvti.fem.coupling.InverseColumns`).
     """
 
     def __init__(
@@ -457,9 +459,9 @@ class HHT:
         self.M, self.C, self.K = rows
         self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
         self.rayleigh = None if rayleigh is None else self._checked_split(rayleigh)
-        self._cache_bytes, self._mirror = cache_bytes, mirror
+        self._cache_bytes = cache_bytes
         self._watched: set[int] = set()  # slots of the cache with a finalizer
-        self.cache = (InverseColumns(self.factor, cache_bytes, mirror) if coupling is not None
+        self.cache = (InverseColumns(self.factor, cache_bytes) if coupling is not None
                       else None)  # fmt: skip
 
     def _checked_split(self, r: RayleighSplit) -> RayleighSplit:
@@ -623,7 +625,7 @@ class HHT:
             raise FemError(f"step_many: {k} states, {len(loads)} loads and "
                            f"{len(couplings)} couplings; give one of each per system")  # fmt: skip
         if self.cache is None and any(c is not None for c in couplings):
-            self.cache = InverseColumns(self.factor, self._cache_bytes, self._mirror)
+            self.cache = InverseColumns(self.factor, self._cache_bytes)
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
         c0, c1 = self._c0, self._c1
         h = dt * dt * (0.5 - be)

@@ -32,7 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import FemError
-from .solvers import Backend, Factor, _unit_dofs, factorize
+from .solvers import Backend, Factor, InversePart, _unit_dofs, factorize
 
 __all__ = [
     "validate_mirror", "mirror_bases", "check_mirror_symmetric", "MirrorFactor",
@@ -172,7 +172,8 @@ class MirrorFactor(Factor):
 
     ``solve(b) = Ts As^{-1} Ts^T b + Ta Aa^{-1} Ta^T b``. A
     :class:`~railvti.fem.solvers.Factor` with its attributes; ``n_solves`` counts
-    columns of the full system (one per column of ``b``, not two).
+    columns of the full system (one per column of ``b``, not two), and a column of
+    one half (:meth:`part_columns`) as half of one.
 
     Attributes
     ----------
@@ -236,6 +237,24 @@ class MirrorFactor(Factor):
         self.solve_time += time.perf_counter() - t0
         self.n_solves += width
         return xt.T
+
+    @property
+    def parts(self) -> tuple[InversePart, InversePart]:
+        """The symmetric and the antisymmetric term of ``A^{-1}``
+        (:class:`~railvti.fem.solvers.InversePart`, ``T = Ts`` and ``Ta``)."""
+        return tuple(InversePart(F.n, col, w) for F, (col, w) in zip(self.halves, self._rows))
+
+    def part_columns(self, h: int, idx: np.ndarray, width: int | None = None) -> np.ndarray:
+        """Columns ``F_h^{-1} e_c`` of half ``h`` (0 symmetric, 1 antisymmetric),
+        shape (m_h, width): :meth:`~railvti.fem.solvers.Factor.part_columns`."""
+        if h not in (0, 1):
+            raise FemError(f"a mirror factor has parts 0 and 1, not {h}")
+        F = self.halves[h]
+        t0 = time.perf_counter()
+        Y = F.unit_columns(idx, width)
+        self.solve_time += time.perf_counter() - t0
+        self.n_solves += 0.5 * Y.shape[1]
+        return Y
 
     def nnz_factor(self) -> int:
         """Nonzeros of the two halves' factors together."""

@@ -14,6 +14,7 @@ from __future__ import annotations
 import enum
 import logging
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -21,7 +22,7 @@ import scipy.sparse.linalg as spla
 
 from .errors import FemError, SolverError
 
-__all__ = ["Backend", "Factor", "factorize", "fill_reducing_ordering"]
+__all__ = ["Backend", "Factor", "InversePart", "factorize", "fill_reducing_ordering"]
 
 log = logging.getLogger(__name__)
 
@@ -37,6 +38,45 @@ class Backend(enum.Enum):
     AUTO = "auto"
     CHOLMOD = "cholmod"
     SUPERLU = "superlu"
+
+
+@dataclass(frozen=True, eq=False)
+class InversePart:
+    """One term ``T F^{-1} T^T`` of a factor's inverse ``A^{-1} = sum_h T_h F_h^{-1} T_h^T``.
+
+    ``T`` (n, m) has at most one nonzero per row: row ``i`` holds ``weight[i]`` in
+    column ``col[i]`` (``weight[i] = 0``: an empty row), so ``T^T e_i`` is one entry
+    and ``T y`` a scaled gather, ``(T y)[i] = weight[i] y[col[i]]``.
+
+    Attributes
+    ----------
+    m : int
+        Size of the part's matrix ``F = T^T A T``.
+    col : ndarray of int64, shape (n,), or None
+        Column of each row's nonzero; ``None`` for ``T = I`` (then ``m = n``).
+    weight : ndarray, shape (n,), or None
+        Its value; ``None`` for ``T = I``.
+    """
+
+    m: int
+    col: np.ndarray | None = None
+    weight: np.ndarray | None = None
+
+    def entries(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(col[d], weight[d])`` of the DOFs ``d``, shapes (k,): ``T^T e_d`` is
+        ``weight[d] e_{col[d]}``."""
+        if self.col is None:
+            return dofs, np.ones(dofs.shape)
+        return self.col[dofs], self.weight[dofs]
+
+    def expand(self, y: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """``T y`` for ``y`` of shape (m,), shape (n,); added into ``out`` if given (for
+        ``T = I`` and no ``out``, ``y`` itself)."""
+        if self.col is None:
+            return y if out is None else np.add(out, y, out=out)
+        x = np.take(y, self.col)
+        x *= self.weight
+        return x if out is None else np.add(out, x, out=out)
 
 
 class Factor:
@@ -114,6 +154,31 @@ class Factor:
         """
         rhs = _unit_block(self.n, dofs, width)
         return self.solve(rhs).reshape(rhs.shape)
+
+    @property
+    def parts(self) -> tuple[InversePart, ...]:
+        """The terms of ``A^{-1}`` (:class:`InversePart`): here one, ``T = I``."""
+        return (InversePart(self.n),)
+
+    def part_columns(self, h: int, idx: np.ndarray, width: int | None = None) -> np.ndarray:
+        """Columns ``F_h^{-1} e_c`` of part ``h`` of :attr:`parts`, one multi-RHS solve.
+
+        Parameters
+        ----------
+        h : int
+            The part (here only 0).
+        idx : ndarray of int, shape (k,)
+            The indices ``c`` in ``range(parts[h].m)``.
+        width : int, optional
+            Columns of the block solved, as for :meth:`unit_columns`.
+
+        Returns
+        -------
+        ndarray, shape (parts[h].m, width)
+        """
+        if h != 0:
+            raise FemError(f"a factor of one part has no part {h}")
+        return self.unit_columns(idx, width)
 
     def nnz_factor(self) -> int:
         """Number of nonzeros in the triangular factor(s) (L, or L + U)."""

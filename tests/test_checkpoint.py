@@ -87,7 +87,7 @@ def test_a_column_of_the_inverse_has_the_same_bits_whatever_was_solved_before_or
             for part in np.split(order, cuts):  # blocks of odd and even widths
                 cache.prefetch(part)
             for x in d.tolist():
-                assert np.array_equal(cache._cols[x], ref._cols[x])
+                assert np.array_equal(cache._cols[(0, x)], ref._cols[(0, x)])
 
 
 # --------------------------------------------------------------------------- API

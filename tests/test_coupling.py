@@ -10,6 +10,7 @@ from railvti.contact.hertz import HertzLaw
 from railvti.contact.wheel_rail import WheelRailCoupling
 from railvti.fem.coupling import InverseColumns, solve_gaps
 from railvti.fem.errors import ConvergenceError, FemError
+from railvti.fem.mirror import factorize_mirrored
 from railvti.fem.solvers import factorize
 
 from railvti.track.params import UIC60
@@ -125,25 +126,29 @@ def _mirror_symmetric(n2: int, seed: int = 3):
     return A, p, s
 
 
-def test_mirrored_columns_equal_solved_ones_and_halve_the_solves():
+def test_mirror_images_share_the_columns_of_the_halves():
     A, p, s = _mirror_symmetric(30)
     Ainv = np.linalg.inv(A.toarray())
-    fac = factorize(A)
-    cache = InverseColumns(fac, max_bytes=0, mirror=(p, s))
+    fac = factorize_mirrored(A, (p, s))
+    cache = InverseColumns(fac, max_bytes=0)
     d = np.array([1, 31, 2, 32, 60, 5])  # pairs (1, 31), (2, 32), the self-image 60, then 5
     np.testing.assert_allclose(cache.block(d), Ainv[np.ix_(d, d)], rtol=1e-10, atol=1e-14)
-    assert cache.mirrored == 2  # 31 and 32 are images of 1 and 2
-    assert fac.n_solves == 4
-    # a DOF whose image is already cached is mapped, not solved
+    assert cache.mirrored == 2  # 31 and 32 use the half columns of 1 and 2
+    # a pair: one column in each half; the self-image: one column in its half
+    assert cache.misses == 3 * 2 + 1
+    assert fac.n_solves == 0.5 * (4 + 4)  # blocks of even width: 3 + 1 padding, 4
+    # a DOF whose image is already cached needs no solve
     np.testing.assert_allclose(cache.combine([35], [1.0]), Ainv[:, 35], rtol=1e-10, atol=1e-14)
-    assert cache.mirrored == 3 and fac.n_solves == 4
+    assert cache.mirrored == 3 and fac.n_solves == 4.0
+    w = np.array([0.5, -1.0, 2.0, 0.25, 3.0, -0.75])
+    np.testing.assert_allclose(cache.combine(d, w), Ainv[:, d] @ w, rtol=1e-10, atol=1e-14)
 
 
 def test_a_mirror_that_is_not_an_involution_is_refused():
     A, p, s = _mirror_symmetric(5)
     q = np.roll(np.arange(A.shape[0]), 1)
     with pytest.raises(FemError, match="involution"):
-        InverseColumns(factorize(A), mirror=(q, s))
+        factorize_mirrored(A, (q, s))
 
 
 def test_a_mirror_with_a_zero_sign_is_refused():
@@ -151,7 +156,7 @@ def test_a_mirror_with_a_zero_sign_is_refused():
     s = s.copy()
     s[0] = 0.0  # e.g. Track3D.mirror_map's sign of a vehicle DOF, passed on unfilled
     with pytest.raises(FemError, match="sign"):
-        InverseColumns(factorize(A), mirror=(p, s))
+        factorize_mirrored(A, (p, s))
 
 
 def test_patching_one_column_of_z_equals_building_it_anew():

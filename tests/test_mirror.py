@@ -176,9 +176,16 @@ def test_a_column_of_the_halves_has_the_same_bits_whatever_is_solved_with_it():
     alone = fac.unit_columns([d, int(idx[9, 9, 9])])[:, 0]
     other = fac.unit_columns([int(idx[1, 2, 3]), d, int(idx[20, 1, 7]), int(idx[4, 4, 0])])
     assert np.array_equal(other[:, 1], alone)
-    cache = InverseColumns(fac, mirror=(p, s))
-    image = cache.combine([int(p[d])], [1.0])  # mapped from the column of d
-    assert np.array_equal(image, s[p[d]] * s * alone[p])
+    # the cache's columns: a DOF and its image from the same half columns, whichever
+    # came first, and the same bits in another cache that solved other ones with them
+    cache = InverseColumns(fac)
+    col = cache.combine([d], [1.0])
+    np.testing.assert_allclose(col, alone, rtol=1e-13, atol=1e-16 * np.abs(alone).max())
+    image = cache.combine([int(p[d])], [1.0])
+    assert np.array_equal(image, s[p[d]] * s * col[p])
+    other = InverseColumns(fac)
+    other.prefetch([int(idx[1, 2, 3]), int(p[d]), int(idx[20, 1, 7])])
+    assert np.array_equal(other.combine([d], [1.0]), col)
 
 
 def test_the_threaded_row_halves_give_the_products_bit_for_bit(monkeypatch):
