@@ -152,12 +152,29 @@ class WheelRailCoupling:
         """Rail DOFs under the wheels from ``x(t)`` to ``look_ahead`` further on, and the
         wheels' DOFs (:class:`railvti.fem.coupling.LookAhead`)."""
         x = self.positions(t)
+        return self._rail_dofs([(rail, x[idx], x[idx] + self.look_ahead)
+                                for idx, rail in self._rail_groups])  # fmt: skip
+
+    def extent_dofs(self, t: float) -> np.ndarray:
+        """Rail DOFs from the rearmost wheel on each rail at ``x(t)`` to ``look_ahead``
+        beyond its leading one, and the wheels' DOFs: every DOF the wheels reach before
+        the leading one enters rail no wheel has been on
+        (:class:`railvti.fem.coupling.LookAhead`)."""
+        x = self.positions(t)
+        return self._rail_dofs([(rail, x[idx].min(keepdims=True),
+                                 x[idx].max(keepdims=True) + self.look_ahead)
+                                for idx, rail in self._rail_groups])  # fmt: skip
+
+    def _rail_dofs(self, stretches) -> np.ndarray:
+        """The wheels' DOFs and the rail DOFs of ``[(rail, start, end), ...]``, ``start``
+        and ``end`` arrays of positions (m), sorted and unique."""
         out = [self.wheel_dofs.ravel()]
-        for idx, rail in self._rail_groups:
-            # points half an element apart: every element ahead is named
-            n_pts = int(np.ceil(2.0 * self.look_ahead / np.min(np.diff(rail.x)))) + 1
-            ahead = np.linspace(0.0, self.look_ahead, max(n_pts, 2))
-            xs = (x[idx][:, None] + ahead[None, :]).ravel()
+        for rail, start, end in stretches:
+            # points half an element apart: every element on the way is named
+            h = 0.5 * np.min(np.diff(rail.x))
+            n_pts = int(np.ceil(np.max(end - start) / h)) + 1
+            frac = np.linspace(0.0, 1.0, max(n_pts, 2))
+            xs = (start[:, None] + (end - start)[:, None] * frac[None, :]).ravel()
             lo, hi = rail.x[0], rail.x[-1]  # a wheel near the end looks no further
             out.append(rail.under(np.clip(xs, lo, hi))[0].ravel())
         return np.unique(np.concatenate(out))

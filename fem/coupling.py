@@ -90,6 +90,12 @@ class LookAhead(Protocol):
         """DOFs the coupling will involve from time ``t`` (s) on, shortly; shape (m,)."""
         ...
 
+    def extent_dofs(self, t: float) -> np.ndarray:
+        """DOFs the coupling will involve from time ``t`` (s) on before it reaches DOFs
+        it has never involved (e.g. all the rail between a train's last and first
+        wheel); shape (m,). An integrator computes them once before the first step."""
+        ...
+
 
 @runtime_checkable
 class Stateful(Protocol):

@@ -743,6 +743,37 @@ class HHT:
         if self.cache is not None:
             self.cache.release(id(coupling))
 
+    def warm_cache(self, couplings: Sequence[PointCoupling | None], t: float) -> int:
+        """Compute, before the first step, the columns of ``A^{-1}`` that the couplings
+        reach from ``t`` on before any of them enters DOFs it has never involved
+        (:meth:`~railvti.fem.coupling.LookAhead.extent_dofs`; for a train, the rail
+        from its last wheel to beyond its first), one multi-RHS solve per part of the
+        factor.
+
+        Without it the steps compute these columns themselves, a look-ahead at a time;
+        the numbers are the same either way (a column's bits do not depend on the
+        block it was solved in, :class:`~railvti.fem.coupling.InverseColumns`).
+        Like the factorisation, this is set-up that does not grow with the number of
+        steps: on the 90 m 3D ``default`` track it is about a third of all the
+        columns a passage solves.
+
+        Returns
+        -------
+        int
+            DOFs warmed: 0 if no coupling looks ahead or their extent does not fit
+            in the cache's budget (then the steps compute the columns as they go).
+        """
+        ahead = [c.extent_dofs(t) for c in couplings if isinstance(c, LookAhead)]
+        if not ahead:
+            return 0
+        if self.cache is None:
+            self.cache = InverseColumns(self.factor, self._cache_bytes)
+        d = np.unique(np.concatenate(ahead))
+        if d.size > self.cache.capacity:
+            return 0
+        self.cache.prefetch(d)
+        return int(d.size)
+
     def _forget(self, slot: int) -> None:
         """Drop the cache's matrix of a system whose coupling is gone."""
         self._watched.discard(slot)

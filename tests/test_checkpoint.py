@@ -43,7 +43,7 @@ CMD = [sys.executable, "-c", "import signal, sys; signal.signal(signal.SIGINT, "
 
 #: what describes the computation rather than its answer: wall times, and the solve
 #: counts (a resumed run solves the columns of A^-1 its checkpoint does not hold again)
-WORK = {"runtime_s", "factor_time_s", "solve_time_s", "one_solve_s", "stepping_s",
+WORK = {"runtime_s", "factor_time_s", "solve_time_s", "one_solve_s", "stepping_s", "cache_fill_s",
         "solve_ratio", "n_solves", "solves_per_step", "mirrored_columns"}
 
 

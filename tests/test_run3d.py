@@ -135,3 +135,20 @@ def test_local_rail_flexibility_removes_the_element_passing_ripple_in_3d():
     # 4th harmonic of sleeper passing. Half bounds the fix's effect with a margin of 1.4
     assert with_fix < without / 2, (with_fix, without, ptp_fix, ptp_raw)
     assert ptp_fix < ptp_raw
+
+
+def test_warming_the_cache_before_the_steps_changes_no_bit(monkeypatch):
+    """The columns of the rail the train covers at the start are computed before the
+    first step (``HHT.warm_cache``, outside the steps' mean); the steps then find them
+    instead of computing them a look-ahead at a time, and every number is the same."""
+    from railvti.fem.hht import HHT
+
+    cfg = _config("D11")
+    warm = simulate(build_model(cfg))
+    monkeypatch.setattr(HHT, "warm_cache", lambda self, couplings, t: 0)
+    cold = simulate(build_model(cfg))
+    assert np.array_equal(warm.data, cold.data)
+    assert warm.extra["cache_fill_s"] > 0.0
+    # the whole rail under the train, of which these 54 steps (0.6 m) reach only the
+    # look-ahead of each axle
+    assert warm.extra["n_solves"] > cold.extra["n_solves"]

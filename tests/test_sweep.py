@@ -30,7 +30,7 @@ from railvti.track.track3d import Track3DOptions
 
 #: columns that differ run to run: wall times, ratios of wall times, and the process
 #: that ran the case
-TIMINGS = {"task_s", "runtime_s", "factor_time_s", "solve_time_s", "one_solve_s",
+TIMINGS = {"task_s", "runtime_s", "factor_time_s", "solve_time_s", "one_solve_s", "cache_fill_s",
            "stepping_s", "solve_ratio", "worker"}  # fmt: skip
 
 
