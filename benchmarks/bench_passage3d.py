@@ -5,9 +5,12 @@
 
 Records the wall time (model build, static start, factorisation, stepping), the
 steps, seconds per step, the peak resident memory and the **solve ratio**: the
-mean wall time of a whole step (solve, products, contact Newton, cached
+mean wall time of a whole step (solve, products, contact Newton, new cached
 columns, outputs) over the time of one triangular solve of the same factor,
-measured in the same process (``summary.json``'s ``solve_ratio``). The run
+measured in the same process (``summary.json``'s ``solve_ratio``). The steps'
+mean leaves out the set-up before them, as the factorisation, so the cache's
+warm-up (the columns of the rail under the train at the start) is recorded apart
+as ``cache_fill_s``; the wall time includes both. The run
 goes in a subprocess (``--worker``) so that its peak memory (``ru_maxrss``,
 CHOLMOD's allocations included) is its own. A second subprocess factorises the
 case's HHT matrix whole and as its two mirror halves (``factors``: nonzeros, times
@@ -68,6 +71,8 @@ def run_case(small: bool) -> dict:
         "stepping_s": float(s["runtime_s"]),
         "s_per_step": float(s["runtime_s"]) / max(model.n_steps, 1),
         "factor_s": float(s["factor_time_s"]),
+        # the columns of the rail under the train at the start, before the first step
+        "cache_fill_s": float(s["cache_fill_s"]),
         "one_solve_s": float(s["one_solve_s"]),
         "solve_ratio": float(s["solve_ratio"]),
         "solves_per_step": float(s["solves_per_step"]),

@@ -85,7 +85,8 @@ class WheelRailCoupling:
         their columns of ``A^{-1}`` in one batch. Four sleeper bays (2.4 m) by
         default: on the 3D ``default`` track that is a batch of about 64 columns, and
         a column costs 31 ms in a batch of 64 against 43 ms in one of 18 (one bay) and
-        136 ms alone (the full factor, OpenBLAS on one thread).
+        136 ms alone (the full factor, OpenBLAS on one thread). :meth:`extent_dofs`
+        (:class:`railvti.fem.coupling.Extent`) reaches as far beyond the leading wheel.
     """
 
     rails: tuple
@@ -159,7 +160,7 @@ class WheelRailCoupling:
         """Rail DOFs from the rearmost wheel on each rail at ``x(t)`` to ``look_ahead``
         beyond its leading one, and the wheels' DOFs: every DOF the wheels reach before
         the leading one enters rail no wheel has been on
-        (:class:`railvti.fem.coupling.LookAhead`)."""
+        (:class:`railvti.fem.coupling.Extent`)."""
         x = self.positions(t)
         return self._rail_dofs([(rail, x[idx].min(keepdims=True),
                                  x[idx].max(keepdims=True) + self.look_ahead)

@@ -34,6 +34,7 @@ __all__ = [
     "PointCoupling",
     "InverseColumns",
     "LookAhead",
+    "Extent",
     "Stateful",
     "scatter_coupling_force",
     "solve_gaps",
@@ -90,10 +91,17 @@ class LookAhead(Protocol):
         """DOFs the coupling will involve from time ``t`` (s) on, shortly; shape (m,)."""
         ...
 
+
+
+@runtime_checkable
+class Extent(Protocol):
+    """Optional for a :class:`PointCoupling`: the DOFs it spans, so that an integrator
+    computes their columns of ``A^{-1}`` once, before the first step."""
+
     def extent_dofs(self, t: float) -> np.ndarray:
         """DOFs the coupling will involve from time ``t`` (s) on before it reaches DOFs
         it has never involved (e.g. all the rail between a train's last and first
-        wheel); shape (m,). An integrator computes them once before the first step."""
+        wheel); shape (m,)."""
         ...
 
 
@@ -117,6 +125,11 @@ def scatter_coupling_force(ndofs: int, geom: CouplingGeometry, F: np.ndarray) ->
     return np.bincount(
         geom.dofs.ravel(), weights=(geom.coeffs * F[:, None]).ravel(), minlength=ndofs
     )
+
+
+#: the width of a block of unit right-hand sides is a multiple of this (see
+#: :meth:`InverseColumns._ensure`)
+BLOCK = 4
 
 
 class InverseColumns:
@@ -159,7 +172,7 @@ class InverseColumns:
     capacity : int
         The budget in columns of ``n`` doubles.
     misses : int
-        Part columns solved for.
+        Part columns solved for (zero padding not counted).
     mirrored : int
         DOFs whose columns were all there when first asked for, solved for another
         DOF with the same part columns (its mirror image).
@@ -185,33 +198,43 @@ class InverseColumns:
             keys.append(list(dict.fromkeys(c[w != 0.0].tolist())))
         return keys
 
-    def _ensure(self, d: np.ndarray) -> None:
-        """Compute the missing part columns of the DOFs ``d`` (one solve per part).
+    def _ensure(self, d: np.ndarray, keys: list[list[int]] | None = None) -> None:
+        """Compute the missing part columns of the DOFs ``d`` (one solve per part);
+        ``keys``: their :meth:`_keys`, if known.
 
         A column's bits do not depend on which columns were asked for before, nor
         with it, so that a run resumed from a checkpoint with an empty cache
         recomputes the same numbers: each is the solution for a unit vector of its
-        part, and the block of right-hand sides has an even width (padded with a
-        zero column). Measured with OpenBLAS on one thread (as the integrator's
-        steps run): a multi-RHS solve computes its columns in pairs, and a column
-        solved in an odd-width block differs in its last bits (1e-26 of 1e-9) from
-        the same column in an even-width one (``tests/test_checkpoint.py``)."""
-        keys = self._keys(d)
-        solved: set[tuple[int, int]] = set()  # in this call, for a DOF before
-        for x in dict.fromkeys(d.tolist()):
-            if x in self._served:
-                continue
-            self._served.add(x)
-            ks = [(h, c) for h, part in enumerate(self.parts)
-                  for c, w in zip(*part.entries(np.array([x]))) if w != 0.0]  # fmt: skip
-            self.mirrored += all(k in self._cols or k in solved for k in ks)
-            solved.update(ks)
+        part, and the block of right-hand sides has a width that is a multiple of
+        :data:`BLOCK` (padded with zero columns). Measured with OpenBLAS on one thread
+        (as the integrator's steps run), a column's last bits (1e-26 of 1e-9) depend
+        on how the solve groups the columns of a block: a supernodal CHOLMOD factor in
+        pairs, a simplicial one in fours (``tests/test_checkpoint.py``,
+        ``tests/test_coupling.py``)."""
+        keys = self._keys(d) if keys is None else keys
+        new = np.array([x for x in dict.fromkeys(d.tolist()) if x not in self._served],
+                       dtype=np.int64)  # fmt: skip
+        if new.size:
+            self._served.update(new.tolist())
+            # a new DOF is mirrored if its part columns were there, or were solved for
+            # a new DOF before it (its image) in this call
+            ok = np.ones(new.size, dtype=bool)
+            for h, part in enumerate(self.parts):
+                c, w = part.entries(new)
+                on = np.flatnonzero(w != 0.0)
+                first = np.zeros(new.size, dtype=bool)
+                first[on[np.unique(c[on], return_index=True)[1]]] = True
+                cached = np.zeros(new.size, dtype=bool)
+                cached[on] = [(h, x) in self._cols for x in c[on].tolist()]
+                ok &= ~first | cached
+            self.mirrored += int(np.count_nonzero(ok))
         for h, (part, cs) in enumerate(zip(self.parts, keys)):
             missing = [c for c in cs if (h, c) not in self._cols]
             if missing:
                 self.misses += len(missing)
+                width = len(missing) + (-len(missing)) % BLOCK
                 Y = np.asfortranarray(self.factor.part_columns(
-                    h, np.array(missing, dtype=np.int64), len(missing) + len(missing) % 2))
+                    h, np.array(missing, dtype=np.int64), width))
                 for i, c in enumerate(missing):
                     # a copy: a view would keep the whole block alive past the budget
                     self._cols[(h, c)] = Y[:, i].copy()
@@ -221,6 +244,12 @@ class InverseColumns:
         while self._stored > self._budget and len(self._cols) > sum(map(len, keys)):
             (h, _), y = self._cols.popitem(last=False)
             self._stored -= y.size
+
+    def fits(self, dofs) -> bool:
+        """Whether the columns of ``dofs`` fit in the budget together."""
+        d = np.asarray(dofs, dtype=np.int64).ravel()
+        return sum(len(cs) * part.m for part, cs in zip(self.parts, self._keys(d))) \
+            <= self._budget
 
     def has(self, dofs, slot: int = 0) -> bool:
         """Whether every column of ``dofs`` is cached (``slot``: the system asking)."""
@@ -253,10 +282,11 @@ class InverseColumns:
         sl = self._slots.setdefault(slot, _Slot())
         if key == sl.key:
             return sl
-        self._ensure(d)
         keys = self._keys(d)
+        self._ensure(d, keys)
         if len(sl.Z) != len(self.parts):
             sl.Z = [np.empty((part.m, 0), order="F") for part in self.parts]
+            sl.keys = [[] for _ in self.parts]
         B = np.zeros((d.size, d.size))
         sl.cols, sl.w = [], []
         for h, (part, cs) in enumerate(zip(self.parts, keys)):

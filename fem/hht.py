@@ -84,6 +84,7 @@ import scipy.sparse as sp
 
 from .coupling import (
     CouplingGeometry,
+    Extent,
     InverseColumns,
     LookAhead,
     PointCoupling,
@@ -396,9 +397,9 @@ class HHT:
         holds the columns of the 20 m between the paper's front and rear wheels on
         the 3D ``default`` mesh (about 1070 columns of 2 MB; half of that with a
         ``mirror``), which every wheel of a rail then shares. Each system of
-        :meth:`step_many` also keeps its own matrices of the columns its points
-        touch (at most n x 4 nc doubles, ~64 MB for the 27-DOF vehicle on
-        ``default``; ~27 MB with a ``mirror``), outside this budget.
+        :meth:`step_many` also keeps its own matrices of the distinct columns its
+        points touch (for the 27-DOF vehicle on ``default``, 40 columns of n doubles,
+        ~79 MB; 20 n, ~40 MB, with a ``mirror``), outside this budget.
     rayleigh : RayleighSplit, optional
         ``C`` as Rayleigh damping plus a rest (checked row by row against ``C``). The
         step then forms ``M u1`` and the rest's products ``M0 u1, K0 u1, C0 u1``, and
@@ -746,7 +747,7 @@ class HHT:
     def warm_cache(self, couplings: Sequence[PointCoupling | None], t: float) -> int:
         """Compute, before the first step, the columns of ``A^{-1}`` that the couplings
         reach from ``t`` on before any of them enters DOFs it has never involved
-        (:meth:`~railvti.fem.coupling.LookAhead.extent_dofs`; for a train, the rail
+        (:meth:`~railvti.fem.coupling.Extent.extent_dofs`; for a train, the rail
         from its last wheel to beyond its first), one multi-RHS solve per part of the
         factor.
 
@@ -757,19 +758,28 @@ class HHT:
         steps: on the 90 m 3D ``default`` track it is about a third of all the
         columns a passage solves.
 
+        Parameters
+        ----------
+        couplings : sequence of PointCoupling or None
+            The systems' couplings (those without :class:`~railvti.fem.coupling.Extent`
+            are skipped).
+        t : float
+            Time (s) the steps start from.
+
         Returns
         -------
         int
-            DOFs warmed: 0 if no coupling looks ahead or their extent does not fit
-            in the cache's budget (then the steps compute the columns as they go).
+            DOFs warmed: 0 if no coupling has an extent, or it names more DOFs than
+            the cache's ``capacity`` or columns that do not fit in its budget together
+            (then the steps compute them as they go).
         """
-        ahead = [c.extent_dofs(t) for c in couplings if isinstance(c, LookAhead)]
-        if not ahead:
+        spans = [c.extent_dofs(t) for c in couplings if isinstance(c, Extent)]
+        if not spans:
             return 0
         if self.cache is None:
             self.cache = InverseColumns(self.factor, self._cache_bytes)
-        d = np.unique(np.concatenate(ahead))
-        if d.size > self.cache.capacity:
+        d = np.unique(np.concatenate(spans))
+        if d.size > self.cache.capacity or not self.cache.fits(d):
             return 0
         self.cache.prefetch(d)
         return int(d.size)

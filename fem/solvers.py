@@ -90,8 +90,10 @@ class Factor:
         Matrix size.
     factor_time : float
         Wall time of the factorisation (s).
-    n_solves : int
-        Number of right-hand-side columns solved so far.
+    n_solves : int or float
+        Number of right-hand-side columns solved so far (a float for a
+        :class:`~railvti.fem.mirror.MirrorFactor`, which counts a column of one
+        half as half a solve).
     solve_time : float
         Accumulated wall time in :meth:`solve` (s).
     """

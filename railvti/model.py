@@ -303,7 +303,7 @@ class CoupledModel(_Assembled):
             # the product); an asymmetric model differs at O(1) of it
             Xv = X @ v
             if np.max(np.abs(sg * (X @ w)[p] - Xv)) > 1e-9 * np.max(np.abs(Xv)):
-                log.info("the system is not mirror-symmetric: no mirrored columns")
+                log.info("the system is not mirror-symmetric: one full factor")
                 return None
         return p, sg
 

@@ -169,3 +169,122 @@ def test_patching_one_column_of_z_equals_building_it_anew():
     np.testing.assert_allclose(cache.block(d2), Ainv[np.ix_(d2, d2)], rtol=1e-10, atol=1e-14)
     w = np.array([1.0, -2.0, 0.5, 3.0])
     np.testing.assert_allclose(cache.combine(d2, w), Ainv[:, d2] @ w, rtol=1e-10, atol=1e-14)
+
+
+# --------------------------------------------------------------- columns by parts
+def test_a_dof_with_a_column_in_one_half_only_and_an_empty_list_are_served():
+    A, p, s = _mirror_symmetric(30)
+    Ainv = np.linalg.inv(A.toarray())
+    fac = factorize_mirrored(A, (p, s))
+    # 60 is its own image with sign +1: its column lies in the symmetric half only,
+    # so the first matrix of the slot has no antisymmetric column at all
+    cache = InverseColumns(fac)
+    np.testing.assert_allclose(cache.combine([60], [2.0]), 2.0 * Ainv[:, 60], rtol=1e-10,
+                               atol=1e-14)  # fmt: skip
+    assert cache.misses == 1
+    empty = np.zeros(0, dtype=np.int64)
+    for c in (InverseColumns(factorize(A)), InverseColumns(fac)):
+        assert np.array_equal(c.combine(empty, np.zeros(0)), np.zeros(A.shape[0]))
+        assert c.block(empty).shape == (0, 0)
+
+
+def test_the_budget_holds_and_a_call_keeps_every_column_it_needs():
+    A, p, s = _mirror_symmetric(40)
+    n = A.shape[0]
+    Ainv = np.linalg.inv(A.toarray())
+    fac = factorize_mirrored(A, (p, s))
+    cache = InverseColumns(fac, max_bytes=0)  # 64 columns of n doubles
+    assert cache._budget == 64 * n
+    rng = np.random.default_rng(5)
+    for _ in range(6):
+        d = rng.choice(n, 30, replace=False)
+        cache.block(d)
+        # a half column holds m_h doubles: the count is of what is stored
+        assert cache._stored == sum(y.size for y in cache._cols.values())
+        assert cache._stored <= cache._budget
+    # 70 DOFs need more than the budget: all their columns are kept for the call
+    d = rng.choice(n, 70, replace=False)
+    w = rng.standard_normal(d.size)
+    np.testing.assert_allclose(cache.combine(d, w), Ainv[:, d] @ w, rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(cache.block(d), Ainv[np.ix_(d, d)], rtol=1e-10, atol=1e-14)
+
+
+def _grid_laplacian(m: int) -> sp.csc_matrix:
+    """A 3D grid Laplacian plus a mass term: CHOLMOD factorises it supernodally."""
+    lap = sp.diags([-1.0, 2.05, -1.0], [-1, 0, 1], shape=(m, m))
+    return sp.csc_matrix(sp.kronsum(sp.kronsum(lap, lap), lap))
+
+
+@pytest.mark.parametrize("matrix", ["simplicial", "supernodal"])
+def test_columns_and_their_sums_have_the_same_bits_whatever_came_before(matrix):
+    """A run resumed from a checkpoint starts with an empty cache: blocks of other widths
+    and other partners, a matrix Z patched in another order, must give the same bits.
+    CHOLMOD groups a block's columns in fours on a simplicial factor (the 60-DOF
+    matrix) and in pairs on a supernodal one (the 13 824-DOF grid)."""
+    from threadpoolctl import threadpool_limits
+
+    A = _spd(60, seed=4) if matrix == "simplicial" else _grid_laplacian(24)
+    n = A.shape[0]
+    fac = factorize(A)
+    rng = np.random.default_rng(6)
+    d = rng.choice(n, 11, replace=False)
+    later = np.concatenate([d[:7], rng.choice(np.setdiff1d(np.arange(n), d), 4, replace=False)])
+    w = rng.standard_normal(later.size)
+    with threadpool_limits(limits=1, user_api="blas"):  # as the run's steps
+        fresh = InverseColumns(fac)
+        ref_sum, ref_block = fresh.combine(later, w), fresh.block(later)
+        for trial in range(3):
+            cache = InverseColumns(fac)
+            for part in np.split(rng.permutation(d), [1 + trial, 5]):  # widths 1-5
+                cache.prefetch(part)
+            cache.block(d)  # Z holds d's columns, then is patched to later's
+            assert np.array_equal(cache.combine(later, w), ref_sum)
+            assert np.array_equal(cache.block(later), ref_block)
+            for key, y in fresh._cols.items():
+                assert np.array_equal(cache._cols[key], y)
+
+
+def test_the_extent_of_a_train_covers_its_look_ahead_and_the_rail_between_its_wheels():
+    left, right = _rail(0), _rail(82)
+    wheel = np.array([[164], [165], [164], [165]])
+    x0 = np.array([1.0, 1.0, 2.4, 2.4])  # two axles, 1.4 m apart, on both rails
+    c = WheelRailCoupling(rails=(left, right, left, right), wheel_dofs=wheel,
+                          x0=x0, speed=10.0, irregularity=(np.zeros_like,) * 4,
+                          law=HertzLaw(9.351e10, nominal_load=83e3), look_ahead=0.6)  # fmt: skip
+    t = 0.01  # wheels at 1.1 and 2.5 m
+    ext, ahead = c.extent_dofs(t), c.upcoming_dofs(t)
+    assert set(ahead.tolist()) <= set(ext.tolist())
+    for rail in (left, right):
+        # [1.1, 3.1] m, 0.15 m elements: the nodes from 1.05 to 3.15 m
+        inside = (rail.x > 1.05 - 1e-9) & (rail.x < 3.15 + 1e-9)
+        assert set(rail.v_dofs[inside].tolist()) <= set(ext.tolist())
+        assert set(rail.r_dofs[inside].tolist()) <= set(ext.tolist())
+        far = (rail.x < 1.05 - 1e-9) | (rail.x > 3.15 + 1e-9)
+        assert not set(rail.v_dofs[far].tolist()) & set(ext.tolist())
+    # the look-ahead alone leaves out the rail between the axles' windows
+    assert not set(left.v_dofs[(left.x > 1.8) & (left.x < 2.4)].tolist()) & set(ahead.tolist())
+
+
+def test_warm_cache_skips_couplings_without_an_extent_and_extents_beyond_the_budget():
+    from railvti.fem.hht import HHT
+
+    n = 166
+    K = sp.csc_matrix(_spd(n, seed=7))
+    M = sp.csc_matrix(sp.eye(n))
+    integ = HHT(M, 1e-4 * K, K, 1e-3)
+    assert integ.warm_cache([None], 0.0) == 0
+    left, right = _rail(0), _rail(82)
+    c = WheelRailCoupling(rails=(left, right), wheel_dofs=np.array([[164], [165]]),
+                          x0=np.array([1.0, 1.0]), speed=10.0,
+                          irregularity=(np.zeros_like,) * 2,
+                          law=HertzLaw(9.351e10, nominal_load=83e3), look_ahead=0.6)  # fmt: skip
+    warmed = integ.warm_cache([c], 0.0)
+    assert warmed == c.extent_dofs(0.0).size and integ.cache.misses == warmed
+    assert integ.cache.has(c.extent_dofs(0.0))
+    small = HHT(M, 1e-4 * K, K, 1e-3, cache_bytes=0)  # 64 columns
+    long = WheelRailCoupling(rails=(left, right), wheel_dofs=np.array([[164], [165]]),
+                             x0=np.array([0.5, 0.5]), speed=10.0,
+                             irregularity=(np.zeros_like,) * 2,
+                             law=HertzLaw(9.351e10, nominal_load=83e3), look_ahead=5.0)  # fmt: skip
+    assert long.extent_dofs(0.0).size > 64
+    assert small.warm_cache([long], 0.0) == 0

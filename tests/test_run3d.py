@@ -144,11 +144,16 @@ def test_warming_the_cache_before_the_steps_changes_no_bit(monkeypatch):
     from railvti.fem.hht import HHT
 
     cfg = _config("D11")
+    warmed = []
+    warm_cache = HHT.warm_cache
+    monkeypatch.setattr(HHT, "warm_cache",
+                        lambda self, c, t: warmed.append(warm_cache(self, c, t)) or warmed[-1])
     warm = simulate(build_model(cfg))
+    assert warmed and warmed[0] > 100  # the rail under the whole train, both rails
     monkeypatch.setattr(HHT, "warm_cache", lambda self, couplings, t: 0)
     cold = simulate(build_model(cfg))
     assert np.array_equal(warm.data, cold.data)
-    assert warm.extra["cache_fill_s"] > 0.0
     # the whole rail under the train, of which these 54 steps (0.6 m) reach only the
-    # look-ahead of each axle
+    # look-ahead of each axle; the steps' own solves are fewer
     assert warm.extra["n_solves"] > cold.extra["n_solves"]
+    assert warm.extra["solves_per_step"] < cold.extra["solves_per_step"]

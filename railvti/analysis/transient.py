@@ -209,8 +209,12 @@ def simulate_many(models: Sequence[CoupledModel], *,
     -------
     list of Result, in the order of ``models``. With more than one model, the
     timings and solve counts in each result's ``extra`` (``factor_time_s``,
-    ``n_solves``, ``solves_per_step``, ``stepping_s``, ``solve_ratio``) are the
-    batch's, and ``batch_size`` says how many cases shared them.
+    ``n_solves``, ``solves_per_step``, ``cache_fill_s``, ``stepping_s``,
+    ``solve_ratio``) are the batch's, and ``batch_size`` says how many cases shared
+    them. ``cache_fill_s`` is the wall time of the cache's warm-up before the first
+    step (:meth:`~railvti.fem.hht.HHT.warm_cache`), which ``stepping_s``,
+    ``solve_ratio`` and ``solves_per_step`` leave out as they leave out the
+    factorisation; ``n_solves`` counts its columns.
 
     Notes
     -----
@@ -298,15 +302,17 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(total=n_max, initial=first_step - 1, disable=not progress, delay=1.0,
                  unit="step", desc=desc) as bar:  # fmt: skip
+        # set-up as the factorisation is: the columns of the rail the train already
+        # covers, solved before the steps and left out of their mean and of
+        # solves_per_step (reported as cache_fill_s)
+        t_fill, n_fill = time.perf_counter(), integ.factor.n_solves
+        integ.warm_cache([m.coupling for m in models], states[0].t)
+        cache_fill = time.perf_counter() - t_fill
+        n_fill = integ.factor.n_solves - n_fill
         # the yardstick of a step's cost: one triangular solve of the same factor, with
         # the same threads as the steps; the best of three before and three after the
         # steps (the first after a factorisation also sets up workspace, and a shared
         # machine's noise only ever slows a solve down)
-        # set-up as the factorisation is: the columns of the rail the train already
-        # covers, outside the steps' mean (reported as cache_fill_s)
-        t_fill = time.perf_counter()
-        integ.warm_cache([m.coupling for m in models], states[0].t)
-        cache_fill = time.perf_counter() - t_fill
         one_solve = _best_solve_time(integ.factor, cases[0].u0)
         t_steps = time.perf_counter()
         active = list(range(len(cases)))
@@ -348,14 +354,17 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     batch = {
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": work["solve_time_s"],
-        "n_solves": int(work["n_solves"]),
+        # a mirror factor counts a half's column as half a solve
+        "n_solves": round(work["n_solves"]),
         "mirrored_columns": int(work["mirrored_columns"]),
-        "solves_per_step": work["n_solves"] / max(n_max, 1),
+        # the steps' solves (their own and their new columns), the warm-up's left out
+        "solves_per_step": (work["n_solves"] - n_fill) / max(n_max, 1),
         "one_solve_s": one_solve,
         "cache_fill_s": cache_fill,
         "stepping_s": work["stepping_s"],
-        # mean wall time of a whole step of the batch (the factorisation before them
-        # left out) over that of one solve (1 is the floor for one case)
+        # mean wall time of a whole step of the batch (the factorisation and the
+        # cache's warm-up before them left out) over that of one solve (1 is the
+        # floor for one case)
         "solve_ratio": work["stepping_s"] / max(n_max, 1) / one_solve,
         "batch_size": len(models),
     }
