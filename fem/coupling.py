@@ -92,7 +92,6 @@ class LookAhead(Protocol):
         ...
 
 
-
 @runtime_checkable
 class Extent(Protocol):
     """Optional for a :class:`PointCoupling`: the DOFs it spans, so that an integrator
@@ -260,10 +259,11 @@ class InverseColumns:
         return all((h, c) in self._cols for h, cs in enumerate(self._keys(d)) for c in cs)
 
     def prefetch(self, dofs) -> None:
-        """Compute the missing columns of ``dofs`` in one multi-RHS solve per part (at
-        most :attr:`capacity` DOFs are taken)."""
-        flat = list(dict.fromkeys(np.ravel(dofs).tolist()))[: self.capacity]
-        self._ensure(np.array(flat, dtype=np.int64))
+        """Compute the missing columns of ``dofs`` in one multi-RHS solve per part: all
+        of them if they fit in the budget together (:meth:`fits`), else the first
+        :attr:`capacity` DOFs."""
+        flat = np.array(list(dict.fromkeys(np.ravel(dofs).tolist())), dtype=np.int64)
+        self._ensure(flat if self.fits(flat) else flat[: self.capacity])
 
     @property
     def n_slots(self) -> int:

@@ -752,8 +752,9 @@ class HHT:
         factor.
 
         Without it the steps compute these columns themselves, a look-ahead at a time;
-        the numbers are the same either way (a column's bits do not depend on the
-        block it was solved in, :class:`~railvti.fem.coupling.InverseColumns`).
+        on one BLAS thread (as :func:`railvti.analysis.transient.simulate` runs both)
+        the numbers are the same either way: a column's bits do not depend on the
+        block it was solved in (:class:`~railvti.fem.coupling.InverseColumns`).
         Like the factorisation, this is set-up that does not grow with the number of
         steps: on the 90 m 3D ``default`` track it is about a third of all the
         columns a passage solves.
@@ -769,9 +770,8 @@ class HHT:
         Returns
         -------
         int
-            DOFs warmed: 0 if no coupling has an extent, or it names more DOFs than
-            the cache's ``capacity`` or columns that do not fit in its budget together
-            (then the steps compute them as they go).
+            DOFs warmed: 0 if no coupling has an extent, or its columns do not fit in
+            the cache's budget together (then the steps compute them as they go).
         """
         spans = [c.extent_dofs(t) for c in couplings if isinstance(c, Extent)]
         if not spans:
@@ -779,7 +779,7 @@ class HHT:
         if self.cache is None:
             self.cache = InverseColumns(self.factor, self._cache_bytes)
         d = np.unique(np.concatenate(spans))
-        if d.size > self.cache.capacity or not self.cache.fits(d):
+        if not self.cache.fits(d):
             return 0
         self.cache.prefetch(d)
         return int(d.size)

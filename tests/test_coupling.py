@@ -136,7 +136,7 @@ def test_mirror_images_share_the_columns_of_the_halves():
     assert cache.mirrored == 2  # 31 and 32 use the half columns of 1 and 2
     # a pair: one column in each half; the self-image: one column in its half
     assert cache.misses == 3 * 2 + 1
-    assert fac.n_solves == 0.5 * (4 + 4)  # blocks of even width: 3 + 1 padding, 4
+    assert fac.n_solves == 0.5 * (4 + 4)  # blocks of multiples of 4: 3 + 1 padding, 4
     # a DOF whose image is already cached needs no solve
     np.testing.assert_allclose(cache.combine([35], [1.0]), Ainv[:, 35], rtol=1e-10, atol=1e-14)
     assert cache.mirrored == 3 and fac.n_solves == 4.0
@@ -189,7 +189,7 @@ def test_a_dof_with_a_column_in_one_half_only_and_an_empty_list_are_served():
 
 
 def test_the_budget_holds_and_a_call_keeps_every_column_it_needs():
-    A, p, s = _mirror_symmetric(40)
+    A, p, s = _mirror_symmetric(200)
     n = A.shape[0]
     Ainv = np.linalg.inv(A.toarray())
     fac = factorize_mirrored(A, (p, s))
@@ -197,16 +197,29 @@ def test_the_budget_holds_and_a_call_keeps_every_column_it_needs():
     assert cache._budget == 64 * n
     rng = np.random.default_rng(5)
     for _ in range(6):
-        d = rng.choice(n, 30, replace=False)
+        d = rng.choice(n, 40, replace=False)
         cache.block(d)
         # a half column holds m_h doubles: the count is of what is stored
         assert cache._stored == sum(y.size for y in cache._cols.values())
         assert cache._stored <= cache._budget
-    # 70 DOFs need more than the budget: all their columns are kept for the call
-    d = rng.choice(n, 70, replace=False)
+    assert cache.misses > len(cache._cols)  # columns were evicted
+    # 150 DOFs of one side (no two share a column) need more than the budget: all
+    # their columns are kept for the call
+    d = rng.choice(200, 150, replace=False)
+    assert not cache.fits(d)
     w = rng.standard_normal(d.size)
     np.testing.assert_allclose(cache.combine(d, w), Ainv[:, d] @ w, rtol=1e-10, atol=1e-14)
     np.testing.assert_allclose(cache.block(d), Ainv[np.ix_(d, d)], rtol=1e-10, atol=1e-14)
+
+
+def test_mirror_pairs_beyond_the_capacity_in_dofs_fit_and_are_prefetched():
+    A, p, s = _mirror_symmetric(200)
+    cache = InverseColumns(factorize_mirrored(A, (p, s)), max_bytes=0)  # 64 columns
+    left = np.random.default_rng(8).choice(200, 50, replace=False)
+    d = np.concatenate([left, p[left]])  # 100 DOFs, 50 columns of each half
+    assert d.size > cache.capacity and cache.fits(d)
+    cache.prefetch(d)
+    assert cache.has(d) and cache.misses == 100
 
 
 def _grid_laplacian(m: int) -> sp.csc_matrix:
@@ -219,11 +232,18 @@ def _grid_laplacian(m: int) -> sp.csc_matrix:
 def test_columns_and_their_sums_have_the_same_bits_whatever_came_before(matrix):
     """A run resumed from a checkpoint starts with an empty cache: blocks of other widths
     and other partners, a matrix Z patched in another order, must give the same bits.
-    CHOLMOD groups a block's columns in fours on a simplicial factor (the 60-DOF
-    matrix) and in pairs on a supernodal one (the 13 824-DOF grid)."""
+    CHOLMOD groups a block's columns in fours on a simplicial factor (a banded
+    matrix, far from CHOLMOD's switch to supernodes) and in pairs on a supernodal one
+    (the 13 824-DOF grid)."""
     from threadpoolctl import threadpool_limits
 
-    A = _spd(60, seed=4) if matrix == "simplicial" else _grid_laplacian(24)
+    if matrix == "simplicial":
+        # B B^T with B random in a band of five: a fill of five per column
+        rng = np.random.default_rng(1)
+        B = sp.diags([rng.uniform(-1.0, 1.0, 200 - abs(o)) for o in range(-2, 3)], range(-2, 3))
+        A = sp.csc_matrix(B @ B.T + 4.0 * sp.eye(200))
+    else:
+        A = _grid_laplacian(24)
     n = A.shape[0]
     fac = factorize(A)
     rng = np.random.default_rng(6)

@@ -160,7 +160,7 @@ def test_unit_columns_of_the_halves_equal_the_full_inverse():
 
 def test_a_column_of_the_halves_has_the_same_bits_whatever_is_solved_with_it():
     # what a resumed run relies on (docs/theory.md, checkpoint and restart): a column
-    # solved in another even-width block, or mapped from its image, is bit for bit
+    # solved in another block of the same parity, or as its image's, is bit for bit
     # the same; a mesh large enough for CHOLMOD's supernodal solve
     from railvti.fem.coupling import InverseColumns
 

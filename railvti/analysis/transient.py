@@ -287,8 +287,11 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
         states = [restart.state]
         if isinstance(first.coupling, Stateful):
             first.coupling.load_state_dict(restart.coupling)
+    # set-up before the steps, as the factorisation is, and left out of their mean: the
+    # cache's warm-up and the yardstick's solves (carried over a restart)
+    setup = {"cache_fill_s": 0.0, "setup_solves": 0.0}
     saver = (None if policy is None else
-             _Checkpointer(policy, cases[0], integ, restart, t_start, version))  # fmt: skip
+             _Checkpointer(policy, cases[0], integ, restart, t_start, version, setup))  # fmt: skip
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
@@ -302,18 +305,16 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(total=n_max, initial=first_step - 1, disable=not progress, delay=1.0,
                  unit="step", desc=desc) as bar:  # fmt: skip
-        # set-up as the factorisation is: the columns of the rail the train already
-        # covers, solved before the steps and left out of their mean and of
-        # solves_per_step (reported as cache_fill_s)
-        t_fill, n_fill = time.perf_counter(), integ.factor.n_solves
+        # the columns of the rail the train already covers, solved before the steps
+        t_fill, n_setup = time.perf_counter(), integ.factor.n_solves
         integ.warm_cache([m.coupling for m in models], states[0].t)
-        cache_fill = time.perf_counter() - t_fill
-        n_fill = integ.factor.n_solves - n_fill
+        setup["cache_fill_s"] = time.perf_counter() - t_fill
         # the yardstick of a step's cost: one triangular solve of the same factor, with
         # the same threads as the steps; the best of three before and three after the
         # steps (the first after a factorisation also sets up workspace, and a shared
         # machine's noise only ever slows a solve down)
         one_solve = _best_solve_time(integ.factor, cases[0].u0)
+        setup["setup_solves"] = integ.factor.n_solves - n_setup
         t_steps = time.perf_counter()
         active = list(range(len(cases)))
         try:
@@ -342,7 +343,9 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
             stepping = time.perf_counter() - t_steps
             if saver is not None:
                 saver.finished(t_steps)
+            n_setup = integ.factor.n_solves
             one_solve = min(one_solve, _best_solve_time(integ.factor, cases[0].u0))
+            setup["setup_solves"] += integ.factor.n_solves - n_setup
         except BaseException as exc:
             # an interrupt (Ctrl-C, SIGTERM), not an error: the last completed step is
             # a state to go on from; after an error the last periodic checkpoint stays
@@ -350,17 +353,17 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                 saver.interrupted(t_steps)
             raise
     runtime = time.perf_counter() - t_start
-    work = _work(integ, runtime, stepping, restart)
+    work = _work(integ, runtime, stepping, restart, setup)
     batch = {
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": work["solve_time_s"],
         # a mirror factor counts a half's column as half a solve
         "n_solves": round(work["n_solves"]),
         "mirrored_columns": int(work["mirrored_columns"]),
-        # the steps' solves (their own and their new columns), the warm-up's left out
-        "solves_per_step": (work["n_solves"] - n_fill) / max(n_max, 1),
+        # the steps' solves (their own and their new columns), the set-up's left out
+        "solves_per_step": (work["n_solves"] - work["setup_solves"]) / max(n_max, 1),
         "one_solve_s": one_solve,
-        "cache_fill_s": cache_fill,
+        "cache_fill_s": work["cache_fill_s"],
         "stepping_s": work["stepping_s"],
         # mean wall time of a whole step of the batch (the factorisation and the
         # cache's warm-up before them left out) over that of one solve (1 is the
@@ -373,13 +376,15 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     return [c.result(batch, runtime) for c in cases]
 
 
-def _work(integ: HHT, runtime: float, stepping: float,
-          restart: Checkpoint | None) -> dict[str, float]:  # fmt: skip
-    """Wall times and solve counts of the run so far, the part before ``restart`` included."""
+def _work(integ: HHT, runtime: float, stepping: float, restart: Checkpoint | None,
+          setup: dict[str, float]) -> dict[str, float]:  # fmt: skip
+    """Wall times and solve counts of the run so far, the part before ``restart`` included
+    (``setup``: the cache's warm-up time and the solves outside the steps)."""
     prior = {} if restart is None else restart.counters
     now = {"runtime_s": runtime, "stepping_s": stepping,
            "n_solves": integ.factor.n_solves, "solve_time_s": integ.factor.solve_time,
-           "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0}  # fmt: skip
+           "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
+           **setup}  # fmt: skip
     return {k: float(v) + prior.get(k, 0.0) for k, v in now.items()}
 
 
@@ -387,9 +392,11 @@ class _Checkpointer:
     """Writes one run's checkpoints: when :class:`Checkpointing` says and on an interrupt."""
 
     def __init__(self, policy: Checkpointing, case: _Case, integ: HHT,
-                 restart: Checkpoint | None, t_start: float, version: str):  # fmt: skip
+                 restart: Checkpoint | None, t_start: float, version: str,
+                 setup: dict[str, float]):  # fmt: skip
         self.policy, self.case, self.integ = policy, case, integ
         self.restart, self.t_start, self.version = restart, t_start, version
+        self.setup = setup  # filled in before the steps
         self.last: tuple[int, HHTState, dict] | None = None
         # the step of the last attempt and when (the next is due from there), and the
         # step the checkpoint on disk holds
@@ -433,7 +440,8 @@ class _Checkpointer:
                 step=i, n_steps=case.model.n_steps, state=state, coupling=coupling,
                 u0=case.u0, iterations=case.iters[:i + 1].copy(), frames=case.frame_steps(i),
                 config=case.model.config.to_mapping(), code_version=self.version,
-                counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart),
+                counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart,
+                               self.setup),
                 policy=self.policy, platform=self.platform))  # fmt: skip
         except (CheckpointError, OSError) as exc:
             log.warning("%s; the previous checkpoint stays (the next is tried when due)", exc)
