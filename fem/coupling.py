@@ -309,7 +309,7 @@ class InverseColumns:
             # A^{-1}[d_i, d_j] = sum_h w_h[d_i] w_h[d_j] y_h[c_h[d_j]][c_h[d_i]]
             if len(cs):
                 B += np.outer(w, w) * sl.Z[h][c][:, j]
-        sl.B, sl.d, sl.key, sl.keys = B, d, key, keys
+        sl.B, sl.key, sl.keys = B, key, keys
         return sl
 
     def block(self, dofs: np.ndarray, slot: int = 0) -> np.ndarray:
@@ -331,12 +331,11 @@ class InverseColumns:
 
 @dataclass
 class _Slot:
-    """One system's matrices ``Z_h`` of the part columns of its last DOF set ``d``:
-    ``keys[h]`` lists the indices ``c`` of the columns of ``Z_h``, ``cols[h]`` and
+    """One system's matrices ``Z_h`` of the part columns of its last DOF set (``key``,
+    its bytes): ``keys[h]`` lists the indices ``c`` of the columns of ``Z_h``, ``cols[h]`` and
     ``w[h]`` give each DOF's column and weight, ``B = A^{-1}[d, d]``."""
 
     key: bytes | None = None
-    d: np.ndarray | None = None
     Z: list[np.ndarray] = field(default_factory=list)
     keys: list[list[int]] = field(default_factory=list)
     cols: list[np.ndarray] = field(default_factory=list)

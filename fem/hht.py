@@ -462,8 +462,9 @@ class HHT:
         self.rayleigh = None if rayleigh is None else self._checked_split(rayleigh)
         self._cache_bytes = cache_bytes
         self._watched: set[int] = set()  # slots of the cache with a finalizer
-        self.cache = (InverseColumns(self.factor, cache_bytes) if coupling is not None
-                      else None)  # fmt: skip
+        self.cache: InverseColumns | None = None
+        if coupling is not None:
+            self._columns()
 
     def _checked_split(self, r: RayleighSplit) -> RayleighSplit:
         """``r`` with its rest in CSR, refused unless it gives ``C`` row by row."""
@@ -625,8 +626,8 @@ class HHT:
         if len(loads) != k or len(couplings) != k:
             raise FemError(f"step_many: {k} states, {len(loads)} loads and "
                            f"{len(couplings)} couplings; give one of each per system")  # fmt: skip
-        if self.cache is None and any(c is not None for c in couplings):
-            self.cache = InverseColumns(self.factor, self._cache_bytes)
+        if any(c is not None for c in couplings):
+            self._columns()
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
         c0, c1 = self._c0, self._c1
         h = dt * dt * (0.5 - be)
@@ -776,13 +777,18 @@ class HHT:
         spans = [c.extent_dofs(t) for c in couplings if isinstance(c, Extent)]
         if not spans:
             return 0
+        cache = self._columns()
+        d = np.unique(np.concatenate(spans))
+        if not cache.fits(d):
+            return 0
+        cache.prefetch(d)
+        return int(d.size)
+
+    def _columns(self) -> InverseColumns:
+        """The cache of ``A^{-1}`` columns, created on first need."""
         if self.cache is None:
             self.cache = InverseColumns(self.factor, self._cache_bytes)
-        d = np.unique(np.concatenate(spans))
-        if not self.cache.fits(d):
-            return 0
-        self.cache.prefetch(d)
-        return int(d.size)
+        return self.cache
 
     def _forget(self, slot: int) -> None:
         """Drop the cache's matrix of a system whose coupling is gone."""

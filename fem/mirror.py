@@ -151,14 +151,13 @@ def check_mirror_symmetric(A, mirror: Mirror, name: str = "matrix",
     FemError
         Naming ``name`` and the first row that breaks the bound.
     """
-    A = sp.csr_matrix(A)
+    A = A if sp.issparse(A) and A.format in ("csr", "csc") else sp.csr_matrix(A)
     n = A.shape[0]
     p, s = validate_mirror(mirror, n)
     x = np.random.default_rng(0).standard_normal(n)
     qx = s * x[p]  # Q x (= Q^T x: Q is symmetric)
     gap = np.abs(s * (A @ qx)[p] - A @ x)
-    absA = sp.csr_matrix((np.abs(A.data), A.indices, A.indptr), shape=A.shape)
-    bound = tol * (absA @ np.abs(x))
+    bound = tol * (abs(A) @ np.abs(x))
     if np.any(gap > bound):
         i = int(np.argmax(gap - bound))
         rel = gap[i] / max(bound[i], 1e-300) * tol
@@ -188,16 +187,18 @@ class MirrorFactor(Factor):
         self.halves = halves
         self.bases = bases
         self._bases_t = tuple(sp.csr_matrix(T.T) for T in bases)
-        # (column, value) of each row's one nonzero (column 0, value 0 for an empty row)
-        self._rows = []
-        for T in bases:
+        # each basis as (column, value) of its rows' one nonzero (column 0, value 0 for
+        # an empty row)
+        parts = []
+        for F, T in zip(halves, bases):
             counts = np.diff(T.indptr)
             if np.any(counts > 1):
                 raise FemError("a mirror basis has a row with two nonzeros")
             col, w = np.zeros(T.shape[0], dtype=np.int64), np.zeros(T.shape[0])
             has = counts == 1
             col[has], w[has] = T.indices[T.indptr[:-1][has]], T.data[T.indptr[:-1][has]]
-            self._rows.append((col, w))
+            parts.append(InversePart(F.n, col, w))
+        self._parts = tuple(parts)
         super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype,
                          factor_time)  # fmt: skip
 
@@ -226,7 +227,8 @@ class MirrorFactor(Factor):
         t0 = time.perf_counter()
         j = np.arange(d.size)
         xt = None  # x transposed, (width, n): each column of x is a contiguous row
-        for F, (col, w) in zip(self.halves, self._rows):
+        for F, part in zip(self.halves, self._parts):
+            col, w = part.col, part.weight
             rhs = np.zeros((F.n, width), order="F")
             on = w[d] != 0.0
             rhs[col[d[on]], j[on]] = w[d[on]]
@@ -242,7 +244,7 @@ class MirrorFactor(Factor):
     def parts(self) -> tuple[InversePart, InversePart]:
         """The symmetric and the antisymmetric term of ``A^{-1}``
         (:class:`~railvti.fem.solvers.InversePart`, ``T = Ts`` and ``Ta``)."""
-        return tuple(InversePart(F.n, col, w) for F, (col, w) in zip(self.halves, self._rows))
+        return self._parts
 
     def part_columns(self, h: int, idx: np.ndarray, width: int | None = None) -> np.ndarray:
         """Columns ``F_h^{-1} e_c`` of half ``h`` (0 symmetric, 1 antisymmetric),

@@ -36,7 +36,9 @@ from railvti.contact.wheel_rail import WheelRailCoupling
 from railvti.fem.assembly import assemble_system
 from railvti.fem.constraints import apply_ties, tie_matrix
 from railvti.fem.dofs import DofMap
+from railvti.fem.errors import FemError
 from railvti.fem.hht import RayleighSplit
+from railvti.fem.mirror import check_mirror_symmetric, validate_mirror
 from railvti.fem.solvers import factorize
 from railvti.fem.static import StaticSolver, solve_static
 from railvti.track.parts import Track
@@ -101,15 +103,16 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
     if ties is not None:
         hd = ties.dofs
         Q = tie_matrix(ndofs, hd, ties.masters, ties.weights)
-        M, C = (apply_ties(Q, A, hd) for A in (M, C))
-        # any positive value decouples a tied DOF; the mean diagonal keeps the scale of K
+        # any positive value decouples a tied DOF; the mean diagonal keeps the scale of
+        # K, and K0 gets the same, so that K - K0 is zero there
         diagonal = float(K.diagonal()[hd].mean())
-        K = apply_ties(Q, K, hd, diagonal=diagonal)
-        if rest is not None:
-            # K0 gets K's diagonal on the tied DOFs, so that K - K0 is zero there
-            M0, C0, K0 = rest
-            rest = (apply_ties(Q, M0, hd), apply_ties(Q, C0, hd),
-                    apply_ties(Q, K0, hd, diagonal=diagonal))  # fmt: skip
+
+        def tied(Mx, Cx, Kx):
+            return (apply_ties(Q, Mx, hd), apply_ties(Q, Cx, hd),
+                    apply_ties(Q, Kx, hd, diagonal=diagonal))  # fmt: skip
+
+        M, C, K = tied(M, C, K)
+        rest = None if rest is None else tied(*rest)
     split = None
     if rest is not None:
         (alpha, beta), (M0, C0, K0) = pairs.pop(), rest
@@ -277,11 +280,11 @@ class CoupledModel(_Assembled):
         """The mirror ``z -> -z`` of the whole system, or None if it has none.
 
         Returns ``(p, s)``: DOF ``i`` maps to ``p[i]`` with sign ``s[i]``
-        (:class:`railvti.fem.coupling.InverseColumns`). The track gives its map
+        (:mod:`railvti.fem.mirror`). The track gives its map
         (``mirror_map``; the 3D track), the vehicle's DOFs keep their place and
         change sign by component (lateral and the rotations about the vertical and
         along the track). Returned only if ``M``, ``C`` and ``K`` share it, checked
-        with a random vector to 1e-9 of the product.
+        row by row (:func:`railvti.fem.mirror.check_mirror_symmetric`).
         """
         mirror_map = getattr(self.track, "mirror_map", None)
         if mirror_map is None:
@@ -294,17 +297,13 @@ class CoupledModel(_Assembled):
             if None in signs:  # a vehicle part with no mirror of its own (1/8 cars)
                 return None
             sg[block.slice] = np.tile(signs, block.n)
-        rng = np.random.default_rng(0)
-        v = rng.standard_normal(self.n_dofs)
-        w = np.zeros_like(v)
-        w[p] = sg * v  # Q^T v
-        for X in (self.M, self.C, self.K):
-            # mirrored elements integrate to the same matrices up to round-off (~1e-15 of
-            # the product); an asymmetric model differs at O(1) of it
-            Xv = X @ v
-            if np.max(np.abs(sg * (X @ w)[p] - Xv)) > 1e-9 * np.max(np.abs(Xv)):
-                log.info("the system is not mirror-symmetric: one full factor")
-                return None
+        validate_mirror((p, sg), self.n_dofs)  # a wrong map is a bug, not an asymmetry
+        try:
+            for X, name in ((self.M, "M"), (self.C, "C"), (self.K, "K")):
+                check_mirror_symmetric(X, (p, sg), name)
+        except FemError as exc:
+            log.info("%s: one full factor", exc)
+            return None
         return p, sg
 
     @property
