@@ -4,8 +4,8 @@ Each case is an independent, pure run of a configuration derived from a base one
 so a study can be distributed case by case. Here the cases run in the calling
 process, in batches that share the track and its HHT factor
 (:func:`railvti.analysis.transient.simulate_many`; equal to separate runs to
-round-off): on the 3D track a batch of nine costs a few solves per step instead
-of nine; on the 2D track a solve is too cheap for batching to matter, and the
+round-off): on the 3D track a batch of nine costs under three solves per step
+instead of nine; on the 2D track a solve is too cheap for batching to matter, and the
 cases run one by one.
 """
 
@@ -32,8 +32,8 @@ __all__ = ["EnvelopeStudy", "daf_envelope", "envelope_from_cases", "study_cases"
 
 log = logging.getLogger(__name__)
 
-#: cases per batch on the 3D track: the paper's nine speeds of one profile
-DEFAULT_BATCH_3D = 9
+#: largest batch on the 3D track: the paper's 27 cases of one model (9 speeds, 3 profiles)
+DEFAULT_BATCH_3D = 27
 
 
 def study_cases(base: RunConfig, speeds_kmh: Sequence[float],
@@ -144,7 +144,7 @@ def daf_envelope(
         Progress bar over the cases on stderr.
     batch_size : int, optional
         Cases run together on one factor (:func:`~railvti.analysis.transient.simulate_many`);
-        default: up to nine on the 3D track, one on the 2D track.
+        default: up to :data:`DEFAULT_BATCH_3D` on the 3D track, one on the 2D track.
     """
     from tqdm import tqdm
 

@@ -109,8 +109,9 @@ class SweepOptions:
     profiles : tuple of str
         Irregularity presets (or ``smooth``).
     batch_size : int or None
-        Cases run together on one factor; ``None``: up to nine on the 3D track
-        (:data:`railvti.studies.DEFAULT_BATCH_3D`), one on the 2D track.
+        Largest number of cases run together on one factor; ``None``: up to 27
+        on the 3D track (:data:`railvti.studies.DEFAULT_BATCH_3D`), one on the 2D
+        track (:func:`plan_batches`).
     case_plots : bool
         Write each case's PNGs too (about a second per case).
     """
@@ -370,18 +371,48 @@ def _batch_key(config: RunConfig) -> tuple:
     return system_key(config), integration_key(config)
 
 
-def plan_batches(cases: Sequence[Case], batch_size: int | None = None) -> list[list[Case]]:
-    """Group cases that share an assembled system and the integration parameters,
-    in order, into batches of at most ``batch_size`` (default: nine on the 3D track,
-    one on the 2D track)."""
+def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
+                 parallel: int = 1) -> list[list[Case]]:
+    """Group cases that share an assembled system and the integration parameters into
+    batches of at most ``batch_size`` (default: :data:`~railvti.studies.DEFAULT_BATCH_3D`
+    on the 3D track, one on the 2D track).
+
+    A group makes as few batches as that allows, but at least ``parallel`` (the
+    batches that run at once, e.g. local workers) while it has the cases: every
+    batch holds a factor and solves for all its cases at once, and two processes
+    on two cores each run their batch almost as fast as one alone (measured on the
+    3D ``default`` track: a 9-case step 0.45 s alone, 0.51 s beside another). A
+    batch lasts as long as its slowest case, so the cases are dealt to the group's
+    batches by their number of steps (``1 / speed``: one track and one ``dt``),
+    longest first, back and forth: the batches' sizes differ by one at most and
+    their steps nearly balance. Within a batch the cases keep the study's order.
+
+    Parameters
+    ----------
+    cases : sequence of Case
+    batch_size : int, optional
+        Largest batch.
+    parallel : int
+        Batches that can run at once.
+
+    Returns
+    -------
+    list of list of Case
+    """
     groups: dict[tuple, list[Case]] = {}
     for c in cases:
         groups.setdefault(_batch_key(c.config), []).append(c)
     batches = []
     for members in groups.values():
-        n = batch_size or (DEFAULT_BATCH_3D
-                           if members[0].config.track_kind is ModelKind.THREE_D else 1)
-        batches += [members[i:i + n] for i in range(0, len(members), n)]
+        cap = batch_size or (DEFAULT_BATCH_3D
+                             if members[0].config.track_kind is ModelKind.THREE_D else 1)
+        count = max(-(-len(members) // cap), min(max(parallel, 1), len(members)))
+        order = sorted(range(len(members)), key=lambda i: members[i].config.speed_kmh)
+        dealt: list[list[int]] = [[] for _ in range(count)]
+        for rank, i in enumerate(order):
+            lap, pos = divmod(rank, count)
+            dealt[pos if lap % 2 == 0 else count - 1 - pos].append(i)
+        batches += [[members[i] for i in sorted(b)] for b in dealt]
     return batches
 
 
@@ -464,27 +495,35 @@ def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
 DASK_TIMEOUT_S = 30.0
 
 
-def _run_dask(batches, scheduler) -> Iterator[tuple[int, list[Outcome]]]:
+@contextlib.contextmanager
+def _connected(scheduler) -> Iterator[Executor | Any]:
+    """``scheduler`` (:func:`_resolve`'d) as an :class:`Executor` or a connected
+    :class:`distributed.Client`; a client made here is closed at the end."""
+    if isinstance(scheduler, Executor) or not isinstance(scheduler, str):
+        yield scheduler
+        return
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError as exc:
         raise ConfigError("scheduler: a Dask address needs dask.distributed; install it "
                           "with pip install 'railvti[dist]'") from exc
-    if isinstance(scheduler, Client):
-        client = scheduler
-    else:
-        try:
-            client = Client(scheduler, timeout=DASK_TIMEOUT_S)
-        except (OSError, TimeoutError) as exc:
-            raise ConfigError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} "
-                              f"within {DASK_TIMEOUT_S:g} s: {exc}") from exc
     try:
-        futures = {client.submit(run_batch, [c.config for c in b], key=batch_key(b)): i
-                   for i, b in enumerate(batches)}  # fmt: skip
-        yield from _collect(futures, as_completed, batches)
+        client = Client(scheduler, timeout=DASK_TIMEOUT_S)
+    except (OSError, TimeoutError) as exc:
+        raise ConfigError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} "
+                          f"within {DASK_TIMEOUT_S:g} s: {exc}") from exc
+    try:
+        yield client
     finally:
-        if client is not scheduler:
-            client.close()
+        client.close()
+
+
+def _run_dask(batches, client) -> Iterator[tuple[int, list[Outcome]]]:
+    from distributed import as_completed
+
+    futures = {client.submit(run_batch, [c.config for c in b], key=batch_key(b)): i
+               for i, b in enumerate(batches)}  # fmt: skip
+    yield from _collect(futures, as_completed, batches)
 
 
 # --------------------------------------------------------------------------- on disk
@@ -679,9 +718,10 @@ def run_sweep(
         ``"processes"`` (default), or a Dask scheduler: its address
         (``"tcp://host:8786"``) or a client.
     workers : int, optional
-        Processes of the local pool; default: the CPU count for sweeps on the 2D
-        track, one when a batch is on the 3D track (a 3D batch uses both cores
-        and several GB; see the README).
+        Processes of the local pool; default: the CPU count, on the 3D track no
+        more than the batches that fit in memory (:data:`BATCH_MEMORY_3D` each).
+        The cases are dealt into at least as many batches as run at once: the
+        workers, or the threads of the Dask cluster (:func:`plan_batches`).
     progress : bool
         Progress bar over the cases on stderr (and over the steps with ``serial``).
     plots : bool
@@ -711,17 +751,20 @@ def run_sweep(
     out = Path(out)
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
-    with _locked(out):
+    with _locked(out), contextlib.ExitStack() as stack:
         _cleanup(cases_dir)
         rows: list[dict | None] = [_completed(cases_dir / c.name, c) for c in cases]
         skipped = sum(r is not None for r in rows)
         todo = [c for c, r in zip(cases, rows) if r is None]
-        batches = plan_batches(todo, study.sweep.batch_size)
+        if scheduler is Executor.PROCESSES and workers is None:
+            workers = _local_workers(todo)
+        where = stack.enter_context(_connected(scheduler))
+        batches = plan_batches(todo, study.sweep.batch_size, _parallel(where, workers))
         log.info("sweep: %d cases, %d complete, %d to run in %d batches", len(cases),
                  skipped, len(todo), len(batches))  # fmt: skip
         index = {c.name: i for i, c in enumerate(cases)}
         traces: dict[str, str] = {}
-        runner = _runner(batches, scheduler, workers, progress)
+        runner = _runner(batches, where, workers, progress)
         with tqdm(total=len(cases), initial=skipped, disable=not progress, unit="case",
                   desc="sweep") as bar:  # fmt: skip
             for b, outcomes in runner:
@@ -806,14 +849,42 @@ def _resolve(scheduler) -> Executor | str | Any:
     return scheduler
 
 
-def _runner(batches, scheduler, workers, progress) -> Iterable[tuple[int, list[Outcome]]]:
+#: memory (bytes) a local worker needs for a batch on the 3D track: a ``default``
+#: batch of 27 cases peaks at about 7 GB (a factor, the 4 GB budget of cached
+#: columns, the cases' states), with room for the model's assembly beside it
+BATCH_MEMORY_3D = 10e9
+
+
+def _physical_memory() -> float:
+    """This machine's memory (bytes)."""
+    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def _local_workers(cases: Sequence[Case]) -> int:
+    """Default local processes: the CPU count, and on the 3D track no more than the
+    batches that fit in memory together (:data:`BATCH_MEMORY_3D`)."""
+    cpus = os.cpu_count() or 1
+    if not any(c.config.track_kind is ModelKind.THREE_D for c in cases):
+        return cpus
+    return max(1, min(cpus, int(_physical_memory() // BATCH_MEMORY_3D)))
+
+
+def _parallel(where, workers: int | None) -> int:
+    """Batches that run at once: one in this process, the local workers, or the Dask
+    cluster's threads (each runs a task)."""
+    if where is Executor.SERIAL:
+        return 1
+    if where is Executor.PROCESSES:
+        return workers or 1
+    nthreads = where.nthreads()
+    return max(1, sum(nthreads.values())) if nthreads else 1
+
+
+def _runner(batches, where, workers, progress) -> Iterable[tuple[int, list[Outcome]]]:
     if not batches:
         return iter(())
-    if scheduler is Executor.SERIAL:
+    if where is Executor.SERIAL:
         return _run_serial(batches, progress)
-    if scheduler is Executor.PROCESSES:
-        if workers is None:
-            on_3d = any(b[0].config.track_kind is ModelKind.THREE_D for b in batches)
-            workers = 1 if on_3d else (os.cpu_count() or 1)
+    if where is Executor.PROCESSES:
         return _run_processes(batches, min(workers, len(batches)))
-    return _run_dask(batches, scheduler)  # an address or a distributed.Client
+    return _run_dask(batches, where)  # a distributed.Client

@@ -103,18 +103,41 @@ def test_the_code_version_covers_the_numerics_not_the_presentation():
     assert code_version().startswith("0.") and len(code_version().split("+")[1]) == 12
 
 
-def test_batches_share_a_system_nine_on_the_3d_track_one_on_the_2d_track():
+def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
     t3 = Track3DOptions(mesh="coarse", length=36.0)
     study = Study(RunConfig(track3d=t3), SweepOptions(models=("3d", "2d"),
                                                       speeds_kmh=tuple(range(200, 361, 20))))
     batches = plan_batches(study.cases())
     sizes = [(b[0].model, len(b)) for b in batches]
-    assert sizes == [("3d", 9)] * 3 + [("2d", 1)] * 27
+    assert sizes == [("3d", 27)] + [("2d", 1)] * 27
+    assert [c.name for c in batches[0]] == [c.name for c in study.cases() if c.model == "3d"]
     # cases of one system but another dt go to batches of their own
     dt = [c if c.config.irregularity != "D12" else
           dataclasses.replace(c, config=c.config.replace(simulation=dataclasses.replace(
               c.config.simulation, dt=1e-4))) for c in study.cases() if c.model == "3d"]
-    assert [len(b) for b in plan_batches(dt, 4)] == [4, 4, 4, 4, 2, 4, 4, 1]
+    assert [len(b) for b in plan_batches(dt, 4)] == [3, 3, 4, 4, 4, 3, 3, 3]
+    for b in plan_batches(dt, 4):
+        assert len({c.config.simulation.dt for c in b}) == 1
+
+
+def test_batches_are_dealt_to_the_workers_by_their_steps():
+    study = Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+                  SweepOptions(models=("3d",), speeds_kmh=tuple(range(200, 361, 20))))
+    cases = study.cases()
+    batches = plan_batches(cases, parallel=2)
+    assert sorted(len(b) for b in batches) == [13, 14]
+    assert sorted(c.name for b in batches for c in b) == sorted(c.name for c in cases)
+    # steps go as 1 / speed on one track: the two batches' sums within one case's
+    steps = [sum(1.0 / c.config.speed_kmh for c in b) for b in batches]
+    assert abs(steps[0] - steps[1]) <= 1.0 / 200
+    # each batch holds the slowest speed (its length) and keeps the study's order
+    order = {c.name: i for i, c in enumerate(cases)}
+    for b in batches:
+        assert min(c.config.speed_kmh for c in b) == 200
+        assert [order[c.name] for c in b] == sorted(order[c.name] for c in b)
+    # never more batches than cases, nor larger than the cap
+    assert [len(b) for b in plan_batches(cases[:1], parallel=4)] == [1]
+    assert [len(b) for b in plan_batches(cases, 5, parallel=2)] == [5, 5, 5, 4, 4, 4]
 
 
 def test_study_file_and_its_errors(tmp_path):

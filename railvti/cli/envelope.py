@@ -36,14 +36,14 @@ def register(sub) -> argparse.ArgumentParser:
     p.add_argument("--profiles", nargs="+",
                    help="irregularity presets (default: the study's, D11 D12 D13)")
     p.add_argument("--batch", type=int, default=None, metavar="N",
-                   help="cases run together on one factor (default: 9 on the 3D track, "
-                   "1 on the 2D track)")
+                   help="largest number of cases run together on one factor (default: 27 on "
+                   "the 3D track, 1 on the 2D track)")
     p.add_argument("--scheduler", default="processes", metavar="WHERE",
                    help="serial, processes (default: local processes) or a Dask scheduler "
                    "address tcp://HOST:PORT")
     p.add_argument("--workers", type=int, metavar="N",
-                   help="local processes (default: the CPU count on the 2D track, 1 when a "
-                   "case is on the 3D track)")
+                   help="local processes (default: the CPU count; on the 3D track no more "
+                   "than fit in memory, 10 GB each)")
     p.add_argument("--case-plots", action=argparse.BooleanOptionalAction, default=None,
                    help="write each case's PNGs too (default: the study's, no); cases "
                    "already complete are not drawn again")
