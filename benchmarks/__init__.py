@@ -25,7 +25,8 @@ __all__ = [
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 #: benchmark module names, run in this order
-BENCHMARKS = ("bench_core", "bench_2d", "bench_3d", "bench_passage3d", "bench_batch")
+BENCHMARKS = ("bench_core", "bench_2d", "bench_3d", "bench_passage3d", "bench_batch",
+              "bench_widths")
 
 
 def best_time(fn, repeat: int) -> float:

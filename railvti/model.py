@@ -54,7 +54,7 @@ __all__ = [
     "AssembledSystem", "assemble", "TrackModel", "assemble_track", "build_track_model",
     "CoupledModel",
     "MovingLoad", "Probes", "build_model", "build_models", "build_track", "system_key",
-    "vehicle_travel",
+    "track_length", "vehicle_travel",
 ]
 
 log = logging.getLogger(__name__)
@@ -502,7 +502,7 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
     span = rel.max() - rel.min()
     margin = config.simulation.end_margin
     _check_step_back(config, margin)
-    length = _track_length(config)
+    length = track_length(config)
     travel = length - 2 * margin - span
     if travel <= 0:
         raise ConfigError(
@@ -524,20 +524,21 @@ def _check_step_back(config: RunConfig, x_rear: float) -> None:
             f"least one step, V dt = {back:.4g} m")
 
 
-def _track_length(config: RunConfig) -> float:
+def track_length(config: RunConfig) -> float:
+    """Length (m) of ``config``'s track: ``track.length`` in 2D, ``track3d.length`` in 3D."""
     if config.track_kind is ModelKind.TWO_D:
         return config.track.length
     return config.track3d.resolved_length()
 
 
 def _track_length_key(config: RunConfig) -> str:
-    """The configuration key of :func:`_track_length`."""
+    """The configuration key of :func:`track_length`."""
     return "track.length" if config.track_kind is ModelKind.TWO_D else "track3d.length"
 
 
 def _profile(config: RunConfig) -> Profile:
     try:
-        return profile_from_name(config.irregularity, length=_track_length(config),
+        return profile_from_name(config.irregularity, length=track_length(config),
                                  seed=config.seed)  # fmt: skip
     except IrregularityError as exc:
         raise ConfigError(f"key 'irregularity': {exc}") from exc
@@ -630,11 +631,11 @@ def _couple(config: RunConfig, st: _Structure, profile: Profile | None,
         # the loads run from their x0 until the leading one is end_margin from the rail's end
         x0 = np.array([ld.x0 for ld in loads])
         _check_step_back(config, x0.min())
-        travel = _track_length(config) - config.simulation.end_margin - x0.max()
+        travel = track_length(config) - config.simulation.end_margin - x0.max()
         if travel <= 0:
             raise ConfigError(f"key 'simulation.end_margin': loads starting at up to "
                               f"{x0.max():.2f} m have no travel left on a "
-                              f"{_track_length(config):g} m track")  # fmt: skip
+                              f"{track_length(config):g} m track")  # fmt: skip
         n_steps = int(np.ceil(travel / (config.speed * dt)))
         return CoupledModel(config, dm, track, system, n_track, np.zeros(dm.ndofs),
                             loads=tuple(loads), speed=config.speed, n_steps=n_steps)  # fmt: skip

@@ -371,27 +371,39 @@ def _batch_key(config: RunConfig) -> tuple:
     return system_key(config), integration_key(config)
 
 
+def _relative_steps(config: RunConfig) -> float:
+    """An estimate of a case's steps, to order the cases of one batch group: the
+    track's length less both end margins over the speed. The group shares the track,
+    the vehicle and ``dt``, so this orders the cases as their steps do when they share
+    ``end_margin`` too (and nearly so otherwise: the wheel base, which this leaves
+    out, shortens every case's travel alike)."""
+    from .model import track_length
+
+    return (track_length(config) - 2 * config.simulation.end_margin) / config.speed_kmh
+
+
 def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
                  parallel: int = 1) -> list[list[Case]]:
     """Group cases that share an assembled system and the integration parameters into
     batches of at most ``batch_size`` (default: :data:`~railvti.studies.DEFAULT_BATCH_3D`
     on the 3D track, one on the 2D track).
 
-    A group makes as few batches as that allows, but at least ``parallel`` (the
-    batches that run at once, e.g. local workers) while it has the cases: every
-    batch holds a factor and solves for all its cases at once, and two processes
-    on two cores each run their batch almost as fast as one alone (measured on the
-    3D ``default`` track: a 9-case step 0.45 s alone, 0.51 s beside another). A
-    batch lasts as long as its slowest case, so the cases are dealt to the group's
-    batches by their number of steps (``1 / speed``: one track and one ``dt``),
-    longest first, back and forth: the batches' sizes differ by one at most and
-    their steps nearly balance. Within a batch the cases keep the study's order.
+    Each group makes as few batches as that allows. While the sweep has fewer batches
+    than ``parallel`` (those that run at once: local processes, Dask workers), the
+    group with the most cases per batch is split once more: every batch holds a
+    factor and solves for all its cases at once, and two processes on two cores each
+    run their batch almost as fast as one alone (measured on the 3D ``default``
+    track: a 9-case step 0.51 s beside another against 0.45 s alone). A batch lasts
+    as long as its slowest case, so a group's cases are dealt to its batches by their
+    number of steps (travel over speed), longest first, back and forth: the batches'
+    sizes differ by one at most and their steps nearly balance. Within a batch the
+    cases keep the study's order.
 
     Parameters
     ----------
     cases : sequence of Case
     batch_size : int, optional
-        Largest batch.
+        Largest batch (positive).
     parallel : int
         Batches that can run at once.
 
@@ -399,20 +411,28 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
     -------
     list of list of Case
     """
+    if batch_size is not None and batch_size < 1:
+        raise ConfigError(f"batch_size: expected a positive number of cases, got {batch_size}")
     groups: dict[tuple, list[Case]] = {}
     for c in cases:
         groups.setdefault(_batch_key(c.config), []).append(c)
+    members = list(groups.values())
+    caps = [batch_size or (DEFAULT_BATCH_3D if m[0].config.track_kind is ModelKind.THREE_D
+                           else 1) for m in members]  # fmt: skip
+    counts = [-(-len(m) // cap) for m, cap in zip(members, caps)]
+    while members and sum(counts) < parallel:
+        g = max(range(len(members)), key=lambda i: len(members[i]) / counts[i])
+        if counts[g] == len(members[g]):
+            break  # every batch holds one case
+        counts[g] += 1
     batches = []
-    for members in groups.values():
-        cap = batch_size or (DEFAULT_BATCH_3D
-                             if members[0].config.track_kind is ModelKind.THREE_D else 1)
-        count = max(-(-len(members) // cap), min(max(parallel, 1), len(members)))
-        order = sorted(range(len(members)), key=lambda i: members[i].config.speed_kmh)
+    for group, count in zip(members, counts):
+        order = sorted(range(len(group)), key=lambda i: -_relative_steps(group[i].config))
         dealt: list[list[int]] = [[] for _ in range(count)]
         for rank, i in enumerate(order):
             lap, pos = divmod(rank, count)
             dealt[pos if lap % 2 == 0 else count - 1 - pos].append(i)
-        batches += [[members[i] for i in sorted(b)] for b in dealt]
+        batches += [[group[i] for i in sorted(b)] for b in dealt]
     return batches
 
 
@@ -718,10 +738,11 @@ def run_sweep(
         ``"processes"`` (default), or a Dask scheduler: its address
         (``"tcp://host:8786"``) or a client.
     workers : int, optional
-        Processes of the local pool; default: the CPU count, on the 3D track no
-        more than the batches that fit in memory (:data:`BATCH_MEMORY_3D` each).
-        The cases are dealt into at least as many batches as run at once: the
-        workers, or the threads of the Dask cluster (:func:`plan_batches`).
+        Processes of the local pool; default: the CPUs this process may use, on
+        the 3D track no more than the batches that fit in the available memory
+        (:data:`BATCH_MEMORY_3D` each). The cases are dealt into at least as many
+        batches as run at once: the workers, or the Dask cluster's worker
+        processes (:func:`plan_batches`).
     progress : bool
         Progress bar over the cases on stderr (and over the steps with ``serial``).
     plots : bool
@@ -758,8 +779,10 @@ def run_sweep(
         todo = [c for c, r in zip(cases, rows) if r is None]
         if scheduler is Executor.PROCESSES and workers is None:
             workers = _local_workers(todo)
-        where = stack.enter_context(_connected(scheduler))
-        batches = plan_batches(todo, study.sweep.batch_size, _parallel(where, workers))
+        # a sweep with nothing left to run rewrites its tables without a scheduler
+        where = stack.enter_context(_connected(scheduler)) if todo else scheduler
+        batches = plan_batches(todo, study.sweep.batch_size,
+                               _parallel(where, workers) if todo else 1)  # fmt: skip
         log.info("sweep: %d cases, %d complete, %d to run in %d batches", len(cases),
                  skipped, len(todo), len(batches))  # fmt: skip
         index = {c.name: i for i, c in enumerate(cases)}
@@ -850,34 +873,51 @@ def _resolve(scheduler) -> Executor | str | Any:
 
 
 #: memory (bytes) a local worker needs for a batch on the 3D track: a ``default``
-#: batch of 27 cases peaks at about 7 GB (a factor, the 4 GB budget of cached
-#: columns, the cases' states), with room for the model's assembly beside it
+#: batch (a factor, the 4 GB budget of cached columns, the cases' states) peaked at
+#: 5.8 GB with 9 cases and 6.3 GB with 13 and 14 (the paper's 3D sweep on two
+#: workers), with room for the model's assembly and a finer mesh
 BATCH_MEMORY_3D = 10e9
 
 
-def _physical_memory() -> float:
-    """This machine's memory (bytes)."""
+def _available_memory() -> float:
+    """Memory (bytes) available to new processes: ``MemAvailable`` of
+    ``/proc/meminfo`` (free and reclaimable), else the physical memory."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
     return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 
 
+def _cpus() -> int:
+    """The CPUs this process may run on (its affinity, e.g. a SLURM allocation)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def _local_workers(cases: Sequence[Case]) -> int:
-    """Default local processes: the CPU count, and on the 3D track no more than the
-    batches that fit in memory together (:data:`BATCH_MEMORY_3D`)."""
-    cpus = os.cpu_count() or 1
+    """Default local processes: the CPUs, and on the 3D track no more than the
+    batches that fit in the available memory together (:data:`BATCH_MEMORY_3D`)."""
+    cpus = _cpus()
     if not any(c.config.track_kind is ModelKind.THREE_D for c in cases):
         return cpus
-    return max(1, min(cpus, int(_physical_memory() // BATCH_MEMORY_3D)))
+    return max(1, min(cpus, int(_available_memory() // BATCH_MEMORY_3D)))
 
 
 def _parallel(where, workers: int | None) -> int:
     """Batches that run at once: one in this process, the local workers, or the Dask
-    cluster's threads (each runs a task)."""
+    cluster's worker processes (CHOLMOD holds the GIL: a second thread of one worker
+    would wait for the first)."""
     if where is Executor.SERIAL:
         return 1
     if where is Executor.PROCESSES:
         return workers or 1
-    nthreads = where.nthreads()
-    return max(1, sum(nthreads.values())) if nthreads else 1
+    return max(1, len(where.nthreads()))  # keyed by worker address
 
 
 def _runner(batches, where, workers, progress) -> Iterable[tuple[int, list[Outcome]]]:

@@ -35,6 +35,10 @@ KEYS = {
                     "one_by_one_s",
                     "speedup", "batched_solve_ratio", "max_contact_force_difference_N",
                     "peak_rss_gb", "target_speedup", "wall_ratio", "mesh"},
+    "bench_widths": {"mesh", "widths", "solve_s", "width_solve_s", "width_solve_s_per_rhs",
+                     "solve_fit_s", "steps_per_case", "one_by_one_solve_s",
+                     "batched_solve_s", "solve_bound_speedup", "sweep_cases",
+                     "sweep_solve_bound_s", "factor_s"},
 }
 
 PRESET_KEYS = {"dofs", "nnz_K", "nnz_L", "mesh_s", "assembly_s", "factor_s", "solve_s",
@@ -101,6 +105,14 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
     # batched and one by one are the same runs (round-off; tests/test_batch.py)
     assert rb["max_contact_force_difference_N"] < 1e-3
     assert rb["speedup"] > 0 and rb["target_speedup"]["limit"] == 3.0
+
+    rw = res["bench_widths"]
+    assert rw["mesh"] == "coarse" and rw["widths"] == [1, 2, 3, 4]
+    assert all(t > 0 for t in rw["width_solve_s"]) and rw["sweep_cases"] == 4
+    assert set(rw["sweep_solve_bound_s"]) == {"1", "2"}
+    # a sane range, not a timing: a k-column solve costs at least one column (so the
+    # bound is at most the cases' count; 1.5x room for a shared machine's noise)
+    assert 0 < rw["solve_bound_speedup"] <= len(rw["steps_per_case"]) * 1.5
 
     md = (tmp_path / "summary.md").read_text()
     lines = md.splitlines()

@@ -140,6 +140,49 @@ def test_batches_are_dealt_to_the_workers_by_their_steps():
     assert [len(b) for b in plan_batches(cases, 5, parallel=2)] == [5, 5, 5, 4, 4, 4]
 
 
+def test_groups_are_split_only_while_workers_would_idle():
+    """Two groups (another dt) fill two workers as they are; more workers split the
+    group with the most cases per batch."""
+    cases = [c if c.config.irregularity != "D12" else
+             dataclasses.replace(c, config=c.config.replace(simulation=dataclasses.replace(
+                 c.config.simulation, dt=1e-4)))
+             for c in Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+                            SweepOptions(models=("3d",))).cases()]  # fmt: skip
+    assert [len(b) for b in plan_batches(cases, parallel=2)] == [18, 9]
+    assert [len(b) for b in plan_batches(cases, parallel=3)] == [9, 9, 9]
+    assert sorted(len(b) for b in plan_batches(cases, parallel=4)) == [6, 6, 6, 9]
+    with pytest.raises(ConfigError, match="batch_size: expected a positive"):
+        plan_batches(cases, 0)
+
+
+def test_default_local_workers_follow_the_cpus_and_the_memory(monkeypatch):
+    from railvti import sweep
+
+    cases3 = Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+                   SweepOptions(models=("3d",), profiles=("D11",))).cases()
+    cases2 = Study(RunConfig(), SweepOptions(models=("2d",), profiles=("D11",))).cases()
+    assert sweep._available_memory() > 0 and sweep._cpus() >= 1  # this machine's
+    monkeypatch.setattr(sweep, "_cpus", lambda: 8)
+    monkeypatch.setattr(sweep, "_available_memory", lambda: 25e9)
+    assert sweep._local_workers(cases2) == 8  # the 2D track: every CPU
+    assert sweep._local_workers(cases3) == 2  # two 10 GB batches fit in 25 GB
+    monkeypatch.setattr(sweep, "_available_memory", lambda: 4e9)
+    assert sweep._local_workers(cases3) == 1  # at least one, whatever the memory
+
+
+def test_batches_at_once_per_executor():
+    from railvti import sweep
+
+    class Cluster:  # what run_sweep asks of a distributed.Client
+        def nthreads(self):
+            return {"tcp://a:1": 2, "tcp://b:1": 1}
+
+    assert sweep._parallel(sweep.Executor.SERIAL, 4) == 1
+    assert sweep._parallel(sweep.Executor.PROCESSES, 3) == 3
+    # worker processes, not threads: CHOLMOD holds the GIL
+    assert sweep._parallel(Cluster(), None) == 2
+
+
 def test_study_file_and_its_errors(tmp_path):
     f = tmp_path / "study.toml"
     f.write_text('seed = 7\n[track]\nlength = 50.4\n'
@@ -217,6 +260,10 @@ def test_resume_skips_complete_cases_and_reruns_changed_or_missing_ones(tmp_path
     again = run_sweep(study, tmp_path, scheduler="serial", plots=False)
     assert again.skipped == 2
     assert_same_rows(again.rows, first.rows)
+    # nothing left to run: the tables are rewritten without reaching a scheduler
+    idle = run_sweep(study, tmp_path, scheduler="tcp://127.0.0.1:1", plots=False)
+    assert idle.skipped == 2
+    assert_same_rows(idle.rows, first.rows)
     a, b = (tmp_path / "cases" / c.name for c in first.cases)
     meta = json.loads((a / "case.json").read_text())
     meta["digest"] = "another configuration or code"

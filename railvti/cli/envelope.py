@@ -42,8 +42,8 @@ def register(sub) -> argparse.ArgumentParser:
                    help="serial, processes (default: local processes) or a Dask scheduler "
                    "address tcp://HOST:PORT")
     p.add_argument("--workers", type=int, metavar="N",
-                   help="local processes (default: the CPU count; on the 3D track no more "
-                   "than fit in memory, 10 GB each)")
+                   help="local processes (default: the CPUs this process may use; on the 3D "
+                   "track no more than fit in the available memory, 10 GB each)")
     p.add_argument("--case-plots", action=argparse.BooleanOptionalAction, default=None,
                    help="write each case's PNGs too (default: the study's, no); cases "
                    "already complete are not drawn again")
