@@ -388,12 +388,14 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
     batches of at most ``batch_size`` (default: :data:`~railvti.studies.DEFAULT_BATCH_3D`
     on the 3D track, one on the 2D track).
 
-    Each group makes as few batches as that allows. While the sweep has fewer batches
-    than ``parallel`` (those that run at once: local processes, Dask workers), the
-    group with the most cases per batch is split once more: every batch holds a
-    factor and solves for all its cases at once, and two processes on two cores each
-    run their batch almost as fast as one alone (measured on the 3D ``default``
-    track: a 9-case step 0.51 s beside another against 0.45 s alone). A batch lasts
+    Each group makes as few batches as that allows. While the sweep has fewer
+    batches on the 3D track than ``parallel`` (those that run at once: local
+    processes, Dask workers), the 3D group with the most cases per batch is split
+    once more: every batch holds a factor and solves for all its cases at once, and
+    two processes on two cores each run their batch almost as fast as one alone
+    (measured on the 3D ``default`` track: a 9-case step 0.51 s beside another
+    against 0.45 s alone). The 2D track's cases (seconds each) do not count: they
+    fill in beside the 3D batches. A batch lasts
     as long as its slowest case, so a group's cases are dealt to its batches by their
     number of steps (travel over speed), longest first, back and forth: the batches'
     sizes differ by one at most and their steps nearly balance. Within a batch the
@@ -420,8 +422,11 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
     caps = [batch_size or (DEFAULT_BATCH_3D if m[0].config.track_kind is ModelKind.THREE_D
                            else 1) for m in members]  # fmt: skip
     counts = [-(-len(m) // cap) for m, cap in zip(members, caps)]
-    while members and sum(counts) < parallel:
-        g = max(range(len(members)), key=lambda i: len(members[i]) / counts[i])
+    # the 3D track's batches are what keeps the workers busy (a 2D case takes ~2 s):
+    # they are split while there are fewer of them than run at once
+    heavy = [i for i, m in enumerate(members) if m[0].config.track_kind is ModelKind.THREE_D]
+    while heavy and sum(counts[i] for i in heavy) < parallel:
+        g = max(heavy, key=lambda i: len(members[i]) / counts[i])
         if counts[g] == len(members[g]):
             break  # every batch holds one case
         counts[g] += 1

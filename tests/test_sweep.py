@@ -141,8 +141,8 @@ def test_batches_are_dealt_to_the_workers_by_their_steps():
 
 
 def test_groups_are_split_only_while_workers_would_idle():
-    """Two groups (another dt) fill two workers as they are; more workers split the
-    group with the most cases per batch."""
+    """Two 3D groups (another dt) fill two workers as they are; more workers split the
+    group with the most cases per batch; 2D cases do not count."""
     cases = [c if c.config.irregularity != "D12" else
              dataclasses.replace(c, config=c.config.replace(simulation=dataclasses.replace(
                  c.config.simulation, dt=1e-4)))
@@ -151,6 +151,12 @@ def test_groups_are_split_only_while_workers_would_idle():
     assert [len(b) for b in plan_batches(cases, parallel=2)] == [18, 9]
     assert [len(b) for b in plan_batches(cases, parallel=3)] == [9, 9, 9]
     assert sorted(len(b) for b in plan_batches(cases, parallel=4)) == [6, 6, 6, 9]
+    # the paper's sweep, 2D and 3D: 27 quick 2D cases do not keep two workers busy,
+    # the 3D cases are split over both
+    both = Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+                 SweepOptions(models=("2d", "3d"))).cases()
+    sizes = [(b[0].model, len(b)) for b in plan_batches(both, parallel=2)]
+    assert sizes[:27] == [("2d", 1)] * 27 and sorted(sizes[27:]) == [("3d", 13), ("3d", 14)]
     with pytest.raises(ConfigError, match="batch_size: expected a positive"):
         plan_batches(cases, 0)
 
