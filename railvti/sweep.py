@@ -395,11 +395,12 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
     two processes on two cores each run their batch almost as fast as one alone
     (measured on the 3D ``default`` track: a 9-case step 0.51 s beside another
     against 0.45 s alone). The 2D track's cases (seconds each) do not count: they
-    fill in beside the 3D batches. A batch lasts
-    as long as its slowest case, so a group's cases are dealt to its batches by their
-    number of steps (travel over speed), longest first, back and forth: the batches'
-    sizes differ by one at most and their steps nearly balance. Within a batch the
-    cases keep the study's order.
+    fill in beside the 3D batches.
+
+    A batch lasts as long as its slowest case, so a group's cases are dealt to its
+    batches by their number of steps (travel over speed), longest first, back and
+    forth: the batches' sizes differ by one at most and their steps nearly balance.
+    Within a batch the cases keep the study's order.
 
     Parameters
     ----------
