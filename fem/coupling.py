@@ -27,6 +27,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from .errors import ConvergenceError, FemError
+from .kernels import subtract_gathered
 from .solvers import Factor
 
 __all__ = [
@@ -327,6 +328,23 @@ class InverseColumns:
             if Z.shape[1]:
                 out = part.expand(Z @ np.bincount(j, weights=wt * w, minlength=Z.shape[1]), out)
         return np.zeros(self.factor.n) if out is None else out
+
+    def subtract(self, u: np.ndarray, dofs: np.ndarray, weights: np.ndarray, scale: float,
+                 slot: int = 0) -> None:  # fmt: skip
+        """``u -= scale`` :meth:`combine` ``(dofs, weights, slot)``, in place: one pass
+        over ``u`` (a step's correction of its predictor by the coupling forces)."""
+        sl = self._gather(dofs, slot)
+        wt = np.ravel(weights)
+        gathered = []
+        for part, Z, j, w in zip(self.parts, sl.Z, sl.cols, sl.w):
+            if not Z.shape[1]:
+                continue
+            y = Z @ np.bincount(j, weights=wt * w, minlength=Z.shape[1])
+            if part.col is None:
+                u -= scale * y
+            else:
+                gathered.append((y, part.col, part.weight))
+        subtract_gathered(u, scale, gathered)
 
 
 @dataclass

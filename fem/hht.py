@@ -93,6 +93,7 @@ from .coupling import (
     solve_gaps,
 )
 from .errors import ConvergenceError, FemError
+from .kernels import rhs_many, update_many
 from .mirror import factorize_mirrored
 from .solvers import Backend, Factor, factorize
 
@@ -445,9 +446,6 @@ class HHT:
         # the right-hand side on the carried (Mu, Mv, Ma, Cu, Cv, Ca, Ku); see step_many
         self._rhs_coef = np.array([c0, c0 * dt, c0 * h, (1 + al) * c1, (1 + al) * c1 * dt - 1.0,
                                    (1 + al) * (c1 * h - dt * (1 - ga)), al])  # fmt: skip
-        # Newmark's predictors u_p = u + dt v + h a on (u, v, a), v_p = v + dt (1 - ga) a
-        # on (v, a)
-        self._predictor_coef = (np.array([1.0, dt, h]), np.array([1.0, dt * (1 - ga)]))
         # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
         rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
@@ -461,6 +459,7 @@ class HHT:
         self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
         self.rayleigh = None if rayleigh is None else self._checked_split(rayleigh)
         self._cache_bytes = cache_bytes
+        self._blocks: tuple[np.ndarray, ...] | None = None  # see _workspace
         self._watched: set[int] = set()  # slots of the cache with a finalizer
         self.cache: InverseColumns | None = None
         if coupling is not None:
@@ -631,21 +630,18 @@ class HHT:
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
         c0, c1 = self._c0, self._c1
         h = dt * dt * (0.5 - be)
-        B = np.empty((self.n, k), order="F")
-        pred = []
-        for j, s in enumerate(states):
+        B, MU, Uc, rest = self._workspace(k)
+        Ps, f1s = [], []
+        for s in states:
             fresh = (s.products.shape != (7, self.n)
                      or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
-            P = self.products(s.u, s.v, s.a) if fresh else s.products
-            f1 = self._load(loads[j], s.t + dt)
-            # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
-            # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
-            # carried products (a BLAS gemv, measured 6x faster than the numpy terms)
-            b = B[:, j]
-            np.dot(self._rhs_coef, P, out=b)
-            b += (1 + al) * f1
-            b += al * (s.fc - s.f)
-            pred.append((P, f1))
+            Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
+            f1s.append(np.ascontiguousarray(self._load(loads[len(f1s)], s.t + dt)))
+        # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
+        # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
+        # carried products per system
+        rhs_many(self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states],
+                 1 + al, al, B)  # fmt: skip
         # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
         U = np.asfortranarray(self.factor.solve(B[:, 0] if k == 1 else B).reshape(self.n, k))
         out = []
@@ -664,78 +660,35 @@ class HHT:
             out.append((t1, F, g, fc1, iters))
         # the carried products: M u1 and C u1 (or, with a Rayleigh split, M u1 and the
         # rest's products), the others by Newmark's recursion and the step's equation
-        MU = np.empty((self.n, k))
-        Uc = np.ascontiguousarray(U)  # CSR times a C-ordered block: no copy per product
+        Uc[:] = U  # CSR times a C-ordered block: no copy per product
         if self.rayleigh is None:
-            CU = np.empty((self.n, k))
-            self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, CU])
+            aR = bR = 0.0
+            rest[0:2] = 0.0
+            self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, rest[2]])
         else:
             R = self.rayleigh
-            rest = np.empty((3, self.n, k))
+            aR, bR = R.alpha, R.beta
             self._matvecs([(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)],
                           [MU, rest[0], rest[1], rest[2]])  # fmt: skip
-        new = []
-        pu, pv = self._predictor_coef
-        for j, (s, (P, f1), (t1, F, g, fc1, iters)) in enumerate(zip(states, pred, out)):
-            u1 = U[:, j].copy()
-            # a1 = c0 (u1 - u_p), v1 = v_p + ga dt a1: in place, no temporaries of u_p, v_p
-            a1 = u1 - s.u
-            a1 -= dt * s.v
-            a1 -= h * s.a
-            a1 *= c0
-            v1 = s.a * (dt * (1 - ga))
-            v1 += s.v
-            v1 += (ga * dt) * a1
-            P1 = np.empty((7, self.n))
-            Mu1, Mv1, Ma1, Cu1, Cv1, Ca1, Ku1 = P1
-            Mu1[:] = MU[:, j]
-            if self.rayleigh is None:
-                Cu1[:] = CU[:, j]
-            else:
-                self._split_products(B[:, j], fc1, rest[:, :, j], Mu1, Cu1, Ku1)
-            # the same recursion on M and C: X a1 = c0 (X u1 - X u_p),
-            # X v1 = X v_p + ga dt X a1; X u_p, X v_p are gemvs over (X u, X v, X a)
-            for Xu1, Xv1, Xa1, rows in ((Mu1, Mv1, Ma1, P[0:3]), (Cu1, Cv1, Ca1, P[3:6])):
-                np.dot(pu, rows, out=Xa1)
-                np.subtract(Xu1, Xa1, out=Xa1)
-                Xa1 *= c0
-                np.dot(pv, rows[1:3], out=Xv1)
-                Xv1 += (ga * dt) * Xa1
-            if self.rayleigh is None:
-                # A u1 = b - (1+al) G^T F  with  A = c0 M + (1+al) (c1 C + K)
-                np.multiply(Mu1, -c0, out=Ku1)
-                Ku1 += B[:, j]
-                Ku1 *= 1.0 / (1 + al)
-                Ku1 -= fc1
-                Ku1 -= c1 * Cu1
-            new.append(HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1))
-        return new
+        new_states = [(np.empty(self.n), np.empty(self.n), np.empty(self.n),
+                       np.empty((7, self.n))) for _ in range(k)]  # fmt: skip
+        update_many(U, MU, (rest[0], rest[1], rest[2]), B,
+                    [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)], [o[3] for o in out],
+                    new_states,
+                    np.array([c0, dt, h, ga, al, aR, bR, c1]))  # fmt: skip
+        return [HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
+                for s, f1, (t1, F, g, fc1, iters), (u1, v1, a1, P1)
+                in zip(states, f1s, out, new_states)]  # fmt: skip
 
-    def _split_products(self, b: np.ndarray, fc1: np.ndarray, rest: np.ndarray,
-                        Mu1: np.ndarray, Cu1: np.ndarray, Ku1: np.ndarray) -> None:  # fmt: skip
-        """``K u1`` and ``C u1`` into ``Ku1``, ``Cu1`` from ``M u1`` and the rest's products
-        ``rest = (M0 u1, K0 u1, C0 u1)``, by the step's equation ``A u1 = b - (1+al) G^T F``
-        with ``C = aR (M - M0) + bR (K - K0) + C0``:
-
-            (1 + c1 bR) K u1 = b / (1+al) - G^T F - c0 / (1+al) M u1
-                               - c1 (aR (M u1 - M0 u1) - bR K0 u1 + C0 u1),
-            C u1 = aR (M u1 - M0 u1) + bR (K u1 - K0 u1) + C0 u1.
-        """
-        al, c0, c1 = self.params.alpha, self._c0, self._c1
-        aR, bR = self.rayleigh.alpha, self.rayleigh.beta
-        M0u, K0u, C0u = rest
-        # Cu1 holds aR (M u1 - M0 u1) + C0 u1 - bR K0 u1 (the part without K u1) first
-        np.subtract(Mu1, M0u, out=Cu1)
-        Cu1 *= aR
-        Cu1 += C0u
-        Cu1 -= bR * K0u
-        np.multiply(Mu1, -c0, out=Ku1)
-        Ku1 += b
-        Ku1 *= 1.0 / (1 + al)
-        Ku1 -= fc1
-        Ku1 -= c1 * Cu1
-        Ku1 *= 1.0 / (1 + c1 * bR)
-        Cu1 += bR * Ku1
+    def _workspace(self, k: int) -> tuple[np.ndarray, ...]:
+        """The step's (n, k) blocks ``B`` (column-major), ``M U``, ``U`` (row-major, for
+        the products) and the three of the damping's products, kept while ``k`` stays:
+        made anew each step, the 3D track's ~100 MB would be page-faulted in anew too."""
+        if self._blocks is None or self._blocks[0].shape[1] != k:
+            n = self.n
+            self._blocks = (np.empty((n, k), order="F"), np.empty((n, k)), np.empty((n, k)),
+                            np.empty((3, n, k)))  # fmt: skip
+        return self._blocks
 
     def release(self, coupling: PointCoupling) -> None:
         """Free the cache's matrix of columns for ``coupling``'s system.
@@ -825,7 +778,7 @@ class HHT:
                                      max_iter=self.newton_max_iter)  # fmt: skip
         except ConvergenceError as exc:
             raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
-        u -= (1 + al) * self.cache.combine(geom.dofs, geom.coeffs * F[:, None], slot)
+        self.cache.subtract(u, geom.dofs, geom.coeffs * F[:, None], 1 + al, slot)
         return F, g, iters, scatter_coupling_force(self.n, geom, F)
 
     def run(

@@ -144,6 +144,22 @@ def test_mirror_images_share_the_columns_of_the_halves():
     np.testing.assert_allclose(cache.combine(d, w), Ainv[:, d] @ w, rtol=1e-10, atol=1e-14)
 
 
+def test_subtract_is_combine_taken_from_a_vector_in_place():
+    # the step's correction of its predictor, one pass over u: the same sums as
+    # combine's, so the same bits, for a plain factor and for the mirror's halves
+    A, p, s = _mirror_symmetric(30)
+    d = np.array([1, 31, 2, 32, 60, 5])
+    w = np.array([0.5, -1.0, 2.0, 0.25, 3.0, -0.75])
+    u = np.random.default_rng(3).standard_normal(A.shape[0])
+    for fac in (factorize(A), factorize_mirrored(A, (p, s))):
+        cache = InverseColumns(fac)
+        got = u.copy()
+        cache.subtract(got, d, w, 0.95)
+        assert np.array_equal(got, u - 0.95 * cache.combine(d, w))
+        cache.subtract(got, np.zeros(0, dtype=np.int64), np.zeros(0), 0.95)  # no points
+        assert np.array_equal(got, u - 0.95 * cache.combine(d, w))
+
+
 def test_a_mirror_that_is_not_an_involution_is_refused():
     A, p, s = _mirror_symmetric(5)
     q = np.roll(np.arange(A.shape[0]), 1)

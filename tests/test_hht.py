@@ -13,6 +13,7 @@ from railvti.fem.hht import (
     effective_matrix,
     validate_dt,
 )
+from railvti.fem.kernels import update_many
 from railvti.fem.static import solve_static
 from scipy.integrate import solve_ivp
 
@@ -391,14 +392,22 @@ def test_the_split_products_solve_the_step_equation_with_a_coupling_force():
     # products equal the exact ones (the coupling force's sign and the 1 + c1 bR
     # division enter here; the run above has no coupling)
     M, C, K, split = _rayleigh_system(seed=22)
-    integ = HHT(M, C, K, 2e-4, HHTParameters(-0.1), rayleigh=split)
+    params, dt = HHTParameters(-0.1), 2e-4
+    integ = HHT(M, C, K, dt, params, rayleigh=split)
+    n = M.shape[0]
     rng = np.random.default_rng(23)
-    u1, fc1 = rng.standard_normal((2, M.shape[0]))
-    A = effective_matrix(M, C, K, 2e-4, HHTParameters(-0.1))
+    u1, fc1 = rng.standard_normal((2, n))
+    A = effective_matrix(M, C, K, dt, params)
     b = A @ u1 + (1 - 0.1) * fc1
-    Mu1, Cu1, Ku1 = M @ u1, np.empty_like(u1), np.empty_like(u1)
-    rest = np.stack([split.M0 @ u1, split.K0 @ u1, split.C0 @ u1])
-    integ._split_products(b, fc1, rest, Mu1, Cu1, Ku1)
+    X, B = u1[:, None].copy(order="F"), b[:, None].copy(order="F")
+    rest = tuple((R @ u1)[:, None] for R in (split.M0, split.K0, split.C0))
+    zero = np.zeros(n)
+    out = [(np.empty(n), np.empty(n), np.empty(n), np.empty((7, n)))]
+    h = dt * dt * (0.5 - params.beta)
+    update_many(X, (M @ u1)[:, None], rest, B, [(zero, zero, zero, np.zeros((7, n)))], [fc1],
+                out, np.array([integ._c0, dt, h, params.gamma, params.alpha, split.alpha,
+                               split.beta, integ._c1]))  # fmt: skip
+    Cu1, Ku1 = out[0][3][3], out[0][3][6]
     # b is c0 M u1 ~ 2.6e7 |u1| against K u1 ~ 1e4 |u1|: round-off of b, ~1e-16 x 2.6e7
     # / 1e4, is what K u1 and C u1 can hold (1e-11 relative)
     np.testing.assert_allclose(Ku1, K @ u1, rtol=0, atol=1e-9 * np.abs(K @ u1).max())

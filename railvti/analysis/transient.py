@@ -36,6 +36,7 @@ import numpy as np
 from railvti.fem.coupling import Stateful
 from railvti.fem.errors import ConvergenceError
 from railvti.fem.hht import HHT, HHTParameters, HHTState
+from railvti.fem.kernels import max_abs_difference
 
 from ..checkpoint import (
     CHECKPOINT_FILE,
@@ -563,8 +564,11 @@ MAX_DISPLACEMENT_M = 1.0
 def _guard(model: CoupledModel, i: int, st, u0: np.ndarray) -> None:
     """Stop a run whose state is not finite or moves beyond :data:`MAX_DISPLACEMENT_M`
     (step 0: the track's static deflection), saying where."""
-    u = st.u[:model.n_track] if i == 0 else st.u - u0
-    peak = float(np.max(np.abs(u)))
+    # every step of every case: one pass over u, no temporaries
+    if i == 0:
+        peak = float(np.max(np.abs(st.u[:model.n_track])))
+    else:
+        peak = max_abs_difference(st.u, u0)
     if peak <= MAX_DISPLACEMENT_M:  # False for NaN too
         return
     c = model.config

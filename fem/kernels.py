@@ -1,0 +1,207 @@
+"""Compiled loops of the HHT step: one pass over memory where numpy takes many.
+
+A step of :class:`~railvti.fem.hht.HHT` on a large track is bound by memory
+traffic, not arithmetic: numpy evaluates ``a1 = c0 (u1 - u - dt v - h a)`` and the
+carried products' recursions one operation at a time, each a pass over n-long
+vectors (about 80 per system per step). These kernels, compiled with numba, read
+every input once and write every output once, per system and per step. The
+arithmetic per entry is that of the formulas in :mod:`~railvti.fem.hht`, in a
+fixed order (no fast-math reassociation), so a system's bits do not depend on the
+batch it steps in.
+
+The batch's (n, k) blocks from the multi-RHS solve and the sparse products are
+walked in row blocks of :data:`BLOCK` entries, up to :data:`CHUNK` systems of a
+block in turn, so that a row-major block (the products') is read from memory once
+per chunk, not once per system. The systems' own arrays reach a kernel as tuples
+(numba types a tuple of arrays in C, from the arguments' fingerprints, so that an
+interrupt arriving meanwhile stays an interrupt), one compiled kernel per chunk
+size, cached on disk.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["BLOCK", "CHUNK", "max_abs_difference", "rhs_many", "subtract_gathered", "update_many"]
+
+#: rows per block: (BLOCK k) doubles of each of four row-major (n, k) blocks stay in
+#: the 1-2 MB of a core's L2 cache for k up to ~30
+BLOCK = 1024
+
+#: systems per call of a kernel: at most this many compiled variants per kernel
+CHUNK = 8
+
+_jit = numba.njit(cache=True, nogil=True, fastmath=False, boundscheck=False)
+
+
+@_jit
+def _rhs_many(coef, Ps, f1s, fcs, fs, w1, w2, B, j0):
+    n, nr = B.shape[0], coef.shape[0]
+    for j in range(len(Ps)):
+        P, f1, fc, f = Ps[j], f1s[j], fcs[j], fs[j]
+        for i in range(n):
+            s = 0.0
+            for r in range(nr):
+                s += coef[r] * P[r, i]
+            B[i, j0 + j] = s + w1 * f1[i] + w2 * (fc[i] - f[i])
+
+
+def rhs_many(coef: np.ndarray, Ps, f1s, fcs, fs, w1: float, w2: float,
+             B: np.ndarray) -> None:  # fmt: skip
+    """``B[:, j] = coef @ Ps[j] + w1 f1s[j] + w2 (fcs[j] - fs[j])`` for every system j.
+
+    Parameters
+    ----------
+    coef : ndarray, shape (r,)
+    Ps : sequence of ndarray, shape (r, n), length k
+    f1s, fcs, fs : sequence of ndarray, shape (n,), length k
+    w1, w2 : float
+    B : ndarray, shape (n, k)
+        Filled in place.
+    """
+    for j0, sl in _chunks(len(Ps)):
+        _rhs_many(coef, _tuple(Ps[sl]), _tuple(f1s[sl]), _tuple(fcs[sl]), _tuple(fs[sl]),
+                  w1, w2, B, j0)  # fmt: skip
+
+
+@_jit
+def _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, fcs, u1s, v1s, a1s, P1s, c, j0):
+    n = X.shape[0]
+    c0, dt, h, ga, al, aR, bR, c1 = c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]
+    gdt, vdt = ga * dt, dt * (1.0 - ga)
+    ial, ib = 1.0 / (1.0 + al), 1.0 / (1.0 + c1 * bR)
+    for i0 in range(0, n, BLOCK):
+        i1 = min(i0 + BLOCK, n)
+        for jj in range(len(us)):
+            j = j0 + jj
+            u, v, a, P, fc = us[jj], vs[jj], as_[jj], Ps[jj], fcs[jj]
+            u1, v1, a1, P1 = u1s[jj], v1s[jj], a1s[jj], P1s[jj]
+            for i in range(i0, i1):
+                x = X[i, j]
+                u1[i] = x
+                acc = c0 * (x - (u[i] + dt * v[i] + h * a[i]))
+                a1[i] = acc
+                v1[i] = (v[i] + vdt * a[i]) + gdt * acc
+                mu = MX[i, j]
+                # C u1 without its K u1 part, K u1 from A u1 = b - (1+al) G^T F, then C u1
+                cu = aR * (mu - R0[i, j]) + R2[i, j] - bR * R1[i, j]
+                ku = ((B[i, j] - c0 * mu) * ial - fc[i] - c1 * cu) * ib
+                cu += bR * ku
+                # X a1 = c0 (X u1 - X u_p), X v1 = X v_p + ga dt X a1 for X = M, C
+                ma = c0 * (mu - (P[0, i] + dt * P[1, i] + h * P[2, i]))
+                ca = c0 * (cu - (P[3, i] + dt * P[4, i] + h * P[5, i]))
+                P1[0, i] = mu
+                P1[1, i] = (P[1, i] + vdt * P[2, i]) + gdt * ma
+                P1[2, i] = ma
+                P1[3, i] = cu
+                P1[4, i] = (P[4, i] + vdt * P[5, i]) + gdt * ca
+                P1[5, i] = ca
+                P1[6, i] = ku
+
+
+def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarray, np.ndarray],
+                B: np.ndarray, states, fcs, out, coefs: np.ndarray) -> None:  # fmt: skip
+    """The new states of k systems from their solved displacements (HHT's update).
+
+    For each system j, with ``x = X[:, j]`` its new displacement, ``u, v, a, P`` its
+    state and carried products (``M u, M v, M a, C u, C v, C a, K u``) and
+    ``(R0, R1, R2) = rest`` the damping's products:
+
+        u1 = x,  a1 = c0 (x - u_p),  v1 = v_p + ga dt a1,
+        M u1 = MX[:, j],
+        C u1 = aR (M u1 - R0) + bR (K u1 - R1) + R2,
+        K u1 from  c0 M u1 + (1 + al) (c1 C u1 + K u1) = B[:, j] - (1 + al) fc,
+        X a1 = c0 (X u1 - X u_p),  X v1 = X v_p + ga dt X a1  (X = M, C),
+
+    with Newmark's predictors ``u_p = u + dt v + h a``, ``v_p = v + dt (1 - ga) a``.
+    A Rayleigh split passes ``R0, R1, R2 = M0 x, K0 x, C0 x``; a plain ``C`` passes
+    ``aR = bR = 0`` and ``R2 = C x`` (then ``K u1`` is the step's equation alone).
+
+    Parameters
+    ----------
+    X : ndarray, shape (n, k)
+        The systems' new displacements.
+    MX : ndarray, shape (n, k)
+        ``M X``.
+    rest : three ndarrays, shape (n, k)
+        ``R0, R1, R2`` as above.
+    B : ndarray, shape (n, k)
+        The step's right-hand sides.
+    states : sequence of (u, v, a, P), length k
+        Each system's state, ``P`` of shape (7, n).
+    fcs : sequence of ndarray, shape (n,), length k
+        Each system's new coupling force ``G^T F``.
+    out : sequence of (u1, v1, a1, P1), length k
+        Filled in place.
+    coefs : ndarray, shape (8,)
+        ``c0, dt, h, gamma, alpha, aR, bR, c1``.
+    """
+    R0, R1, R2 = rest
+    for j0, sl in _chunks(len(states)):
+        us, vs, as_, Ps = (_tuple(s[i] for s in states[sl]) for i in range(4))
+        u1s, v1s, a1s, P1s = (_tuple(o[i] for o in out[sl]) for i in range(4))
+        _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, _tuple(fcs[sl]), u1s, v1s, a1s,
+                     P1s, coefs, j0)  # fmt: skip
+
+
+@_jit
+def _subtract_gathered(u, scale, ys, cols, ws):
+    for i in range(u.shape[0]):
+        s = 0.0
+        for h in range(len(ys)):
+            s += ws[h][i] * ys[h][cols[h][i]]
+        u[i] -= scale * s
+
+
+def subtract_gathered(u: np.ndarray, scale: float, parts) -> None:
+    """``u -= scale sum_h T_h y_h`` in one pass, with ``(T_h y)[i] = w_h[i] y[col_h[i]]``.
+
+    Parameters
+    ----------
+    u : ndarray, shape (n,)
+        Updated in place (contiguous).
+    scale : float
+    parts : sequence of (y, col, w)
+        ``y`` of shape (m_h,), ``col`` (int64) and ``w`` of shape (n,).
+    """
+    if not parts:
+        return
+    ys, cols, ws = (tuple(np.ascontiguousarray(p[i]) for p in parts) for i in range(3))
+    _subtract_gathered(u, float(scale), ys, cols, ws)
+
+
+@_jit
+def _max_abs_difference(x, y):
+    peak = 0.0
+    for i in range(x.shape[0]):
+        d = abs(x[i] - y[i])
+        if not d <= peak:  # NaN as well: it is returned at once
+            if d != d:
+                return d
+            peak = d
+    return peak
+
+
+def max_abs_difference(x: np.ndarray, y: np.ndarray) -> float:
+    """``max |x - y|`` without a temporary, NaN if any difference is NaN.
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (n,)
+    """
+    if x.shape != y.shape or x.ndim != 1:
+        raise ValueError(f"max_abs_difference: two vectors of one length, got shapes "
+                         f"{x.shape} and {y.shape}")  # fmt: skip
+    return float(_max_abs_difference(np.ascontiguousarray(x, dtype=float),
+                                     np.ascontiguousarray(y, dtype=float)))
+
+
+def _chunks(k: int):
+    """``(j0, slice)`` of the systems of each call: :data:`CHUNK` at a time."""
+    return [(j0, slice(j0, min(j0 + CHUNK, k))) for j0 in range(0, k, CHUNK)]
+
+
+def _tuple(arrays) -> tuple[np.ndarray, ...]:
+    """C-contiguous arrays (one compiled variant per tuple length and rank)."""
+    return tuple(np.ascontiguousarray(x) for x in arrays)
