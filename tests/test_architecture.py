@@ -70,9 +70,9 @@ RULES: tuple[Rule, ...] = (
          scope=(R + "track",), allow=(R + "fem", R + "mesh")),
     Rule("railvti.errors and railvti.choices import nothing of the project",
          scope=(R + "errors", R + "choices"), allow=()),
-    Rule("railvti._signals and railvti.provenance import nothing of the project (the CLI "
-         "and the checkpoints stand on them)",
-         scope=(R + "_signals", R + "provenance"), allow=()),
+    Rule("railvti._signals, railvti.provenance and railvti.heap import nothing of the "
+         "project (the CLI, the checkpoints and the driver stand on them)",
+         scope=(R + "_signals", R + "provenance", R + "heap"), allow=()),
     Rule("railvti.checkpoint sits below the driver: it must not import railvti.model, "
          "analysis, studies, sweep, report or cli",
          scope=(R + "checkpoint",), deny=(R + "model", R + "analysis", R + "studies",
@@ -302,8 +302,8 @@ def test_checker_reports_file_line_module_and_rule():
     ("railvti.errors", "from .units import KMH", "railvti.errors and railvti.choices"),
     ("railvti.choices", "from railvti.contact.irregularity import Preset", "railvti.choices"),
     ("railvti.signals", "from .results import Result", "railvti.signals and railvti.units"),
-    ("railvti._signals", "from .errors import ConfigError", "railvti._signals and"),
-    ("railvti.provenance", "from .config import RunConfig", "railvti._signals and"),
+    ("railvti._signals", "from .errors import ConfigError", "railvti._signals, railvti.provenance"),
+    ("railvti.provenance", "from .config import RunConfig", "railvti._signals, railvti.provenance"),
     ("railvti.checkpoint", "from .model import build_model", "railvti.checkpoint sits"),
     ("railvti.checkpoint", "from .analysis import transient", "railvti.checkpoint sits"),
     ("railvti.output.plots", "def f():\n    from ..results import Quantity", "railvti.output"),

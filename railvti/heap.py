@@ -1,0 +1,58 @@
+"""The process's heap during a run: freed memory kept for reuse (glibc's malloc).
+
+A step of a 3D run allocates and frees tens of MB of vectors (each system's new
+state, the solve's blocks). glibc serves an allocation above ``M_MMAP_THRESHOLD``
+with a fresh ``mmap`` and returns the top of its heap to the system above
+``M_TRIM_THRESHOLD``: memory that comes back is page-faulted in and zeroed by the
+kernel at every step. Both thresholds normally rise on their own with the sizes
+freed, but setting either one (as Dask's nanny does for its workers,
+``MALLOC_TRIM_THRESHOLD_=65536``) fixes them for the process. Measured on the 90 m
+3D ``default`` track, 14 cases in lockstep: 936 ms per step under Dask's setting
+(70 s of system time in 192 s, 12.5 M page faults) against 590 ms with the
+thresholds below (24 s, 1.7 M).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import logging
+import platform
+
+__all__ = ["MMAP_THRESHOLD", "TRIM_THRESHOLD", "retain_freed_memory"]
+
+log = logging.getLogger(__name__)
+
+#: bytes from which glibc maps an allocation on its own: its upper limit on 64-bit
+#: systems (``HEAP_MAX_SIZE / 2``); a (n, k) block of the 3D track up to k = 16
+MMAP_THRESHOLD = 32 * 1024 * 1024
+#: free bytes at the top of the heap that glibc keeps rather than return
+TRIM_THRESHOLD = 1024 * 1024 * 1024
+
+# mallopt's parameters (malloc.h)
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+
+
+def retain_freed_memory() -> bool:
+    """Set glibc's malloc to keep freed memory for reuse, for the rest of the process.
+
+    Sets ``M_MMAP_THRESHOLD`` to :data:`MMAP_THRESHOLD` and ``M_TRIM_THRESHOLD`` to
+    :data:`TRIM_THRESHOLD` (``mallopt``). The process's resident memory then stays
+    near its peak rather than fall back between steps. Called by the transient
+    driver before its steps; elsewhere than glibc (macOS, musl) it does nothing.
+
+    Returns
+    -------
+    bool
+        Whether the thresholds were set.
+    """
+    if platform.libc_ver()[0] != "glibc":
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        ok = (libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
+              and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1)  # fmt: skip
+    except (OSError, AttributeError) as exc:
+        log.debug("malloc thresholds left as they are: %s", exc)
+        return False
+    return ok
