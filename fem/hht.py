@@ -600,7 +600,9 @@ class HHT:
         depend on the system), and per step take one multi-RHS solve of shape
         (n, k) and one pass of the products over the ``k`` displacements;
         each system's Newton runs on its own gaps. With ``k = 1`` this is
-        :meth:`step`. The results equal ``k`` separate runs to round-off.
+        :meth:`step`. The results equal ``k`` separate runs to round-off. An
+        integrator steps one batch at a time: its work blocks are reused from step to
+        step, so two threads must not call it at once.
 
         Parameters
         ----------
@@ -632,11 +634,11 @@ class HHT:
         h = dt * dt * (0.5 - be)
         B, MU, Uc, rest = self._workspace(k)
         Ps, f1s = [], []
-        for s in states:
+        for s, load in zip(states, loads):
             fresh = (s.products.shape != (7, self.n)
                      or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
             Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
-            f1s.append(np.ascontiguousarray(self._load(loads[len(f1s)], s.t + dt)))
+            f1s.append(self._load(load, s.t + dt))
         # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
         # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
         # carried products per system
@@ -662,8 +664,7 @@ class HHT:
         # rest's products), the others by Newmark's recursion and the step's equation
         Uc[:] = U  # CSR times a C-ordered block: no copy per product
         if self.rayleigh is None:
-            aR = bR = 0.0
-            rest[0:2] = 0.0
+            aR = bR = 0.0  # rest[0:2] stay zero (_workspace)
             self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, rest[2]])
         else:
             R = self.rayleigh
@@ -686,8 +687,10 @@ class HHT:
         made anew each step, the 3D track's ~100 MB would be page-faulted in anew too."""
         if self._blocks is None or self._blocks[0].shape[1] != k:
             n = self.n
+            # without a split the kernel's rest is (0, 0, C u1): the zeros once
+            rest = np.empty((3, n, k)) if self.rayleigh is not None else np.zeros((3, n, k))
             self._blocks = (np.empty((n, k), order="F"), np.empty((n, k)), np.empty((n, k)),
-                            np.empty((3, n, k)))  # fmt: skip
+                            rest)  # fmt: skip
         return self._blocks
 
     def release(self, coupling: PointCoupling) -> None:

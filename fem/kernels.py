@@ -9,19 +9,24 @@ arithmetic per entry is that of the formulas in :mod:`~railvti.fem.hht`, in a
 fixed order (no fast-math reassociation), so a system's bits do not depend on the
 batch it steps in.
 
-The batch's (n, k) blocks from the multi-RHS solve and the sparse products are
-walked in row blocks of :data:`BLOCK` entries, up to :data:`CHUNK` systems of a
-block in turn, so that a row-major block (the products') is read from memory once
-per chunk, not once per system. The systems' own arrays reach a kernel as tuples
-(numba types a tuple of arrays in C, from the arguments' fingerprints, so that an
-interrupt arriving meanwhile stays an interrupt), one compiled kernel per chunk
-size, cached on disk.
+The update walks the batch's (n, k) blocks from the multi-RHS solve and the
+sparse products in row blocks of :data:`BLOCK` entries, up to :data:`CHUNK` systems
+of a row block in turn, so that a row-major block (the products') is read from
+memory once per chunk, not once per system. The systems' own arrays reach a
+kernel as a tuple per quantity, which numba types in C from the arguments (a
+``numba.typed.List`` is built by Python code that a signal can interrupt midway,
+and numba then turns the interrupt into a TypeError). There is one compiled
+variant per tuple length, cached on disk where the package or the user's cache
+directory is writable (``NUMBA_CACHE_DIR``), compiled anew in each process where
+neither is.
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+
+from .errors import FemError
 
 __all__ = ["BLOCK", "CHUNK", "max_abs_difference", "rhs_many", "subtract_gathered", "update_many"]
 
@@ -32,7 +37,15 @@ BLOCK = 1024
 #: systems per call of a kernel: at most this many compiled variants per kernel
 CHUNK = 8
 
-_jit = numba.njit(cache=True, nogil=True, fastmath=False, boundscheck=False)
+
+
+def _jit(fn):
+    """``fn`` compiled; cached on disk unless numba finds no writable place for it."""
+    options = dict(nogil=True, fastmath=False, boundscheck=False)
+    try:
+        return numba.njit(cache=True, **options)(fn)
+    except RuntimeError:  # "cannot cache function ...: no locator available"
+        return numba.njit(cache=False, **options)(fn)
 
 
 @_jit
@@ -60,6 +73,7 @@ def rhs_many(coef: np.ndarray, Ps, f1s, fcs, fs, w1: float, w2: float,
     B : ndarray, shape (n, k)
         Filled in place.
     """
+    _check_output(B, "B", "CF")
     for j0, sl in _chunks(len(Ps)):
         _rhs_many(coef, _tuple(Ps[sl]), _tuple(f1s[sl]), _tuple(fcs[sl]), _tuple(fs[sl]),
                   w1, w2, B, j0)  # fmt: skip
@@ -80,7 +94,8 @@ def _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, fcs, u1s, v1s, a1s, P1s,
             for i in range(i0, i1):
                 x = X[i, j]
                 u1[i] = x
-                acc = c0 * (x - (u[i] + dt * v[i] + h * a[i]))
+                # x - u first: the step's increment, not rounded at the size of u
+                acc = c0 * (((x - u[i]) - dt * v[i]) - h * a[i])
                 a1[i] = acc
                 v1[i] = (v[i] + vdt * a[i]) + gdt * acc
                 mu = MX[i, j]
@@ -140,7 +155,8 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
     R0, R1, R2 = rest
     for j0, sl in _chunks(len(states)):
         us, vs, as_, Ps = (_tuple(s[i] for s in states[sl]) for i in range(4))
-        u1s, v1s, a1s, P1s = (_tuple(o[i] for o in out[sl]) for i in range(4))
+        u1s, v1s, a1s, P1s = (tuple(_check_output(o[i], "out") for o in out[sl])
+                              for i in range(4))  # fmt: skip
         _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, _tuple(fcs[sl]), u1s, v1s, a1s,
                      P1s, coefs, j0)  # fmt: skip
 
@@ -167,7 +183,8 @@ def subtract_gathered(u: np.ndarray, scale: float, parts) -> None:
     """
     if not parts:
         return
-    ys, cols, ws = (tuple(np.ascontiguousarray(p[i]) for p in parts) for i in range(3))
+    ys, ws = (_tuple(p[i] for p in parts) for i in (0, 2))
+    cols = tuple(np.require(p[1], np.int64, "C") for p in parts)
     _subtract_gathered(u, float(scale), ys, cols, ws)
 
 
@@ -191,10 +208,9 @@ def max_abs_difference(x: np.ndarray, y: np.ndarray) -> float:
     x, y : ndarray, shape (n,)
     """
     if x.shape != y.shape or x.ndim != 1:
-        raise ValueError(f"max_abs_difference: two vectors of one length, got shapes "
+        raise FemError(f"max_abs_difference: two vectors of one length, got shapes "
                          f"{x.shape} and {y.shape}")  # fmt: skip
-    return float(_max_abs_difference(np.ascontiguousarray(x, dtype=float),
-                                     np.ascontiguousarray(y, dtype=float)))
+    return float(_max_abs_difference(*_tuple((x, y))))
 
 
 def _chunks(k: int):
@@ -203,5 +219,17 @@ def _chunks(k: int):
 
 
 def _tuple(arrays) -> tuple[np.ndarray, ...]:
-    """C-contiguous arrays (one compiled variant per tuple length and rank)."""
-    return tuple(np.ascontiguousarray(x) for x in arrays)
+    """Inputs as C-contiguous, writable float64 arrays, so that a tuple's arrays share
+    one numba type (a read-only one would not); copies only what is not so already."""
+    return tuple(np.require(x, np.float64, "CW") for x in arrays)
+
+
+def _check_output(x: np.ndarray, name: str, orders: str = "C") -> np.ndarray:
+    """An array the kernels fill in place (a copy would be filled and lost): float64,
+    writable, contiguous in one of ``orders`` ("C", "F")."""
+    layout = "C" if x.flags.c_contiguous else "F" if x.flags.f_contiguous else "strided"
+    if x.dtype != np.float64 or not x.flags.writeable or layout not in orders:
+        raise FemError(f"{name}: the kernels fill writable float64 arrays laid out "
+                       f"{' or '.join(orders)} in place, got a {x.dtype} array, "
+                       f"{'writable' if x.flags.writeable else 'read-only'}, {layout}")
+    return x

@@ -9,15 +9,17 @@ freed, but setting either one (as Dask's nanny does for its workers,
 ``MALLOC_TRIM_THRESHOLD_=65536``) fixes them for the process. Measured on the 90 m
 3D ``default`` track, 14 cases in lockstep: 936 ms per step under Dask's setting
 (70 s of system time in 192 s, 12.5 M page faults) against 590 ms with the
-thresholds below (24 s, 1.7 M).
+thresholds below (24 s, 1.7 M). A sweep's batches set them
+(:func:`railvti.sweep.run_batch`, in the processes it runs them in, Dask's workers
+among them); a run alone in the main thread of a process that sets neither keeps
+glibc's own rising thresholds.
 """
 
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
 import logging
-import platform
+import os
 
 __all__ = ["MMAP_THRESHOLD", "TRIM_THRESHOLD", "retain_freed_memory"]
 
@@ -37,22 +39,32 @@ def retain_freed_memory() -> bool:
     """Set glibc's malloc to keep freed memory for reuse, for the rest of the process.
 
     Sets ``M_MMAP_THRESHOLD`` to :data:`MMAP_THRESHOLD` and ``M_TRIM_THRESHOLD`` to
-    :data:`TRIM_THRESHOLD` (``mallopt``). The process's resident memory then stays
-    near its peak rather than fall back between steps. Called by the transient
-    driver before its steps; elsewhere than glibc (macOS, musl) it does nothing.
+    :data:`TRIM_THRESHOLD` (``mallopt``), replacing what the environment set
+    (``MALLOC_TRIM_THRESHOLD_``) and glibc's own adjustment of both. The process's
+    resident memory then stays near its peak rather than fall back between steps
+    (Dask pauses a worker at 80 % of its memory limit: size the limit to the peak,
+    README). Elsewhere than glibc (macOS, musl) it does nothing.
 
     Returns
     -------
     bool
         Whether the thresholds were set.
     """
-    if platform.libc_ver()[0] != "glibc":
+    try:
+        glibc = os.confstr("CS_GNU_LIBC_VERSION")
+    except (ValueError, OSError):  # not a name this system knows
+        glibc = None
+    if not glibc:
         return False
     try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        ok = (libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
-              and libc.mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1)  # fmt: skip
+        mallopt = ctypes.CDLL(None).mallopt  # the process's own C library
+        # both or neither: set the trim threshold only once the mmap one took
+        ok = mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1 and \
+            mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
     except (OSError, AttributeError) as exc:
         log.debug("malloc thresholds left as they are: %s", exc)
         return False
+    if ok:
+        log.info("malloc: freed memory kept for reuse (mmap threshold %d MiB, trim "
+                 "threshold %d MiB)", MMAP_THRESHOLD >> 20, TRIM_THRESHOLD >> 20)  # fmt: skip
     return ok

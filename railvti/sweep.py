@@ -52,6 +52,7 @@ import numpy as np
 from .config import ModelKind, RunConfig
 from .configio import from_mapping, to_mapping
 from .errors import ConfigError, RailvtiError
+from .heap import retain_freed_memory
 from .output.tables import null_nan, write_json
 from .provenance import code_version
 from .studies import DEFAULT_BATCH_3D, EnvelopeStudy, envelope_from_cases
@@ -458,6 +459,9 @@ def run_batch(configs: Sequence[RunConfig], progress: bool = False) -> list[Outc
     from .analysis.transient import simulate_many
     from .model import build_models
 
+    # the steps' vectors reuse freed memory, whatever the worker's environment set
+    # (Dask's MALLOC_TRIM_THRESHOLD_ made a 3D step 1.6 times slower: railvti.heap)
+    retain_freed_memory()
     t0 = time.perf_counter()
     try:
         results = simulate_many(build_models(list(configs)), progress=progress)

@@ -158,6 +158,15 @@ def test_subtract_is_combine_taken_from_a_vector_in_place():
         assert np.array_equal(got, u - 0.95 * cache.combine(d, w))
         cache.subtract(got, np.zeros(0, dtype=np.int64), np.zeros(0), 0.95)  # no points
         assert np.array_equal(got, u - 0.95 * cache.combine(d, w))
+        # in place in a view too: a column of a column-major block (as the step's) and a
+        # strided row of it
+        block = np.asfortranarray(np.stack([u, u], axis=1))
+        cache.subtract(block[:, 1], d, w, 0.95)
+        assert np.array_equal(block[:, 1], u - 0.95 * cache.combine(d, w))
+        rows = np.stack([u, u])[:, ::-1].T  # shape (n, 2), no axis contiguous
+        view = rows[::-1, 0]
+        cache.subtract(view, d, w, 0.95)
+        assert np.array_equal(view, u - 0.95 * cache.combine(d, w))
 
 
 def test_a_mirror_that_is_not_an_involution_is_refused():

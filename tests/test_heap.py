@@ -11,8 +11,12 @@ import pytest
 # defaults: a 20 MB block is mapped on its own (and unmapped when freed) before the
 # call, and taken from the heap (where the next block reuses it) after it
 SCRIPT = """
+import ctypes
 import numpy as np
 from railvti.heap import retain_freed_memory
+
+sbrk = ctypes.CDLL(None).sbrk
+sbrk.restype = ctypes.c_void_p
 
 def in_heap(x):
     for line in open("/proc/self/maps"):
@@ -24,9 +28,11 @@ def in_heap(x):
 before = in_heap(np.ones(2_500_000))
 ok = retain_freed_memory()
 first = np.ones(2_500_000)
-where, address = in_heap(first), first.ctypes.data
+where, address, top = in_heap(first), first.ctypes.data, sbrk(0)
 del first
-print(before, ok, where, np.ones(2_500_000).ctypes.data == address)
+# the freed block at the heap's top is kept (not trimmed) and served again
+kept = sbrk(0) == top
+print(before, ok, where, kept, np.ones(2_500_000).ctypes.data == address)
 """
 
 
@@ -35,4 +41,4 @@ def test_a_large_block_comes_from_the_heap_and_is_reused_after_the_call():
     env = dict(os.environ, MALLOC_TRIM_THRESHOLD_="65536")
     out = subprocess.run([sys.executable, "-c", SCRIPT], env=env, capture_output=True,
                          text=True, check=True, timeout=120)  # fmt: skip
-    assert out.stdout.split() == ["False", "True", "True", "True"]
+    assert out.stdout.split() == ["False", "True", "True", "True", "True"]

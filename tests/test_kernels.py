@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from railvti.fem.kernels import BLOCK, max_abs_difference, rhs_many, update_many
+from railvti.fem.errors import FemError
+from railvti.fem.kernels import BLOCK, CHUNK, max_abs_difference, rhs_many, update_many
 
 # two and a half blocks, so that the last one is partial
 N = 2 * BLOCK + BLOCK // 2
@@ -23,13 +24,13 @@ def _outputs(k):
     return [(np.empty(N), np.empty(N), np.empty(N), np.empty((7, N))) for _ in range(k)]
 
 
-def _reference(x, mx, r0, r1, r2, b, u, v, a, P, fc):
+def _reference(x, mx, r0, r1, r2, b, u, v, a, P, fc, aR=AR, bR=BR):
     """The update as separate numpy operations, in the order of the module's formulas."""
-    a1 = C0 * (x - (u + DT * v + H * a))
+    a1 = C0 * (((x - u) - DT * v) - H * a)
     v1 = (v + DT * (1 - GA) * a) + GA * DT * a1
-    cu = AR * (mx - r0) + r2 - BR * r1
-    ku = ((b - C0 * mx) / (1 + AL) - fc - C1 * cu) / (1 + C1 * BR)
-    cu = cu + BR * ku
+    cu = aR * (mx - r0) + r2 - bR * r1
+    ku = ((b - C0 * mx) / (1 + AL) - fc - C1 * cu) / (1 + C1 * bR)
+    cu = cu + bR * ku
     ma = C0 * (mx - (P[0] + DT * P[1] + H * P[2]))
     ca = C0 * (cu - (P[3] + DT * P[4] + H * P[5]))
     mv = (P[1] + DT * (1 - GA) * P[2]) + GA * DT * ma
@@ -37,11 +38,13 @@ def _reference(x, mx, r0, r1, r2, b, u, v, a, P, fc):
     return x, v1, a1, np.stack([mx, mv, ma, cu, cv, ca, ku])
 
 
-@pytest.mark.parametrize("k", [1, 3])
+# k = 11: a full chunk of systems and a second one, from column 8 of the blocks
+@pytest.mark.parametrize("k", [1, 3, 11])
 def test_update_many_is_the_update_formulas_per_system(k):
     X, MX, rest, B, states, fcs = _batch(np.random.default_rng(k), k)
     out = _outputs(k)
     update_many(X, MX, rest, B, states, fcs, out, COEFS)
+    assert CHUNK < 11
     for j in range(k):
         ref = _reference(X[:, j], MX[:, j], *(R[:, j] for R in rest), B[:, j], *states[j],
                          fcs[j])  # fmt: skip
@@ -52,17 +55,49 @@ def test_update_many_is_the_update_formulas_per_system(k):
             np.testing.assert_allclose(got, want, rtol=0, atol=1e-14 * np.abs(want).max())
 
 
-def test_a_system_s_update_does_not_depend_on_its_batch():
-    # the bits of system 0 alone and in a batch of three: lockstep runs equal separate
-    # ones exactly (tests/test_hht.py), whatever the other columns of the blocks
-    X, MX, rest, B, states, fcs = _batch(np.random.default_rng(5), 3)
-    many, one = _outputs(3), _outputs(1)
+@pytest.mark.parametrize("j", [0, 9])
+def test_a_system_s_update_does_not_depend_on_its_batch(j):
+    # the bits of system j alone and in a batch of eleven (j = 9: in the second chunk):
+    # lockstep runs equal separate ones exactly (tests/test_hht.py)
+    X, MX, rest, B, states, fcs = _batch(np.random.default_rng(5), 11)
+    many, one = _outputs(11), _outputs(1)
     update_many(X, MX, rest, B, states, fcs, many, COEFS)
-    first = [np.ascontiguousarray(Y[:, :1]) for Y in (MX, *rest)]
-    update_many(np.asfortranarray(X[:, :1]), first[0], tuple(first[1:]),
-                np.asfortranarray(B[:, :1]), states[:1], fcs[:1], one, COEFS)  # fmt: skip
-    for got, want in zip(one[0], many[0]):
+    col = [np.ascontiguousarray(Y[:, j:j + 1]) for Y in (MX, *rest)]
+    update_many(np.asfortranarray(X[:, j:j + 1]), col[0], tuple(col[1:]),
+                np.asfortranarray(B[:, j:j + 1]), states[j:j + 1], fcs[j:j + 1], one,
+                COEFS)  # fmt: skip
+    for got, want in zip(one[0], many[j]):
         assert np.array_equal(got, want)
+
+
+def test_without_a_split_k_u_is_the_step_equation_alone_and_c_u_the_product():
+    # a plain C: aR = bR = 0, R0 = R1 = 0 and R2 = C u1 (HHT's path without a
+    # RayleighSplit): C u1 passes through, K u1 = (b - c0 M u1)/(1+al) - fc - c1 C u1
+    X, MX, (_, _, CX), B, states, fcs = _batch(np.random.default_rng(8), 2)
+    zero = np.zeros_like(CX)
+    out = _outputs(2)
+    coefs = COEFS.copy()
+    coefs[5:7] = 0.0
+    update_many(X, MX, (zero, zero, CX), B, states, fcs, out, coefs)
+    for j in range(2):
+        ref = _reference(X[:, j], MX[:, j], 0.0, 0.0, CX[:, j], B[:, j], *states[j], fcs[j],
+                         aR=0.0, bR=0.0)  # fmt: skip
+        assert np.array_equal(out[j][3][3], CX[:, j])  # 0 * (..) + R2 - 0 * 0, exactly
+        want = ref[3][6]
+        np.testing.assert_allclose(out[j][3][6], want, rtol=0, atol=1e-14 * np.abs(want).max())
+
+
+def test_read_only_inputs_are_taken_and_an_output_that_would_be_copied_is_refused():
+    X, MX, rest, B, states, fcs = _batch(np.random.default_rng(6), 2)
+    for u in states[1][:3]:
+        u.flags.writeable = False  # e.g. a load a caller keeps read-only
+    out = _outputs(2)
+    update_many(X, MX, rest, B, states, fcs, out, COEFS)
+    ref = _reference(X[:, 1], MX[:, 1], *(R[:, 1] for R in rest), B[:, 1], *states[1], fcs[1])
+    np.testing.assert_allclose(out[1][1], ref[1], rtol=0, atol=1e-14 * np.abs(ref[1]).max())
+    strided = np.empty((2, N))[:, ::2]  # a view the kernel cannot fill in place
+    with pytest.raises(FemError, match="out: .* strided"):
+        update_many(X, MX, rest, B, states, fcs, [out[0], (*out[1][:3], strided)], COEFS)
 
 
 def test_rhs_many_is_the_weighted_products_and_loads():
@@ -86,5 +121,5 @@ def test_max_abs_difference_is_numpy_s_and_sees_a_nan():
     assert max_abs_difference(x, y) == np.max(np.abs(x - y))  # exact: one subtraction each
     x[N // 3] = np.nan
     assert np.isnan(max_abs_difference(x, y))
-    with pytest.raises(ValueError, match="two vectors of one length"):
+    with pytest.raises(FemError, match="two vectors of one length"):
         max_abs_difference(x, y[:-1])

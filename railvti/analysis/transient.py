@@ -50,7 +50,6 @@ from ..checkpoint import (
 )
 from ..config import RunConfig, StartState
 from ..errors import CheckpointError, CheckpointMismatch, ConfigError, SimulationError
-from ..heap import retain_freed_memory
 from ..model import CoupledModel, build_model
 from ..provenance import code_version
 from ..results import Result
@@ -274,7 +273,6 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     for m in models:
         m.release_factors()
     sim = first.config.simulation
-    retain_freed_memory()  # the steps' vectors reuse freed memory (railvti.heap)
     t_start = time.perf_counter()
     coupled = any(m.coupling is not None for m in models)
     integ = HHT(first.M, first.C, first.K, sim.dt, HHTParameters(sim.hht_alpha),
