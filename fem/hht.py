@@ -459,7 +459,7 @@ class HHT:
         self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
         self.rayleigh = None if rayleigh is None else self._checked_split(rayleigh)
         self._cache_bytes = cache_bytes
-        self._blocks: tuple[np.ndarray, ...] | None = None  # see _workspace
+        self._blocks: tuple | None = None  # see _workspace
         self._watched: set[int] = set()  # slots of the cache with a finalizer
         self.cache: InverseColumns | None = None
         if coupling is not None:
@@ -685,13 +685,14 @@ class HHT:
         """The step's (n, k) blocks ``B`` (column-major), ``M U``, ``U`` (row-major, for
         the products) and the three of the damping's products, kept while ``k`` stays:
         made anew each step, the 3D track's ~100 MB would be page-faulted in anew too."""
-        if self._blocks is None or self._blocks[0].shape[1] != k:
+        split = self.rayleigh is not None
+        if self._blocks is None or self._blocks[0].shape[1] != k or self._blocks[4] != split:
             n = self.n
             # without a split the kernel's rest is (0, 0, C u1): the zeros once
-            rest = np.empty((3, n, k)) if self.rayleigh is not None else np.zeros((3, n, k))
+            rest = np.empty((3, n, k)) if split else np.zeros((3, n, k))
             self._blocks = (np.empty((n, k), order="F"), np.empty((n, k)), np.empty((n, k)),
-                            rest)  # fmt: skip
-        return self._blocks
+                            rest, split)  # fmt: skip
+        return self._blocks[:4]
 
     def release(self, coupling: PointCoupling) -> None:
         """Free the cache's matrix of columns for ``coupling``'s system.

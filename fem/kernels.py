@@ -23,12 +23,16 @@ neither is.
 
 from __future__ import annotations
 
+import logging
+
 import numba
 import numpy as np
 
 from .errors import FemError
 
 __all__ = ["BLOCK", "CHUNK", "max_abs_difference", "rhs_many", "subtract_gathered", "update_many"]
+
+log = logging.getLogger(__name__)
 
 #: rows per block: (BLOCK k) doubles of each of four row-major (n, k) blocks stay in
 #: the 1-2 MB of a core's L2 cache for k up to ~30
@@ -44,7 +48,8 @@ def _jit(fn):
     options = dict(nogil=True, fastmath=False, boundscheck=False)
     try:
         return numba.njit(cache=True, **options)(fn)
-    except RuntimeError:  # "cannot cache function ...: no locator available"
+    except RuntimeError as exc:  # "cannot cache function ...: no locator available"
+        log.debug("%s compiled in each process, not cached: %s", fn.__name__, exc)
         return numba.njit(cache=False, **options)(fn)
 
 
@@ -176,16 +181,16 @@ def subtract_gathered(u: np.ndarray, scale: float, parts) -> None:
     Parameters
     ----------
     u : ndarray, shape (n,)
-        Updated in place (contiguous).
+        Updated in place (float64, writable; a strided view too).
     scale : float
     parts : sequence of (y, col, w)
         ``y`` of shape (m_h,), ``col`` (int64) and ``w`` of shape (n,).
     """
     if not parts:
         return
+    _check_output(u, "u", "CFS")
     ys, ws = (_tuple(p[i] for p in parts) for i in (0, 2))
-    cols = tuple(np.require(p[1], np.int64, "C") for p in parts)
-    _subtract_gathered(u, float(scale), ys, cols, ws)
+    _subtract_gathered(u, float(scale), ys, _tuple((p[1] for p in parts), np.int64), ws)
 
 
 @_jit
@@ -218,18 +223,24 @@ def _chunks(k: int):
     return [(j0, slice(j0, min(j0 + CHUNK, k))) for j0 in range(0, k, CHUNK)]
 
 
-def _tuple(arrays) -> tuple[np.ndarray, ...]:
-    """Inputs as C-contiguous, writable float64 arrays, so that a tuple's arrays share
-    one numba type (a read-only one would not); copies only what is not so already."""
-    return tuple(np.require(x, np.float64, "CW") for x in arrays)
+def _tuple(arrays, dtype=np.float64) -> tuple[np.ndarray, ...]:
+    """Inputs as read-only views of aligned C-contiguous arrays, so that a tuple's
+    arrays share one numba type whatever the caller's flags (copies only what is not
+    aligned, C-contiguous and of ``dtype`` already)."""
+    out = []
+    for x in arrays:
+        v = np.require(x, dtype, "CA").view()
+        v.flags.writeable = False
+        out.append(v)
+    return tuple(out)
 
 
 def _check_output(x: np.ndarray, name: str, orders: str = "C") -> np.ndarray:
     """An array the kernels fill in place (a copy would be filled and lost): float64,
-    writable, contiguous in one of ``orders`` ("C", "F")."""
+    writable, laid out as one of ``orders`` ("C", "F", "S" strided)."""
     layout = "C" if x.flags.c_contiguous else "F" if x.flags.f_contiguous else "strided"
-    if x.dtype != np.float64 or not x.flags.writeable or layout not in orders:
+    if x.dtype != np.float64 or not x.flags.writeable or layout[0].upper() not in orders:
         raise FemError(f"{name}: the kernels fill writable float64 arrays laid out "
-                       f"{' or '.join(orders)} in place, got a {x.dtype} array, "
+                       f"{' or '.join(orders)} (S: strided) in place, got a {x.dtype} array, "
                        f"{'writable' if x.flags.writeable else 'read-only'}, {layout}")
     return x

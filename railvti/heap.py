@@ -11,8 +11,8 @@ freed, but setting either one (as Dask's nanny does for its workers,
 (70 s of system time in 192 s, 12.5 M page faults) against 590 ms with the
 thresholds below (24 s, 1.7 M). A sweep's batches set them
 (:func:`railvti.sweep.run_batch`, in the processes it runs them in, Dask's workers
-among them); a run alone in the main thread of a process that sets neither keeps
-glibc's own rising thresholds.
+among them); a run in a process whose environment sets neither keeps glibc's own
+rising thresholds.
 """
 
 from __future__ import annotations

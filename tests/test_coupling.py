@@ -163,8 +163,8 @@ def test_subtract_is_combine_taken_from_a_vector_in_place():
         block = np.asfortranarray(np.stack([u, u], axis=1))
         cache.subtract(block[:, 1], d, w, 0.95)
         assert np.array_equal(block[:, 1], u - 0.95 * cache.combine(d, w))
-        rows = np.stack([u, u])[:, ::-1].T  # shape (n, 2), no axis contiguous
-        view = rows[::-1, 0]
+        view = np.stack([u, u], axis=1)[:, 1]  # stride 16 bytes
+        assert not view.flags.c_contiguous
         cache.subtract(view, d, w, 0.95)
         assert np.array_equal(view, u - 0.95 * cache.combine(d, w))
 
