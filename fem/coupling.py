@@ -321,30 +321,31 @@ class InverseColumns:
     def combine(self, dofs: np.ndarray, weights: np.ndarray, slot: int = 0) -> np.ndarray:
         """``sum_j w_j A^{-1} e_{d_j}``, shape (n,), from the matrices of system ``slot``:
         ``sum_h T_h Z_h z_h`` with ``z_h`` the weights summed per column of ``Z_h``."""
-        sl = self._gather(dofs, slot)
-        wt = np.ravel(weights)
         out = None
-        for part, Z, j, w in zip(self.parts, sl.Z, sl.cols, sl.w):
-            if Z.shape[1]:
-                out = part.expand(Z @ np.bincount(j, weights=wt * w, minlength=Z.shape[1]), out)
+        for part, y in self._part_sums(dofs, weights, slot):
+            out = part.expand(y, out)
         return np.zeros(self.factor.n) if out is None else out
 
     def subtract(self, u: np.ndarray, dofs: np.ndarray, weights: np.ndarray, scale: float,
                  slot: int = 0) -> None:  # fmt: skip
         """``u -= scale`` :meth:`combine` ``(dofs, weights, slot)``, in place: one pass
         over ``u`` (a step's correction of its predictor by the coupling forces)."""
-        sl = self._gather(dofs, slot)
-        wt = np.ravel(weights)
         gathered = []
-        for part, Z, j, w in zip(self.parts, sl.Z, sl.cols, sl.w):
-            if not Z.shape[1]:
-                continue
-            y = Z @ np.bincount(j, weights=wt * w, minlength=Z.shape[1])
+        for part, y in self._part_sums(dofs, weights, slot):
             if part.col is None:
                 u -= scale * y
             else:
                 gathered.append((y, part.col, part.weight))
         subtract_gathered(u, scale, gathered)
+
+    def _part_sums(self, dofs, weights, slot: int):
+        """``(part, Z_h z_h)`` of each part with columns for ``dofs``, ``z_h`` the weights
+        summed per column of ``Z_h``: ``combine`` is ``sum_h T_h Z_h z_h``."""
+        sl = self._gather(dofs, slot)
+        wt = np.ravel(weights)
+        for part, Z, j, w in zip(self.parts, sl.Z, sl.cols, sl.w):
+            if Z.shape[1]:
+                yield part, Z @ np.bincount(j, weights=wt * w, minlength=Z.shape[1])
 
 
 @dataclass
