@@ -591,6 +591,8 @@ class HHT:
         states: Sequence[HHTState],
         loads: Sequence[LoadFunction | np.ndarray | None] | None = None,
         couplings: Sequence[PointCoupling | None] | None = None,
+        *,
+        overwrite: bool = False,
     ) -> list[HHTState]:
         """Advance ``k`` systems that share ``M, C, K`` and ``dt`` one step in lockstep.
 
@@ -614,6 +616,14 @@ class HHT:
             between calls (the wheel-rail contact keeps its last compressions), so
             give each system its own. A system may leave the batch at any step
             (then :meth:`release` its coupling).
+        overwrite : bool
+            Write the new states into the arrays of ``states`` (``u, v, a`` and the
+            carried products), as ``overwrite_a`` in scipy.linalg: the old states then
+            hold the new values and must not be used again. It saves a third of the
+            update's memory traffic (a new array is read from memory before it is
+            written). The states are written only once every system's coupling has
+            converged: after a :class:`ConvergenceError` they are intact. Default
+            False.
 
         Returns
         -------
@@ -632,7 +642,7 @@ class HHT:
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
         c0, c1 = self._c0, self._c1
         h = dt * dt * (0.5 - be)
-        B, MU, Uc, rest = self._workspace(k)
+        B, U, MU, Uc, rest = self._workspace(k)
         Ps, f1s = [], []
         for s, load in zip(states, loads):
             fresh = (s.products.shape != (7, self.n)
@@ -645,12 +655,14 @@ class HHT:
         rhs_many(self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states],
                  1 + al, al, B)  # fmt: skip
         # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
-        U = np.asfortranarray(self.factor.solve(B[:, 0] if k == 1 else B).reshape(self.n, k))
+        self.factor.solve(B[:, 0], out=U[:, 0]) if k == 1 else self.factor.solve(B, out=U)
         out = []
         for j, (s, coupling) in enumerate(zip(states, couplings)):
             t1 = s.t + dt
-            F, g, fc1, iters = np.zeros(0), np.zeros(0), np.zeros(self.n), 0
-            if coupling is not None:
+            F, g, iters = np.zeros(0), np.zeros(0), 0
+            if coupling is None:
+                fc1 = np.zeros(self.n)
+            else:
                 try:
                     F, g, iters, fc1 = self._solve_coupling(coupling, s, U[:, j], t1)
                 except ConvergenceError as exc:
@@ -671,8 +683,11 @@ class HHT:
             aR, bR = R.alpha, R.beta
             self._matvecs([(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)],
                           [MU, rest[0], rest[1], rest[2]])  # fmt: skip
-        new_states = [(np.empty(self.n), np.empty(self.n), np.empty(self.n),
-                       np.empty((7, self.n))) for _ in range(k)]  # fmt: skip
+        if overwrite:
+            new_states = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
+        else:
+            new_states = [(np.empty(self.n), np.empty(self.n), np.empty(self.n),
+                           np.empty((7, self.n))) for _ in range(k)]  # fmt: skip
         update_many(U, MU, (rest[0], rest[1], rest[2]), B,
                     [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)], [o[3] for o in out],
                     new_states,
@@ -682,17 +697,18 @@ class HHT:
                 in zip(states, f1s, out, new_states)]  # fmt: skip
 
     def _workspace(self, k: int) -> tuple[np.ndarray, ...]:
-        """The step's (n, k) blocks ``B`` (column-major), ``M U``, ``U`` (row-major, for
-        the products) and the three of the damping's products, kept while ``k`` stays:
-        made anew each step, the 3D track's ~100 MB would be page-faulted in anew too."""
+        """The step's (n, k) blocks ``B`` and ``U`` (column-major, as the solve takes and
+        gives them), ``M U``, ``U`` row-major (for the products) and the three of the
+        damping's products, kept while ``k`` stays: made anew each step, the 3D track's
+        ~130 MB would be page-faulted in anew too."""
         split = self.rayleigh is not None
-        if self._blocks is None or self._blocks[0].shape[1] != k or self._blocks[4] != split:
+        if self._blocks is None or self._blocks[0].shape[1] != k or self._blocks[5] != split:
             n = self.n
             # without a split the kernel's rest is (0, 0, C u1): the zeros once
             rest = np.empty((3, n, k)) if split else np.zeros((3, n, k))
-            self._blocks = (np.empty((n, k), order="F"), np.empty((n, k)), np.empty((n, k)),
-                            rest, split)  # fmt: skip
-        return self._blocks[:4]
+            self._blocks = (np.empty((n, k), order="F"), np.empty((n, k), order="F"),
+                            np.empty((n, k)), np.empty((n, k)), rest, split)  # fmt: skip
+        return self._blocks[:5]
 
     def release(self, coupling: PointCoupling) -> None:
         """Free the cache's matrix of columns for ``coupling``'s system.

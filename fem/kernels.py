@@ -27,10 +27,14 @@ import logging
 
 import numba
 import numpy as np
+import scipy.sparse as sp
 
 from .errors import FemError
 
-__all__ = ["BLOCK", "CHUNK", "max_abs_difference", "rhs_many", "subtract_gathered", "update_many"]
+__all__ = [
+    "BLOCK", "CHUNK", "expand_parts", "gather_rows", "max_abs_difference", "rhs_many",
+    "subtract_gathered", "update_many",
+]
 
 log = logging.getLogger(__name__)
 
@@ -97,25 +101,28 @@ def _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, fcs, u1s, v1s, a1s, P1s,
             u, v, a, P, fc = us[jj], vs[jj], as_[jj], Ps[jj], fcs[jj]
             u1, v1, a1, P1 = u1s[jj], v1s[jj], a1s[jj], P1s[jj]
             for i in range(i0, i1):
-                x = X[i, j]
-                u1[i] = x
+                # every input of row i read before any output is written: the outputs
+                # may be the inputs' own arrays (a state updated in place)
+                x, ui, vi, ai = X[i, j], u[i], v[i], a[i]
+                mu, r0, r1, r2, bi, fci = MX[i, j], R0[i, j], R1[i, j], R2[i, j], B[i, j], fc[i]
+                p0, p1, p2, p3, p4, p5 = P[0, i], P[1, i], P[2, i], P[3, i], P[4, i], P[5, i]
                 # x - u first: the step's increment, not rounded at the size of u
-                acc = c0 * (((x - u[i]) - dt * v[i]) - h * a[i])
-                a1[i] = acc
-                v1[i] = (v[i] + vdt * a[i]) + gdt * acc
-                mu = MX[i, j]
+                acc = c0 * (((x - ui) - dt * vi) - h * ai)
                 # C u1 without its K u1 part, K u1 from A u1 = b - (1+al) G^T F, then C u1
-                cu = aR * (mu - R0[i, j]) + R2[i, j] - bR * R1[i, j]
-                ku = ((B[i, j] - c0 * mu) * ial - fc[i] - c1 * cu) * ib
+                cu = aR * (mu - r0) + r2 - bR * r1
+                ku = ((bi - c0 * mu) * ial - fci - c1 * cu) * ib
                 cu += bR * ku
                 # X a1 = c0 (X u1 - X u_p), X v1 = X v_p + ga dt X a1 for X = M, C
-                ma = c0 * (mu - (P[0, i] + dt * P[1, i] + h * P[2, i]))
-                ca = c0 * (cu - (P[3, i] + dt * P[4, i] + h * P[5, i]))
+                ma = c0 * (mu - (p0 + dt * p1 + h * p2))
+                ca = c0 * (cu - (p3 + dt * p4 + h * p5))
+                u1[i] = x
+                a1[i] = acc
+                v1[i] = (vi + vdt * ai) + gdt * acc
                 P1[0, i] = mu
-                P1[1, i] = (P[1, i] + vdt * P[2, i]) + gdt * ma
+                P1[1, i] = (p1 + vdt * p2) + gdt * ma
                 P1[2, i] = ma
                 P1[3, i] = cu
-                P1[4, i] = (P[4, i] + vdt * P[5, i]) + gdt * ca
+                P1[4, i] = (p4 + vdt * p5) + gdt * ca
                 P1[5, i] = ca
                 P1[6, i] = ku
 
@@ -153,7 +160,8 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
     fcs : sequence of ndarray, shape (n,), length k
         Each system's new coupling force ``G^T F``.
     out : sequence of (u1, v1, a1, P1), length k
-        Filled in place.
+        Filled in place. A system's outputs may be its state's own arrays (``out`` is
+        ``states``): every row is read before it is written.
     coefs : ndarray, shape (8,)
         ``c0, dt, h, gamma, alpha, aR, bR, c1``.
     """
@@ -164,6 +172,87 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
                               for i in range(4))  # fmt: skip
         _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, _tuple(fcs[sl]), u1s, v1s, a1s,
                      P1s, coefs, j0)  # fmt: skip
+
+
+@_jit
+def _gather_rows(indptr, indices, data, X, out):
+    for j in range(X.shape[1]):
+        for r in range(out.shape[0]):
+            s = 0.0
+            for p in range(indptr[r], indptr[r + 1]):
+                s += data[p] * X[indices[p], j]
+            out[r, j] = s
+
+
+def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out = T @ X`` for a CSR ``T`` of a few nonzeros per row, column by column.
+
+    The sums of a row run in the order of its stored entries, from 0, as scipy's
+    CSR product sums them: the bits are that product's. Unlike it, a column-major
+    ``X`` is not copied row-major first, and ``out`` is written, not allocated.
+
+    Parameters
+    ----------
+    T : scipy.sparse.csr_matrix, shape (m, n)
+    X : ndarray, shape (n, k)
+        Best column-major (a column is then one contiguous read).
+    out : ndarray, shape (m, k)
+        Filled in place; best column-major.
+
+    Returns
+    -------
+    out
+    """
+    if X.ndim != 2 or out.ndim != 2 or X.shape[0] != T.shape[1] or \
+            out.shape != (T.shape[0], X.shape[1]):  # fmt: skip
+        raise FemError(f"gather_rows: T {T.shape}, X {X.shape} and out {out.shape} do not "
+                       "make out = T @ X")  # fmt: skip
+    _check_output(out, "out", "CF")
+    X = np.require(X, np.float64, "A")
+    _gather_rows(T.indptr, T.indices, T.data, X, out)
+    return out
+
+
+@_jit
+def _expand_parts(Ys, cols, ws, out):
+    for j in range(out.shape[1]):
+        for i in range(out.shape[0]):
+            s = 0.0
+            for h in range(len(Ys)):
+                s += ws[h][i] * Ys[h][cols[h][i], j]
+            out[i, j] = s
+
+
+def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
+    """``out = sum_h T_h Y_h`` with ``(T_h Y)[i] = w_h[i] Y[col_h[i]]``, in one pass.
+
+    Each ``T_h`` has at most one nonzero per row (a row without one has weight 0
+    and any column). The sum over the parts runs from 0 in their order, so that with
+    two parts the bits are those of ``T_0 @ Y_0 + T_1 @ Y_1`` with scipy's products.
+
+    Parameters
+    ----------
+    Ys : sequence of ndarray, shapes (m_h, k), length p
+        Of one layout (column-major, as CHOLMOD returns them, is best).
+    parts : sequence of (col, w), length p
+        ``col`` (int64) and ``w`` of shape (n,).
+    out : ndarray, shape (n, k)
+        Filled in place; best column-major.
+
+    Returns
+    -------
+    out
+    """
+    k = out.shape[1] if out.ndim == 2 else -1
+    if len(Ys) != len(parts) or not Ys or any(Y.ndim != 2 or Y.shape[1] != k for Y in Ys) \
+            or any(c.shape != (out.shape[0],) or w.shape != c.shape for c, w in parts):  # fmt: skip
+        raise FemError(f"expand_parts: {len(Ys)} blocks of shapes {[Y.shape for Y in Ys]}, "
+                       f"{len(parts)} parts and out {out.shape} do not make out = sum_h T_h Y_h")
+    _check_output(out, "out", "CF")
+    layout = "F" if Ys[0].flags.f_contiguous else "C"
+    Ys = tuple(np.require(Y, np.float64, layout + "A") for Y in Ys)
+    _expand_parts(Ys, _tuple((c for c, _ in parts), np.int64), _tuple(w for _, w in parts), out)
+    return out
 
 
 @_jit

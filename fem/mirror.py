@@ -32,7 +32,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .errors import FemError
-from .solvers import Backend, Factor, InversePart, _unit_dofs, factorize
+from .kernels import expand_parts, gather_rows
+from .solvers import Backend, Factor, InversePart, _output, _unit_dofs, factorize
 
 __all__ = [
     "validate_mirror", "mirror_bases", "check_mirror_symmetric", "MirrorFactor",
@@ -202,16 +203,38 @@ class MirrorFactor(Factor):
         super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype,
                          factor_time)  # fmt: skip
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
+    def solve(self, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``, into ``out`` if
+        given (as :meth:`~railvti.fem.solvers.Factor.solve`).
+
+        A real ``b`` goes to the halves and back in one pass each way
+        (:func:`~railvti.fem.kernels.gather_rows`, :func:`~railvti.fem.kernels.expand_parts`:
+        the bits of the sparse products ``Ts^T b`` and ``Ts ys + Ta ya``, without their
+        temporaries); a complex one as its real and imaginary parts, one solve of
+        twice the columns.
+        """
         b = self._rhs(b)
+        k = 1 if b.ndim == 1 else b.shape[1]
+        if np.iscomplexobj(b):
+            if out is not None:
+                raise FemError("solve: out is for real right-hand sides; a complex b gets "
+                               "its solution returned")  # fmt: skip
+            b2 = b.reshape(self.n, k)
+            y = self.solve(np.column_stack([b2.real, b2.imag]))
+            self.n_solves -= k  # counted once: as the k columns asked for
+            return (y[:, :k] + 1j * y[:, k:]).reshape(b.shape)
+        x = _output(out, b.shape, self.n, k)
         t0 = time.perf_counter()
-        (Fs, Fa), (Ts, Ta), (Tst, Tat) = self.halves, self.bases, self._bases_t
-        x = Ts @ Fs.solve(Tst @ b)
-        x += Ta @ Fa.solve(Tat @ b)
+        b2 = b.reshape(self.n, k)
+        ys = []
+        for F, Tt in zip(self.halves, self._bases_t):
+            bh = gather_rows(Tt, b2, np.empty((F.n, k), order="F"))
+            # one column: CHOLMOD's vector solve, its fastest path
+            ys.append(F.solve(bh[:, 0] if k == 1 else bh).reshape(F.n, k))
+        expand_parts(ys, [(p.col, p.weight) for p in self._parts], x)
         self.solve_time += time.perf_counter() - t0
-        self.n_solves += 1 if b.ndim == 1 else b.shape[1]
-        return x
+        self.n_solves += k
+        return x.reshape(b.shape) if out is None else out
 
     __call__ = solve
 

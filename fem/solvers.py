@@ -116,9 +116,30 @@ class Factor:
             raise FemError(f"right-hand side has {b.shape[0]} rows, the matrix has {self.n}")
         return b
 
-    def solve(self, b: np.ndarray) -> np.ndarray:
-        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``."""
+    def solve(self, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``.
+
+        Parameters
+        ----------
+        b : ndarray, shape (n,) or (n, k)
+        out : ndarray, optional
+            Where to put ``x``: float64, writable, of ``b``'s shape, a contiguous
+            array (C or column-major; a column-major block is what the solvers
+            produce). Only for a real ``b``.
+
+        Returns
+        -------
+        ndarray, of ``b``'s shape: ``out`` if given.
+        """
         b = self._rhs(b)
+        if out is not None:
+            if np.iscomplexobj(b):
+                raise FemError("solve: out is for real right-hand sides; a complex b gets "
+                               "its solution returned")  # fmt: skip
+            x = _output(out, b.shape, self.n, 1 if b.ndim == 1 else b.shape[1])
+            x[...] = self.solve(b).reshape(x.shape)
+            self.n_solves -= 1 if b.ndim == 1 else b.shape[1]  # counted by the call above
+            return out
         t0 = time.perf_counter()
         if self.backend is Backend.CHOLMOD and np.iscomplexobj(b):
             # the factor is real: solve the real and imaginary parts (one 2k-column solve)
@@ -187,6 +208,19 @@ class Factor:
         if self.backend is Backend.CHOLMOD:
             return int(self._impl.L().nnz)
         return int(self._impl.L.nnz + self._impl.U.nnz)
+
+
+def _output(out: np.ndarray | None, shape: tuple[int, ...], n: int, k: int) -> np.ndarray:
+    """The (n, k) block a solve fills: a view of ``out`` (checked), or a new
+    column-major block."""
+    if out is None:
+        return np.empty((n, k), order="F")
+    if (out.shape != shape or out.dtype != np.float64 or not out.flags.writeable
+            or not (out.flags.c_contiguous or out.flags.f_contiguous)):  # fmt: skip
+        raise FemError(f"solve: out must be a writable contiguous float64 array of shape "
+                       f"{shape}, got {out.dtype} {out.shape}")  # fmt: skip
+    # a contiguous (n,) or (n, k) array: its (n, k) view shares its memory
+    return out.reshape((n, k), order="F" if out.flags.f_contiguous else "C")
 
 
 def _unit_dofs(n: int, dofs, width: int | None) -> tuple[np.ndarray, int]:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 from railvti.fem.coupling import CouplingGeometry
-from railvti.fem.errors import FemError
+from railvti.fem.errors import ConvergenceError, FemError
 from railvti.fem.hht import (
     HHT,
     HHTParameters,
@@ -412,3 +412,47 @@ def test_the_split_products_solve_the_step_equation_with_a_coupling_force():
     # / 1e4, is what K u1 and C u1 can hold (1e-11 relative)
     np.testing.assert_allclose(Ku1, K @ u1, rtol=0, atol=1e-9 * np.abs(K @ u1).max())
     np.testing.assert_allclose(Cu1, C @ u1, rtol=0, atol=1e-9 * np.abs(C @ u1).max())
+
+
+def test_overwrite_steps_the_same_bits_in_the_states_own_arrays():
+    """step_many(overwrite=True) writes the new states into the old ones' arrays, with
+    the bits of a step into new arrays; a step whose coupling fails writes nothing."""
+    m1, m2, k, c, M, C, K, f = _two_mass_system()
+    C_H, amp, lam, dt = 9.351e10, 2e-4, 1.0, 2e-5
+
+    def coupling(v):
+        def bump(t):
+            return amp * (1 - np.cos(2 * np.pi * v * t / lam)) / 2 if v * t < lam else 0.0
+        return HertzOnGround(C_H, 0, bump)
+
+    st = solve_static(K, f, coupling(1.0))
+    runs = []
+    for overwrite in (False, True):
+        integ = HHT(M, C, K, dt, HHTParameters(-0.05), newton_tol=1e-14)
+        cps = [coupling(v) for v in (10.0, 20.0)]
+        states = [integ.initial_state(st.u, a0=np.zeros(2), load=f, coupling=cp)
+                  for cp in cps]  # fmt: skip
+        for _ in range(700):
+            old = states
+            states = integ.step_many(states, [f, f], cps, overwrite=overwrite)
+            for a, b in zip(old, states):
+                shared = [x is y for x, y in zip((a.u, a.v, a.a), (b.u, b.v, b.a))]
+                assert shared == [overwrite] * 3
+        runs.append(states)
+    for a, b in zip(*runs):
+        for name in ("u", "v", "a", "products", "coupling_force", "gaps"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+    class Diverging(HertzOnGround):
+        def force(self, g):  # NaN: Newton cannot converge
+            return np.full_like(g, np.nan), np.full_like(g, np.nan)
+
+    integ = HHT(M, C, K, dt, HHTParameters(-0.05), newton_tol=1e-14)
+    cps = [coupling(10.0), Diverging(C_H, 0, lambda t: 0.0)]
+    states = [integ.initial_state(st.u, a0=np.zeros(2), load=f, coupling=cp) for cp in cps]
+    before = [(s.u.copy(), s.v.copy(), s.a.copy(), s.products.copy()) for s in states]
+    with pytest.raises(ConvergenceError, match="system 1 of 2"):
+        integ.step_many(states, [f, f], cps, overwrite=True)
+    for s, (u, v, a, P) in zip(states, before):
+        for x, y in zip((s.u, s.v, s.a, s.products), (u, v, a, P)):
+            np.testing.assert_array_equal(x, y)

@@ -2,8 +2,17 @@
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from railvti.fem.errors import FemError
-from railvti.fem.kernels import BLOCK, CHUNK, max_abs_difference, rhs_many, update_many
+from railvti.fem.kernels import (
+    BLOCK,
+    CHUNK,
+    expand_parts,
+    gather_rows,
+    max_abs_difference,
+    rhs_many,
+    update_many,
+)
 
 # two and a half blocks, so that the last one is partial
 N = 2 * BLOCK + BLOCK // 2
@@ -123,3 +132,59 @@ def test_max_abs_difference_is_numpy_s_and_sees_a_nan():
     assert np.isnan(max_abs_difference(x, y))
     with pytest.raises(FemError, match="two vectors of one length"):
         max_abs_difference(x, y[:-1])
+
+
+def test_an_update_in_place_has_the_bits_of_one_into_new_arrays():
+    """The outputs may be the states' own arrays (HHT.step_many(overwrite=True))."""
+    rng = np.random.default_rng(7)
+    X, MX, rest, B, states, fcs = _batch(rng, 3)
+    out = _outputs(3)
+    update_many(X, MX, rest, B, states, fcs, out, COEFS)
+    update_many(X, MX, rest, B, states, fcs, states, COEFS)
+    for o, s in zip(out, states):
+        for x, y in zip(o, s):
+            np.testing.assert_array_equal(x, y)
+
+
+def _one_per_row(rng, n, m):
+    """(col, w) of a matrix (n, m) with at most one nonzero per row (a tenth empty)."""
+    col = rng.integers(0, m, n).astype(np.int64)
+    w = rng.standard_normal(n)
+    w[rng.random(n) < 0.1] = 0.0
+    return col, w
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_gather_rows_has_the_bits_of_scipy_s_product(order):
+    rng = np.random.default_rng(8)
+    T = sp.random(300, N, density=3 / N, random_state=rng, format="csr")
+    X = np.asarray(rng.standard_normal((N, 5)), order=order)
+    out = np.empty((300, 5), order=order)
+    assert gather_rows(T, X, out) is out
+    np.testing.assert_array_equal(out, T @ X)  # the same sums in the same order
+    with pytest.raises(FemError, match="do not make out = T @ X"):
+        gather_rows(T, X[:-1], out)
+    with pytest.raises(FemError, match="read-only"):
+        gather_rows(T, X, _read_only((300, 5)))
+
+
+def _read_only(shape):
+    x = np.empty(shape)
+    x.flags.writeable = False
+    return x
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_expand_parts_has_the_bits_of_the_sum_of_scipy_s_products(order):
+    rng = np.random.default_rng(9)
+    parts = [_one_per_row(rng, N, 700), _one_per_row(rng, N, 600)]
+    Ys = [np.asarray(rng.standard_normal((m, 4)), order=order) for m in (700, 600)]
+    Ts = [sp.csr_matrix((w, (np.arange(N), c)), shape=(N, Y.shape[0]))
+          for (c, w), Y in zip(parts, Ys)]  # fmt: skip
+    out = np.empty((N, 4), order=order)
+    assert expand_parts(Ys, parts, out) is out
+    np.testing.assert_array_equal(out, Ts[0] @ Ys[0] + Ts[1] @ Ys[1])
+    with pytest.raises(FemError, match="do not make out"):
+        expand_parts(Ys[:1], parts, out)
+    with pytest.raises(FemError, match="read-only"):
+        expand_parts(Ys, parts, _read_only((N, 4)))

@@ -206,3 +206,37 @@ def test_the_threaded_row_halves_give_the_products_bit_for_bit(monkeypatch):
     assert 0 < r < p.size and upper.nnz + lower.nnz == integ.K.nnz
     # the halves are views of the matrix's arrays, not copies
     assert all(np.shares_memory(h.data, integ.K.data) for h in (upper, lower))
+
+
+def test_the_halves_solve_with_the_bits_of_the_sparse_products_and_into_out():
+    """solve() maps to the halves and back in one pass each way: the bits of
+    ``Ts Fs^-1 Ts^T b + Ta Fa^-1 Ta^T b`` with scipy's products, into ``out`` if given."""
+    p, s = _mirror(40, 5, 6)
+    A = _symmetric_spd(p, s)
+    half = factorize_mirrored(A, (p, s))
+    (Fs, Fa), (Ts, Ta) = half.halves, half.bases
+    rng = np.random.default_rng(3)
+    n = A.shape[0]
+    for b in (rng.standard_normal(n), rng.standard_normal((n, 3)),
+              np.asfortranarray(rng.standard_normal((n, 3)))):  # fmt: skip
+        ref = Ts @ Fs.solve(Ts.T @ b) + Ta @ Fa.solve(Ta.T @ b)
+        np.testing.assert_array_equal(half.solve(b), ref)
+        for order in "CF":
+            out = np.empty(b.shape, order=order)
+            assert half.solve(b, out=out) is out
+            np.testing.assert_array_equal(out, ref)
+    full = factorize(A)
+    out = np.empty((n, 3), order="F")
+    b = rng.standard_normal((n, 3))
+    assert full.solve(b, out=out) is out
+    np.testing.assert_array_equal(out, full.solve(b))
+    # a complex b: its real and imaginary parts, counted as the columns asked for
+    z = rng.standard_normal(n) + 1j * rng.standard_normal(n)
+    before = half.n_solves
+    np.testing.assert_allclose(half.solve(z), full.solve(z), rtol=1e-12, atol=0)
+    assert half.n_solves == before + 1
+    for f in (half, full):
+        with pytest.raises(FemError, match="shape"):
+            f.solve(b, out=np.empty((n, 2)))
+        with pytest.raises(FemError, match="real right-hand sides"):
+            f.solve(z, out=np.empty(n))

@@ -325,9 +325,12 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                         integ.release(models[j].coupling)
                     active.remove(j)
                 try:
+                    # the last completed step's arrays are the next step's; a
+                    # checkpointed run keeps them apart, as an interrupt writes them
                     new = integ.step_many([states[j] for j in active],
                                           [models[j].load for j in active],
-                                          [models[j].coupling for j in active])  # fmt: skip
+                                          [models[j].coupling for j in active],
+                                          overwrite=saver is None)  # fmt: skip
                 except ConvergenceError as exc:
                     if len(active) == 1:
                         raise
