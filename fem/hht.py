@@ -345,6 +345,19 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
+def _check_own_arrays(states) -> None:
+    """Refuse to overwrite states that share an array (``[s, s]``, or ``u is v``): the
+    update in place reads a row of each input before writing its own output only."""
+    seen: dict[int, str] = {}
+    for j, arrays in enumerate(states):
+        for name, x in zip(("u", "v", "a", "products"), arrays):
+            at = x.__array_interface__["data"][0]
+            if at in seen:
+                raise FemError(f"step_many(overwrite=True): states[{j}].{name} is "
+                               f"{seen[at]}; give each state its own arrays")  # fmt: skip
+            seen[at] = f"states[{j}].{name}"
+
+
 def _row_halves(X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
     """``(r, X[:r], X[r:])`` with ``r`` the row that halves the nonzeros of ``X``.
 
@@ -622,7 +635,9 @@ class HHT:
             hold the new values and must not be used again. It saves a third of the
             update's memory traffic (a new array is read from memory before it is
             written). The states are written only once every system's coupling has
-            converged: after a :class:`ConvergenceError` they are intact. Default
+            converged: after a :class:`ConvergenceError` they are intact. The old
+            objects keep their time, step, load and coupling fields: do not read
+            them. Each state must own its arrays (FemError otherwise). Default
             False.
 
         Returns
@@ -655,7 +670,10 @@ class HHT:
         rhs_many(self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states],
                  1 + al, al, B)  # fmt: skip
         # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
-        self.factor.solve(B[:, 0], out=U[:, 0]) if k == 1 else self.factor.solve(B, out=U)
+        if U is None:
+            U = np.asfortranarray(self.factor.solve(B[:, 0] if k == 1 else B).reshape(self.n, k))
+        else:
+            self.factor.solve(B[:, 0], out=U[:, 0]) if k == 1 else self.factor.solve(B, out=U)
         out = []
         for j, (s, coupling) in enumerate(zip(states, couplings)):
             t1 = s.t + dt
@@ -685,6 +703,7 @@ class HHT:
                           [MU, rest[0], rest[1], rest[2]])  # fmt: skip
         if overwrite:
             new_states = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
+            _check_own_arrays(new_states)
         else:
             new_states = [(np.empty(self.n), np.empty(self.n), np.empty(self.n),
                            np.empty((7, self.n))) for _ in range(k)]  # fmt: skip
@@ -706,8 +725,11 @@ class HHT:
             n = self.n
             # without a split the kernel's rest is (0, 0, C u1): the zeros once
             rest = np.empty((3, n, k)) if split else np.zeros((3, n, k))
-            self._blocks = (np.empty((n, k), order="F"), np.empty((n, k), order="F"),
-                            np.empty((n, k)), np.empty((n, k)), rest, split)  # fmt: skip
+            # U only for a factor that solves into it; another returns a column-major
+            # block of its own (CHOLMOD's), and a copy into U would only add a pass
+            U = np.empty((n, k), order="F") if self.factor.fills_out else None
+            self._blocks = (np.empty((n, k), order="F"), U, np.empty((n, k)),
+                            np.empty((n, k)), rest, split)  # fmt: skip
         return self._blocks[:5]
 
     def release(self, coupling: PointCoupling) -> None:

@@ -9,6 +9,11 @@ arithmetic per entry is that of the formulas in :mod:`~railvti.fem.hht`, in a
 fixed order (no fast-math reassociation), so a system's bits do not depend on the
 batch it steps in.
 
+The maps of a mirror-symmetric solve to its halves and back
+(:func:`gather_rows`, :func:`expand_parts`) are loops of the same kind, over the
+column-major blocks the solver takes and gives, in the summation order of scipy's
+sparse products.
+
 The update walks the batch's (n, k) blocks from the multi-RHS solve and the
 sparse products in row blocks of :data:`BLOCK` entries, up to :data:`CHUNK` systems
 of a row block in turn, so that a row-major block (the products') is read from
@@ -166,78 +171,102 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
         ``c0, dt, h, gamma, alpha, aR, bR, c1``.
     """
     R0, R1, R2 = rest
+    # every output checked before any is written: a refusal leaves the states whole
+    for j, o in enumerate(out):
+        for name, x in zip(("u1", "v1", "a1", "P1"), o):
+            _check_output(x, f"out[{j}].{name}")
     for j0, sl in _chunks(len(states)):
         us, vs, as_, Ps = (_tuple(s[i] for s in states[sl]) for i in range(4))
-        u1s, v1s, a1s, P1s = (tuple(_check_output(o[i], "out") for o in out[sl])
-                              for i in range(4))  # fmt: skip
+        u1s, v1s, a1s, P1s = (tuple(o[i] for o in out[sl]) for i in range(4))
         _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, _tuple(fcs[sl]), u1s, v1s, a1s,
                      P1s, coefs, j0)  # fmt: skip
 
 
 @_jit
 def _gather_rows(indptr, indices, data, X, out):
-    for j in range(X.shape[1]):
-        for r in range(out.shape[0]):
-            s = 0.0
-            for p in range(indptr[r], indptr[r + 1]):
-                s += data[p] * X[indices[p], j]
-            out[r, j] = s
+    m = out.shape[0]
+    for r0 in range(0, m, BLOCK):
+        r1 = min(r0 + BLOCK, m)
+        for j in range(X.shape[1]):
+            for r in range(r0, r1):
+                s = 0.0
+                for p in range(indptr[r], indptr[r + 1]):
+                    s += data[p] * X[indices[p], j]
+                out[r, j] = s
 
 
 def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
     """``out = T @ X`` for a CSR ``T`` of a few nonzeros per row, column by column.
 
     The sums of a row run in the order of its stored entries, from 0, as scipy's
-    CSR product sums them: the bits are that product's. Unlike it, a column-major
-    ``X`` is not copied row-major first, and ``out`` is written, not allocated.
+    CSR product sums them: on x86-64, whose scipy builds do not contract a product
+    and a sum into one FMA, the bits are that product's. Unlike it, a column-major
+    ``X`` is not copied row-major first, and ``out`` is written, not allocated. The
+    rows go in blocks of :data:`BLOCK`, all columns of a block in turn, so that
+    ``T``'s arrays are read from memory once.
 
     Parameters
     ----------
     T : scipy.sparse.csr_matrix, shape (m, n)
+        Real.
     X : ndarray, shape (n, k)
-        Best column-major (a column is then one contiguous read).
+        Real; best column-major (a column is then one contiguous read).
     out : ndarray, shape (m, k)
-        Filled in place; best column-major.
+        Filled in place: float64, writable, C or column-major (best), not sharing
+        memory with ``X``.
 
     Returns
     -------
     out
     """
+    if not sp.issparse(T) or T.format != "csr":
+        raise FemError(f"gather_rows: T must be a CSR matrix, got {type(T).__name__}"
+                       f"{' (' + T.format + ')' if sp.issparse(T) else ''}")  # fmt: skip
     if X.ndim != 2 or out.ndim != 2 or X.shape[0] != T.shape[1] or \
             out.shape != (T.shape[0], X.shape[1]):  # fmt: skip
         raise FemError(f"gather_rows: T {T.shape}, X {X.shape} and out {out.shape} do not "
                        "make out = T @ X")  # fmt: skip
+    _check_real(("T", T.data), ("X", X))
     _check_output(out, "out", "CF")
-    X = np.require(X, np.float64, "A")
-    _gather_rows(T.indptr, T.indices, T.data, X, out)
+    if np.may_share_memory(out, X):
+        raise FemError("gather_rows: out shares memory with X; give it its own array")
+    _gather_rows(T.indptr, T.indices, T.data, np.require(X, np.float64, "A"), out)
     return out
 
 
 @_jit
-def _expand_parts(Ys, cols, ws, out):
-    for j in range(out.shape[1]):
-        for i in range(out.shape[0]):
-            s = 0.0
-            for h in range(len(Ys)):
-                s += ws[h][i] * Ys[h][cols[h][i], j]
-            out[i, j] = s
+def _expand_parts(Yts, cols, ws, out):
+    n = out.shape[0]
+    for i0 in range(0, n, BLOCK):
+        i1 = min(i0 + BLOCK, n)
+        for j in range(out.shape[1]):
+            for i in range(i0, i1):
+                s = 0.0
+                for h in range(len(Yts)):
+                    w = ws[h][i]
+                    if w != 0.0:  # an empty row adds nothing, not 0 * Y (NaN for an inf)
+                        s += w * Yts[h][j, cols[h][i]]
+                out[i, j] = s
 
 
 def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
     """``out = sum_h T_h Y_h`` with ``(T_h Y)[i] = w_h[i] Y[col_h[i]]``, in one pass.
 
     Each ``T_h`` has at most one nonzero per row (a row without one has weight 0
-    and any column). The sum over the parts runs from 0 in their order, so that with
-    two parts the bits are those of ``T_0 @ Y_0 + T_1 @ Y_1`` with scipy's products.
+    and any column; it adds nothing). The sum over the parts runs from 0 in their
+    order, so that with two parts the bits are those of ``T_0 @ Y_0 + T_1 @ Y_1``
+    with scipy's products (on x86-64, as :func:`gather_rows`). The rows go in blocks
+    of :data:`BLOCK`, all columns of a block in turn.
 
     Parameters
     ----------
     Ys : sequence of ndarray, shapes (m_h, k), length p
-        Of one layout (column-major, as CHOLMOD returns them, is best).
+        Real. Column-major blocks (as CHOLMOD returns them) are read as they are;
+        others are copied column-major first.
     parts : sequence of (col, w), length p
-        ``col`` (int64) and ``w`` of shape (n,).
+        ``col`` (integers, taken as int64) and ``w`` of shape (n,).
     out : ndarray, shape (n, k)
-        Filled in place; best column-major.
+        Filled in place: float64, writable, C or column-major (best).
 
     Returns
     -------
@@ -246,13 +275,24 @@ def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
     k = out.shape[1] if out.ndim == 2 else -1
     if len(Ys) != len(parts) or not Ys or any(Y.ndim != 2 or Y.shape[1] != k for Y in Ys) \
             or any(c.shape != (out.shape[0],) or w.shape != c.shape for c, w in parts):  # fmt: skip
-        raise FemError(f"expand_parts: {len(Ys)} blocks of shapes {[Y.shape for Y in Ys]}, "
-                       f"{len(parts)} parts and out {out.shape} do not make out = sum_h T_h Y_h")
+        raise FemError(f"expand_parts: blocks of shapes {[Y.shape for Y in Ys]}, parts of "
+                       f"shapes {[(c.shape, w.shape) for c, w in parts]} and out {out.shape} "
+                       "do not make out = sum_h T_h Y_h")  # fmt: skip
+    _check_real(*((f"Ys[{h}]", Y) for h, Y in enumerate(Ys)))
     _check_output(out, "out", "CF")
-    layout = "F" if Ys[0].flags.f_contiguous else "C"
-    Ys = tuple(np.require(Y, np.float64, layout + "A") for Y in Ys)
-    _expand_parts(Ys, _tuple((c for c, _ in parts), np.int64), _tuple(w for _, w in parts), out)
+    # Y^T of a column-major Y is row-major: one layout for the tuple whatever the
+    # blocks' flags (a one-row or one-column block is both C and F), no copy
+    Yts = _tuple(Y.T for Y in Ys)
+    _expand_parts(Yts, _tuple((c for c, _ in parts), np.int64), _tuple(w for _, w in parts), out)
     return out
+
+
+def _check_real(*named) -> None:
+    """Refuse complex inputs of the real kernels (a cast would drop their imaginary
+    parts)."""
+    for name, x in named:
+        if np.iscomplexobj(x):
+            raise FemError(f"{name}: the kernels take real arrays, got {x.dtype}")
 
 
 @_jit

@@ -203,22 +203,35 @@ class MirrorFactor(Factor):
         super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype,
                          factor_time)  # fmt: skip
 
+    #: :meth:`solve` writes ``out`` directly (the map back from the halves fills it)
+    fills_out = True
+
     def solve(self, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Solve ``A x = b`` for ``b`` of shape ``(n,)`` or ``(n, k)``, into ``out`` if
-        given (as :meth:`~railvti.fem.solvers.Factor.solve`).
+        """Solve ``A x = b`` through the two halves.
 
         A real ``b`` goes to the halves and back in one pass each way
         (:func:`~railvti.fem.kernels.gather_rows`, :func:`~railvti.fem.kernels.expand_parts`:
         the bits of the sparse products ``Ts^T b`` and ``Ts ys + Ta ya``, without their
         temporaries); a complex one as its real and imaginary parts, one solve of
         twice the columns.
+
+        Parameters
+        ----------
+        b : ndarray, shape (n,) or (n, k)
+        out : ndarray, optional
+            Filled with ``x`` (as :meth:`~railvti.fem.solvers.Factor.solve`), directly.
+
+        Returns
+        -------
+        ndarray, of ``b``'s shape: ``out`` if given, else a new array, column-major
+        for ``k`` columns.
         """
         b = self._rhs(b)
         k = 1 if b.ndim == 1 else b.shape[1]
         if np.iscomplexobj(b):
             if out is not None:
-                raise FemError("solve: out is for real right-hand sides; a complex b gets "
-                               "its solution returned")  # fmt: skip
+                raise FemError(f"solve: out is for a real right-hand side, got a {b.dtype} "
+                               "b; leave out to get the solution returned")  # fmt: skip
             b2 = b.reshape(self.n, k)
             y = self.solve(np.column_stack([b2.real, b2.imag]))
             self.n_solves -= k  # counted once: as the k columns asked for

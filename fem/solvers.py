@@ -98,6 +98,10 @@ class Factor:
         Accumulated wall time in :meth:`solve` (s).
     """
 
+    #: whether :meth:`solve` writes ``out`` directly (here no: the back-ends allocate
+    #: their solution, which is then copied)
+    fills_out = False
+
     def __init__(self, backend: Backend, n: int, impl, dtype, factor_time: float,
                  perm: np.ndarray | None = None):  # fmt: skip
         self.backend = backend
@@ -125,7 +129,8 @@ class Factor:
         out : ndarray, optional
             Where to put ``x``: float64, writable, of ``b``'s shape, a contiguous
             array (C or column-major; a column-major block is what the solvers
-            produce). Only for a real ``b``.
+            produce). Only for a real factor and a real ``b``. A factor whose
+            :attr:`fills_out` is False copies its solution into it.
 
         Returns
         -------
@@ -133,12 +138,12 @@ class Factor:
         """
         b = self._rhs(b)
         if out is not None:
-            if np.iscomplexobj(b):
-                raise FemError("solve: out is for real right-hand sides; a complex b gets "
-                               "its solution returned")  # fmt: skip
+            if np.iscomplexobj(b) or np.dtype(self.dtype).kind == "c":
+                raise FemError(f"solve: out is for a real factor and a real right-hand side, "
+                               f"got a {np.dtype(self.dtype)} factor and a {b.dtype} b; leave "
+                               "out to get the solution returned")  # fmt: skip
             x = _output(out, b.shape, self.n, 1 if b.ndim == 1 else b.shape[1])
-            x[...] = self.solve(b).reshape(x.shape)
-            self.n_solves -= 1 if b.ndim == 1 else b.shape[1]  # counted by the call above
+            x[...] = self.solve(b).reshape(x.shape)  # a copy: see fills_out
             return out
         t0 = time.perf_counter()
         if self.backend is Backend.CHOLMOD and np.iscomplexobj(b):
@@ -217,8 +222,11 @@ def _output(out: np.ndarray | None, shape: tuple[int, ...], n: int, k: int) -> n
         return np.empty((n, k), order="F")
     if (out.shape != shape or out.dtype != np.float64 or not out.flags.writeable
             or not (out.flags.c_contiguous or out.flags.f_contiguous)):  # fmt: skip
+        layout = ("C" if out.flags.c_contiguous else "column-major" if out.flags.f_contiguous
+                  else "strided")  # fmt: skip
         raise FemError(f"solve: out must be a writable contiguous float64 array of shape "
-                       f"{shape}, got {out.dtype} {out.shape}")  # fmt: skip
+                       f"{shape}, got a {'writable' if out.flags.writeable else 'read-only'} "
+                       f"{layout} {out.dtype} array of shape {out.shape}")  # fmt: skip
     # a contiguous (n,) or (n, k) array: its (n, k) view shares its memory
     return out.reshape((n, k), order="F" if out.flags.f_contiguous else "C")
 

@@ -443,6 +443,9 @@ def test_overwrite_steps_the_same_bits_in_the_states_own_arrays():
         for name in ("u", "v", "a", "products", "coupling_force", "gaps"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
+    with pytest.raises(FemError, match=r"states\[1\].u is states\[0\].u"):
+        integ.step_many([states[0], states[0]], [f, f], cps, overwrite=True)
+
     class Diverging(HertzOnGround):
         def force(self, g):  # NaN: Newton cannot converge
             return np.full_like(g, np.nan), np.full_like(g, np.nan)

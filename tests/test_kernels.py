@@ -105,7 +105,7 @@ def test_read_only_inputs_are_taken_and_an_output_that_would_be_copied_is_refuse
     ref = _reference(X[:, 1], MX[:, 1], *(R[:, 1] for R in rest), B[:, 1], *states[1], fcs[1])
     np.testing.assert_allclose(out[1][1], ref[1], rtol=0, atol=1e-14 * np.abs(ref[1]).max())
     strided = np.empty((2, N))[:, ::2]  # a view the kernel cannot fill in place
-    with pytest.raises(FemError, match="out: .* strided"):
+    with pytest.raises(FemError, match=r"out\[1\]\.P1: .* strided"):
         update_many(X, MX, rest, B, states, fcs, [out[0], (*out[1][:3], strided)], COEFS)
 
 
@@ -137,8 +137,8 @@ def test_max_abs_difference_is_numpy_s_and_sees_a_nan():
 def test_an_update_in_place_has_the_bits_of_one_into_new_arrays():
     """The outputs may be the states' own arrays (HHT.step_many(overwrite=True))."""
     rng = np.random.default_rng(7)
-    X, MX, rest, B, states, fcs = _batch(rng, 3)
-    out = _outputs(3)
+    X, MX, rest, B, states, fcs = _batch(rng, CHUNK + 3)  # a second chunk of systems
+    out = _outputs(CHUNK + 3)
     update_many(X, MX, rest, B, states, fcs, out, COEFS)
     update_many(X, MX, rest, B, states, fcs, states, COEFS)
     for o, s in zip(out, states):
@@ -154,18 +154,29 @@ def _one_per_row(rng, n, m):
     return col, w
 
 
-@pytest.mark.parametrize("order", ["C", "F"])
-def test_gather_rows_has_the_bits_of_scipy_s_product(order):
+@pytest.mark.parametrize("order, k, index", [("C", 5, np.int32), ("F", 5, np.int64),
+                                              ("F", 1, np.int32)])  # fmt: skip
+def test_gather_rows_has_the_bits_of_scipy_s_product(order, k, index):
     rng = np.random.default_rng(8)
-    T = sp.random(300, N, density=3 / N, random_state=rng, format="csr")
-    X = np.asarray(rng.standard_normal((N, 5)), order=order)
-    out = np.empty((300, 5), order=order)
+    # 2.5 blocks of rows, with two and three entries in some
+    T = sp.random(2 * BLOCK + BLOCK // 2, N, density=3 / N, random_state=rng, format="csr")
+    T.indices, T.indptr = T.indices.astype(index), T.indptr.astype(index)
+    X = np.asarray(rng.standard_normal((N, k)), order=order)
+    out = np.empty((T.shape[0], k), order=order)
     assert gather_rows(T, X, out) is out
-    np.testing.assert_array_equal(out, T @ X)  # the same sums in the same order
+    # the same sums in the same order (scipy's x86-64 builds do not fuse them to FMAs)
+    np.testing.assert_array_equal(out, T @ X)
     with pytest.raises(FemError, match="do not make out = T @ X"):
         gather_rows(T, X[:-1], out)
     with pytest.raises(FemError, match="read-only"):
-        gather_rows(T, X, _read_only((300, 5)))
+        gather_rows(T, X, _read_only(out.shape))
+    with pytest.raises(FemError, match="CSR matrix, got .*csc"):
+        gather_rows(T.tocsc(), X, out)
+    with pytest.raises(FemError, match="real arrays, got complex128"):
+        gather_rows(T, X + 1j, out)
+    with pytest.raises(FemError, match="shares memory with X"):
+        square = sp.identity(N, format="csr")
+        gather_rows(square, X, X)
 
 
 def _read_only(shape):
@@ -188,3 +199,9 @@ def test_expand_parts_has_the_bits_of_the_sum_of_scipy_s_products(order):
         expand_parts(Ys[:1], parts, out)
     with pytest.raises(FemError, match="read-only"):
         expand_parts(Ys, parts, _read_only((N, 4)))
+    with pytest.raises(FemError, match=r"Ys\[1\]: the kernels take real arrays"):
+        expand_parts([Ys[0], Ys[1] + 1j], parts, out)
+    # an empty row adds nothing, even where its column of Y is not finite
+    Ys[0][parts[0][0][parts[0][1] == 0.0]] = np.inf
+    expand_parts(Ys, parts, out)
+    np.testing.assert_array_equal(out[parts[0][1] == 0.0], (Ts[1] @ Ys[1])[parts[0][1] == 0.0])

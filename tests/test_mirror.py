@@ -228,7 +228,9 @@ def test_the_halves_solve_with_the_bits_of_the_sparse_products_and_into_out():
     full = factorize(A)
     out = np.empty((n, 3), order="F")
     b = rng.standard_normal((n, 3))
+    before = full.n_solves
     assert full.solve(b, out=out) is out
+    assert full.n_solves == before + 3
     np.testing.assert_array_equal(out, full.solve(b))
     # a complex b: its real and imaginary parts, counted as the columns asked for
     z = rng.standard_normal(n) + 1j * rng.standard_normal(n)
@@ -238,5 +240,18 @@ def test_the_halves_solve_with_the_bits_of_the_sparse_products_and_into_out():
     for f in (half, full):
         with pytest.raises(FemError, match="shape"):
             f.solve(b, out=np.empty((n, 2)))
-        with pytest.raises(FemError, match="real right-hand sides"):
+        with pytest.raises(FemError, match="a real right-hand side.* complex128 b"):
             f.solve(z, out=np.empty(n))
+
+
+@pytest.mark.parametrize("k", [1, 2])
+def test_a_half_of_one_dof_solves_as_the_full_factor(k):
+    """A (1, k) half is C- and F-contiguous at once; the map back takes it with the
+    other half's (2, k) block, read-only or not."""
+    p, s = np.array([2, 1, 0]), np.ones(3)
+    A = sp.csc_matrix(np.array([[4.0, 1.0, 0.5], [1.0, 5.0, 1.0], [0.5, 1.0, 4.0]]))
+    half = factorize_mirrored(A, (p, s))
+    assert sorted(h.n for h in half.halves) == [1, 2]
+    b = np.arange(1.0, 3 * k + 1).reshape(3, k)
+    b.flags.writeable = False
+    np.testing.assert_allclose(half.solve(b), np.linalg.solve(A.toarray(), b), rtol=1e-13)

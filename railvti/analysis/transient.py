@@ -303,6 +303,10 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     # made the step's single-RHS solve 5x slower (the BLAS threads of the other
     # dense products spin against the triangular solve) and no column batch faster.
     first_step = 1 if restart is None else restart.step + 1
+    # the last completed step's arrays become the next step's, unless an interrupt
+    # may write them as a checkpoint midway (periodic and final checkpoints are
+    # written between steps)
+    overwrite = policy is None or not policy.on_interrupt
     with threadpool_limits(limits=1, user_api="blas"), \
             tqdm(total=n_max, initial=first_step - 1, disable=not progress, delay=1.0,
                  unit="step", desc=desc) as bar:  # fmt: skip
@@ -325,12 +329,10 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                         integ.release(models[j].coupling)
                     active.remove(j)
                 try:
-                    # the last completed step's arrays are the next step's; a
-                    # checkpointed run keeps them apart, as an interrupt writes them
                     new = integ.step_many([states[j] for j in active],
                                           [models[j].load for j in active],
                                           [models[j].coupling for j in active],
-                                          overwrite=saver is None)  # fmt: skip
+                                          overwrite=overwrite)  # fmt: skip
                 except ConvergenceError as exc:
                     if len(active) == 1:
                         raise
