@@ -93,7 +93,7 @@ from .coupling import (
     solve_gaps,
 )
 from .errors import ConvergenceError, FemError
-from .kernels import rhs_many, update_many
+from .kernels import check_output, rhs_many, update_many
 from .mirror import factorize_mirrored
 from .solvers import Backend, Factor, factorize
 
@@ -345,17 +345,34 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
-def _check_own_arrays(states) -> None:
-    """Refuse to overwrite states that share an array (``[s, s]``, or ``u is v``): the
-    update in place reads a row of each input before writing its own output only."""
-    seen: dict[int, str] = {}
+def _check_own_arrays(states, n: int) -> None:
+    """Refuse to overwrite states whose arrays overlap (``[s, s]``, ``u is v``, two
+    views of one buffer) or that the update cannot fill in place: it reads a row of
+    each input before writing that row of its own output only."""
+    spans = []
     for j, arrays in enumerate(states):
-        for name, x in zip(("u", "v", "a", "products"), arrays):
-            at = x.__array_interface__["data"][0]
-            if at in seen:
-                raise FemError(f"step_many(overwrite=True): states[{j}].{name} is "
-                               f"{seen[at]}; give each state its own arrays")  # fmt: skip
-            seen[at] = f"states[{j}].{name}"
+        for name, x, shape in zip(("u", "v", "a", "products"), arrays,
+                                  ((n,), (n,), (n,), (7, n))):  # fmt: skip
+            where = f"step_many(overwrite=True): states[{j}].{name}"
+            if x.shape != shape:
+                raise FemError(f"{where}: expected shape {shape}, got {x.shape}")
+            check_output(x, where)
+            spans.append((*_byte_bounds(x), f"states[{j}].{name}"))
+    spans.sort()
+    for (_, hi, first), (lo, _, second) in zip(spans, spans[1:]):
+        if lo < hi:
+            raise FemError(f"step_many(overwrite=True): {second} shares memory with "
+                           f"{first}; give each state its own arrays")  # fmt: skip
+
+
+def _byte_bounds(x: np.ndarray) -> tuple[int, int]:
+    """The first and one past the last byte ``x`` addresses (numpy's ``byte_bounds``,
+    which moved between numpy 1 and 2)."""
+    lo = hi = x.__array_interface__["data"][0]
+    for size, stride in zip(x.shape, x.strides):
+        extent = (size - 1) * stride
+        lo, hi = (lo + extent, hi) if extent < 0 else (lo, hi + extent)
+    return lo, hi + x.itemsize
 
 
 def _row_halves(X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
@@ -664,16 +681,17 @@ class HHT:
                      or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
             Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
             f1s.append(self._load(load, s.t + dt))
+        if overwrite:  # before the solve and the couplings: a refusal changes nothing
+            _check_own_arrays([(s.u, s.v, s.a, P) for s, P in zip(states, Ps)], self.n)
         # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
         # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
         # carried products per system
         rhs_many(self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states],
                  1 + al, al, B)  # fmt: skip
         # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
-        if U is None:
-            U = np.asfortranarray(self.factor.solve(B[:, 0] if k == 1 else B).reshape(self.n, k))
-        else:
-            self.factor.solve(B[:, 0], out=U[:, 0]) if k == 1 else self.factor.solve(B, out=U)
+        into = None if U is None else U[:, 0] if k == 1 else U
+        X = self.factor.solve(B[:, 0] if k == 1 else B, out=into)
+        U = np.asfortranarray(X.reshape(self.n, k)) if U is None else U
         out = []
         for j, (s, coupling) in enumerate(zip(states, couplings)):
             t1 = s.t + dt
@@ -703,7 +721,6 @@ class HHT:
                           [MU, rest[0], rest[1], rest[2]])  # fmt: skip
         if overwrite:
             new_states = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
-            _check_own_arrays(new_states)
         else:
             new_states = [(np.empty(self.n), np.empty(self.n), np.empty(self.n),
                            np.empty((7, self.n))) for _ in range(k)]  # fmt: skip
@@ -717,9 +734,10 @@ class HHT:
 
     def _workspace(self, k: int) -> tuple[np.ndarray, ...]:
         """The step's (n, k) blocks ``B`` and ``U`` (column-major, as the solve takes and
-        gives them), ``M U``, ``U`` row-major (for the products) and the three of the
-        damping's products, kept while ``k`` stays: made anew each step, the 3D track's
-        ~130 MB would be page-faulted in anew too."""
+        gives them; ``U`` None unless the factor solves into it, ``fills_out``), ``M U``,
+        ``U`` row-major (for the products) and the three of the damping's products,
+        kept while ``k`` stays: made anew each step, the 3D track's ~130 MB (k = 14)
+        would be page-faulted in anew too."""
         split = self.rayleigh is not None
         if self._blocks is None or self._blocks[0].shape[1] != k or self._blocks[5] != split:
             n = self.n

@@ -37,8 +37,8 @@ import scipy.sparse as sp
 from .errors import FemError
 
 __all__ = [
-    "BLOCK", "CHUNK", "expand_parts", "gather_rows", "max_abs_difference", "rhs_many",
-    "subtract_gathered", "update_many",
+    "BLOCK", "CHUNK", "check_output", "expand_parts", "gather_rows", "max_abs_difference",
+    "rhs_many", "subtract_gathered", "update_many",
 ]
 
 log = logging.getLogger(__name__)
@@ -87,7 +87,7 @@ def rhs_many(coef: np.ndarray, Ps, f1s, fcs, fs, w1: float, w2: float,
     B : ndarray, shape (n, k)
         Filled in place.
     """
-    _check_output(B, "B", "CF")
+    check_output(B, "B", "CF")
     for j0, sl in _chunks(len(Ps)):
         _rhs_many(coef, _tuple(Ps[sl]), _tuple(f1s[sl]), _tuple(fcs[sl]), _tuple(fs[sl]),
                   w1, w2, B, j0)  # fmt: skip
@@ -171,10 +171,25 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
         ``c0, dt, h, gamma, alpha, aR, bR, c1``.
     """
     R0, R1, R2 = rest
-    # every output checked before any is written: a refusal leaves the states whole
-    for j, o in enumerate(out):
+    n, k = X.shape
+    blocks = {"MX": MX, "R0": R0, "R1": R1, "R2": R2, "B": B}
+    if len(states) != k or len(fcs) != k or len(out) != k or \
+            any(Y.shape != (n, k) for Y in blocks.values()):  # fmt: skip
+        raise FemError(f"update_many: X {X.shape}, {len(states)} states, {len(fcs)} coupling "
+                       f"forces, {len(out)} outputs and blocks of shapes "
+                       f"{[Y.shape for Y in blocks.values()]}; give one of each per column "
+                       "of X and blocks of X's shape")  # fmt: skip
+    # every array's shape and every output checked before any is written (the loops
+    # run without bounds checks, and a refusal leaves the states whole)
+    shapes = ((n,), (n,), (n,), (7, n))
+    for j, (st, fc, o) in enumerate(zip(states, fcs, out)):
+        for what, arrays in ((f"states[{j}]", (*st, fc)), (f"out[{j}]", o)):
+            for name, x, shape in zip(("u", "v", "a", "P", "fc"), arrays, (*shapes, (n,))):
+                if x.shape != shape:
+                    raise FemError(f"update_many: {what}.{name}: expected shape {shape}, "
+                                   f"got {x.shape}")  # fmt: skip
         for name, x in zip(("u1", "v1", "a1", "P1"), o):
-            _check_output(x, f"out[{j}].{name}")
+            check_output(x, f"out[{j}].{name}")
     for j0, sl in _chunks(len(states)):
         us, vs, as_, Ps = (_tuple(s[i] for s in states[sl]) for i in range(4))
         u1s, v1s, a1s, P1s = (tuple(o[i] for o in out[sl]) for i in range(4))
@@ -217,7 +232,7 @@ def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
 
     Returns
     -------
-    out
+    out : ndarray, shape (m, k)
     """
     if not sp.issparse(T) or T.format != "csr":
         raise FemError(f"gather_rows: T must be a CSR matrix, got {type(T).__name__}"
@@ -226,8 +241,8 @@ def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
             out.shape != (T.shape[0], X.shape[1]):  # fmt: skip
         raise FemError(f"gather_rows: T {T.shape}, X {X.shape} and out {out.shape} do not "
                        "make out = T @ X")  # fmt: skip
-    _check_real(("T", T.data), ("X", X))
-    _check_output(out, "out", "CF")
+    _check_real("gather_rows", ("T", T.data), ("X", X))
+    check_output(out, "out", "CF")
     if np.may_share_memory(out, X):
         raise FemError("gather_rows: out shares memory with X; give it its own array")
     _gather_rows(T.indptr, T.indices, T.data, np.require(X, np.float64, "A"), out)
@@ -264,13 +279,14 @@ def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
         Real. Column-major blocks (as CHOLMOD returns them) are read as they are;
         others are copied column-major first.
     parts : sequence of (col, w), length p
-        ``col`` (integers, taken as int64) and ``w`` of shape (n,).
+        ``col`` (integers, taken as int64; each in ``range(m_h)``, which is not checked:
+        a mirror's are when it is built) and ``w`` of shape (n,).
     out : ndarray, shape (n, k)
         Filled in place: float64, writable, C or column-major (best).
 
     Returns
     -------
-    out
+    out : ndarray, shape (n, k)
     """
     k = out.shape[1] if out.ndim == 2 else -1
     if len(Ys) != len(parts) or not Ys or any(Y.ndim != 2 or Y.shape[1] != k for Y in Ys) \
@@ -278,8 +294,11 @@ def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
         raise FemError(f"expand_parts: blocks of shapes {[Y.shape for Y in Ys]}, parts of "
                        f"shapes {[(c.shape, w.shape) for c, w in parts]} and out {out.shape} "
                        "do not make out = sum_h T_h Y_h")  # fmt: skip
-    _check_real(*((f"Ys[{h}]", Y) for h, Y in enumerate(Ys)))
-    _check_output(out, "out", "CF")
+    _check_real("expand_parts", *((f"Ys[{h}]", Y) for h, Y in enumerate(Ys)))
+    check_output(out, "out", "CF")
+    if any(np.may_share_memory(out, Y) for Y in Ys):
+        raise FemError("expand_parts: out shares memory with a block of Ys; give it its own "
+                       "array")  # fmt: skip
     # Y^T of a column-major Y is row-major: one layout for the tuple whatever the
     # blocks' flags (a one-row or one-column block is both C and F), no copy
     Yts = _tuple(Y.T for Y in Ys)
@@ -287,12 +306,12 @@ def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
     return out
 
 
-def _check_real(*named) -> None:
+def _check_real(caller: str, *named) -> None:
     """Refuse complex inputs of the real kernels (a cast would drop their imaginary
     parts)."""
     for name, x in named:
         if np.iscomplexobj(x):
-            raise FemError(f"{name}: the kernels take real arrays, got {x.dtype}")
+            raise FemError(f"{caller}: {name}: the kernels take real arrays, got {x.dtype}")
 
 
 @_jit
@@ -317,7 +336,7 @@ def subtract_gathered(u: np.ndarray, scale: float, parts) -> None:
     """
     if not parts:
         return
-    _check_output(u, "u", "CFS")
+    check_output(u, "u", "CFS")
     ys, ws = (_tuple(p[i] for p in parts) for i in (0, 2))
     _subtract_gathered(u, float(scale), ys, _tuple((p[1] for p in parts), np.int64), ws)
 
@@ -364,12 +383,20 @@ def _tuple(arrays, dtype=np.float64) -> tuple[np.ndarray, ...]:
     return tuple(out)
 
 
-def _check_output(x: np.ndarray, name: str, orders: str = "C") -> np.ndarray:
+def check_output(x: np.ndarray, name: str, orders: str = "C") -> np.ndarray:
     """An array the kernels fill in place (a copy would be filled and lost): float64,
-    writable, laid out as one of ``orders`` ("C", "F", "S" strided)."""
+    writable, aligned, laid out as one of ``orders`` ("C", "F", "S" strided).
+
+    Raises
+    ------
+    FemError
+        Naming ``name`` and what the array is.
+    """
     layout = "C" if x.flags.c_contiguous else "F" if x.flags.f_contiguous else "strided"
-    if x.dtype != np.float64 or not x.flags.writeable or layout[0].upper() not in orders:
-        raise FemError(f"{name}: the kernels fill writable float64 arrays laid out "
+    if (x.dtype != np.float64 or not x.flags.writeable or not x.flags.aligned
+            or layout[0].upper() not in orders):  # fmt: skip
+        raise FemError(f"{name}: the kernels fill writable aligned float64 arrays laid out "
                        f"{' or '.join(orders)} (S: strided) in place, got a {x.dtype} array, "
-                       f"{'writable' if x.flags.writeable else 'read-only'}, {layout}")
+                       f"{'writable' if x.flags.writeable else 'read-only'}, "
+                       f"{'aligned' if x.flags.aligned else 'unaligned'}, {layout}")
     return x

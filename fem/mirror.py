@@ -198,6 +198,8 @@ class MirrorFactor(Factor):
             col, w = np.zeros(T.shape[0], dtype=np.int64), np.zeros(T.shape[0])
             has = counts == 1
             col[has], w[has] = T.indices[T.indptr[:-1][has]], T.data[T.indptr[:-1][has]]
+            if col.size and (col.min() < 0 or col.max() >= F.n):  # the kernels trust them
+                raise FemError(f"a mirror basis has columns outside its half of {F.n}")
             parts.append(InversePart(F.n, col, w))
         self._parts = tuple(parts)
         super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype,
@@ -223,8 +225,8 @@ class MirrorFactor(Factor):
 
         Returns
         -------
-        ndarray, of ``b``'s shape: ``out`` if given, else a new array, column-major
-        for ``k`` columns.
+        x : ndarray, shape (n,) or (n, k)
+            ``out`` if given, else a new array (column-major for ``k`` columns).
         """
         b = self._rhs(b)
         k = 1 if b.ndim == 1 else b.shape[1]
@@ -318,6 +320,9 @@ def factorize_mirrored(A, mirror: Mirror, backend: Backend | str = Backend.AUTO,
     MirrorFactor
     """
     A = sp.csc_matrix(A)
+    if np.iscomplexobj(A.data):
+        raise FemError(f"{name}: the halves of a mirror factor are real, got a {A.dtype} "
+                       "matrix")  # fmt: skip
     check_mirror_symmetric(A, mirror, name)
     t0 = time.perf_counter()
     bases = mirror_bases(mirror, A.shape[0])

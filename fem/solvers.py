@@ -96,6 +96,9 @@ class Factor:
         half as half a solve).
     solve_time : float
         Accumulated wall time in :meth:`solve` (s).
+    fills_out : bool
+        Whether :meth:`solve` writes its ``out`` directly rather than copying its
+        solution into it (class attribute).
     """
 
     #: whether :meth:`solve` writes ``out`` directly (here no: the back-ends allocate
@@ -134,7 +137,9 @@ class Factor:
 
         Returns
         -------
-        ndarray, of ``b``'s shape: ``out`` if given.
+        x : ndarray, shape (n,) or (n, k)
+            ``out`` if given (here a copy into it; the integrators hand ``out`` only to
+            a factor whose :attr:`fills_out` is True).
         """
         b = self._rhs(b)
         if out is not None:

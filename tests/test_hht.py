@@ -1,5 +1,7 @@
 """HHT-alpha against its amplification-matrix theory, convergence and coupling checks."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -443,8 +445,15 @@ def test_overwrite_steps_the_same_bits_in_the_states_own_arrays():
         for name in ("u", "v", "a", "products", "coupling_force", "gaps"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
-    with pytest.raises(FemError, match=r"states\[1\].u is states\[0\].u"):
+    with pytest.raises(FemError, match=r"states\[1\]\.\w+ shares memory with states\[0\]"):
         integ.step_many([states[0], states[0]], [f, f], cps, overwrite=True)
+    one = states[0]
+    with pytest.raises(FemError, match=r"states\[0\]\.[uv] shares memory with states\[0\]"):
+        integ.step_many([replace(one, v=one.u)], [f], cps[:1], overwrite=True)
+    with pytest.raises(FemError, match=r"states\[0\]\.u: the kernels fill .* read-only"):
+        ro = one.u.copy()
+        ro.flags.writeable = False
+        integ.step_many([replace(one, u=ro)], [f], cps[:1], overwrite=True)
 
     class Diverging(HertzOnGround):
         def force(self, g):  # NaN: Newton cannot converge

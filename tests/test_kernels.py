@@ -104,7 +104,7 @@ def test_read_only_inputs_are_taken_and_an_output_that_would_be_copied_is_refuse
     update_many(X, MX, rest, B, states, fcs, out, COEFS)
     ref = _reference(X[:, 1], MX[:, 1], *(R[:, 1] for R in rest), B[:, 1], *states[1], fcs[1])
     np.testing.assert_allclose(out[1][1], ref[1], rtol=0, atol=1e-14 * np.abs(ref[1]).max())
-    strided = np.empty((2, N))[:, ::2]  # a view the kernel cannot fill in place
+    strided = np.empty((7, 2 * N))[:, ::2]  # a view the kernel cannot fill in place
     with pytest.raises(FemError, match=r"out\[1\]\.P1: .* strided"):
         update_many(X, MX, rest, B, states, fcs, [out[0], (*out[1][:3], strided)], COEFS)
 
@@ -205,3 +205,18 @@ def test_expand_parts_has_the_bits_of_the_sum_of_scipy_s_products(order):
     Ys[0][parts[0][0][parts[0][1] == 0.0]] = np.inf
     expand_parts(Ys, parts, out)
     np.testing.assert_array_equal(out[parts[0][1] == 0.0], (Ts[1] @ Ys[1])[parts[0][1] == 0.0])
+
+
+def test_an_update_in_place_checks_every_output_before_it_writes_any():
+    rng = np.random.default_rng(10)
+    X, MX, rest, B, states, fcs = _batch(rng, CHUNK + 2)
+    before = [tuple(x.copy() for x in st) for st in states]
+    states[-1][3].flags.writeable = False  # the last system's P, in the second chunk
+    with pytest.raises(FemError, match=rf"out\[{CHUNK + 1}\]\.P1: .* read-only"):
+        update_many(X, MX, rest, B, states, fcs, states, COEFS)
+    with pytest.raises(FemError, match=r"states\[0\]\.u: expected shape"):
+        update_many(X, MX, rest, B, [(st[0][:-1], *st[1:]) for st in states], fcs, _outputs(
+            CHUNK + 2), COEFS)  # fmt: skip
+    for st, old in zip(states, before):
+        for x, y in zip(st, old):
+            np.testing.assert_array_equal(x, y)

@@ -220,6 +220,7 @@ def test_the_halves_solve_with_the_bits_of_the_sparse_products_and_into_out():
     for b in (rng.standard_normal(n), rng.standard_normal((n, 3)),
               np.asfortranarray(rng.standard_normal((n, 3)))):  # fmt: skip
         ref = Ts @ Fs.solve(Ts.T @ b) + Ta @ Fa.solve(Ta.T @ b)
+        # the same sums in the same order (scipy's x86-64 builds do not fuse them to FMAs)
         np.testing.assert_array_equal(half.solve(b), ref)
         for order in "CF":
             out = np.empty(b.shape, order=order)

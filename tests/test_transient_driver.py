@@ -69,3 +69,44 @@ def test_driver_reproduces_the_recorded_2d_run(name):
     assert r.static_wheel_load == pytest.approx(float(ref[f"{name}/static_wheel_load"]),
                                                 rel=1e-12)
     assert r.static_pad_force == pytest.approx(float(ref[f"{name}/static_pad_force"]), rel=1e-9)
+
+
+def test_the_driver_overwrites_its_states_unless_an_interrupt_may_checkpoint_them(
+        monkeypatch, tmp_path):  # fmt: skip
+    """A step writes over the last one's arrays (HHT.step_many(overwrite=True)) unless
+    an interrupt may write that state as a checkpoint midway; the results are the same
+    bits either way."""
+    from railvti.fem.hht import HHT
+
+    from railvti.analysis.transient import run
+    from railvti.checkpoint import Checkpointing
+
+    seen = []
+    step_many = HHT.step_many
+
+    def spy(self, *args, overwrite=False, **kw):
+        seen.append(overwrite)
+        return step_many(self, *args, overwrite=overwrite, **kw)
+
+    monkeypatch.setattr(HHT, "step_many", spy)
+    cfg = _then(RunConfig(speed_kmh=360.0))
+    results = {}
+    for name, out, policy, expected in (
+            ("no folder", None, None, True),
+            ("default", tmp_path / "a", None, False),  # on_interrupt by default
+            ("off", tmp_path / "b", Checkpointing.off(), True),
+            ("periodic, kept", tmp_path / "c",
+             Checkpointing(every_steps=50, on_interrupt=False, keep_final=True), True),
+            ("kept, on interrupt", tmp_path / "d", Checkpointing(keep_final=True), False)):
+        seen.clear()
+        results[name] = run(cfg, out=out, checkpointing=policy)
+        assert seen and set(seen) == {expected}, name
+    for name, r in results.items():
+        np.testing.assert_array_equal(r.data, results["default"].data, err_msg=name)
+    # the final checkpoint of an overwriting run holds its last state, whole
+    from railvti.checkpoint import read_checkpoint
+
+    mine, theirs = (read_checkpoint(tmp_path / d).state for d in "cd")
+    assert mine.step == theirs.step == results["off"].steps
+    for name in ("t", "u", "v", "a", "products", "coupling_force", "gaps"):
+        np.testing.assert_array_equal(getattr(mine, name), getattr(theirs, name), err_msg=name)
