@@ -199,15 +199,12 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
 
 @_jit
 def _gather_rows(indptr, indices, data, X, out):
-    m = out.shape[0]
-    for r0 in range(0, m, BLOCK):
-        r1 = min(r0 + BLOCK, m)
-        for j in range(X.shape[1]):
-            for r in range(r0, r1):
-                s = 0.0
-                for p in range(indptr[r], indptr[r + 1]):
-                    s += data[p] * X[indices[p], j]
-                out[r, j] = s
+    for j in range(X.shape[1]):
+        for r in range(out.shape[0]):
+            s = 0.0
+            for p in range(indptr[r], indptr[r + 1]):
+                s += data[p] * X[indices[p], j]
+            out[r, j] = s
 
 
 def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -217,8 +214,10 @@ def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
     CSR product sums them: on x86-64, whose scipy builds do not contract a product
     and a sum into one FMA, the bits are that product's. Unlike it, a column-major
     ``X`` is not copied row-major first, and ``out`` is written, not allocated. The
-    rows go in blocks of :data:`BLOCK`, all columns of a block in turn, so that
-    ``T``'s arrays are read from memory once.
+    loop runs column by column: tiled by rows of :data:`BLOCK` with the columns
+    inside (``T`` read once), both maps of a mirror solve took longer on the 3D
+    ``default`` track (k = 14: 20.4 against 16.3 ms to the halves, 9 against 5 ms
+    back).
 
     Parameters
     ----------
@@ -251,17 +250,14 @@ def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
 
 @_jit
 def _expand_parts(Yts, cols, ws, out):
-    n = out.shape[0]
-    for i0 in range(0, n, BLOCK):
-        i1 = min(i0 + BLOCK, n)
-        for j in range(out.shape[1]):
-            for i in range(i0, i1):
-                s = 0.0
-                for h in range(len(Yts)):
-                    w = ws[h][i]
-                    if w != 0.0:  # an empty row adds nothing, not 0 * Y (NaN for an inf)
-                        s += w * Yts[h][j, cols[h][i]]
-                out[i, j] = s
+    for j in range(out.shape[1]):
+        for i in range(out.shape[0]):
+            s = 0.0
+            for h in range(len(Yts)):
+                w = ws[h][i]
+                if w != 0.0:  # an empty row adds nothing, not 0 * Y (NaN for an inf)
+                    s += w * Yts[h][j, cols[h][i]]
+            out[i, j] = s
 
 
 def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
@@ -270,8 +266,8 @@ def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
     Each ``T_h`` has at most one nonzero per row (a row without one has weight 0
     and any column; it adds nothing). The sum over the parts runs from 0 in their
     order, so that with two parts the bits are those of ``T_0 @ Y_0 + T_1 @ Y_1``
-    with scipy's products (on x86-64, as :func:`gather_rows`). The rows go in blocks
-    of :data:`BLOCK`, all columns of a block in turn.
+    with scipy's products (on x86-64, as :func:`gather_rows`), column by column (as
+    :func:`gather_rows`).
 
     Parameters
     ----------
