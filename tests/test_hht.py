@@ -202,6 +202,17 @@ def _two_mass_system():
     return m1, m2, k, c, M, C, K, f
 
 
+_BUMP_C_H = 9.351e10
+
+
+def _bump_coupling(v: float, amp: float = 2e-4, lam: float = 1.0) -> HertzOnGround:
+    """The two-mass system's Hertz contact over one cosine dip (amp, lam in m)
+    passing at ``v`` m/s."""
+    def bump(t):
+        return amp * (1 - np.cos(2 * np.pi * v * t / lam)) / 2 if v * t < lam else 0.0
+    return HertzOnGround(_BUMP_C_H, 0, bump)
+
+
 def test_static_hertz_equilibrium():
     m1, m2, k, c, M, C, K, f = _two_mass_system()
     C_H = 9.351e10
@@ -302,12 +313,8 @@ def test_systems_stepped_in_lockstep_equal_separate_runs():
     and 30 m/s), one leaving the batch early: step_many gives each the states of its
     own run to round-off (one multi-RHS solve against three single ones)."""
     m1, m2, k, c, M, C, K, f = _two_mass_system()
-    C_H, amp, lam, dt = 9.351e10, 2e-4, 1.0, 2e-5
-
-    def coupling(v):
-        def bump(t):
-            return amp * (1 - np.cos(2 * np.pi * v * t / lam)) / 2 if v * t < lam else 0.0
-        return HertzOnGround(C_H, 0, bump)
+    dt = 2e-5
+    coupling = _bump_coupling
 
     speeds, n_steps = (10.0, 20.0, 30.0), (2000, 1500, 2000)
     st = solve_static(K, f, coupling(1.0))
@@ -420,12 +427,8 @@ def test_overwrite_steps_the_same_bits_in_the_states_own_arrays():
     """step_many(overwrite=True) writes the new states into the old ones' arrays, with
     the bits of a step into new arrays; a step whose coupling fails writes nothing."""
     m1, m2, k, c, M, C, K, f = _two_mass_system()
-    C_H, amp, lam, dt = 9.351e10, 2e-4, 1.0, 2e-5
-
-    def coupling(v):
-        def bump(t):
-            return amp * (1 - np.cos(2 * np.pi * v * t / lam)) / 2 if v * t < lam else 0.0
-        return HertzOnGround(C_H, 0, bump)
+    dt = 2e-5
+    coupling = _bump_coupling
 
     st = solve_static(K, f, coupling(1.0))
     runs = []
@@ -460,7 +463,7 @@ def test_overwrite_steps_the_same_bits_in_the_states_own_arrays():
             return np.full_like(g, np.nan), np.full_like(g, np.nan)
 
     integ = HHT(M, C, K, dt, HHTParameters(-0.05), newton_tol=1e-14)
-    cps = [coupling(10.0), Diverging(C_H, 0, lambda t: 0.0)]
+    cps = [coupling(10.0), Diverging(_BUMP_C_H, 0, lambda t: 0.0)]
     states = [integ.initial_state(st.u, a0=np.zeros(2), load=f, coupling=cp) for cp in cps]
     before = [(s.u.copy(), s.v.copy(), s.a.copy(), s.products.copy()) for s in states]
     with pytest.raises(ConvergenceError, match="system 1 of 2"):
