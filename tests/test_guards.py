@@ -61,8 +61,8 @@ def test_a_non_finite_state_stops_the_run_where_it_happens(monkeypatch):
     real = hht.HHT.step_many
     calls = []
 
-    def step_many(self, states, loads, couplings):
-        new = real(self, states, loads, couplings)
+    def step_many(self, states, loads, couplings, **options):
+        new = real(self, states, loads, couplings, **options)
         calls.append(1)
         if len(calls) == 5:
             new[0].u[3] = np.nan
