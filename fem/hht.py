@@ -681,8 +681,9 @@ class HHT:
                      or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
             Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
             f1s.append(self._load(load, s.t + dt))
+        olds = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
         if overwrite:  # before the solve and the couplings: a refusal changes nothing
-            _check_own_arrays([(s.u, s.v, s.a, P) for s, P in zip(states, Ps)], self.n)
+            _check_own_arrays(olds, self.n)
         # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
         # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
         # carried products per system
@@ -719,13 +720,10 @@ class HHT:
             aR, bR = R.alpha, R.beta
             self._matvecs([(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)],
                           [MU, rest[0], rest[1], rest[2]])  # fmt: skip
-        if overwrite:
-            new_states = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
-        else:
-            new_states = [(np.empty(self.n), np.empty(self.n), np.empty(self.n),
-                           np.empty((7, self.n))) for _ in range(k)]  # fmt: skip
-        update_many(U, MU, (rest[0], rest[1], rest[2]), B,
-                    [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)], [o[3] for o in out],
+        new_states = olds if overwrite else [
+            (np.empty(self.n), np.empty(self.n), np.empty(self.n), np.empty((7, self.n)))
+            for _ in range(k)]  # fmt: skip
+        update_many(U, MU, (rest[0], rest[1], rest[2]), B, olds, [o[3] for o in out],
                     new_states,
                     np.array([c0, dt, h, ga, al, aR, bR, c1]))  # fmt: skip
         return [HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)

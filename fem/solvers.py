@@ -21,6 +21,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .errors import FemError, SolverError
+from .kernels import check_output
 
 __all__ = ["Backend", "Factor", "InversePart", "factorize", "fill_reducing_ordering"]
 
@@ -225,13 +226,9 @@ def _output(out: np.ndarray | None, shape: tuple[int, ...], n: int, k: int) -> n
     column-major block."""
     if out is None:
         return np.empty((n, k), order="F")
-    if (out.shape != shape or out.dtype != np.float64 or not out.flags.writeable
-            or not (out.flags.c_contiguous or out.flags.f_contiguous)):  # fmt: skip
-        layout = ("C" if out.flags.c_contiguous else "column-major" if out.flags.f_contiguous
-                  else "strided")  # fmt: skip
-        raise FemError(f"solve: out must be a writable contiguous float64 array of shape "
-                       f"{shape}, got a {'writable' if out.flags.writeable else 'read-only'} "
-                       f"{layout} {out.dtype} array of shape {out.shape}")  # fmt: skip
+    if out.shape != shape:
+        raise FemError(f"solve: out must have b's shape {shape}, got {out.shape}")
+    check_output(out, "solve: out", "CF")
     # a contiguous (n,) or (n, k) array: its (n, k) view shares its memory
     return out.reshape((n, k), order="F" if out.flags.f_contiguous else "C")
 
