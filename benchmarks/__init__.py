@@ -18,15 +18,26 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 __all__ = [
-    "baseline_seconds", "best_time", "machine_info", "write_json", "RESULTS_DIR", "BENCHMARKS",
+    "baseline_seconds",
+    "best_time",
+    "machine_info",
+    "write_json",
+    "RESULTS_DIR",
+    "BENCHMARKS",
 ]
 
 #: default output directory of ``python -m benchmarks``
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
 #: benchmark module names, run in this order
-BENCHMARKS = ("bench_core", "bench_2d", "bench_3d", "bench_passage3d", "bench_batch",
-              "bench_widths")
+BENCHMARKS = (
+    "bench_core",
+    "bench_2d",
+    "bench_3d",
+    "bench_passage3d",
+    "bench_batch",
+    "bench_widths",
+)
 
 
 def best_time(fn, repeat: int) -> float:

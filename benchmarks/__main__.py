@@ -29,8 +29,10 @@ COLUMNS = (
 
 def markdown_table(results: dict[str, dict]) -> str:
     """One row per benchmark; '-' where a benchmark has no such figure."""
-    lines = ["| benchmark | " + " | ".join(h for _, h, _ in COLUMNS) + " |",
-             "|---" * (len(COLUMNS) + 1) + "|"]
+    lines = [
+        "| benchmark | " + " | ".join(h for _, h, _ in COLUMNS) + " |",
+        "|---" * (len(COLUMNS) + 1) + "|",
+    ]
     for name, res in results.items():
         cells = [fmt.format(res[k]) if k in res else "-" for k, _, fmt in COLUMNS]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
@@ -39,8 +41,13 @@ def markdown_table(results: dict[str, dict]) -> str:
 
 def main(argv=None) -> dict[str, dict]:
     ap = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
-    ap.add_argument("names", nargs="*", choices=[[], *BENCHMARKS], default=[],
-                    help=f"benchmarks to run (default all: {', '.join(BENCHMARKS)})")
+    ap.add_argument(
+        "names",
+        nargs="*",
+        choices=[[], *BENCHMARKS],
+        default=[],
+        help=f"benchmarks to run (default all: {', '.join(BENCHMARKS)})",
+    )
     ap.add_argument("--small", action="store_true", help="fast smoke run")
     ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
     args = ap.parse_args(argv)

@@ -49,9 +49,13 @@ def main(argv=None, small: bool = False) -> dict:
     out = {
         "benchmark": NAME,
         "small": small,
-        "case": {"length_m": config.track.length, "speed_kmh": config.speed_kmh,
-                 "dt_s": config.simulation.dt, "irregularity": config.irregularity,
-                 "wheels": int(r.contact_force.shape[1])},
+        "case": {
+            "length_m": config.track.length,
+            "speed_kmh": config.speed_kmh,
+            "dt_s": config.simulation.dt,
+            "irregularity": config.irregularity,
+            "wheels": int(r.contact_force.shape[1]),
+        },
         "dofs": int(r.dofs),
         "steps": int(r.steps),
         "wall_s": wall,
@@ -93,15 +97,28 @@ _SMALL_TOML = "[track]\nlength = 60.0\n[simulation]\nend_margin = 5.0\n[output]\
 def _process_cpu(small: bool) -> float:
     """User + system CPU (s) of ``railvti run`` on the case as a child process."""
     with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-c", "import sys; from railvti.cli import main; "
-               "sys.exit(main(sys.argv[1:]))", "run", "--model", "2d", "--speed", "300",
-               "--profile", "D11", "--out", f"{tmp}/out", "--quiet"]  # fmt: skip
+        cmd = [
+            sys.executable,
+            "-c",
+            "import sys; from railvti.cli import main; sys.exit(main(sys.argv[1:]))",
+            "run",
+            "--model",
+            "2d",
+            "--speed",
+            "300",
+            "--profile",
+            "D11",
+            "--out",
+            f"{tmp}/out",
+            "--quiet",
+        ]
         if small:
             Path(tmp, "small.toml").write_text(_SMALL_TOML)
             cmd += ["--config", f"{tmp}/small.toml"]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL,
-                       env={**os.environ, "MPLBACKEND": "Agg"})  # fmt: skip
+        subprocess.run(
+            cmd, check=True, stdout=subprocess.DEVNULL, env={**os.environ, "MPLBACKEND": "Agg"}
+        )
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 

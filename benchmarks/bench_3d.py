@@ -136,16 +136,25 @@ PRESET_COLUMNS = (
 
 def markdown_table(result: dict) -> str:
     """Per-preset Markdown table and the target check of a :func:`main` result."""
-    lines = ["| preset | " + " | ".join(h for _, h, _ in PRESET_COLUMNS) + " |",
-             "|---" * (len(PRESET_COLUMNS) + 1) + "|"]  # fmt: skip
+    lines = [
+        "| preset | " + " | ".join(h for _, h, _ in PRESET_COLUMNS) + " |",
+        "|---" * (len(PRESET_COLUMNS) + 1) + "|",
+    ]
     for name, r in result["presets"].items():
         cells = [fmt.format(r[k]) if k in r else "-" for k, _, fmt in PRESET_COLUMNS]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    lines += ["", f"Targets ({result['targets_preset']} preset):", "",
-              "| quantity | measured | target | met |", "|---|---|---|---|"]  # fmt: skip
+    lines += [
+        "",
+        f"Targets ({result['targets_preset']} preset):",
+        "",
+        "| quantity | measured | target | met |",
+        "|---|---|---|---|",
+    ]
     for k, t in result["targets"].items():
-        lines.append(f"| {k} | {t['measured']:.3g} {t['unit']} | < {t['limit']:g} {t['unit']} "
-                     f"| {'yes' if t['met'] else 'NO'} |")  # fmt: skip
+        lines.append(
+            f"| {k} | {t['measured']:.3g} {t['unit']} | < {t['limit']:g} {t['unit']} "
+            f"| {'yes' if t['met'] else 'NO'} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -165,8 +174,11 @@ def main(argv=None, small: bool = False) -> dict:
     small = small or args.small
 
     base = baseline_seconds(repeat=2 if small else 5)
-    cases = [("coarse", None)] if small else [("coarse", None), ("default", None),
-                                              ("fine", FINE_LENGTH)]  # fmt: skip
+    cases = (
+        [("coarse", None)]
+        if small
+        else [("coarse", None), ("default", None), ("fine", FINE_LENGTH)]
+    )
     presets = {}
     for preset, length in cases:
         r = _run_in_subprocess(preset, length)
@@ -176,8 +188,10 @@ def main(argv=None, small: bool = False) -> dict:
         presets[key] = r
     tkey = "coarse" if small else "default"
     ref = presets[tkey]
-    targets = {k: {"measured": ref[k], "limit": lim, "unit": unit, "met": bool(ref[k] < lim)}
-               for k, (lim, unit) in TARGETS.items()}  # fmt: skip
+    targets = {
+        k: {"measured": ref[k], "limit": lim, "unit": unit, "met": bool(ref[k] < lim)}
+        for k, (lim, unit) in TARGETS.items()
+    }
     out = {
         "benchmark": NAME,
         "small": small,

@@ -47,12 +47,15 @@ def configs(small: bool, speeds=None) -> list:
     from railvti.track.track3d import Track3DOptions
 
     if small:
-        base = RunConfig(model=ModelKind.THREE_D, irregularity="D11",
-                         track3d=Track3DOptions(mesh="coarse", length=36.0))  # fmt: skip
-        base = base.replace(simulation=dataclasses.replace(base.simulation, dt=1e-3,
-                                                           end_margin=4.0),
-                            output=dataclasses.replace(base.output, n_pads=0,
-                                                       lead_in=0.01))  # fmt: skip
+        base = RunConfig(
+            model=ModelKind.THREE_D,
+            irregularity="D11",
+            track3d=Track3DOptions(mesh="coarse", length=36.0),
+        )
+        base = base.replace(
+            simulation=dataclasses.replace(base.simulation, dt=1e-3, end_margin=4.0),
+            output=dataclasses.replace(base.output, n_pads=0, lead_in=0.01),
+        )
         speeds = speeds or (250.0, 360.0)
     else:
         base = RunConfig(model=ModelKind.THREE_D, irregularity="D11")
@@ -77,8 +80,9 @@ def run_cases(cfgs: list) -> dict:
         t0 = time.perf_counter()
         alone.append(simulate(m))
         t_alone.append(time.perf_counter() - t0)
-    diff = max(float(np.max(np.abs(b.contact_force - a.contact_force)))
-               for b, a in zip(batched, alone))  # fmt: skip
+    diff = max(
+        float(np.max(np.abs(b.contact_force - a.contact_force))) for b, a in zip(batched, alone)
+    )
     steps = [m.n_steps for m in models]
     return {
         "mesh": cfgs[0].track3d.mesh.value,
@@ -105,8 +109,11 @@ def run_cases(cfgs: list) -> dict:
 def main(argv=None, small: bool = False) -> dict:
     """Benchmark batched against one-by-one cases; returns the result (also
     ``<out>/batch.json``)."""
-    ap = argparse.ArgumentParser(prog="benchmarks.bench_batch", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="benchmarks.bench_batch",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("--small", action="store_true", help="coarse mesh, 36 m, 2 speeds")
     ap.add_argument("--speeds", type=float, nargs="+", help="speeds (km/h)")
     ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
@@ -120,8 +127,11 @@ def main(argv=None, small: bool = False) -> dict:
         **res,
         "baseline_s": base,
         "wall_ratio": res["batched_s"] / base,
-        "target_speedup": {"measured": res["speedup"], "limit": TARGET_SPEEDUP,
-                           "met": bool(res["speedup"] >= TARGET_SPEEDUP)},
+        "target_speedup": {
+            "measured": res["speedup"],
+            "limit": TARGET_SPEEDUP,
+            "met": bool(res["speedup"] >= TARGET_SPEEDUP),
+        },
         "machine": machine_info(),
     }
     write_json(f"{args.out}/{NAME}.json", out)

@@ -101,8 +101,9 @@ def compare_factors(small: bool) -> dict:
 
     cfg = _config(small)
     model = build_model(cfg)
-    A = effective_matrix(model.M, model.C, model.K, cfg.simulation.dt,
-                         HHTParameters(cfg.simulation.hht_alpha))  # fmt: skip
+    A = effective_matrix(
+        model.M, model.C, model.K, cfg.simulation.dt, HHTParameters(cfg.simulation.hht_alpha)
+    )
     mirror = model.mirror()
     b = np.random.default_rng(0).standard_normal(A.shape[0])
     # 32 rail nodes' vertical displacements and rotations (the DOF after a vertical
@@ -110,13 +111,18 @@ def compare_factors(small: bool) -> dict:
     v = model.track.rails[0].v_dofs[:32]
     unit = np.r_[v, model.track.rails[0].r_dofs[:32]]
     out = {}
-    for name, make in (("full", lambda: factorize(A)),
-                       ("halves", lambda: factorize_mirrored(A, mirror))):  # fmt: skip
+    for name, make in (
+        ("full", lambda: factorize(A)),
+        ("halves", lambda: factorize_mirrored(A, mirror)),
+    ):
         fac = make()
         with threadpool_limits(limits=1, user_api="blas"):
-            out[name] = {"nnz_L": fac.nnz_factor(), "factor_s": fac.factor_time,
-                         "one_solve_s": best_time(partial(fac.solve, b), 5),
-                         "unit64_s": best_time(partial(fac.unit_columns, unit), 2)}
+            out[name] = {
+                "nnz_L": fac.nnz_factor(),
+                "factor_s": fac.factor_time,
+                "one_solve_s": best_time(partial(fac.solve, b), 5),
+                "unit64_s": best_time(partial(fac.unit_columns, unit), 2),
+            }
         fac = None  # the next factor is made without this one in memory
     out["ratios"] = {k: out["halves"][k] / out["full"][k] for k in out["full"]}
     return out
@@ -129,8 +135,10 @@ def _config(small: bool):
     t3 = Track3DOptions(mesh="coarse", length=30.0) if small else Track3DOptions()
     cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11", track3d=t3)
     if small:
-        cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
-                          output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.01))
+        cfg = cfg.replace(
+            simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+            output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.01),
+        )
     return cfg
 
 
@@ -167,8 +175,10 @@ def main(argv=None, small: bool = False) -> dict:
         "baseline_s": base,
         "wall_ratio": res["wall_s"] / base,
         "step_ratio": res["s_per_step"] / base,
-        "targets": {k: {"measured": res[k], "limit": lim, "unit": unit,
-                        "met": bool(res[k] <= lim)} for k, (lim, unit) in TARGETS.items()},
+        "targets": {
+            k: {"measured": res[k], "limit": lim, "unit": unit, "met": bool(res[k] <= lim)}
+            for k, (lim, unit) in TARGETS.items()
+        },
         "machine": machine_info(),
     }
     write_json(f"{args.out}/{NAME}.json", out)

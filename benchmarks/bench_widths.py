@@ -67,8 +67,11 @@ def batch_solve_time(steps, t) -> float:
 
 def main(argv=None, small: bool = False) -> dict:
     """Time the solve per width; returns the result (also ``<out>/widths.json``)."""
-    ap = argparse.ArgumentParser(prog="benchmarks.bench_widths", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="benchmarks.bench_widths",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("--small", action="store_true", help="coarse mesh, 36 m, widths to 4")
     ap.add_argument("--out", default=str(RESULTS_DIR), help="output directory")
     args = ap.parse_args([] if argv is None else argv)
@@ -88,8 +91,15 @@ def main(argv=None, small: bool = False) -> dict:
     t_build = time.perf_counter() - t0
     m, sim = models[0], cfgs[0].simulation
     t0 = time.perf_counter()
-    integ = HHT(m.M, m.C, m.K, sim.dt, HHTParameters(sim.hht_alpha),
-                rayleigh=m.system.rayleigh, mirror=m.mirror())  # fmt: skip
+    integ = HHT(
+        m.M,
+        m.C,
+        m.K,
+        sim.dt,
+        HHTParameters(sim.hht_alpha),
+        rayleigh=m.system.rayleigh,
+        mirror=m.mirror(),
+    )
     t_factor = time.perf_counter() - t0
     steps = [mm.n_steps for mm in models]
     profiles = PROFILES[:2] if small else PROFILES
@@ -98,15 +108,20 @@ def main(argv=None, small: bool = False) -> dict:
     one_by_one = float(sum(steps)) * t[0]
     batched = batch_solve_time(steps, t)
     # the paper's sweep: every profile at these speeds (the same steps per speed)
-    study = Study(cfgs[0], SweepOptions(models=("3d",), profiles=profiles,
-                                        speeds_kmh=tuple(c.speed_kmh for c in cfgs)))
+    study = Study(
+        cfgs[0],
+        SweepOptions(
+            models=("3d",), profiles=profiles, speeds_kmh=tuple(c.speed_kmh for c in cfgs)
+        ),
+    )
     n_of = {c.speed_kmh: n for c, n in zip(cfgs, steps)}
     sweep = {}
     for workers in (1, 2):
         batches = plan_batches(study.cases(), len(study.cases()), parallel=workers)
-        sweep[str(workers)] = max(batch_solve_time([n_of[c.config.speed_kmh] for c in b], t)
-                                  for b in batches)  # fmt: skip
-    marginal = np.polyfit(widths[len(widths) // 3:], t[len(widths) // 3:], 1)
+        sweep[str(workers)] = max(
+            batch_solve_time([n_of[c.config.speed_kmh] for c in b], t) for b in batches
+        )
+    marginal = np.polyfit(widths[len(widths) // 3 :], t[len(widths) // 3 :], 1)
     out = {
         "benchmark": NAME,
         "small": small,

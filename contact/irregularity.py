@@ -408,12 +408,17 @@ class Profile:
         x = _grid(length, self.dx)
         spec = None if self.spec is None else dataclasses.replace(self.spec, length=length)
         return Profile(
-            name=self.name, spec=spec, omega=self.omega,
-            amplitude_vertical=self.amplitude_vertical, amplitude_cross=self.amplitude_cross,
-            phase_vertical=ph_v, phase_cross=ph_c, x=x,
+            name=self.name,
+            spec=spec,
+            omega=self.omega,
+            amplitude_vertical=self.amplitude_vertical,
+            amplitude_cross=self.amplitude_cross,
+            phase_vertical=ph_v,
+            phase_cross=ph_c,
+            x=x,
             vertical_samples=cosine_sum(x, self.omega, self.amplitude_vertical, ph_v),
             cross_level_samples=cosine_sum(x, self.omega, self.amplitude_cross, ph_c),
-        )  # fmt: skip
+        )
 
     def vertical(self, x: ArrayLike) -> NDArray[np.float64]:
         """Vertical profile ``z_V(x)`` (m), the input of the 2D model."""
@@ -546,8 +551,7 @@ def _lookup(name: str | Preset) -> Preset:
         if p.value.lower() == key:
             return p
     raise IrregularityError(
-        f"unknown irregularity profile {name!r}; valid names: "
-        f"{', '.join(preset_names())}, smooth"
+        f"unknown irregularity profile {name!r}; valid names: {', '.join(preset_names())}, smooth"
     )
 
 

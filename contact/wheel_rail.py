@@ -107,8 +107,10 @@ class WheelRailCoupling:
         self.x0 = np.asarray(self.x0, dtype=float)
         nw = self.wheel_dofs.shape[0]
         if self.wheel_coeffs.shape != self.wheel_dofs.shape:
-            raise FemError(f"wheel-rail coupling: wheel_coeffs shape {self.wheel_coeffs.shape} "
-                           f"!= wheel_dofs shape {self.wheel_dofs.shape}")  # fmt: skip
+            raise FemError(
+                f"wheel-rail coupling: wheel_coeffs shape {self.wheel_coeffs.shape} "
+                f"!= wheel_dofs shape {self.wheel_dofs.shape}"
+            )
         if not (self.x0.shape == (nw,) and len(self.rails) == nw and len(self.irregularity) == nw):
             raise FemError(
                 f"wheel-rail coupling: {nw} wheel DOFs but {self.x0.size} positions, "
@@ -153,8 +155,9 @@ class WheelRailCoupling:
         """Rail DOFs under the wheels from ``x(t)`` to ``look_ahead`` further on, and the
         wheels' DOFs (:class:`railvti.fem.coupling.LookAhead`)."""
         x = self.positions(t)
-        return self._rail_dofs([(rail, x[idx], x[idx] + self.look_ahead)
-                                for idx, rail in self._rail_groups])  # fmt: skip
+        return self._rail_dofs(
+            [(rail, x[idx], x[idx] + self.look_ahead) for idx, rail in self._rail_groups]
+        )
 
     def extent_dofs(self, t: float) -> np.ndarray:
         """Rail DOFs from the rearmost wheel on each rail at ``x(t)`` to ``look_ahead``
@@ -162,9 +165,12 @@ class WheelRailCoupling:
         the leading one enters rail no wheel has been on
         (:class:`railvti.fem.coupling.Extent`)."""
         x = self.positions(t)
-        return self._rail_dofs([(rail, x[idx].min(keepdims=True),
-                                 x[idx].max(keepdims=True) + self.look_ahead)
-                                for idx, rail in self._rail_groups])  # fmt: skip
+        return self._rail_dofs(
+            [
+                (rail, x[idx].min(keepdims=True), x[idx].max(keepdims=True) + self.look_ahead)
+                for idx, rail in self._rail_groups
+            ]
+        )
 
     def _rail_dofs(self, stretches) -> np.ndarray:
         """The wheels' DOFs and the rail DOFs of ``[(rail, start, end), ...]``, ``start``
@@ -204,14 +210,23 @@ class WheelRailCoupling:
     def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:
         d = np.asarray(state["delta"], dtype=float)
         if d.size and d.shape != (self.n_wheels,):
-            raise FemError(f"wheel-rail coupling state: expected {self.n_wheels} approaches, "
-                           f"got shape {d.shape}")  # fmt: skip
+            raise FemError(
+                f"wheel-rail coupling state: expected {self.n_wheels} approaches, "
+                f"got shape {d.shape}"
+            )
         self._delta = d.copy() if d.size else None
 
 
-def series_force(law: ContactLaw, f: np.ndarray, g: np.ndarray, *, tol: float = 1e-15,
-                 max_iter: int = 50, start: np.ndarray | None = None,
-                 approach: bool = False):  # fmt: skip
+def series_force(
+    law: ContactLaw,
+    f: np.ndarray,
+    g: np.ndarray,
+    *,
+    tol: float = 1e-15,
+    max_iter: int = 50,
+    start: np.ndarray | None = None,
+    approach: bool = False,
+):
     """Force of a contact law in series with a linear compliance ``f`` (m/N).
 
     Solves ``delta + f F(delta) = g`` for the approach ``delta`` by Newton and

@@ -18,7 +18,10 @@ import scipy.sparse as sp
 from .errors import FemError
 
 __all__ = [
-    "Pattern", "ElementGroup", "GroupMatrices", "assemble_system",
+    "Pattern",
+    "ElementGroup",
+    "GroupMatrices",
+    "assemble_system",
 ]
 
 
@@ -176,8 +179,9 @@ class _NodePlan:
         cb, ra = upair // n, upair % n
         k = np.arange(nc)
         # (pair, row comp, col comp) -> key
-        self.keys = ((cb[:, None, None] + k[None, None, :]) * n
-                     + (ra[:, None, None] + k[None, :, None])).ravel()
+        self.keys = (
+            (cb[:, None, None] + k[None, None, :]) * n + (ra[:, None, None] + k[None, :, None])
+        ).ravel()
         self.E, self.nn, self.nc, self.npair = E, nn, nc, upair.size
 
     def positions(self, uniq: np.ndarray) -> np.ndarray:
@@ -230,15 +234,24 @@ class GroupMatrices:
         from ``M u`` and ``K u`` (:class:`railvti.fem.hht.RayleighSplit`).
     """
 
-    def __init__(self, group: ElementGroup, K=None, C=None, M=None, index=None,
-                 rayleigh: tuple[float, float] | None = None):  # fmt: skip
+    def __init__(
+        self,
+        group: ElementGroup,
+        K=None,
+        C=None,
+        M=None,
+        index=None,
+        rayleigh: tuple[float, float] | None = None,
+    ):
         self.group = group
         self.K, self.C, self.M = K, C, M
         self.rayleigh = None if rayleigh is None else (float(rayleigh[0]), float(rayleigh[1]))
         self.index = None if index is None else np.asarray(index, dtype=np.int64)
         if self.index is not None and self.index.shape != (group.n_elements,):
-            raise FemError(f"group {group.name!r}: index must have shape "
-                           f"({group.n_elements},), got {self.index.shape}")  # fmt: skip
+            raise FemError(
+                f"group {group.name!r}: index must have shape "
+                f"({group.n_elements},), got {self.index.shape}"
+            )
 
     def element_matrices(self, name: str) -> np.ndarray | None:
         """The ``(E, nd, nd)`` matrices ``name`` (``"K"``, ``"C"`` or ``"M"``), or None."""

@@ -212,8 +212,9 @@ class InverseColumns:
         pairs, a simplicial one in fours (``tests/test_checkpoint.py``,
         ``tests/test_coupling.py``)."""
         keys = self._keys(d) if keys is None else keys
-        new = np.array([x for x in dict.fromkeys(d.tolist()) if x not in self._served],
-                       dtype=np.int64)  # fmt: skip
+        new = np.array(
+            [x for x in dict.fromkeys(d.tolist()) if x not in self._served], dtype=np.int64
+        )
         if new.size:
             self._served.update(new.tolist())
             # a new DOF is mirrored if its part columns were there, or were solved for
@@ -233,8 +234,9 @@ class InverseColumns:
             if missing:
                 self.misses += len(missing)
                 width = len(missing) + (-len(missing)) % BLOCK
-                Y = np.asfortranarray(self.factor.part_columns(
-                    h, np.array(missing, dtype=np.int64), width))
+                Y = np.asfortranarray(
+                    self.factor.part_columns(h, np.array(missing, dtype=np.int64), width)
+                )
                 for i, c in enumerate(missing):
                     # a copy: a view would keep the whole block alive past the budget
                     self._cols[(h, c)] = Y[:, i].copy()
@@ -248,8 +250,7 @@ class InverseColumns:
     def fits(self, dofs) -> bool:
         """Whether the columns of ``dofs`` fit in the budget together."""
         d = np.asarray(dofs, dtype=np.int64).ravel()
-        return sum(len(cs) * part.m for part, cs in zip(self.parts, self._keys(d))) \
-            <= self._budget
+        return sum(len(cs) * part.m for part, cs in zip(self.parts, self._keys(d))) <= self._budget
 
     def has(self, dofs, slot: int = 0) -> bool:
         """Whether every column of ``dofs`` is cached (``slot``: the system asking)."""
@@ -326,8 +327,9 @@ class InverseColumns:
             out = part.expand(y, out)
         return np.zeros(self.factor.n) if out is None else out
 
-    def subtract(self, u: np.ndarray, dofs: np.ndarray, weights: np.ndarray, scale: float,
-                 slot: int = 0) -> None:  # fmt: skip
+    def subtract(
+        self, u: np.ndarray, dofs: np.ndarray, weights: np.ndarray, scale: float, slot: int = 0
+    ) -> None:
         """``u -= scale`` :meth:`combine` ``(dofs, weights, slot)``, in place: one pass
         over ``u`` (a step's correction of its predictor by the coupling forces)."""
         gathered = []

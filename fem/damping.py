@@ -39,9 +39,7 @@ def rayleigh_coefficients(xi: float, omega1: float, omega2: float) -> tuple[floa
     if not xi >= 0:
         raise FemError(f"rayleigh_coefficients: xi must be >= 0, got {xi}")
     if not 0 < omega1 < omega2:
-        raise FemError(
-            f"rayleigh_coefficients: need 0 < omega1 < omega2, got {omega1}, {omega2}"
-        )
+        raise FemError(f"rayleigh_coefficients: need 0 < omega1 < omega2, got {omega1}, {omega2}")
     s = omega1 + omega2
     return xi * 2.0 * omega1 * omega2 / s, xi * 2.0 / s
 
@@ -95,7 +93,5 @@ class RayleighDamping:
         m = np.asarray(M_data, dtype=float)
         k = np.asarray(K_data, dtype=float)
         if m.shape != k.shape:
-            raise FemError(
-                f"RayleighDamping.matrix_data: M shape {m.shape} != K shape {k.shape}"
-            )
+            raise FemError(f"RayleighDamping.matrix_data: M shape {m.shape} != K shape {k.shape}")
         return self.alpha * m + self.beta * k

@@ -100,6 +100,4 @@ class DofMap:
         try:
             return self.blocks[name]
         except KeyError:
-            raise FemError(
-                f"no DOF block {name!r}; blocks are {sorted(self.blocks)}"
-            ) from None
+            raise FemError(f"no DOF block {name!r}; blocks are {sorted(self.blocks)}") from None

@@ -98,8 +98,14 @@ from .mirror import factorize_mirrored
 from .solvers import Backend, Factor, factorize
 
 __all__ = [
-    "HHTParameters", "HHTState", "HHT", "LoadFunction", "RayleighSplit", "effective_matrix",
-    "validate_dt", "REFRESH_PRODUCTS",
+    "HHTParameters",
+    "HHTState",
+    "HHT",
+    "LoadFunction",
+    "RayleighSplit",
+    "effective_matrix",
+    "validate_dt",
+    "REFRESH_PRODUCTS",
 ]
 
 #: steps between recomputations of the carried products: bounds their round-off drift
@@ -192,9 +198,11 @@ def _rowwise(X: sp.csc_matrix, name: str) -> sp.csr_matrix:
     gap = np.abs(X @ x - X.T @ x)
     if np.any(gap > bound):
         i = int(np.argmax(gap - bound))
-        raise FemError(f"{name} is not symmetric: row {i} of {name} x and {name}^T x differ "
-                       f"by {gap[i]:.3e}, {gap[i] / max(bound[i], 1e-300) * _ASYMMETRY_TOL:.1e}"
-                       f" of |{name}| |x|; HHT needs symmetric M, C and K")  # fmt: skip
+        raise FemError(
+            f"{name} is not symmetric: row {i} of {name} x and {name}^T x differ "
+            f"by {gap[i]:.3e}, {gap[i] / max(bound[i], 1e-300) * _ASYMMETRY_TOL:.1e}"
+            f" of |{name}| |x|; HHT needs symmetric M, C and K"
+        )
     return X.T
 
 
@@ -351,8 +359,7 @@ def _check_own_arrays(states, n: int) -> None:
     each input before writing that row of its own output only."""
     spans = []
     for j, arrays in enumerate(states):
-        for name, x, shape in zip(("u", "v", "a", "products"), arrays,
-                                  ((n,), (n,), (n,), (7, n))):  # fmt: skip
+        for name, x, shape in zip(("u", "v", "a", "products"), arrays, ((n,), (n,), (n,), (7, n))):
             where = f"step_many(overwrite=True): states[{j}].{name}"
             if x.shape != shape:
                 raise FemError(f"{where}: expected shape {shape}, got {x.shape}")
@@ -361,8 +368,10 @@ def _check_own_arrays(states, n: int) -> None:
     spans.sort()
     for (_, hi, first), (lo, _, second) in zip(spans, spans[1:]):
         if lo < hi:
-            raise FemError(f"step_many(overwrite=True): {second} shares memory with "
-                           f"{first}; give each state its own arrays")  # fmt: skip
+            raise FemError(
+                f"step_many(overwrite=True): {second} shares memory with "
+                f"{first}; give each state its own arrays"
+            )
 
 
 def _byte_bounds(x: np.ndarray) -> tuple[int, int]:
@@ -388,7 +397,7 @@ def _row_halves(X: sp.csr_matrix) -> tuple[int, sp.csr_matrix, sp.csr_matrix]:
         # the arrays are set on an empty matrix: the constructor would prune (copy) a
         # slice that is less than half of its base array
         block = sp.csr_matrix((b - a, X.shape[1]), dtype=X.dtype)
-        block.indptr = (ip[a:b + 1] - lo).astype(X.indptr.dtype)
+        block.indptr = (ip[a : b + 1] - lo).astype(X.indptr.dtype)
         block.indices, block.data = X.indices[lo:hi], X.data[lo:hi]
         return block
 
@@ -474,17 +483,29 @@ class HHT:
         al, ga, c0, c1, dt = params.alpha, params.gamma, self._c0, self._c1, self.dt
         h = dt * dt * (0.5 - params.beta)
         # the right-hand side on the carried (Mu, Mv, Ma, Cu, Cv, Ca, Ku); see step_many
-        self._rhs_coef = np.array([c0, c0 * dt, c0 * h, (1 + al) * c1, (1 + al) * c1 * dt - 1.0,
-                                   (1 + al) * (c1 * h - dt * (1 - ga)), al])  # fmt: skip
+        self._rhs_coef = np.array(
+            [
+                c0,
+                c0 * dt,
+                c0 * h,
+                (1 + al) * c1,
+                (1 + al) * c1 * dt - 1.0,
+                (1 + al) * (c1 * h - dt * (1 - ga)),
+                al,
+            ]
+        )
         # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
         rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
-        what = dict(name="the HHT effective matrix c0 M + (1 + alpha) (c1 C + K)",
-                    hint="a DOF with neither mass nor stiffness, or a negative mass, "
-                    "damping or stiffness")  # fmt: skip
+        what = dict(
+            name="the HHT effective matrix c0 M + (1 + alpha) (c1 C + K)",
+            hint="a DOF with neither mass nor stiffness, or a negative mass, damping or stiffness",
+        )
         self.factor: Factor = (
-            factorize(A, backend, **what) if mirror is None
-            else factorize_mirrored(A, mirror, backend, **what))  # fmt: skip
+            factorize(A, backend, **what)
+            if mirror is None
+            else factorize_mirrored(A, mirror, backend, **what)
+        )
         self.M, self.C, self.K = rows
         self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
         self.rayleigh = None if rayleigh is None else self._checked_split(rayleigh)
@@ -497,26 +518,35 @@ class HHT:
 
     def _checked_split(self, r: RayleighSplit) -> RayleighSplit:
         """``r`` with its rest in CSR, refused unless it gives ``C`` row by row."""
-        rest = [_rowwise(sp.csc_matrix(X), name)
-                for X, name in zip((r.M0, r.K0, r.C0), ("M0", "K0", "C0"))]
+        rest = [
+            _rowwise(sp.csc_matrix(X), name)
+            for X, name in zip((r.M0, r.K0, r.C0), ("M0", "K0", "C0"))
+        ]
         if any(X.shape != self.K.shape for X in rest):
             raise FemError(f"Rayleigh split: M0, K0, C0 must have shape {self.K.shape}")
         x = np.random.default_rng(1).standard_normal(self.n)
         M0x, K0x, C0x = (X @ x for X in rest)
         split = r.alpha * (self.M @ x - M0x) + r.beta * (self.K @ x - K0x) + C0x
-        absC = sp.csr_matrix((np.abs(self.C.data), self.C.indices, self.C.indptr),
-                             shape=self.C.shape)  # fmt: skip
+        absC = sp.csr_matrix(
+            (np.abs(self.C.data), self.C.indices, self.C.indptr), shape=self.C.shape
+        )
         # the bound holds every term's size, so rows where C is empty (the rest's, tied
         # DOFs) are bounded by the round-off of M - M0 and K - K0, not by zero
         absx = np.abs(x)
-        size = absC @ absx + r.alpha * (abs(self.M) @ absx + abs(rest[0]) @ absx) \
-            + r.beta * (abs(self.K) @ absx + abs(rest[1]) @ absx) + abs(rest[2]) @ absx
+        size = (
+            absC @ absx
+            + r.alpha * (abs(self.M) @ absx + abs(rest[0]) @ absx)
+            + r.beta * (abs(self.K) @ absx + abs(rest[1]) @ absx)
+            + abs(rest[2]) @ absx
+        )
         gap, bound = np.abs(self.C @ x - split), _SPLIT_TOL * size
         if np.any(gap > bound):
             i = int(np.argmax(gap - bound))
-            raise FemError(f"Rayleigh split: alpha (M - M0) + beta (K - K0) + C0 is not C "
-                           f"(row {i}: {gap[i]:.3e} apart); give the rest's matrices of "
-                           "this system")  # fmt: skip
+            raise FemError(
+                f"Rayleigh split: alpha (M - M0) + beta (K - K0) + C0 is not C "
+                f"(row {i}: {gap[i]:.3e} apart); give the rest's matrices of "
+                "this system"
+            )
         return RayleighSplit(r.alpha, r.beta, *rest)
 
     # ------------------------------------------------------------------ setup
@@ -590,8 +620,9 @@ class HHT:
                 y[:] = X @ x
             return
         halves = [self._halves(X) for X, _ in pairs]
-        later = [_matvec_pool().submit(lower.dot, x) for (_, x), (_, _, lower) in
-                 zip(pairs, halves)]  # fmt: skip
+        later = [
+            _matvec_pool().submit(lower.dot, x) for (_, x), (_, _, lower) in zip(pairs, halves)
+        ]
         for (_, x), (r, upper, _), y in zip(pairs, halves, out):
             y[:r] = upper @ x
         for fut, (r, _, _), y in zip(later, halves, out):
@@ -667,8 +698,10 @@ class HHT:
         loads = [None] * k if loads is None else list(loads)
         couplings = [None] * k if couplings is None else list(couplings)
         if len(loads) != k or len(couplings) != k:
-            raise FemError(f"step_many: {k} states, {len(loads)} loads and "
-                           f"{len(couplings)} couplings; give one of each per system")  # fmt: skip
+            raise FemError(
+                f"step_many: {k} states, {len(loads)} loads and "
+                f"{len(couplings)} couplings; give one of each per system"
+            )
         if any(c is not None for c in couplings):
             self._columns()
         al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
@@ -677,8 +710,9 @@ class HHT:
         B, U, MU, Uc, rest = self._workspace(k)
         Ps, f1s = [], []
         for s, load in zip(states, loads):
-            fresh = (s.products.shape != (7, self.n)
-                     or (s.step > 0 and s.step % REFRESH_PRODUCTS == 0))  # fmt: skip
+            fresh = s.products.shape != (7, self.n) or (
+                s.step > 0 and s.step % REFRESH_PRODUCTS == 0
+            )
             Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
             f1s.append(self._load(load, s.t + dt))
         olds = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
@@ -687,8 +721,9 @@ class HHT:
         # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
         # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
         # carried products per system
-        rhs_many(self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states],
-                 1 + al, al, B)  # fmt: skip
+        rhs_many(
+            self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states], 1 + al, al, B
+        )
         # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
         into = None if U is None else U[:, 0] if k == 1 else U
         X = self.factor.solve(B[:, 0] if k == 1 else B, out=into)
@@ -718,17 +753,31 @@ class HHT:
         else:
             R = self.rayleigh
             aR, bR = R.alpha, R.beta
-            self._matvecs([(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)],
-                          [MU, rest[0], rest[1], rest[2]])  # fmt: skip
-        new_states = olds if overwrite else [
-            (np.empty(self.n), np.empty(self.n), np.empty(self.n), np.empty((7, self.n)))
-            for _ in range(k)]  # fmt: skip
-        update_many(U, MU, (rest[0], rest[1], rest[2]), B, olds, [o[3] for o in out],
-                    new_states,
-                    np.array([c0, dt, h, ga, al, aR, bR, c1]))  # fmt: skip
-        return [HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
-                for s, f1, (t1, F, g, fc1, iters), (u1, v1, a1, P1)
-                in zip(states, f1s, out, new_states)]  # fmt: skip
+            self._matvecs(
+                [(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)], [MU, rest[0], rest[1], rest[2]]
+            )
+        new_states = (
+            olds
+            if overwrite
+            else [
+                (np.empty(self.n), np.empty(self.n), np.empty(self.n), np.empty((7, self.n)))
+                for _ in range(k)
+            ]
+        )
+        update_many(
+            U,
+            MU,
+            (rest[0], rest[1], rest[2]),
+            B,
+            olds,
+            [o[3] for o in out],
+            new_states,
+            np.array([c0, dt, h, ga, al, aR, bR, c1]),
+        )
+        return [
+            HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
+            for s, f1, (t1, F, g, fc1, iters), (u1, v1, a1, P1) in zip(states, f1s, out, new_states)
+        ]
 
     def _workspace(self, k: int) -> tuple[np.ndarray, ...]:
         """The step's (n, k) blocks ``B`` and ``U`` (column-major, as the solve takes and
@@ -744,8 +793,14 @@ class HHT:
             # U only for a factor that solves into it; another returns a column-major
             # block of its own (CHOLMOD's), and a copy into U would only add a pass
             U = np.empty((n, k), order="F") if self.factor.fills_out else None
-            self._blocks = (np.empty((n, k), order="F"), U, np.empty((n, k)),
-                            np.empty((n, k)), rest, split)  # fmt: skip
+            self._blocks = (
+                np.empty((n, k), order="F"),
+                U,
+                np.empty((n, k)),
+                np.empty((n, k)),
+                rest,
+                split,
+            )
         return self._blocks[:5]
 
     def release(self, coupling: PointCoupling) -> None:
@@ -807,8 +862,7 @@ class HHT:
         if self.cache is not None:
             self.cache.release(slot)
 
-    def _solve_coupling(self, coupling: PointCoupling, s: HHTState, u: np.ndarray,
-                        t1: float):  # fmt: skip
+    def _solve_coupling(self, coupling: PointCoupling, s: HHTState, u: np.ndarray, t1: float):
         """Newton on the gaps of ``coupling``'s system from its linear predictor ``u``
         (updated in place to ``u_{n+1}``); returns ``F, g, iterations, G^T F``."""
         al = self.params.alpha
@@ -823,17 +877,22 @@ class HHT:
         nc, k = geom.dofs.shape
         if isinstance(coupling, LookAhead) and not self.cache.has(geom.dofs, slot):
             # one batch of columns for the next stretch, not a few at every step
-            self.cache.prefetch(np.concatenate([geom.dofs.ravel(),
-                                                coupling.upcoming_dofs(t1)]))  # fmt: skip
+            self.cache.prefetch(np.concatenate([geom.dofs.ravel(), coupling.upcoming_dofs(t1)]))
         # W = G A^{-1} G^T from the (nc k)^2 entries of A^{-1} the gaps touch
         Bk = self.cache.block(geom.dofs, slot).reshape(nc, k, nc, k)
         W = np.einsum("ia,iajb,jb->ij", geom.coeffs, Bk, geom.coeffs)
         g0 = geom.gaps(u)
         g_start = s.gaps if s.gaps.shape == g0.shape else g0
         try:
-            g, F, iters = solve_gaps(g0, W, 1 + al, coupling.force, g_start,
-                                     tol=self.newton_tol,
-                                     max_iter=self.newton_max_iter)  # fmt: skip
+            g, F, iters = solve_gaps(
+                g0,
+                W,
+                1 + al,
+                coupling.force,
+                g_start,
+                tol=self.newton_tol,
+                max_iter=self.newton_max_iter,
+            )
         except ConvergenceError as exc:
             raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
         self.cache.subtract(u, geom.dofs, geom.coeffs * F[:, None], 1 + al, slot)

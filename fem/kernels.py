@@ -37,8 +37,15 @@ import scipy.sparse as sp
 from .errors import FemError
 
 __all__ = [
-    "BLOCK", "CHUNK", "check_output", "expand_parts", "gather_rows", "max_abs_difference",
-    "rhs_many", "subtract_gathered", "update_many",
+    "BLOCK",
+    "CHUNK",
+    "check_output",
+    "expand_parts",
+    "gather_rows",
+    "max_abs_difference",
+    "rhs_many",
+    "subtract_gathered",
+    "update_many",
 ]
 
 log = logging.getLogger(__name__)
@@ -49,7 +56,6 @@ BLOCK = 1024
 
 #: systems per call of a kernel: at most this many compiled variants per kernel
 CHUNK = 8
-
 
 
 def _jit(fn):
@@ -74,8 +80,7 @@ def _rhs_many(coef, Ps, f1s, fcs, fs, w1, w2, B, j0):
             B[i, j0 + j] = s + w1 * f1[i] + w2 * (fc[i] - f[i])
 
 
-def rhs_many(coef: np.ndarray, Ps, f1s, fcs, fs, w1: float, w2: float,
-             B: np.ndarray) -> None:  # fmt: skip
+def rhs_many(coef: np.ndarray, Ps, f1s, fcs, fs, w1: float, w2: float, B: np.ndarray) -> None:
     """``B[:, j] = coef @ Ps[j] + w1 f1s[j] + w2 (fcs[j] - fs[j])`` for every system j.
 
     Parameters
@@ -89,8 +94,9 @@ def rhs_many(coef: np.ndarray, Ps, f1s, fcs, fs, w1: float, w2: float,
     """
     check_output(B, "B", "CF")
     for j0, sl in _chunks(len(Ps)):
-        _rhs_many(coef, _tuple(Ps[sl]), _tuple(f1s[sl]), _tuple(fcs[sl]), _tuple(fs[sl]),
-                  w1, w2, B, j0)  # fmt: skip
+        _rhs_many(
+            coef, _tuple(Ps[sl]), _tuple(f1s[sl]), _tuple(fcs[sl]), _tuple(fs[sl]), w1, w2, B, j0
+        )
 
 
 @_jit
@@ -132,8 +138,16 @@ def _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, fcs, u1s, v1s, a1s, P1s,
                 P1[6, i] = ku
 
 
-def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarray, np.ndarray],
-                B: np.ndarray, states, fcs, out, coefs: np.ndarray) -> None:  # fmt: skip
+def update_many(
+    X: np.ndarray,
+    MX: np.ndarray,
+    rest: tuple[np.ndarray, np.ndarray, np.ndarray],
+    B: np.ndarray,
+    states,
+    fcs,
+    out,
+    coefs: np.ndarray,
+) -> None:
     """The new states of k systems from their solved displacements (HHT's update).
 
     For each system j, with ``x = X[:, j]`` its new displacement, ``u, v, a, P`` its
@@ -173,12 +187,18 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
     R0, R1, R2 = rest
     n, k = X.shape
     blocks = {"MX": MX, "R0": R0, "R1": R1, "R2": R2, "B": B}
-    if len(states) != k or len(fcs) != k or len(out) != k or \
-            any(Y.shape != (n, k) for Y in blocks.values()):  # fmt: skip
-        raise FemError(f"update_many: X {X.shape}, {len(states)} states, {len(fcs)} coupling "
-                       f"forces, {len(out)} outputs and blocks of shapes "
-                       f"{[Y.shape for Y in blocks.values()]}; give one of each per column "
-                       "of X and blocks of X's shape")  # fmt: skip
+    if (
+        len(states) != k
+        or len(fcs) != k
+        or len(out) != k
+        or any(Y.shape != (n, k) for Y in blocks.values())
+    ):
+        raise FemError(
+            f"update_many: X {X.shape}, {len(states)} states, {len(fcs)} coupling "
+            f"forces, {len(out)} outputs and blocks of shapes "
+            f"{[Y.shape for Y in blocks.values()]}; give one of each per column "
+            "of X and blocks of X's shape"
+        )
     # every array's shape and every output checked before any is written (the loops
     # run without bounds checks, and a refusal leaves the states whole)
     shapes = ((n,), (n,), (n,), (7, n))
@@ -186,15 +206,17 @@ def update_many(X: np.ndarray, MX: np.ndarray, rest: tuple[np.ndarray, np.ndarra
         for what, arrays in ((f"states[{j}]", (*st, fc)), (f"out[{j}]", o)):
             for name, x, shape in zip(("u", "v", "a", "P", "fc"), arrays, (*shapes, (n,))):
                 if x.shape != shape:
-                    raise FemError(f"update_many: {what}.{name}: expected shape {shape}, "
-                                   f"got {x.shape}")  # fmt: skip
+                    raise FemError(
+                        f"update_many: {what}.{name}: expected shape {shape}, got {x.shape}"
+                    )
         for name, x in zip(("u1", "v1", "a1", "P1"), o):
             check_output(x, f"out[{j}].{name}")
     for j0, sl in _chunks(len(states)):
         us, vs, as_, Ps = (_tuple(s[i] for s in states[sl]) for i in range(4))
         u1s, v1s, a1s, P1s = (tuple(o[i] for o in out[sl]) for i in range(4))
-        _update_many(X, MX, R0, R1, R2, B, us, vs, as_, Ps, _tuple(fcs[sl]), u1s, v1s, a1s,
-                     P1s, coefs, j0)  # fmt: skip
+        _update_many(
+            X, MX, R0, R1, R2, B, us, vs, as_, Ps, _tuple(fcs[sl]), u1s, v1s, a1s, P1s, coefs, j0
+        )
 
 
 @_jit
@@ -234,12 +256,19 @@ def gather_rows(T: sp.csr_matrix, X: np.ndarray, out: np.ndarray) -> np.ndarray:
     out : ndarray, shape (m, k)
     """
     if not sp.issparse(T) or T.format != "csr":
-        raise FemError(f"gather_rows: T must be a CSR matrix, got {type(T).__name__}"
-                       f"{' (' + T.format + ')' if sp.issparse(T) else ''}")  # fmt: skip
-    if X.ndim != 2 or out.ndim != 2 or X.shape[0] != T.shape[1] or \
-            out.shape != (T.shape[0], X.shape[1]):  # fmt: skip
-        raise FemError(f"gather_rows: T {T.shape}, X {X.shape} and out {out.shape} do not "
-                       "make out = T @ X")  # fmt: skip
+        raise FemError(
+            f"gather_rows: T must be a CSR matrix, got {type(T).__name__}"
+            f"{' (' + T.format + ')' if sp.issparse(T) else ''}"
+        )
+    if (
+        X.ndim != 2
+        or out.ndim != 2
+        or X.shape[0] != T.shape[1]
+        or out.shape != (T.shape[0], X.shape[1])
+    ):
+        raise FemError(
+            f"gather_rows: T {T.shape}, X {X.shape} and out {out.shape} do not make out = T @ X"
+        )
     _check_real("gather_rows", ("T", T.data), ("X", X))
     check_output(out, "out", "CF")
     if np.may_share_memory(out, X):
@@ -285,16 +314,21 @@ def expand_parts(Ys, parts, out: np.ndarray) -> np.ndarray:
     out : ndarray, shape (n, k)
     """
     k = out.shape[1] if out.ndim == 2 else -1
-    if len(Ys) != len(parts) or not Ys or any(Y.ndim != 2 or Y.shape[1] != k for Y in Ys) \
-            or any(c.shape != (out.shape[0],) or w.shape != c.shape for c, w in parts):  # fmt: skip
-        raise FemError(f"expand_parts: blocks of shapes {[Y.shape for Y in Ys]}, parts of "
-                       f"shapes {[(c.shape, w.shape) for c, w in parts]} and out {out.shape} "
-                       "do not make out = sum_h T_h Y_h")  # fmt: skip
+    if (
+        len(Ys) != len(parts)
+        or not Ys
+        or any(Y.ndim != 2 or Y.shape[1] != k for Y in Ys)
+        or any(c.shape != (out.shape[0],) or w.shape != c.shape for c, w in parts)
+    ):
+        raise FemError(
+            f"expand_parts: blocks of shapes {[Y.shape for Y in Ys]}, parts of "
+            f"shapes {[(c.shape, w.shape) for c, w in parts]} and out {out.shape} "
+            "do not make out = sum_h T_h Y_h"
+        )
     _check_real("expand_parts", *((f"Ys[{h}]", Y) for h, Y in enumerate(Ys)))
     check_output(out, "out", "CF")
     if any(np.may_share_memory(out, Y) for Y in Ys):
-        raise FemError("expand_parts: out shares memory with a block of Ys; give it its own "
-                       "array")  # fmt: skip
+        raise FemError("expand_parts: out shares memory with a block of Ys; give it its own array")
     # Y^T of a column-major Y is row-major: one layout for the tuple whatever the
     # blocks' flags (a one-row or one-column block is both C and F), no copy
     Yts = _tuple(Y.T for Y in Ys)
@@ -357,8 +391,9 @@ def max_abs_difference(x: np.ndarray, y: np.ndarray) -> float:
     x, y : ndarray, shape (n,)
     """
     if x.shape != y.shape or x.ndim != 1:
-        raise FemError(f"max_abs_difference: two vectors of one length, got shapes "
-                         f"{x.shape} and {y.shape}")  # fmt: skip
+        raise FemError(
+            f"max_abs_difference: two vectors of one length, got shapes {x.shape} and {y.shape}"
+        )
     return float(_max_abs_difference(*_tuple((x, y))))
 
 
@@ -389,10 +424,16 @@ def check_output(x: np.ndarray, name: str, orders: str = "C") -> np.ndarray:
         Naming ``name`` and what the array is.
     """
     layout = "C" if x.flags.c_contiguous else "F" if x.flags.f_contiguous else "strided"
-    if (x.dtype != np.float64 or not x.flags.writeable or not x.flags.aligned
-            or layout[0].upper() not in orders):  # fmt: skip
-        raise FemError(f"{name}: the kernels fill writable aligned float64 arrays laid out "
-                       f"{' or '.join(orders)} (S: strided) in place, got a {x.dtype} array, "
-                       f"{'writable' if x.flags.writeable else 'read-only'}, "
-                       f"{'aligned' if x.flags.aligned else 'unaligned'}, {layout}")
+    if (
+        x.dtype != np.float64
+        or not x.flags.writeable
+        or not x.flags.aligned
+        or layout[0].upper() not in orders
+    ):
+        raise FemError(
+            f"{name}: the kernels fill writable aligned float64 arrays laid out "
+            f"{' or '.join(orders)} (S: strided) in place, got a {x.dtype} array, "
+            f"{'writable' if x.flags.writeable else 'read-only'}, "
+            f"{'aligned' if x.flags.aligned else 'unaligned'}, {layout}"
+        )
     return x

@@ -36,8 +36,12 @@ from .kernels import expand_parts, gather_rows
 from .solvers import Backend, Factor, InversePart, _output, _unit_dofs, factorize
 
 __all__ = [
-    "validate_mirror", "mirror_bases", "check_mirror_symmetric", "MirrorFactor",
-    "factorize_mirrored", "MIRROR_TOL",
+    "validate_mirror",
+    "mirror_bases",
+    "check_mirror_symmetric",
+    "MirrorFactor",
+    "factorize_mirrored",
+    "MIRROR_TOL",
 ]
 
 Mirror = tuple[np.ndarray, np.ndarray]
@@ -72,8 +76,10 @@ def validate_mirror(mirror: Mirror, n: int) -> tuple[np.ndarray, np.ndarray]:
     """
     p, s = (np.asarray(a) for a in mirror)
     if p.shape != (n,) or s.shape != (n,) or not np.issubdtype(p.dtype, np.integer):
-        raise FemError(f"a mirror (p, s) needs integer p and signs s of shape ({n},), got "
-                       f"{p.dtype} {p.shape} and {s.shape}")  # fmt: skip
+        raise FemError(
+            f"a mirror (p, s) needs integer p and signs s of shape ({n},), got "
+            f"{p.dtype} {p.shape} and {s.shape}"
+        )
     p = p.astype(np.int64)
     if n and (p.min() < 0 or p.max() >= n or not np.array_equal(p[p], np.arange(n))):
         raise FemError(f"a mirror's p must be an involution of range({n}) (p[p[i]] = i)")
@@ -82,8 +88,10 @@ def validate_mirror(mirror: Mirror, n: int) -> tuple[np.ndarray, np.ndarray]:
         raise FemError(f"a mirror's signs must be +1 or -1, got {s[i]:g} at DOF {i}")
     if not np.all(s * s[p] == 1.0):
         i = int(np.flatnonzero(s * s[p] != 1.0)[0])
-        raise FemError(f"a mirror's signs must agree within a pair: s[i] s[p[i]] = 1, but "
-                       f"DOF {i} has {s[i]:+g} and its image {int(p[i])} {s[p[i]]:+g}")
+        raise FemError(
+            f"a mirror's signs must agree within a pair: s[i] s[p[i]] = 1, but "
+            f"DOF {i} has {s[i]:+g} and its image {int(p[i])} {s[p[i]]:+g}"
+        )
     return p, s.astype(float)
 
 
@@ -128,8 +136,9 @@ def mirror_bases(mirror: Mirror, n: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
     return basis(1.0), basis(-1.0)
 
 
-def check_mirror_symmetric(A, mirror: Mirror, name: str = "matrix",
-                           tol: float = MIRROR_TOL) -> None:  # fmt: skip
+def check_mirror_symmetric(
+    A, mirror: Mirror, name: str = "matrix", tol: float = MIRROR_TOL
+) -> None:
     """Refuse ``A`` unless ``Q A Q^T = A``, row by row.
 
     The halves of :class:`MirrorFactor` drop the coupling ``Ts^T A Ta``, which is
@@ -162,9 +171,11 @@ def check_mirror_symmetric(A, mirror: Mirror, name: str = "matrix",
     if np.any(gap > bound):
         i = int(np.argmax(gap - bound))
         rel = gap[i] / max(bound[i], 1e-300) * tol
-        raise FemError(f"{name} is not symmetric under the mirror given: row {i} of "
-                       f"Q A Q^T x - A x is {gap[i]:.3e}, {rel:.1e} of |A| |x| "
-                       f"(tolerance {tol:g})")  # fmt: skip
+        raise FemError(
+            f"{name} is not symmetric under the mirror given: row {i} of "
+            f"Q A Q^T x - A x is {gap[i]:.3e}, {rel:.1e} of |A| |x| "
+            f"(tolerance {tol:g})"
+        )
 
 
 class MirrorFactor(Factor):
@@ -183,8 +194,12 @@ class MirrorFactor(Factor):
         ``Ts`` (n, ns) and ``Ta`` (n, na).
     """
 
-    def __init__(self, halves: tuple[Factor, Factor], bases: tuple[sp.csr_matrix, sp.csr_matrix],
-                 factor_time: float):  # fmt: skip
+    def __init__(
+        self,
+        halves: tuple[Factor, Factor],
+        bases: tuple[sp.csr_matrix, sp.csr_matrix],
+        factor_time: float,
+    ):
         self.halves = halves
         self.bases = bases
         self._bases_t = tuple(sp.csr_matrix(T.T) for T in bases)
@@ -202,8 +217,7 @@ class MirrorFactor(Factor):
                 raise FemError(f"a mirror basis has columns outside its half of {F.n}")
             parts.append(InversePart(F.n, col, w))
         self._parts = tuple(parts)
-        super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype,
-                         factor_time)  # fmt: skip
+        super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype, factor_time)
 
     #: :meth:`solve` writes ``out`` directly (the map back from the halves fills it)
     fills_out = True
@@ -232,8 +246,10 @@ class MirrorFactor(Factor):
         k = 1 if b.ndim == 1 else b.shape[1]
         if np.iscomplexobj(b):
             if out is not None:
-                raise FemError(f"solve: out is for a real right-hand side, got a {b.dtype} "
-                               "b; leave out to get the solution returned")  # fmt: skip
+                raise FemError(
+                    f"solve: out is for a real right-hand side, got a {b.dtype} "
+                    "b; leave out to get the solution returned"
+                )
             b2 = b.reshape(self.n, k)
             y = self.solve(np.column_stack([b2.real, b2.imag]))
             self.n_solves -= k  # counted once: as the k columns asked for
@@ -301,8 +317,14 @@ class MirrorFactor(Factor):
         return sum(F.nnz_factor() for F in self.halves)
 
 
-def factorize_mirrored(A, mirror: Mirror, backend: Backend | str = Backend.AUTO, *,
-                       name: str = "matrix", hint: str = "") -> MirrorFactor:  # fmt: skip
+def factorize_mirrored(
+    A,
+    mirror: Mirror,
+    backend: Backend | str = Backend.AUTO,
+    *,
+    name: str = "matrix",
+    hint: str = "",
+) -> MirrorFactor:
     """Factorise a mirror-symmetric matrix as its two halves.
 
     Parameters
@@ -321,8 +343,7 @@ def factorize_mirrored(A, mirror: Mirror, backend: Backend | str = Backend.AUTO,
     """
     A = sp.csc_matrix(A)
     if np.iscomplexobj(A.data):
-        raise FemError(f"{name}: the halves of a mirror factor are real, got a {A.dtype} "
-                       "matrix")  # fmt: skip
+        raise FemError(f"{name}: the halves of a mirror factor are real, got a {A.dtype} matrix")
     check_mirror_symmetric(A, mirror, name)
     t0 = time.perf_counter()
     bases = mirror_bases(mirror, A.shape[0])

@@ -117,7 +117,5 @@ def hex_laguerre(n_face: int, n_decay: int, scale: float) -> tuple[np.ndarray, n
     """
     fp, fw = quad_gauss(n_face)
     s, ws = gauss_laguerre(n_decay, scale)
-    pts = np.concatenate(
-        [np.repeat(fp, s.size, axis=0), np.tile(s, fp.shape[0])[:, None]], axis=1
-    )
+    pts = np.concatenate([np.repeat(fp, s.size, axis=0), np.tile(s, fp.shape[0])[:, None]], axis=1)
     return pts, np.repeat(fw, s.size) * np.tile(ws, fp.shape[0])

@@ -334,10 +334,21 @@ def _orth(V: list[np.ndarray], W: np.ndarray, drop: float = 1e-10) -> np.ndarray
     return Q
 
 
-def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float = 1.0,
-                          fmax: float = 2000.0, n_initial: int = 12, n_moments: int = 6,
-                          tol: float = 1e-3, max_shifts: int = 80,
-                          ordering: np.ndarray | None = None) -> ReducedModel:  # fmt: skip
+def rational_krylov_model(
+    K,
+    M,
+    C,
+    f: np.ndarray,
+    c: np.ndarray,
+    *,
+    fmin: float = 1.0,
+    fmax: float = 2000.0,
+    n_initial: int = 12,
+    n_moments: int = 6,
+    tol: float = 1e-3,
+    max_shifts: int = 80,
+    ordering: np.ndarray | None = None,
+) -> ReducedModel:
     """Reduced model by adaptive complex-shift rational Krylov (Hermite interpolation).
 
     See the module docstring for the method. The returned model has ``T = None``
@@ -379,16 +390,18 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
     m = K.shape[0]
     fs, cs = np.asarray(f), np.asarray(c)
     if K.shape != (m, m) or M.shape != K.shape or C.shape != K.shape:
-        raise FemError(f"K, M, C must be square of one shape, got {K.shape}, {M.shape}, "
-                       f"{C.shape}")  # fmt: skip
+        raise FemError(f"K, M, C must be square of one shape, got {K.shape}, {M.shape}, {C.shape}")
     if fs.shape != (m,) or cs.shape != (m,):
-        raise FemError(f"load and output vectors must have shape ({m},), got {fs.shape} "
-                       f"and {cs.shape}")  # fmt: skip
+        raise FemError(
+            f"load and output vectors must have shape ({m},), got {fs.shape} and {cs.shape}"
+        )
     if not 0.0 < fmin < fmax:
         raise FemError(f"need 0 < fmin < fmax, got {fmin}, {fmax}")
     if n_initial < 2 or n_moments < 1 or max_shifts < n_initial or not tol > 0.0:
-        raise FemError(f"need n_initial >= 2, n_moments >= 1, max_shifts >= n_initial and "
-                       f"tol > 0, got {n_initial}, {n_moments}, {max_shifts}, {tol}")  # fmt: skip
+        raise FemError(
+            f"need n_initial >= 2, n_moments >= 1, max_shifts >= n_initial and "
+            f"tol > 0, got {n_initial}, {n_moments}, {max_shifts}, {tol}"
+        )
     perm = fill_reducing_ordering(K) if ordering is None else ordering
     t_fac = 0.0
     nnz_lu = 0
@@ -430,11 +443,11 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
             Bq = B @ q
             R0, cq = basis["r"][i], V0.T @ Bq
             basis["r"][i] = np.block([[R0, cq], [cq.T, q.T @ Bq]])
-        basis["V"][:, k:k + p] = q
+        basis["V"][:, k : k + p] = q
         basis["k"] = k + p
 
     def reduced_output(freqs):
-        V = basis["V"][:, :basis["k"]]
+        V = basis["V"][:, : basis["k"]]
         Kr, Mr, Cr = (0.5 * (B + B.T) for B in basis["r"])
         return SchurSweep(Kr, Mr, Cr, V.T @ fs).output(V.T @ cs, freqs)
 
@@ -449,8 +462,11 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
         room = max(max_shifts - len(nodes), 0)
         if room < len(intervals):
             # every midpoint costs a factorisation: check only what the budget allows
-            log.warning("reduced model: max_shifts = %d reached with %d intervals unchecked",
-                        max_shifts, len(intervals) - room)  # fmt: skip
+            log.warning(
+                "reduced model: max_shifts = %d reached with %d intervals unchecked",
+                max_shifts,
+                len(intervals) - room,
+            )
             converged = False
             intervals = intervals[:room]
             if not intervals:
@@ -467,20 +483,26 @@ def rational_krylov_model(K, M, C, f: np.ndarray, c: np.ndarray, *, fmin: float 
                 err = 0.0 if hr == 0 else float("inf")
             errors.append((float(fm), err))
             worst = max(worst, err) if err < tol else worst
-            log.info("reduced model: %.1f Hz, output error %.2e (%d shifts)", fm, err,
-                     len(nodes) + 1)  # fmt: skip
+            log.info(
+                "reduced model: %.1f Hz, output error %.2e (%d shifts)", fm, err, len(nodes) + 1
+            )
             add(us)
             nodes.append(fm)
             if err >= tol:
                 nxt += [(a, fm), (fm, b)]
         intervals = nxt if converged else []
-    V = basis["V"][:, :basis["k"]].copy(order="F")  # drop the buffer's spare columns
+    V = basis["V"][:, : basis["k"]].copy(order="F")  # drop the buffer's spare columns
     Kr, Mr, Cr = (0.5 * (B + B.T) for B in basis["r"])
     basis.clear()
-    stats = ReductionStats(reduced_dofs=int(m), shifts=len(nodes),
-                           shift_hz=sorted(float(x) for x in nodes),
-                           midpoint_errors=sorted(errors),
-                           max_error=float(worst) if converged else None, nnz_lu=nnz_lu,
-                           restriction_time_s=0.0, factor_time_s=t_fac,
-                           total_time_s=time.perf_counter() - t0)  # fmt: skip
+    stats = ReductionStats(
+        reduced_dofs=int(m),
+        shifts=len(nodes),
+        shift_hz=sorted(float(x) for x in nodes),
+        midpoint_errors=sorted(errors),
+        max_error=float(worst) if converged else None,
+        nnz_lu=nnz_lu,
+        restriction_time_s=0.0,
+        factor_time_s=t_fac,
+        total_time_s=time.perf_counter() - t0,
+    )
     return ReducedModel(V, Mr, Cr, Kr, V.T @ fs, stats)

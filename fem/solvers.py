@@ -106,8 +106,15 @@ class Factor:
     #: their solution, which is then copied)
     fills_out = False
 
-    def __init__(self, backend: Backend, n: int, impl, dtype, factor_time: float,
-                 perm: np.ndarray | None = None):  # fmt: skip
+    def __init__(
+        self,
+        backend: Backend,
+        n: int,
+        impl,
+        dtype,
+        factor_time: float,
+        perm: np.ndarray | None = None,
+    ):
         self.backend = backend
         self.n = n
         self._impl = impl
@@ -145,9 +152,11 @@ class Factor:
         b = self._rhs(b)
         if out is not None:
             if np.iscomplexobj(b) or np.dtype(self.dtype).kind == "c":
-                raise FemError(f"solve: out is for a real factor and a real right-hand side, "
-                               f"got a {np.dtype(self.dtype)} factor and a {b.dtype} b; leave "
-                               "out to get the solution returned")  # fmt: skip
+                raise FemError(
+                    f"solve: out is for a real factor and a real right-hand side, "
+                    f"got a {np.dtype(self.dtype)} factor and a {b.dtype} b; leave "
+                    "out to get the solution returned"
+                )
             x = _output(out, b.shape, self.n, 1 if b.ndim == 1 else b.shape[1])
             x[...] = self.solve(b).reshape(x.shape)  # a copy: see fills_out
             return out
@@ -239,9 +248,11 @@ def _unit_dofs(n: int, dofs, width: int | None) -> tuple[np.ndarray, int]:
     d = np.asarray(dofs, dtype=np.int64).ravel()
     width = d.size if width is None else int(width)
     if width < d.size or (d.size and (d.min() < 0 or d.max() >= n)):
-        raise FemError(f"unit columns: {d.size} DOFs in range({n}) and a width of at "
-                       f"least {d.size}, got DOFs in [{d.min(initial=0)}, "
-                       f"{d.max(initial=0)}] and width {width}")  # fmt: skip
+        raise FemError(
+            f"unit columns: {d.size} DOFs in range({n}) and a width of at "
+            f"least {d.size}, got DOFs in [{d.min(initial=0)}, "
+            f"{d.max(initial=0)}] and width {width}"
+        )
     return d, width
 
 
@@ -281,9 +292,15 @@ def fill_reducing_ordering(A) -> np.ndarray:
     return np.asarray(reverse_cuthill_mckee(A.tocsr(), symmetric_mode=True), dtype=np.int64)
 
 
-def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = True,
-              ordering: np.ndarray | None = None, name: str = "matrix",
-              hint: str = "") -> Factor:  # fmt: skip
+def factorize(
+    A,
+    backend: Backend | str = Backend.AUTO,
+    *,
+    symmetric: bool = True,
+    ordering: np.ndarray | None = None,
+    name: str = "matrix",
+    hint: str = "",
+) -> Factor:
     """Factorise a sparse matrix once for repeated solves.
 
     Parameters
@@ -334,8 +351,9 @@ def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = Tru
     if ordering is not None and backend is Backend.SUPERLU:
         perm = np.asarray(ordering, dtype=np.int64)
         if perm.shape != (A.shape[0],) or np.any(np.sort(perm) != np.arange(A.shape[0])):
-            raise FemError(f"ordering must be a permutation of range({A.shape[0]}), "
-                           f"got shape {perm.shape}")  # fmt: skip
+            raise FemError(
+                f"ordering must be a permutation of range({A.shape[0]}), got shape {perm.shape}"
+            )
     t0 = time.perf_counter()
     if backend is Backend.CHOLMOD:
         if is_complex:
@@ -343,24 +361,36 @@ def factorize(A, backend: Backend | str = Backend.AUTO, *, symmetric: bool = Tru
         try:
             impl = _cholmod.cholesky(A)
         except _cholmod.CholmodNotPositiveDefiniteError as exc:
-            raise SolverError(f"{name} ({A.shape[0]} DOFs) is not positive definite "
-                              f"(CHOLMOD: {exc})" + (f"; {hint}" if hint else "")) from exc
+            raise SolverError(
+                f"{name} ({A.shape[0]} DOFs) is not positive definite "
+                f"(CHOLMOD: {exc})" + (f"; {hint}" if hint else "")
+            ) from exc
     else:
         try:
             if perm is not None:
-                impl = spla.splu(A[perm][:, perm].tocsc(), permc_spec="NATURAL",
-                                 diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+                impl = spla.splu(
+                    A[perm][:, perm].tocsc(),
+                    permc_spec="NATURAL",
+                    diag_pivot_thresh=0.0,
+                    options={"SymmetricMode": True},
+                )
             elif symmetric:
                 # structurally symmetric (real SPD or complex symmetric, e.g. the
                 # dynamic stiffness): symmetric mode keeps the minimum-degree
                 # ordering of A^T + A by preferring diagonal pivots
-                impl = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.1,
-                                 options={"SymmetricMode": True})
+                impl = spla.splu(
+                    A,
+                    permc_spec="MMD_AT_PLUS_A",
+                    diag_pivot_thresh=0.1,
+                    options={"SymmetricMode": True},
+                )
             else:
                 impl = spla.splu(A, permc_spec="COLAMD")
         except RuntimeError as exc:
-            raise SolverError(f"{name} ({A.shape[0]} DOFs): SuperLU failed ({exc})"
-                              + (f"; {hint}" if hint else "")) from exc
+            raise SolverError(
+                f"{name} ({A.shape[0]} DOFs): SuperLU failed ({exc})"
+                + (f"; {hint}" if hint else "")
+            ) from exc
     dt = time.perf_counter() - t0
     log.debug("factorised %d x %d (nnz %d) with %s in %.3f s", *A.shape, A.nnz, backend.value, dt)
     return Factor(backend, A.shape[0], impl, A.dtype, dt, perm)

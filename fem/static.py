@@ -69,8 +69,9 @@ def solve_static(
     tol : float
         Absolute tolerance on the gap residual.
     """
-    return StaticSolver(K, coupling, t, backend=backend).solve(f, coupling, t, tol=tol,
-                                                               max_iter=max_iter)
+    return StaticSolver(K, coupling, t, backend=backend).solve(
+        f, coupling, t, tol=tol, max_iter=max_iter
+    )
 
 
 def _operator(geom, n: int) -> sp.csc_matrix:
@@ -81,8 +82,7 @@ def _operator(geom, n: int) -> sp.csc_matrix:
 
 
 #: where to look when a stiffness matrix is singular or indefinite
-_HINT = ("a body or DOF without support (a rigid-body motion), or a zero or negative "
-         "stiffness")
+_HINT = "a body or DOF without support (a rigid-body motion), or a zero or negative stiffness"
 
 
 class StaticSolver:
@@ -114,8 +114,14 @@ class StaticSolver:
     backend : Backend
     """
 
-    def __init__(self, K, coupling: PointCoupling | None = None, t0: float = 0.0, *,
-                 backend: Backend | str = Backend.AUTO):  # fmt: skip
+    def __init__(
+        self,
+        K,
+        coupling: PointCoupling | None = None,
+        t0: float = 0.0,
+        *,
+        backend: Backend | str = Backend.AUTO,
+    ):
         self.K = sp.csc_matrix(K)
         self.n = self.K.shape[0]
         self._geom0 = None
@@ -127,18 +133,31 @@ class StaticSolver:
         self._geom0 = geom
         self._k0 = np.asarray(coupling.reference_stiffness(), dtype=float)
         self._G0 = _operator(geom, self.n)
-        self.factor = factorize((self.K + self._G0.T @ sp.diags(self._k0) @ self._G0).tocsc(),
-                                backend, name="the stiffness matrix K with the coupling's "
-                                "reference springs", hint=_HINT)  # fmt: skip
+        self.factor = factorize(
+            (self.K + self._G0.T @ sp.diags(self._k0) @ self._G0).tocsc(),
+            backend,
+            name="the stiffness matrix K with the coupling's reference springs",
+            hint=_HINT,
+        )
         self._Z0: np.ndarray | None = None  # K_0^{-1} G_0^T, on first need
 
     def _same_points(self, geom) -> bool:
         g0 = self._geom0
-        return (g0.dofs.shape == geom.dofs.shape and np.array_equal(g0.dofs, geom.dofs)
-                and np.array_equal(g0.coeffs, geom.coeffs))  # fmt: skip
+        return (
+            g0.dofs.shape == geom.dofs.shape
+            and np.array_equal(g0.dofs, geom.dofs)
+            and np.array_equal(g0.coeffs, geom.coeffs)
+        )
 
-    def solve(self, f: np.ndarray, coupling: PointCoupling | None = None, t: float = 0.0, *,
-              tol: float = 1e-13, max_iter: int = 100) -> StaticSolution:  # fmt: skip
+    def solve(
+        self,
+        f: np.ndarray,
+        coupling: PointCoupling | None = None,
+        t: float = 0.0,
+        *,
+        tol: float = 1e-13,
+        max_iter: int = 100,
+    ) -> StaticSolution:
         """Equilibrium ``K u + G^T F(G u + r) = f`` with ``coupling`` at ``t`` (s).
 
         Parameters
@@ -155,8 +174,9 @@ class StaticSolver:
         if f.shape != (self.n,):
             raise FemError(f"load must have shape ({self.n},), got {f.shape}")
         if (coupling is None) != (self._geom0 is None):
-            raise FemError("StaticSolver: solve with a coupling exactly when the solver "
-                           "was built with one")  # fmt: skip
+            raise FemError(
+                "StaticSolver: solve with a coupling exactly when the solver was built with one"
+            )
         if coupling is None:
             return StaticSolution(self.factor.solve(f), np.zeros(0), np.zeros(0), 0)
         geom = coupling.geometry(t)
@@ -191,4 +211,4 @@ class StaticSolver:
         Cinv = np.diag(np.concatenate([1.0 / k, -1.0 / self._k0]))
         S = Cinv + U @ Y
         X = X - Y @ np.linalg.solve(S, U @ X)
-        return X[:, 0], X[:, 1:1 + nc]
+        return X[:, 0], X[:, 1 : 1 + nc]

@@ -111,6 +111,7 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
+
 class MaterialId(enum.IntEnum):
     """Material ids carried by the cells."""
 
@@ -168,13 +169,15 @@ class Rail(enum.Enum):
 HEX_FACE_LOCAL_NODES: Mapping[Boundary, tuple[int, ...]] = MappingProxyType(
     {
         b: tuple(int(i) for i in HEX8_FACES[k])
-        for b, k in ((Boundary.LEFT_SIDE, 0),  # zeta = -1 face, normal -z
-                     (Boundary.RIGHT_SIDE, 1),  # zeta = +1, normal +z
-                     (Boundary.BOTTOM, 2),  # eta = -1, normal -y
-                     (Boundary.START_END, 5),  # xi = -1, normal -x
-                     (Boundary.FINISH_END, 3))  # xi = +1, normal +x
+        for b, k in (
+            (Boundary.LEFT_SIDE, 0),  # zeta = -1 face, normal -z
+            (Boundary.RIGHT_SIDE, 1),  # zeta = +1, normal +z
+            (Boundary.BOTTOM, 2),  # eta = -1, normal -y
+            (Boundary.START_END, 5),  # xi = -1, normal -x
+            (Boundary.FINISH_END, 3),
+        )  # xi = +1, normal +x
     }
-)  # fmt: skip
+)
 
 
 # --------------------------------------------------------------------------- geometry
@@ -235,10 +238,19 @@ class Track3DGeometry:
 
     def __post_init__(self) -> None:
         for name in (
-            "length", "sleeper_spacing", "sleeper_length", "sleeper_width", "sleeper_mass",
-            "sleeper_density", "ballast_depth", "shoulder_width", "subgrade_depth",
-            "half_width", "rail_centre_distance", "rail_seat_width",
-        ):  # fmt: skip
+            "length",
+            "sleeper_spacing",
+            "sleeper_length",
+            "sleeper_width",
+            "sleeper_mass",
+            "sleeper_density",
+            "ballast_depth",
+            "shoulder_width",
+            "subgrade_depth",
+            "half_width",
+            "rail_centre_distance",
+            "rail_seat_width",
+        ):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise FemError(f"Track3DGeometry.{name} must be a finite number > 0, got {v!r}")
@@ -308,9 +320,17 @@ class Track3DGeometry:
 
 
 _COUNT_FIELDS = (
-    "nx_sleeper", "nx_crib", "nz_centre", "nz_seat", "nz_sleeper_end", "nz_shoulder",
-    "nz_side", "ny_sleeper", "ny_ballast", "ny_subgrade",
-)  # fmt: skip
+    "nx_sleeper",
+    "nx_crib",
+    "nz_centre",
+    "nz_seat",
+    "nz_sleeper_end",
+    "nz_shoulder",
+    "nz_side",
+    "ny_sleeper",
+    "ny_ballast",
+    "ny_subgrade",
+)
 
 
 @dataclass(frozen=True)
@@ -386,8 +406,9 @@ class MeshResolution:
         kw = {f: 2 * getattr(self, f) for f in _COUNT_FIELDS}
         stride = tuple(s for s in self.subgrade_x_stride for _ in range(2))
         sg = None if self.subgrade_growth is None else math.sqrt(self.subgrade_growth)
-        return MeshResolution(growth=math.sqrt(self.growth), subgrade_x_stride=stride,
-                                  subgrade_growth=sg, **kw)  # fmt: skip
+        return MeshResolution(
+            growth=math.sqrt(self.growth), subgrade_x_stride=stride, subgrade_growth=sg, **kw
+        )
 
     @property
     def subgrade_ratio(self) -> float:
@@ -412,20 +433,24 @@ class MeshResolution:
         if not (math.isfinite(self.growth) and self.growth >= 1.0):
             raise FemError(f"MeshResolution.growth must be >= 1, got {self.growth!r}")
         sg = self.subgrade_growth
-        if sg is not None and not (isinstance(sg, (int, float)) and math.isfinite(sg)
-                                   and sg >= 1.0):  # fmt: skip
+        if sg is not None and not (
+            isinstance(sg, (int, float)) and math.isfinite(sg) and sg >= 1.0
+        ):
             raise FemError(f"MeshResolution.subgrade_growth must be None or >= 1, got {sg!r}")
         st = tuple(self.subgrade_x_stride)
         object.__setattr__(self, "subgrade_x_stride", st)
         if st and len(st) != self.ny_subgrade:
-            raise FemError(f"MeshResolution.subgrade_x_stride needs {self.ny_subgrade} "
-                           f"entries (one per subgrade layer) or none, got {st!r}")  # fmt: skip
+            raise FemError(
+                f"MeshResolution.subgrade_x_stride needs {self.ny_subgrade} "
+                f"entries (one per subgrade layer) or none, got {st!r}"
+            )
         if any(isinstance(v, bool) or not isinstance(v, int) or v < 1 for v in st):
-            raise FemError(f"MeshResolution.subgrade_x_stride must hold integers >= 1, "
-                           f"got {st!r}")  # fmt: skip
+            raise FemError(f"MeshResolution.subgrade_x_stride must hold integers >= 1, got {st!r}")
         if any(b % a for a, b in zip(st[:-1], st[1:], strict=False)):
-            raise FemError(f"MeshResolution.subgrade_x_stride: each stride must divide the "
-                           f"next one down (coarser with depth), got {st!r}")  # fmt: skip
+            raise FemError(
+                f"MeshResolution.subgrade_x_stride: each stride must divide the "
+                f"next one down (coarser with depth), got {st!r}"
+            )
 
 
 class MeshPreset(enum.Enum):
@@ -443,13 +468,22 @@ _DEFAULT_OPTIONS = MeshResolution(nx_sleeper=4, nx_crib=4, subgrade_x_stride=(2,
 
 _PRESET_OPTIONS = {
     MeshPreset.COARSE: MeshResolution(
-        nx_sleeper=2, nx_crib=2, nz_centre=1, nz_seat=2, nz_sleeper_end=1, nz_shoulder=1,
-        nz_side=1, ny_sleeper=2, ny_ballast=1, ny_subgrade=2, growth=1.5,
+        nx_sleeper=2,
+        nx_crib=2,
+        nz_centre=1,
+        nz_seat=2,
+        nz_sleeper_end=1,
+        nz_shoulder=1,
+        nz_side=1,
+        ny_sleeper=2,
+        ny_ballast=1,
+        ny_subgrade=2,
+        growth=1.5,
     ),
     MeshPreset.DEFAULT: _DEFAULT_OPTIONS,
     # the default with every element split in two in each direction
     MeshPreset.FINE: _DEFAULT_OPTIONS.refined(),
-}  # fmt: skip
+}
 
 _PRESET_LENGTH = {MeshPreset.COARSE: 12.0, MeshPreset.DEFAULT: 90.0, MeshPreset.FINE: 90.0}
 
@@ -685,18 +719,25 @@ def build_track_mesh(
     in_sl = cell_in_sleeper[:, None, None]
     crib = Region.CRIB if g.cribs else 0
     region = np.select(
-        [jc < j_f, bed & under, (bed | sl_layer) & shoulder, sl_layer & under & in_sl,
-         sl_layer & under],
+        [
+            jc < j_f,
+            bed & under,
+            (bed | sl_layer) & shoulder,
+            sl_layer & under & in_sl,
+            sl_layer & under,
+        ],
         [Region.SUBGRADE, Region.BALLAST, Region.SHOULDER, Region.SLEEPER, crib],
         default=0,
-    ).astype(np.int8)  # fmt: skip
+    ).astype(np.int8)
     # x-stride of every cell layer (subgrade layers counted from the formation down)
     stride = np.ones(ny - 1, dtype=np.int64)
     stride[:j_f] = o.layer_x_stride[::-1]
     if (nx - 1) % stride.max():
-        raise FemError(f"{nx - 1} x-intervals are not a multiple of the largest subgrade "
-                       f"x-stride {stride.max()}; change the length or "
-                       "subgrade_x_stride")  # fmt: skip
+        raise FemError(
+            f"{nx - 1} x-intervals are not a multiple of the largest subgrade "
+            f"x-stride {stride.max()}; change the length or "
+            "subgrade_x_stride"
+        )
     region = np.array(np.broadcast_to(region, (nx - 1, ny - 1, nz - 1)))
     region[np.arange(nx - 1)[:, None] % stride[None, :] != 0, :] = 0  # covered by coarse cells
     I, J, K = np.nonzero(region)
@@ -707,8 +748,16 @@ def build_track_mesh(
     def nid(i, j, k):
         return (i * ny + j) * nz + k
 
-    corners = ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0),
-               (0, 0, 1), (1, 0, 1), (1, 1, 1), (0, 1, 1))  # fmt: skip
+    corners = (
+        (0, 0, 0),
+        (1, 0, 0),
+        (1, 1, 0),
+        (0, 1, 0),
+        (0, 0, 1),
+        (1, 0, 1),
+        (1, 1, 1),
+        (0, 1, 1),
+    )
     full = np.stack([nid(I + di * S, J + dj, K + dk) for di, dj, dk in corners], axis=1)
     used = np.zeros(nx * ny * nz, dtype=bool)
     used[full] = True
@@ -723,8 +772,9 @@ def build_track_mesh(
     i0 = gi[h] - gi[h] % s_below[h]
     i1 = i0 + s_below[h]
     t = (x[gi[h]] - x[i0]) / (x[i1] - x[i0])
-    hanging_masters = np.stack([new_id[nid(i0, gj[h], gk[h])], new_id[nid(i1, gj[h], gk[h])]],
-                               axis=1).astype(np.int64)  # fmt: skip
+    hanging_masters = np.stack(
+        [new_id[nid(i0, gj[h], gk[h])], new_id[nid(i1, gj[h], gk[h])]], axis=1
+    ).astype(np.int64)
     if not (used[nid(i0, gj[h], gk[h])].all() and used[nid(i1, gj[h], gk[h])].all()):
         raise FemError("a hanging node has no master node (internal mesh error)")
     hanging_weights = np.stack([1.0 - t, t], axis=1)
@@ -773,14 +823,21 @@ def build_track_mesh(
         hanging_weights=hanging_weights,
         _rail_seats=seats,
     )
-    logger.info("3D track mesh: %d nodes (%d hanging), %d cells, %d DOFs", mesh.n_nodes,
-                h.size, mesh.n_cells, mesh.n_dofs)  # fmt: skip
+    logger.info(
+        "3D track mesh: %d nodes (%d hanging), %d cells, %d DOFs",
+        mesh.n_nodes,
+        h.size,
+        mesh.n_cells,
+        mesh.n_dofs,
+    )
     return mesh
 
 
-def preset_mesh(preset: MeshPreset | str = MeshPreset.DEFAULT, length: float | None = None,
-                **geometry_overrides) -> TrackMesh3D:  # fmt: skip
+def preset_mesh(
+    preset: MeshPreset | str = MeshPreset.DEFAULT, length: float | None = None, **geometry_overrides
+) -> TrackMesh3D:
     """Mesh of a named preset, optionally with another length (m) or geometry fields."""
     p = _as_preset(preset)
-    return build_track_mesh(preset_geometry(p, length=length, **geometry_overrides),
-                            preset_options(p))  # fmt: skip
+    return build_track_mesh(
+        preset_geometry(p, length=length, **geometry_overrides), preset_options(p)
+    )

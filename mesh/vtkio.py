@@ -35,8 +35,15 @@ __all__ = [
 logger = logging.getLogger(__name__)
 
 #: nodes per cell of the supported meshio cell types
-_NODES_PER_CELL = {"vertex": 1, "line": 2, "triangle": 3, "quad": 4, "tetra": 4,
-                   "hexahedron": 8, "wedge": 6}  # fmt: skip
+_NODES_PER_CELL = {
+    "vertex": 1,
+    "line": 2,
+    "triangle": 3,
+    "quad": 4,
+    "tetra": 4,
+    "hexahedron": 8,
+    "wedge": 6,
+}
 
 CellsLike = np.ndarray | Sequence[tuple[str, np.ndarray]]
 
@@ -303,8 +310,14 @@ def render_mesh_png(
         grid.cell_data[name] = np.asarray(arr)
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     try:
-        plotter.add_mesh(grid, scalars=scalars, show_edges=show_edges, cmap="viridis",
-                         categories=True, show_scalar_bar=True)  # fmt: skip
+        plotter.add_mesh(
+            grid,
+            scalars=scalars,
+            show_edges=show_edges,
+            cmap="viridis",
+            categories=True,
+            show_scalar_bar=True,
+        )
         _shoot(plotter, path)
     finally:
         plotter.close()
@@ -390,10 +403,16 @@ def render_deformed_png(
     plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
     try:
         if show_undeformed:
-            plotter.add_mesh(_hex_grid(pv, points, cells), style="wireframe", color="grey",
-                             opacity=0.4)  # fmt: skip
-        plotter.add_mesh(grid, scalars=scalars, cmap="viridis", show_edges=True,
-                         scalar_bar_args={"title": f"{scalars} (x{scale:.3g})"})  # fmt: skip
+            plotter.add_mesh(
+                _hex_grid(pv, points, cells), style="wireframe", color="grey", opacity=0.4
+            )
+        plotter.add_mesh(
+            grid,
+            scalars=scalars,
+            cmap="viridis",
+            show_edges=True,
+            scalar_bar_args={"title": f"{scalars} (x{scale:.3g})"},
+        )
         _shoot(plotter, path)
     finally:
         plotter.close()
@@ -402,7 +421,9 @@ def render_deformed_png(
 
 
 def render_frames_png(
-    vtus, path: str | os.PathLike, field: str = "displacement_m",
+    vtus,
+    path: str | os.PathLike,
+    field: str = "displacement_m",
     window_size: tuple[int, int] = (1600, 900),
 ) -> Path:
     """Render ``.vtu`` frames of one instant together, off screen, to a PNG.
@@ -432,8 +453,9 @@ def render_frames_png(
             d = np.asarray(grid.point_data[field])
             grid.points = np.asarray(grid.points) + d
             grid.point_data["vertical_m"] = d[:, 1]
-            plotter.add_mesh(grid, scalars="vertical_m", cmap="viridis", show_edges=False,
-                             show_scalar_bar=False)  # fmt: skip
+            plotter.add_mesh(
+                grid, scalars="vertical_m", cmap="viridis", show_edges=False, show_scalar_bar=False
+            )
         _shoot(plotter, path)
     finally:
         plotter.close()

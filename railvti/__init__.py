@@ -33,8 +33,18 @@ _EXPORTS = {
 }
 
 __all__ = [
-    "LoadPoint", "ModelKind", "Result", "RunConfig", "Track3DOptions", "load_config",
-    "receptance2d", "receptance3d", "receptance_convergence", "run", "static2d", "static3d",
+    "LoadPoint",
+    "ModelKind",
+    "Result",
+    "RunConfig",
+    "Track3DOptions",
+    "load_config",
+    "receptance2d",
+    "receptance3d",
+    "receptance_convergence",
+    "run",
+    "static2d",
+    "static3d",
 ]
 
 

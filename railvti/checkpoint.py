@@ -38,10 +38,19 @@ from .configio import RANGE, check_ranges
 from .errors import CheckpointError
 from .output.tables import null_nan
 
-__all__ = ["Checkpointing", "Checkpoint", "CHECKPOINT_FILE", "DEFAULT_3D_SECONDS",
-           "default_checkpointing", "write_checkpoint", "read_checkpoint", "checkpoint_step",
-           "checkpoint_header",
-           "config_differences", "platform"]
+__all__ = [
+    "Checkpointing",
+    "Checkpoint",
+    "CHECKPOINT_FILE",
+    "DEFAULT_3D_SECONDS",
+    "default_checkpointing",
+    "write_checkpoint",
+    "read_checkpoint",
+    "checkpoint_step",
+    "checkpoint_header",
+    "config_differences",
+    "platform",
+]
 
 #: wall time (s) between two checkpoints of a run on the 3D track, by default: a
 #: checkpoint of the default mesh (13 vectors of 247 908 DOFs, 26 MB) takes under a second
@@ -85,8 +94,9 @@ class Checkpointing:
     def due(self, steps_since: int, seconds_since: float) -> bool:
         """Whether a checkpoint is due ``steps_since`` steps and ``seconds_since`` s
         after the last one."""
-        return ((self.every_steps > 0 and steps_since >= self.every_steps)
-                or (self.every_seconds > 0 and seconds_since >= self.every_seconds))  # fmt: skip
+        return (self.every_steps > 0 and steps_since >= self.every_steps) or (
+            self.every_seconds > 0 and seconds_since >= self.every_seconds
+        )
 
 
 def default_checkpointing(config: RunConfig) -> Checkpointing:
@@ -158,8 +168,13 @@ def platform() -> dict[str, str]:
             out[name] = version(name)
         except PackageNotFoundError:
             out[name] = "absent"
-    blas = sorted({f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
-                   for i in threadpool_info() if i.get("user_api") == "blas"})  # fmt: skip
+    blas = sorted(
+        {
+            f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')}"
+            for i in threadpool_info()
+            if i.get("user_api") == "blas"
+        }
+    )
     out["blas"] = "; ".join(blas)
     return out
 
@@ -178,14 +193,22 @@ def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
     folder = Path(folder)
     path = folder / CHECKPOINT_FILE
     tmp = folder / f".{CHECKPOINT_FILE}.tmp"
-    meta = {"format": _FORMAT, "step": ckpt.step, "n_steps": ckpt.n_steps,
-            "frames": ckpt.frames, "config": null_nan(ckpt.config),
-            "code_version": ckpt.code_version, "counters": ckpt.counters,
-            "policy": dataclasses.asdict(ckpt.policy), "platform": ckpt.platform}  # fmt: skip
+    meta = {
+        "format": _FORMAT,
+        "step": ckpt.step,
+        "n_steps": ckpt.n_steps,
+        "frames": ckpt.frames,
+        "config": null_nan(ckpt.config),
+        "code_version": ckpt.code_version,
+        "counters": ckpt.counters,
+        "policy": dataclasses.asdict(ckpt.policy),
+        "platform": ckpt.platform,
+    }
     arrays = {f"state.{k}": v for k, v in ckpt.state.to_dict().items()}
     arrays.update({f"coupling.{k}": np.asarray(v) for k, v in ckpt.coupling.items()})
-    arrays.update(u0=ckpt.u0, iterations=ckpt.iterations,
-                  meta=np.array(json.dumps(meta, allow_nan=False)))
+    arrays.update(
+        u0=ckpt.u0, iterations=ckpt.iterations, meta=np.array(json.dumps(meta, allow_nan=False))
+    )
     with signals_deferred():
         try:
             with open(tmp, "wb") as fh:
@@ -196,8 +219,9 @@ def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
             _fsync_folder(folder)
         except OSError as exc:
             tmp.unlink(missing_ok=True)
-            raise CheckpointError(f"{path}: cannot write the checkpoint "
-                                  f"({exc.strerror or exc})") from exc  # fmt: skip
+            raise CheckpointError(
+                f"{path}: cannot write the checkpoint ({exc.strerror or exc})"
+            ) from exc
     return path
 
 
@@ -226,38 +250,55 @@ def read_checkpoint(folder: str | Path) -> Checkpoint:
             arrays = {k: d[k] for k in d.files}
         meta = json.loads(str(arrays.pop("meta")))
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
-        raise CheckpointError(f"{path}: not a readable checkpoint (truncated or corrupt: "
-                              f"{type(exc).__name__})") from exc  # fmt: skip
+        raise CheckpointError(
+            f"{path}: not a readable checkpoint (truncated or corrupt: {type(exc).__name__})"
+        ) from exc
     if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
         got = meta.get("format") if isinstance(meta, dict) else meta
         raise CheckpointError(f"{path}: expected checkpoint format {_FORMAT}, got {got!r}")
     try:
-        state = HHTState.from_dict({k.removeprefix("state."): v for k, v in arrays.items()
-                                    if k.startswith("state.")})  # fmt: skip
+        state = HHTState.from_dict(
+            {k.removeprefix("state."): v for k, v in arrays.items() if k.startswith("state.")}
+        )
         ckpt = Checkpoint(
-            step=int(meta["step"]), n_steps=int(meta["n_steps"]), state=state,
-            coupling={k.removeprefix("coupling."): v for k, v in arrays.items()
-                      if k.startswith("coupling.")},
-            u0=arrays["u0"], iterations=arrays["iterations"],
+            step=int(meta["step"]),
+            n_steps=int(meta["n_steps"]),
+            state=state,
+            coupling={
+                k.removeprefix("coupling."): v
+                for k, v in arrays.items()
+                if k.startswith("coupling.")
+            },
+            u0=arrays["u0"],
+            iterations=arrays["iterations"],
             frames=[[(float(t), str(n)) for t, n in series] for series in meta["frames"]],
-            config=dict(meta["config"]), code_version=str(meta["code_version"]),
+            config=dict(meta["config"]),
+            code_version=str(meta["code_version"]),
             counters={k: float(v) for k, v in meta["counters"].items()},
             policy=Checkpointing(**meta["policy"]),
             platform={str(k): str(v) for k, v in meta["platform"].items()},
-        )  # fmt: skip
+        )
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise CheckpointError(f"{path}: incomplete checkpoint (missing or invalid "
-                              f"{type(exc).__name__}: {exc})") from exc  # fmt: skip
+        raise CheckpointError(
+            f"{path}: incomplete checkpoint (missing or invalid {type(exc).__name__}: {exc})"
+        ) from exc
     st, n = ckpt.state, ckpt.u0.shape
     vectors = all(getattr(st, k).shape == n for k in ("u", "v", "a", "f", "fc"))
     products = st.products.shape in ((7, *n), (0, 0))
-    if not (st.step == ckpt.step and vectors and products
-            and ckpt.iterations.shape == (ckpt.step + 1,) and 0 <= ckpt.step <= ckpt.n_steps):
-        raise CheckpointError(f"{path}: inconsistent checkpoint (step {ckpt.step} of "
-                              f"{ckpt.n_steps}, state of step {st.step}, "
-                              f"{ckpt.iterations.size} iteration counts, state of "
-                              f"{st.u.size} DOFs and products of shape {st.products.shape} "
-                              f"for {ckpt.u0.size} DOFs)")  # fmt: skip
+    if not (
+        st.step == ckpt.step
+        and vectors
+        and products
+        and ckpt.iterations.shape == (ckpt.step + 1,)
+        and 0 <= ckpt.step <= ckpt.n_steps
+    ):
+        raise CheckpointError(
+            f"{path}: inconsistent checkpoint (step {ckpt.step} of "
+            f"{ckpt.n_steps}, state of step {st.step}, "
+            f"{ckpt.iterations.size} iteration counts, state of "
+            f"{st.u.size} DOFs and products of shape {st.products.shape} "
+            f"for {ckpt.u0.size} DOFs)"
+        )
     return ckpt
 
 
@@ -290,4 +331,3 @@ def config_differences(a: Mapping, b: Mapping, prefix: str = "") -> list[str]:
         elif null_nan(va) != null_nan(vb):
             out.append(key)
     return out
-

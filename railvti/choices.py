@@ -10,8 +10,15 @@ its enum, so a new member cannot be forgotten here.
 from __future__ import annotations
 
 __all__ = [
-    "MODEL_KINDS", "MODEL_PAIRS", "MESH_PRESETS", "DEFAULT_MESH_PRESET", "BOUNDARIES",
-    "LOAD_POINTS", "IRREGULARITY_PRESETS", "PARAMETER_PRESETS", "DEFAULT_PARAMETER_PRESET",
+    "MODEL_KINDS",
+    "MODEL_PAIRS",
+    "MESH_PRESETS",
+    "DEFAULT_MESH_PRESET",
+    "BOUNDARIES",
+    "LOAD_POINTS",
+    "IRREGULARITY_PRESETS",
+    "PARAMETER_PRESETS",
+    "DEFAULT_PARAMETER_PRESET",
     "CHECKPOINT_FILE",
 ]
 
@@ -35,8 +42,17 @@ LOAD_POINTS: tuple[str, ...] = ("midspan", "sleeper")
 
 #: :func:`railvti.contact.irregularity.preset_names` (``Preset`` values, in order)
 IRREGULARITY_PRESETS: tuple[str, ...] = (
-    "D11", "D12", "D13", "german-low", "german-high",
-    "fra-1", "fra-2", "fra-3", "fra-4", "fra-5", "fra-6",
+    "D11",
+    "D12",
+    "D13",
+    "german-low",
+    "german-high",
+    "fra-1",
+    "fra-2",
+    "fra-3",
+    "fra-4",
+    "fra-5",
+    "fra-6",
 )
 
 #: keys of :data:`railvti.presets.PRESETS` (parameter sets of published studies)

@@ -28,9 +28,18 @@ from .config import ModelKind, RunConfig
 from .results import Quantity, Result
 from .signals import amplitude_spectrum, dominant_frequency
 
-__all__ = ["compare_runs", "comparison_rows", "case_figures", "paper_case", "PaperCase",
-           "bogie_frequency", "PAPER_BOGIE_FREQUENCY_HZ", "FREQUENCY_RECORD_S",
-           "CONTACT_FREQUENCY", "CONTACT_BAND_HZ"]
+__all__ = [
+    "compare_runs",
+    "comparison_rows",
+    "case_figures",
+    "paper_case",
+    "PaperCase",
+    "bogie_frequency",
+    "PAPER_BOGIE_FREQUENCY_HZ",
+    "FREQUENCY_RECORD_S",
+    "CONTACT_FREQUENCY",
+    "CONTACT_BAND_HZ",
+]
 
 log = logging.getLogger(__name__)
 
@@ -51,15 +60,14 @@ def bogie_frequency(r: Result) -> tuple[float, float]:
     x = r.bogie_displacement
     if x is None:
         return float("nan"), float("nan")
-    return dominant_frequency(x[r.stats_start:], r.dt, BOGIE_BAND_HZ)
+    return dominant_frequency(x[r.stats_start :], r.dt, BOGIE_BAND_HZ)
 
 
 def _leading_wheelset(r: Result) -> np.ndarray | None:
     """Contact force of the leading wheelset (N), the mean of its wheels: on the 3D
     track the left and right rails run on the vertical profile plus and minus half
     the cross-level, the 2D track on the vertical profile alone; None without wheels."""
-    idx = [i for i in r.indices(Quantity.CONTACT_FORCE)
-           if r.channels[i].tag.split("_")[0] == "w1"]  # fmt: skip
+    idx = [i for i in r.indices(Quantity.CONTACT_FORCE) if r.channels[i].tag.split("_")[0] == "w1"]
     return r.data[:, idx].mean(axis=1) if idx else None
 
 
@@ -78,7 +86,7 @@ def _middle_pad(r: Result) -> np.ndarray | None:
 def _sleeper_passing_amplitude(r: Result, F: np.ndarray) -> float:
     """Largest amplitude of the spectrum of ``F`` (after the lead-in) within one bin of
     the sleeper-passing frequency ``V / spacing`` (N)."""
-    f, amp = amplitude_spectrum(F[r.stats_start:], r.dt)
+    f, amp = amplitude_spectrum(F[r.stats_start :], r.dt)
     fp = float(r.config["speed_kmh"]) / 3.6 / float(r.config["track"]["sleeper_spacing"])
     near = np.abs(f - fp) <= (f[1] - f[0])
     return float(np.max(amp[near])) if np.any(near) else float("nan")
@@ -88,8 +96,10 @@ def _sleeper_passing_amplitude(r: Result, F: np.ndarray) -> float:
 #: wavelengths at the paper's speeds (3-25 m: 2-33 Hz), the track's own response
 #: (wheel-on-track resonance, sleeper passing)
 CONTACT_BAND_HZ = (40.0, 500.0)
-CONTACT_FREQUENCY = (f"contact force, leading wheelset, dominant frequency "
-                     f"{CONTACT_BAND_HZ[0]:g}-{CONTACT_BAND_HZ[1]:g} Hz (Hz)")
+CONTACT_FREQUENCY = (
+    f"contact force, leading wheelset, dominant frequency "
+    f"{CONTACT_BAND_HZ[0]:g}-{CONTACT_BAND_HZ[1]:g} Hz (Hz)"
+)
 
 #: rows of compare.md whose ratio means nothing (a frequency read to one bin; the bins)
 _NO_RATIO = ("bogie dominant frequency (Hz)", "spectral resolution 1/T (Hz)")
@@ -111,26 +121,29 @@ def case_figures(r: Result) -> dict[str, float]:
         return nan if v is None else float(v)
 
     return {
-        "contact force, leading wheelset, max (kN)":
-            nan if wheelset is None else wheelset[s0:].max() / 1e3,
-        "contact force, leading wheelset, min (kN)":
-            nan if wheelset is None else wheelset[s0:].min() / 1e3,
+        "contact force, leading wheelset, max (kN)": nan
+        if wheelset is None
+        else wheelset[s0:].max() / 1e3,
+        "contact force, leading wheelset, min (kN)": nan
+        if wheelset is None
+        else wheelset[s0:].min() / 1e3,
         "contact-force DAF, all wheels": num(summ["contact_force_daf_max"]),
-        CONTACT_FREQUENCY:
-            nan if wheelset is None else dominant_frequency(wheelset[s0:], r.dt,
-                                                            CONTACT_BAND_HZ)[0],
-        "contact force at sleeper passing, leading wheelset, amplitude (kN)":
-            nan if wheelset is None else _sleeper_passing_amplitude(r, wheelset) / 1e3,
+        CONTACT_FREQUENCY: nan
+        if wheelset is None
+        else dominant_frequency(wheelset[s0:], r.dt, CONTACT_BAND_HZ)[0],
+        "contact force at sleeper passing, leading wheelset, amplitude (kN)": nan
+        if wheelset is None
+        else _sleeper_passing_amplitude(r, wheelset) / 1e3,
         "railpad force, middle pad, max (kN)": nan if pad is None else pad[s0:].max() / 1e3,
         "railpad DAF, monitored pads": num(summ["pad_force_daf_max"]),
-        f"rail acceleration {band}, peak (m/s²)":
-            num(summ.get("rail_acceleration_peak_m_s2")),
+        f"rail acceleration {band}, peak (m/s²)": num(summ.get("rail_acceleration_peak_m_s2")),
         "bogie displacement, range (mm)": nan if bogie_u is None else np.ptp(bogie_u[s0:]) * 1e3,
-        "bogie acceleration, peak (m/s²)":
-            nan if bogie_a is None else float(np.max(np.abs(bogie_a[s0:]))),
+        "bogie acceleration, peak (m/s²)": nan
+        if bogie_a is None
+        else float(np.max(np.abs(bogie_a[s0:]))),
         _NO_RATIO[0]: f_bogie,
         _NO_RATIO[1]: res,
-    }  # fmt: skip
+    }
 
 
 def comparison_rows(runs: Mapping[str, Result]) -> list[tuple[str, list[float]]]:
@@ -143,8 +156,16 @@ def _fmt(v: float) -> str:
     return "–" if not np.isfinite(v) else f"{v:.4g}"
 
 
-def _overlay(runs: Mapping[str, Result], signal, ylabel: str, title: str, path: Path, *,
-             scale: float = 1.0, fmax: float = 500.0) -> Path:
+def _overlay(
+    runs: Mapping[str, Result],
+    signal,
+    ylabel: str,
+    title: str,
+    path: Path,
+    *,
+    scale: float = 1.0,
+    fmax: float = 500.0,
+) -> Path:
     """Each run's ``signal(r)`` after the lead-in, overlaid (:func:`plot_overlay`)."""
     from .output.plots import plot_overlay
 
@@ -152,14 +173,19 @@ def _overlay(runs: Mapping[str, Result], signal, ylabel: str, title: str, path: 
     for label, r in runs.items():
         y = signal(r)
         if y is not None:
-            series.append((label, r.time[r.stats_start:], np.asarray(y[r.stats_start:]) * scale,
-                           r.dt))  # fmt: skip
+            series.append(
+                (label, r.time[r.stats_start :], np.asarray(y[r.stats_start :]) * scale, r.dt)
+            )
     return plot_overlay(series, ylabel, title, path, fmax=fmax)
 
 
-def compare_runs(runs: Mapping[str, Result], out: str | Path, *,
-                 frequency_runs: Mapping[str, Result] | None = None,
-                 title: str = "2D against 3D") -> list[Path]:  # fmt: skip
+def compare_runs(
+    runs: Mapping[str, Result],
+    out: str | Path,
+    *,
+    frequency_runs: Mapping[str, Result] | None = None,
+    title: str = "2D against 3D",
+) -> list[Path]:
     """Write ``compare.md`` and the overlay PNGs of ``runs`` to ``out``.
 
     Parameters
@@ -185,49 +211,90 @@ def compare_runs(runs: Mapping[str, Result], out: str | Path, *,
     first = next(iter(runs.values()))
     tag = f"{first.config.get('speed_kmh', '')} km/h, {first.config.get('irregularity', '')}"
     figs = [
-        ("bogie_displacement", lambda r: r.bogie_displacement, "bogie displacement (mm)",
-         "Vertical displacement of the leading bogie", 1e3, 50.0),
-        ("bogie_acceleration", lambda r: r.bogie_acceleration, "bogie acceleration (m/s²)",
-         "Vertical acceleration of the leading bogie", 1.0, 100.0),
-        ("contact_force", _leading_wheelset, "contact force (kN)",
-         "Contact force of the leading wheelset (mean of its wheels)", 1e-3, 500.0),
-        ("pad_force", _middle_pad, "railpad force (kN)",
-         "Force of the middle monitored railpad (mean over the rails)", 1e-3, 500.0),
-        ("rail_acceleration", lambda r: r.rail_acceleration_band, "rail acceleration (m/s²)",
-         f"Rail acceleration at mid-track, 0-{first.acceleration_band_hz:g} Hz", 1.0,
-         first.acceleration_band_hz),
+        (
+            "bogie_displacement",
+            lambda r: r.bogie_displacement,
+            "bogie displacement (mm)",
+            "Vertical displacement of the leading bogie",
+            1e3,
+            50.0,
+        ),
+        (
+            "bogie_acceleration",
+            lambda r: r.bogie_acceleration,
+            "bogie acceleration (m/s²)",
+            "Vertical acceleration of the leading bogie",
+            1.0,
+            100.0,
+        ),
+        (
+            "contact_force",
+            _leading_wheelset,
+            "contact force (kN)",
+            "Contact force of the leading wheelset (mean of its wheels)",
+            1e-3,
+            500.0,
+        ),
+        (
+            "pad_force",
+            _middle_pad,
+            "railpad force (kN)",
+            "Force of the middle monitored railpad (mean over the rails)",
+            1e-3,
+            500.0,
+        ),
+        (
+            "rail_acceleration",
+            lambda r: r.rail_acceleration_band,
+            "rail acceleration (m/s²)",
+            f"Rail acceleration at mid-track, 0-{first.acceleration_band_hz:g} Hz",
+            1.0,
+            first.acceleration_band_hz,
+        ),
     ]
-    paths = [_overlay(runs, sig, yl, f"{tt} ({tag})", out / f"compare_{name}.png",
-                      scale=sc, fmax=fm) for name, sig, yl, tt, sc, fm in figs]  # fmt: skip
-    lines = [f"# {title}: {tag}", "",
-             "Statistics after the lead-in; the ratio is "
-             f"{labels[-1]} / {labels[0]}. On two rails the wheelset's force and the "
-             "pad force are the means over the rails (the rails run on the vertical "
-             "profile plus and minus half the cross-level, the 2D track on the vertical "
-             "profile alone).", "",
-             "| quantity | " + " | ".join(labels) + " | ratio |",
-             "|---" * (len(labels) + 2) + "|"]  # fmt: skip
+    paths = [
+        _overlay(runs, sig, yl, f"{tt} ({tag})", out / f"compare_{name}.png", scale=sc, fmax=fm)
+        for name, sig, yl, tt, sc, fm in figs
+    ]
+    lines = [
+        f"# {title}: {tag}",
+        "",
+        "Statistics after the lead-in; the ratio is "
+        f"{labels[-1]} / {labels[0]}. On two rails the wheelset's force and the "
+        "pad force are the means over the rails (the rails run on the vertical "
+        "profile plus and minus half the cross-level, the 2D track on the vertical "
+        "profile alone).",
+        "",
+        "| quantity | " + " | ".join(labels) + " | ratio |",
+        "|---" * (len(labels) + 2) + "|",
+    ]
     for name, vals in comparison_rows(runs):
         ratio = vals[-1] / vals[0] if vals[0] and name not in _NO_RATIO else float("nan")
         lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + f" | {_fmt(ratio)} |")
-    lines += ["", "## The bogie's dominant frequency", "",
-              "Maximum of the amplitude spectrum of the leading bogie's displacement in "
-              f"{BOGIE_BAND_HZ[0]:g}-{BOGIE_BAND_HZ[1]:g} Hz after the lead-in, between bins "
-              "by a parabola (`railvti.signals.dominant_frequency`); two components "
-              "closer than the resolution 1/T are not told apart. The long-track runs "
-              "put each vehicle on the 2D track: their paper column is the paper's "
-              "value for that vehicle's model, on the assumption (the paper's) that "
-              "the bogie's frequency is the vehicle's.", "",
-              "| run | record (s) | resolution (Hz) | dominant (Hz) | paper (Hz) |",
-              "|---|---|---|---|---|"]  # fmt: skip
+    lines += [
+        "",
+        "## The bogie's dominant frequency",
+        "",
+        "Maximum of the amplitude spectrum of the leading bogie's displacement in "
+        f"{BOGIE_BAND_HZ[0]:g}-{BOGIE_BAND_HZ[1]:g} Hz after the lead-in, between bins "
+        "by a parabola (`railvti.signals.dominant_frequency`); two components "
+        "closer than the resolution 1/T are not told apart. The long-track runs "
+        "put each vehicle on the 2D track: their paper column is the paper's "
+        "value for that vehicle's model, on the assumption (the paper's) that "
+        "the bogie's frequency is the vehicle's.",
+        "",
+        "| run | record (s) | resolution (Hz) | dominant (Hz) | paper (Hz) |",
+        "|---|---|---|---|---|",
+    ]
     every = dict(runs) | dict(frequency_runs or {})
     for label, r in every.items():
         f, res = bogie_frequency(r)
         T = r.time[-1] - r.time[r.stats_start]
         kind = str(r.config.get("vehicle_model") or r.config.get("model", ""))
         paper = PAPER_BOGIE_FREQUENCY_HZ.get(kind.lower())
-        lines.append(f"| {label} | {T:.2f} | {res:.2f} | {_fmt(f)} | "
-                     f"{'–' if paper is None else paper} |")  # fmt: skip
+        lines.append(
+            f"| {label} | {T:.2f} | {res:.2f} | {_fmt(f)} | {'–' if paper is None else paper} |"
+        )
     lines += ["", "## Figures", ""]
     lines += [f"![{p.stem}]({p.name})" for p in paths]
     md = out / "compare.md"
@@ -268,8 +335,13 @@ def _long_2d_length(base: RunConfig, record_s: float) -> float:
     return round(float(np.ceil(length / s - 1e-9) * s), 9)
 
 
-def paper_case(out: str | Path, base: RunConfig | None = None, *,
-               record_s: float = FREQUENCY_RECORD_S, progress: bool = False) -> PaperCase:
+def paper_case(
+    out: str | Path,
+    base: RunConfig | None = None,
+    *,
+    record_s: float = FREQUENCY_RECORD_S,
+    progress: bool = False,
+) -> PaperCase:
     """The paper's case in 2D and in 3D, and their comparison.
 
     Writes ``out/2d`` and ``out/3d`` (each as ``railvti run``), the long-record
@@ -305,8 +377,12 @@ def paper_case(out: str | Path, base: RunConfig | None = None, *,
         ("2D", base.as_model(ModelKind.TWO_D), out / "2d", False),
         ("3D", base.as_model(ModelKind.THREE_D), out / "3d", False),
         ("2D vehicle, long 2D track", long, out / "frequency" / "2d", True),
-        ("3D vehicle, long 2D track", long.replace(vehicle_model=ModelKind.THREE_D),
-         out / "frequency" / "3d-vehicle-on-2d-track", True),
+        (
+            "3D vehicle, long 2D track",
+            long.replace(vehicle_model=ModelKind.THREE_D),
+            out / "frequency" / "3d-vehicle-on-2d-track",
+            True,
+        ),
     )
     runs, freq, files = {}, {}, []
     for label, cfg, folder, long_record in cases:

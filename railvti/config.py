@@ -103,8 +103,9 @@ class SimulationOptions:
     start: StartState = StartState.MOVING
 
     def __post_init__(self):
-        check_integration(self.dt, self.hht_alpha, "key 'simulation.dt'",
-                          "key 'simulation.hht_alpha'")  # fmt: skip
+        check_integration(
+            self.dt, self.hht_alpha, "key 'simulation.dt'", "key 'simulation.hht_alpha'"
+        )
         if self.end_margin < 0:
             raise ConfigError(f"key 'simulation.end_margin': expected >= 0, got {self.end_margin}")
 
@@ -232,7 +233,10 @@ class RunConfig:
         """A configuration with a preset's parameter sets and ``overrides``."""
         p = get_preset(name)
         base = cls(
-            vehicle=p.vehicle, track=p.track, rail=p.rail, hertz=p.hertz,
+            vehicle=p.vehicle,
+            track=p.track,
+            rail=p.rail,
+            hertz=p.hertz,
             track2d=Track2DOptions(ballast_mass=p.ballast_mass),
             simulation=SimulationOptions(dt=p.dt, hht_alpha=p.hht_alpha),
         )
@@ -268,19 +272,25 @@ def plausibility_warnings(config: RunConfig) -> list[str]:
     warnings = []
     nyquist = 0.5 / sim.dt
     if band >= nyquist:
-        warnings.append(f"output.acceleration_band_hz = {band:g} Hz is at or above the "
-                        f"Nyquist frequency of simulation.dt = {sim.dt:g} s ({nyquist:g} Hz): "
-                        "the band-limited rail acceleration is the unfiltered one")
+        warnings.append(
+            f"output.acceleration_band_hz = {band:g} Hz is at or above the "
+            f"Nyquist frequency of simulation.dt = {sim.dt:g} s ({nyquist:g} Hz): "
+            "the band-limited rail acceleration is the unfiltered one"
+        )
     elif sim.dt * band > CHOPRA_DT_OVER_T * (1 + 1e-9):  # dt = 0.1 / band is at the limit
-        warnings.append(f"simulation.dt = {sim.dt:g} s resolves {band:g} Hz with "
-                        f"dt/T = {sim.dt * band:.2f} > {CHOPRA_DT_OVER_T:g} (Chopra's "
-                        f"limit, cited by the paper): use dt <= "
-                        f"{CHOPRA_DT_OVER_T / band:g} s for the 0-{band:g} Hz outputs")
+        warnings.append(
+            f"simulation.dt = {sim.dt:g} s resolves {band:g} Hz with "
+            f"dt/T = {sim.dt * band:.2f} > {CHOPRA_DT_OVER_T:g} (Chopra's "
+            f"limit, cited by the paper): use dt <= "
+            f"{CHOPRA_DT_OVER_T / band:g} s for the 0-{band:g} Hz outputs"
+        )
     critical, what = _critical_speed(config)
     if config.speed > critical:
-        warnings.append(f"speed_kmh = {config.speed_kmh:g} km/h is above {what} "
-                        f"({critical / KMH:.0f} km/h): the track's response there is "
-                        "resonant, and the answer of a linear model doubtful")  # fmt: skip
+        warnings.append(
+            f"speed_kmh = {config.speed_kmh:g} km/h is above {what} "
+            f"({critical / KMH:.0f} km/h): the track's response there is "
+            "resonant, and the answer of a linear model doubtful"
+        )
     return warnings
 
 
@@ -291,8 +301,10 @@ def _critical_speed(config: RunConfig) -> tuple[float, str]:
     from railvti.track.materials import Materials
 
     if config.track_kind is ModelKind.TWO_D:
-        return (winkler_critical_speed(config.track, config.rail),
-                "the 2D track's critical speed (a beam on a Winkler foundation)")  # fmt: skip
+        return (
+            winkler_critical_speed(config.track, config.rail),
+            "the 2D track's critical speed (a beam on a Winkler foundation)",
+        )
     subgrade = Materials.from_params(config.track)[MaterialId.SUBGRADE].solid
     return rayleigh_wave_speed(subgrade), "the Rayleigh wave speed of the subgrade"
 

@@ -291,8 +291,12 @@ def _in_range(value: float, spec: str) -> bool:
         below = value <= hi if spec[-1] == "]" else value < hi
         return above and below
     op, bound = spec.split()
-    return {">": value > float(bound), ">=": value >= float(bound),
-            "<": value < float(bound), "<=": value <= float(bound)}[op]  # fmt: skip
+    return {
+        ">": value > float(bound),
+        ">=": value >= float(bound),
+        "<": value < float(bound),
+        "<=": value <= float(bound),
+    }[op]
 
 
 def _check_value(key: str, value: Any, spec: str | None) -> None:

@@ -1,7 +1,12 @@
 """Exception types of the railvti application layer."""
 
-__all__ = ["RailvtiError", "ConfigError", "SimulationError", "CheckpointError",
-           "CheckpointMismatch"]
+__all__ = [
+    "RailvtiError",
+    "ConfigError",
+    "SimulationError",
+    "CheckpointError",
+    "CheckpointMismatch",
+]
 
 
 class RailvtiError(Exception):

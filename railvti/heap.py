@@ -59,12 +59,17 @@ def retain_freed_memory() -> bool:
     try:
         mallopt = ctypes.CDLL(None).mallopt  # the process's own C library
         # both or neither: set the trim threshold only once the mmap one took
-        ok = mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1 and \
-            mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
+        ok = (
+            mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD) == 1
+            and mallopt(_M_TRIM_THRESHOLD, TRIM_THRESHOLD) == 1
+        )
     except (OSError, AttributeError) as exc:
         log.debug("malloc thresholds left as they are: %s", exc)
         return False
     if ok:
-        log.info("malloc: freed memory kept for reuse (mmap threshold %d MiB, trim "
-                 "threshold %d MiB)", MMAP_THRESHOLD >> 20, TRIM_THRESHOLD >> 20)  # fmt: skip
+        log.info(
+            "malloc: freed memory kept for reuse (mmap threshold %d MiB, trim threshold %d MiB)",
+            MMAP_THRESHOLD >> 20,
+            TRIM_THRESHOLD >> 20,
+        )
     return ok

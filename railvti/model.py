@@ -51,10 +51,20 @@ from .errors import ConfigError
 from .results import Channel, Quantity
 
 __all__ = [
-    "AssembledSystem", "assemble", "TrackModel", "assemble_track", "build_track_model",
+    "AssembledSystem",
+    "assemble",
+    "TrackModel",
+    "assemble_track",
+    "build_track_model",
     "CoupledModel",
-    "MovingLoad", "Probes", "build_model", "build_models", "build_track", "system_key",
-    "track_length", "vehicle_travel",
+    "MovingLoad",
+    "Probes",
+    "build_model",
+    "build_models",
+    "build_track",
+    "system_key",
+    "track_length",
+    "vehicle_travel",
 ]
 
 log = logging.getLogger(__name__)
@@ -108,8 +118,11 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
         diagonal = float(K.diagonal()[hd].mean())
 
         def tied(Mx, Cx, Kx):
-            return (apply_ties(Q, Mx, hd), apply_ties(Q, Cx, hd),
-                    apply_ties(Q, Kx, hd, diagonal=diagonal))  # fmt: skip
+            return (
+                apply_ties(Q, Mx, hd),
+                apply_ties(Q, Cx, hd),
+                apply_ties(Q, Kx, hd, diagonal=diagonal),
+            )
 
         M, C, K = tied(M, C, K)
         rest = None if rest is None else tied(*rest)
@@ -187,8 +200,13 @@ def build_track(config: RunConfig, dofmap: DofMap) -> Track:
     from railvti.track.track3d import build_track3d
 
     o = config.track3d
-    return build_track3d(dofmap, o.build_mesh(config.track), config.track, config.rail,
-                         boundaries=o.infinite_boundaries)  # fmt: skip
+    return build_track3d(
+        dofmap,
+        o.build_mesh(config.track),
+        config.track,
+        config.rail,
+        boundaries=o.infinite_boundaries,
+    )
 
 
 @dataclass(frozen=True)
@@ -363,8 +381,10 @@ class CoupledModel(_Assembled):
         if "track_factor" not in cache:
             nt = self.n_track
             cache["track_factor"] = factorize(
-                self.K if nt == self.n_dofs else self.K[:nt, :nt], name="the track's stiffness "
-                "matrix", hint="check the stiffnesses of the rail, pads, ballast and subgrade")
+                self.K if nt == self.n_dofs else self.K[:nt, :nt],
+                name="the track's stiffness matrix",
+                hint="check the stiffnesses of the rail, pads, ballast and subgrade",
+            )
         return cache["track_factor"]
 
     def release_factors(self) -> None:
@@ -413,10 +433,12 @@ class CoupledModel(_Assembled):
             seen = self.speed * max(self.n_steps * c.simulation.dt - c.output.lead_in, 0.0)
             longest = max(spec.wavelength_band)
             if seen < longest:
-                out.append(f"the wheels travel {seen:.3g} m after output.lead_in, less than the "
-                           f"longest wavelength of profile {c.irregularity} ({longest:g} m): "
-                           f"the statistics see part of one wave of it; lengthen "
-                           f"{_track_length_key(c)}")
+                out.append(
+                    f"the wheels travel {seen:.3g} m after output.lead_in, less than the "
+                    f"longest wavelength of profile {c.irregularity} ({longest:g} m): "
+                    f"the statistics see part of one wave of it; lengthen "
+                    f"{_track_length_key(c)}"
+                )
         return out
 
     def probes(self) -> Probes:
@@ -434,9 +456,10 @@ class CoupledModel(_Assembled):
         if self.vehicle is not None:
             v = self.vehicle
             wheel_load = float(v.static_wheel_loads.mean())
-            channels += [Channel(Quantity.CONTACT_FORCE, f"wheel_{name}", f"w{name}",
-                                 static=float(f0))
-                         for name, f0 in zip(v.wheel_names, v.static_wheel_loads, strict=True)]
+            channels += [
+                Channel(Quantity.CONTACT_FORCE, f"wheel_{name}", f"w{name}", static=float(f0))
+                for name, f0 in zip(v.wheel_names, v.static_wheel_loads, strict=True)
+            ]
             n_contact = v.n_wheels
         elif self.loads:
             wheel_load = self.loads[0].force
@@ -454,10 +477,15 @@ class CoupledModel(_Assembled):
             for s in sl:
                 at = f"{pads.x[s]:.2f}m"
                 static = self.static_pad_force(r, int(s), wheel_load) if wheel_load else None
-                channels.append(Channel(
-                    Quantity.PAD_FORCE, f"{pads.rail}_sleeper_at_{at}" if multi else
-                    f"sleeper_at_{at}", f"{pads.rail}_at_{at}" if multi else f"at_{at}",
-                    static=static, x=float(pads.x[s])))  # fmt: skip
+                channels.append(
+                    Channel(
+                        Quantity.PAD_FORCE,
+                        f"{pads.rail}_sleeper_at_{at}" if multi else f"sleeper_at_{at}",
+                        f"{pads.rail}_at_{at}" if multi else f"at_{at}",
+                        static=static,
+                        x=float(pads.x[s]),
+                    )
+                )
         x_rail = tr.pads[0].midspan(self._monitor_x)
         for rl in tr.rails:
             d = int(rl.v_dofs[rl.node_at(x_rail)])
@@ -489,7 +517,8 @@ class CoupledModel(_Assembled):
                 f"are not passed by every wheel between the lead-in and the end of the run "
                 f"(front wheel at {first:.2f} m after output.lead_in, rear wheel ends at "
                 f"{last:.2f} m); move monitor_x into [{first:.2f}, {last:.2f}] m, or shorten "
-                f"output.lead_in or simulation.end_margin")
+                f"output.lead_in or simulation.end_margin"
+            )
 
 
 def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, float]:
@@ -520,8 +549,9 @@ def _check_step_back(config: RunConfig, x_rear: float) -> None:
     if sim.start is StartState.MOVING and x_rear < back:
         raise ConfigError(
             f"key 'simulation.end_margin': the rearmost wheel or load starts {x_rear:g} m from "
-            f"the rail's start; the moving start (simulation.start = \"moving\") needs at "
-            f"least one step, V dt = {back:.4g} m")
+            f'the rail\'s start; the moving start (simulation.start = "moving") needs at '
+            f"least one step, V dt = {back:.4g} m"
+        )
 
 
 def track_length(config: RunConfig) -> float:
@@ -538,8 +568,7 @@ def _track_length_key(config: RunConfig) -> str:
 
 def _profile(config: RunConfig) -> Profile:
     try:
-        return profile_from_name(config.irregularity, length=track_length(config),
-                                 seed=config.seed)  # fmt: skip
+        return profile_from_name(config.irregularity, length=track_length(config), seed=config.seed)
     except IrregularityError as exc:
         raise ConfigError(f"key 'irregularity': {exc}") from exc
 
@@ -551,8 +580,15 @@ def system_key(config: RunConfig) -> tuple:
     the irregularity, the contact law, the time step or the outputs.
     Configurations with one key share one system (:func:`build_models`).
     """
-    return (config.track_kind, config.vehicle_kind, config.vehicle, config.track,
-            config.rail, config.track2d, config.track3d)  # fmt: skip
+    return (
+        config.track_kind,
+        config.vehicle_kind,
+        config.vehicle,
+        config.track,
+        config.rail,
+        config.track2d,
+        config.track3d,
+    )
 
 
 @dataclass(eq=False)
@@ -571,9 +607,11 @@ def _structure(config: RunConfig, with_vehicle: bool) -> _Structure:
     track = build_track(config, dm)
     n_track = dm.ndofs
     rail_names = tuple(r.name for r in track.rails)
-    vehicle_model: Vehicle = (EighthCarVehicle(config.vehicle)
-                              if config.vehicle_kind is ModelKind.TWO_D
-                              else RigidVehicle(config.vehicle))
+    vehicle_model: Vehicle = (
+        EighthCarVehicle(config.vehicle)
+        if config.vehicle_kind is ModelKind.TWO_D
+        else RigidVehicle(config.vehicle)
+    )
     vehicle = vehicle_model.add_to(dm, rail_names) if with_vehicle else None
     parts = list(track.parts) + ([] if vehicle is None else vehicle.parts)
     return _Structure(dm, track, n_track, vehicle, assemble(dm.ndofs, parts, track.ties))
@@ -605,8 +643,9 @@ def build_models(configs: Sequence[RunConfig]) -> list[CoupledModel]:
     return models
 
 
-def build_model(config: RunConfig, *, profile: Profile | None = None,
-                loads: tuple[MovingLoad, ...] = ()) -> CoupledModel:  # fmt: skip
+def build_model(
+    config: RunConfig, *, profile: Profile | None = None, loads: tuple[MovingLoad, ...] = ()
+) -> CoupledModel:
     """Assemble the coupled model of ``config``, vehicle at its start position.
 
     Parameters
@@ -621,8 +660,9 @@ def build_model(config: RunConfig, *, profile: Profile | None = None,
     return _couple(config, _structure(config, with_vehicle=not loads), profile, loads)
 
 
-def _couple(config: RunConfig, st: _Structure, profile: Profile | None,
-            loads: tuple[MovingLoad, ...] = ()) -> CoupledModel:  # fmt: skip
+def _couple(
+    config: RunConfig, st: _Structure, profile: Profile | None, loads: tuple[MovingLoad, ...] = ()
+) -> CoupledModel:
     """The model of ``config`` on the structure ``st``: its loads or its vehicle's
     coupling, profile and steps."""
     dm, track, n_track, vehicle, system = st.dofmap, st.track, st.n_track, st.vehicle, st.system
@@ -633,12 +673,23 @@ def _couple(config: RunConfig, st: _Structure, profile: Profile | None,
         _check_step_back(config, x0.min())
         travel = track_length(config) - config.simulation.end_margin - x0.max()
         if travel <= 0:
-            raise ConfigError(f"key 'simulation.end_margin': loads starting at up to "
-                              f"{x0.max():.2f} m have no travel left on a "
-                              f"{track_length(config):g} m track")  # fmt: skip
+            raise ConfigError(
+                f"key 'simulation.end_margin': loads starting at up to "
+                f"{x0.max():.2f} m have no travel left on a "
+                f"{track_length(config):g} m track"
+            )
         n_steps = int(np.ceil(travel / (config.speed * dt)))
-        return CoupledModel(config, dm, track, system, n_track, np.zeros(dm.ndofs),
-                            loads=tuple(loads), speed=config.speed, n_steps=n_steps)  # fmt: skip
+        return CoupledModel(
+            config,
+            dm,
+            track,
+            system,
+            n_track,
+            np.zeros(dm.ndofs),
+            loads=tuple(loads),
+            speed=config.speed,
+            n_steps=n_steps,
+        )
     gravity = vehicle.gravity(dm.ndofs)
     profile = _profile(config) if profile is None else profile
     x0, travel = vehicle_travel(config, vehicle.wheel_x)
@@ -662,9 +713,25 @@ def _couple(config: RunConfig, st: _Structure, profile: Profile | None,
         law=law,
     )
     n_steps = int(np.ceil(travel / (config.speed * dt)))
-    log.info("coupled model: %d DOFs (%d track), %d wheels, %d steps", dm.ndofs, n_track,
-             vehicle.n_wheels, n_steps)  # fmt: skip
-    model = CoupledModel(config, dm, track, system, n_track, gravity, vehicle, coupling,
-                         profile, speed=config.speed, n_steps=n_steps)  # fmt: skip
+    log.info(
+        "coupled model: %d DOFs (%d track), %d wheels, %d steps",
+        dm.ndofs,
+        n_track,
+        vehicle.n_wheels,
+        n_steps,
+    )
+    model = CoupledModel(
+        config,
+        dm,
+        track,
+        system,
+        n_track,
+        gravity,
+        vehicle,
+        coupling,
+        profile,
+        speed=config.speed,
+        n_steps=n_steps,
+    )
     model.check_monitored()
     return model

@@ -107,8 +107,12 @@ class Preset:
 
     def __post_init__(self):
         # the checks are those of the integrator (railvti.fem.hht), re-worded with the key
-        check_integration(self.dt, self.hht_alpha, f"preset {self.name!r}: key 'dt'",
-                          f"preset {self.name!r}: key 'hht_alpha'")  # fmt: skip
+        check_integration(
+            self.dt,
+            self.hht_alpha,
+            f"preset {self.name!r}: key 'dt'",
+            f"preset {self.name!r}: key 'hht_alpha'",
+        )
         if any(not v > 0 for v in self.speeds_kmh):
             raise ConfigError(f"preset {self.name!r}: speeds must be > 0 km/h")
 
@@ -227,7 +231,12 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
     massless = preset.ballast_mass is BallastMass.NONE
     q = [
         Quantity(
-            "ballast_mass", "m_ba", paper(646.0), m_ba, "kg", "Eq. 3",
+            "ballast_mass",
+            "m_ba",
+            paper(646.0),
+            m_ba,
+            "kg",
+            "Eq. 3",
             f"Eq. 3 with Table 3 inputs gives {m_ba:.1f} kg; Table 3 lists 646 kg "
             f"({_pct(m_ba, 646.0)}). The preset keeps 646 kg in track.ballast_mass (it "
             "enters c_c, Eq. 5) but the 2D track uses "
@@ -236,58 +245,108 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
                 ": the paper's receptance peaks (74/290/1065 Hz) are reproduced only with "
                 "massless ballast (railvti receptance, mid-span: massless 74/289/1079 Hz; "
                 "a 646 kg discrete mass 47/127/293 Hz; `railvti receptance` with "
-                "[track2d] ballast_mass = \"discrete\" shows it)."
+                '[track2d] ballast_mass = "discrete" shows it).'
                 if massless
                 else "."
             ),
         ),
         Quantity(
-            "subgrade_stiffness", "k_c", paper(80e6), k_c, "N/m", "Eq. 4",
+            "subgrade_stiffness",
+            "k_c",
+            paper(80e6),
+            k_c,
+            "N/m",
+            "Eq. 4",
             f"Eq. 4 gives {k_c / 1e6:.1f} MN/m; Table 3 lists 80 MN/m "
             f"({_pct(k_c, 80e6)}); the preset keeps the table value.",
         ),
         Quantity(
-            "ballast_damping", "c_b", paper(0.0253e6), c_b, "N s/m", "Eq. 5",
+            "ballast_damping",
+            "c_b",
+            paper(0.0253e6),
+            c_b,
+            "N s/m",
+            "Eq. 5",
             "0.1 x 2 sqrt(k_b m_t) with the half-sleeper mass m_t (the paper prints m_l); "
             "agrees with Table 3 to its 3 digits.",
         ),
         Quantity(
-            "subgrade_damping", "c_c", paper(0.0455e6), c_c, "N s/m", "Eq. 5",
+            "subgrade_damping",
+            "c_c",
+            paper(0.0455e6),
+            c_c,
+            "N s/m",
+            "Eq. 5",
             "0.1 x 2 sqrt(k_c m_ba) with Table 3's k_c = 80 MN/m and m_ba = 646 kg; "
             f"with the Eq. 3/4 values it would be {c_c_formula / 1e3:.1f} kN s/m.",
         ),
         Quantity(
-            "ballast_modulus", "E_b", paper(68.44e6), E_b, "N/m^2", "Eq. 6",
+            "ballast_modulus",
+            "E_b",
+            paper(68.44e6),
+            E_b,
+            "N/m^2",
+            "Eq. 6",
             f"Eq. 6 from k_b gives {E_b / 1e6:.2f} MN/m^2 vs 68.44 in Table 3 "
             "(last-digit rounding).",
         ),
         Quantity(
-            "rayleigh_alpha", "alpha", paper(23.445), alpha, "1/s", "Eq. 7",
+            "rayleigh_alpha",
+            "alpha",
+            paper(23.445),
+            alpha,
+            "1/s",
+            "Eq. 7",
             f"xi = {preset.damping_ratio:g} on [{w1:g}, {w2:g}] rad/s; the preset stores "
             f"alpha = {preset.track.rayleigh_alpha:g}.",
         ),
         Quantity(
-            "rayleigh_beta", "beta", paper(9.9502e-5), beta, "s", "Eq. 7",
+            "rayleigh_beta",
+            "beta",
+            paper(9.9502e-5),
+            beta,
+            "s",
+            "Eq. 7",
             f"xi = {preset.damping_ratio:g} on [{w1:g}, {w2:g}] rad/s; the preset stores "
             f"beta = {preset.track.rayleigh_beta:g}.",
         ),
         Quantity(
-            "hertz_coefficient", "C_H", paper(9.351e10), C_H, "N/m^1.5", "Eq. 15",
+            "hertz_coefficient",
+            "C_H",
+            paper(9.351e10),
+            C_H,
+            "N/m^1.5",
+            "Eq. 15",
             "2E/(3(1-nu^2)) (r_r r_w)^(1/4); the paper quotes 9.351e10 N/m^1.5 in the text.",
         ),
         Quantity(
-            "static_wheel_load", "P", None, P, "N", "(M_c+2M_b+4M_w) g/8",
+            "static_wheel_load",
+            "P",
+            None,
+            P,
+            "N",
+            "(M_c+2M_b+4M_w) g/8",
             f"g = {v.gravity:g} m/s^2. The paper quotes 84.86 kN as the 'axle load' applied "
             "on the sleeper (and 85 kN in the static receptance test); neither equals the "
             f"Table 3 wheel load of {P / 1e3:.2f} kN.",
         ),
         Quantity(
-            "car_body_frequency", "f_c", paper(0.79107), f_car, "Hz", "Eq. 1, Table 1",
+            "car_body_frequency",
+            "f_c",
+            paper(0.79107),
+            f_car,
+            "Hz",
+            "Eq. 1, Table 1",
             "2-DOF eigenproblem of the 1/8 car with the wheelset fixed: m_c = M_c/8, "
             f"m_b = M_b/4, k2v/2, k1v; {f_car:.5f} Hz vs 0.79107 Hz.",
         ),
         Quantity(
-            "bogie_frequency", "f_b", paper(5.59980), f_bogie, "Hz", "Eq. 1, Table 1",
+            "bogie_frequency",
+            "f_b",
+            paper(5.59980),
+            f_bogie,
+            "Hz",
+            "Eq. 1, Table 1",
             f"same eigenproblem; {f_bogie:.5f} Hz vs 5.59980 Hz.",
         ),
     ]

@@ -15,14 +15,18 @@ from pathlib import Path
 __all__ = ["code_version", "source_files", "PRESENTATION_SOURCES"]
 
 #: the packages whose sources make up :func:`code_version`
-_SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle",
-                    "railvti.contact")  # fmt: skip
+_SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle", "railvti.contact")
 
 #: sources that only present what the cases wrote (the command line, figures, the
 #: envelopes and reports drawn from the case folders on every run): left out of
 #: :func:`code_version`, so that editing a report does not run a study again
-PRESENTATION_SOURCES = ("railvti/cli/", "railvti/report.py", "railvti/studies.py",
-                        "railvti/output/plots.py", "railvti/irregularity_report.py")
+PRESENTATION_SOURCES = (
+    "railvti/cli/",
+    "railvti/report.py",
+    "railvti/studies.py",
+    "railvti/output/plots.py",
+    "railvti/irregularity_report.py",
+)
 
 
 def source_files() -> list[Path]:
@@ -31,9 +35,14 @@ def source_files() -> list[Path]:
     roots = sorted({Path(importlib.import_module(p).__file__).parent for p in _SOURCE_PACKAGES})
     files = sorted({f for r in roots for f in r.rglob("*.py")})
     top = Path(__file__).resolve().parents[1]  # the folder that holds railvti/
-    return [f for f in files
-            if not any(f.is_relative_to(top) and f.relative_to(top).as_posix().startswith(s)
-                       for s in PRESENTATION_SOURCES)]  # fmt: skip
+    return [
+        f
+        for f in files
+        if not any(
+            f.is_relative_to(top) and f.relative_to(top).as_posix().startswith(s)
+            for s in PRESENTATION_SOURCES
+        )
+    ]
 
 
 @functools.cache

@@ -32,8 +32,15 @@ from .choices import MODEL_PAIRS
 from .compare import CONTACT_FREQUENCY, PAPER_BOGIE_FREQUENCY_HZ
 from .errors import RailvtiError
 
-__all__ = ["SweepCases", "load_sweep_cases", "compare_sweep", "vehicle_track_split",
-           "ReportError", "PAPER_RAIL_ACCELERATION", "DAF_AGREEMENT"]
+__all__ = [
+    "SweepCases",
+    "load_sweep_cases",
+    "compare_sweep",
+    "vehicle_track_split",
+    "ReportError",
+    "PAPER_RAIL_ACCELERATION",
+    "DAF_AGREEMENT",
+]
 
 #: peak rail acceleration (m/s^2) at 200 and 360 km/h read off the paper's Figs. 15-16
 PAPER_RAIL_ACCELERATION = {"2d": (167.0, 306.0), "3d": (117.0, 314.0)}
@@ -97,8 +104,10 @@ def load_sweep_cases(folder: str | Path) -> SweepCases:
 
     folder = Path(folder)
     if not (folder / "sweep.json").is_file() or not (folder / "cases.csv").is_file():
-        raise ReportError(f"{folder}: not a sweep folder (no sweep.json and cases.csv); run "
-                          "railvti envelope --out DIR first")  # fmt: skip
+        raise ReportError(
+            f"{folder}: not a sweep folder (no sweep.json and cases.csv); run "
+            "railvti envelope --out DIR first"
+        )
     out = SweepCases(folder)
     with open(folder / "cases.csv", newline="") as fh:
         rows = [r for r in csv.DictReader(fh) if r["status"] == CaseStatus.OK.value]
@@ -106,15 +115,26 @@ def load_sweep_cases(folder: str | Path) -> SweepCases:
         try:
             meta = json.loads((folder / "cases" / row["case"] / CASE_FILE).read_text())
         except (OSError, ValueError) as exc:
-            raise ReportError(f"{folder}: case {row['case']}: cannot read its {CASE_FILE} "
-                              f"({exc}); run the sweep again to complete it") from exc
+            raise ReportError(
+                f"{folder}: case {row['case']}: cannot read its {CASE_FILE} "
+                f"({exc}); run the sweep again to complete it"
+            ) from exc
         if meta.get("digest") != row["digest"]:
-            raise ReportError(f"{folder}: case {row['case']}: its folder holds another run "
-                              "than cases.csv; run the sweep again")  # fmt: skip
-        out.records.append({"model": meta["model"], "profile": row["profile"],
-                            "speed_kmh": float(row["speed_kmh"]), "varied": meta["varied"],
-                            "figures": {k: (np.nan if v is None else float(v))
-                                        for k, v in meta["figures"].items()}})  # fmt: skip
+            raise ReportError(
+                f"{folder}: case {row['case']}: its folder holds another run "
+                "than cases.csv; run the sweep again"
+            )
+        out.records.append(
+            {
+                "model": meta["model"],
+                "profile": row["profile"],
+                "speed_kmh": float(row["speed_kmh"]),
+                "varied": meta["varied"],
+                "figures": {
+                    k: (np.nan if v is None else float(v)) for k, v in meta["figures"].items()
+                },
+            }
+        )
     return out
 
 
@@ -176,25 +196,35 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
 
     items = []
     # the bogie's frequency only where the records resolve it (the issue's 0.5 Hz)
-    dev[_BOGIE_F] = [d for d, (_, fa, fb) in zip(dev[_BOGIE_F], matched)
-                     if max(fa[_RESOLUTION], fb[_RESOLUTION]) <= FREQUENCY_RESOLVED_HZ]
+    dev[_BOGIE_F] = [
+        d
+        for d, (_, fa, fb) in zip(dev[_BOGIE_F], matched)
+        if max(fa[_RESOLUTION], fb[_RESOLUTION]) <= FREQUENCY_RESOLVED_HZ
+    ]
     m_amp, m_freq = median(amplitude_keys), median(_FREQUENCIES)
     verdict = _verdict(bool(m_freq < m_amp) if np.isfinite(m_amp + m_freq) else None)
     n_bogie = len(dev[_BOGIE_F])
-    items.append(f"**Amplitudes differ more than frequencies** (paper). Median |{b}/{a} − 1| "
-                 f"over the matched cases: amplitudes {_abs_pct(m_amp)}, frequencies "
-                 f"{_abs_pct(m_freq)} (the contact force's dominant frequency in 40–500 Hz, "
-                 f"and the bogie's in the {n_bogie} cases whose records resolve it within "
-                 f"{FREQUENCY_RESOLVED_HZ:g} Hz). Verdict: **{verdict}**.")
-    sp = [(fa[_SLEEPER], fb[_SLEEPER]) for _, fa, fb in matched
-          if np.isfinite(fa[_SLEEPER]) and np.isfinite(fb[_SLEEPER])]  # fmt: skip
+    items.append(
+        f"**Amplitudes differ more than frequencies** (paper). Median |{b}/{a} − 1| "
+        f"over the matched cases: amplitudes {_abs_pct(m_amp)}, frequencies "
+        f"{_abs_pct(m_freq)} (the contact force's dominant frequency in 40–500 Hz, "
+        f"and the bogie's in the {n_bogie} cases whose records resolve it within "
+        f"{FREQUENCY_RESOLVED_HZ:g} Hz). Verdict: **{verdict}**."
+    )
+    sp = [
+        (fa[_SLEEPER], fb[_SLEEPER])
+        for _, fa, fb in matched
+        if np.isfinite(fa[_SLEEPER]) and np.isfinite(fb[_SLEEPER])
+    ]
     if sp:
         stronger = sum(x > y for x, y in sp)
         r = float(np.mean([y / x for x, y in sp]))
-        items.append(f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
-                     f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
-                     f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict (on "
-                     f"the mean): **{_verdict(bool(r < 1))}**.")
+        items.append(
+            f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
+            f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
+            f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict (on "
+            f"the mean): **{_verdict(bool(r < 1))}**."
+        )
     at300 = [(p, fa, fb) for p, fa, fb in matched if p[1] == 300.0]
     if at300:
         p, fa, fb = next((m for m in at300 if m[0][0] == "D11"), at300[0])
@@ -204,7 +234,8 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
             f"Hz (2D) and {PAPER_BOGIE_FREQUENCY_HZ['3d']} Hz (3D). This sweep ({p[0]}): "
             f"{_fmt(fa[_BOGIE_F], 3)} Hz ({a}) and {_fmt(fb[_BOGIE_F], 3)} Hz ({b}), read "
             f"from records with a resolution 1/T = {_fmt(res, 2)} Hz: differences below it "
-            "are not resolved (`railvti paper` runs a long 2D track for this figure).")
+            "are not resolved (`railvti paper` runs a long 2D track for this figure)."
+        )
     ta, tb = _tables(matched)
     worst = {}
     for key in (_CONTACT_DAF, _PAD_DAF):
@@ -213,11 +244,13 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         worst[key] = max(d) if d else np.nan
     w = list(worst.values())
     ok = None if not all(np.isfinite(w)) else max(w) <= DAF_AGREEMENT
-    items.append(f"**The 2D model predicts the dynamic increments with sufficient accuracy** "
-                 f"(paper). Largest difference of the DAF envelopes over the speeds: contact "
-                 f"force {_abs_pct(worst[_CONTACT_DAF])}, railpad force "
-                 f"{_abs_pct(worst[_PAD_DAF])}. Taking 'sufficient' as within "
-                 f"{100 * DAF_AGREEMENT:.0f} % (our reading): **{_verdict(ok)}**.")
+    items.append(
+        f"**The 2D model predicts the dynamic increments with sufficient accuracy** "
+        f"(paper). Largest difference of the DAF envelopes over the speeds: contact "
+        f"force {_abs_pct(worst[_CONTACT_DAF])}, railpad force "
+        f"{_abs_pct(worst[_PAD_DAF])}. Taking 'sufficient' as within "
+        f"{100 * DAF_AGREEMENT:.0f} % (our reading): **{_verdict(ok)}**."
+    )
     key = _rail_key(matched[0][1])
     parts = []
     for m in (a, b):
@@ -227,10 +260,12 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         hi = max((v for s, v in env.items() if s[0] == speeds[-1]), default=np.nan)
         paper = PAPER_RAIL_ACCELERATION.get(m)
         ref = f"; paper {paper[0]:g} → {paper[1]:g} m/s² (200 → 360 km/h)" if paper else ""
-        parts.append(f"{m}: {_fmt(lo)} → {_fmt(hi)} m/s² ({speeds[0]:g} → {speeds[-1]:g} "
-                     f"km/h){ref}")  # fmt: skip
-    items.append("**Peak rail acceleration** (Figs. 15–16), max over the profiles: "
-                 + "; ".join(parts) + ".")
+        parts.append(
+            f"{m}: {_fmt(lo)} → {_fmt(hi)} m/s² ({speeds[0]:g} → {speeds[-1]:g} km/h){ref}"
+        )
+    items.append(
+        "**Peak rail acceleration** (Figs. 15–16), max over the profiles: " + "; ".join(parts) + "."
+    )
     return items
 
 
@@ -242,8 +277,9 @@ def _envelope_rows(matched, a: str, b: str) -> tuple[list, list]:
     header = ["speed (km/h)"]
     for _, name in cols:
         header += [f"{name} {a}", f"{name} {b}", f"{b}/{a}"]
-    points = sorted(set(envs[_CONTACT_DAF][0]) | set(envs[_CONTACT_DAF][1]),
-                    key=lambda s: (s[1], s[0]))  # fmt: skip
+    points = sorted(
+        set(envs[_CONTACT_DAF][0]) | set(envs[_CONTACT_DAF][1]), key=lambda s: (s[1], s[0])
+    )
     rows = []
     for s in points:
         row = [f"{s[0]:g}" + (f" {_varied_text(s[1])}" if s[1] != "{}" else "")]
@@ -277,8 +313,10 @@ def vehicle_track_split(cases: SweepCases) -> dict[str, dict[str, float]]:
     tables = {m: cases.table(m) for m in pairs}
     points = sorted(set.intersection(*(set(t) for t in tables.values())))
     if not points:
-        raise ReportError(f"{cases.folder}: no case was run with all four pairs "
-                          f"({', '.join(pairs)}); run railvti envelope --pairs all")
+        raise ReportError(
+            f"{cases.folder}: no case was run with all four pairs "
+            f"({', '.join(pairs)}); run railvti envelope --pairs all"
+        )
     out = {}
     for k in tables["2d"][points[0]]:
         if k == _RESOLUTION:
@@ -290,21 +328,33 @@ def vehicle_track_split(cases: SweepCases) -> dict[str, dict[str, float]]:
         f = {m: v[ok] for m, v in f.items()}
         vehicle = 0.5 * ((f["3d-on-2d"] - f["2d"]) + (f["3d"] - f["2d-on-3d"]))
         track = 0.5 * ((f["2d-on-3d"] - f["2d"]) + (f["3d"] - f["3d-on-2d"]))
-        out[k] = {"2d": f["2d"].mean(), "3d": f["3d"].mean(),
-                  "total": (f["3d"] - f["2d"]).mean(), "vehicle": vehicle.mean(),
-                  "track": track.mean()}  # fmt: skip
+        out[k] = {
+            "2d": f["2d"].mean(),
+            "3d": f["3d"].mean(),
+            "total": (f["3d"] - f["2d"]).mean(),
+            "vehicle": vehicle.mean(),
+            "track": track.mean(),
+        }
     return out
 
 
 def _split_rows(cases: SweepCases) -> tuple[list, list]:
-    header = ["quantity", "2d", "3d", "3d − 2d", "vehicle part", "track part",
-              "vehicle share"]  # fmt: skip
+    header = ["quantity", "2d", "3d", "3d − 2d", "vehicle part", "track part", "vehicle share"]
     rows = []
     for k, d in vehicle_track_split(cases).items():
         v, tr = abs(d["vehicle"]), abs(d["track"])
         share = v / (v + tr) if v + tr > 0 else np.nan
-        rows.append([k, _fmt(d["2d"]), _fmt(d["3d"]), _fmt(d["total"]), _fmt(d["vehicle"]),
-                     _fmt(d["track"]), "–" if not np.isfinite(share) else f"{100 * share:.0f} %"])
+        rows.append(
+            [
+                k,
+                _fmt(d["2d"]),
+                _fmt(d["3d"]),
+                _fmt(d["total"]),
+                _fmt(d["vehicle"]),
+                _fmt(d["track"]),
+                "–" if not np.isfinite(share) else f"{100 * share:.0f} %",
+            ]
+        )
     return header, rows
 
 
@@ -313,8 +363,11 @@ def _ratio_figure(matched, a: str, b: str, out: Path) -> Path:
 
     key = _rail_key(matched[0][1])
     panels = []
-    for k, title in ((_CONTACT_DAF, "contact-force DAF"), (_PAD_DAF, "railpad DAF"),
-                     (key, "peak rail acceleration")):  # fmt: skip
+    for k, title in (
+        (_CONTACT_DAF, "contact-force DAF"),
+        (_PAD_DAF, "railpad DAF"),
+        (key, "peak rail acceleration"),
+    ):
         lines: dict[str, list] = {}
         for p, fa, fb in matched:
             label = p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else "")
@@ -362,24 +415,31 @@ def _html(blocks: Sequence[tuple], title: str) -> str:
         elif kind == "table":
             header, rows = args
             head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
-            trs = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
-                          for r in rows)  # fmt: skip
+            trs = "".join(
+                "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows
+            )
             body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{trs}</tbody></table>")
         elif kind == "img":
             data = base64.b64encode(args[0].read_bytes()).decode()
-            body.append(f'<figure><img alt="{html.escape(args[1])}" '
-                        f'src="data:image/png;base64,{data}"></figure>')  # fmt: skip
-    style = ("body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
-             "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
-             "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}"
-             "td:first-child,th:first-child{text-align:left}img{max-width:100%}")
-    return (f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}"
-            f"</title><style>{style}</style></head><body>\n" + "\n".join(body)
-            + "\n</body></html>\n")
+            body.append(
+                f'<figure><img alt="{html.escape(args[1])}" '
+                f'src="data:image/png;base64,{data}"></figure>'
+            )
+    style = (
+        "body{font-family:sans-serif;max-width:70em;margin:2em auto;line-height:1.4}"
+        "table{border-collapse:collapse;margin:1em 0;font-size:90%}"
+        "td,th{border:1px solid #bbb;padding:2px 6px;text-align:right}"
+        "td:first-child,th:first-child{text-align:left}img{max-width:100%}"
+    )
+    return (
+        f"<!DOCTYPE html>\n<html><head><meta charset='utf-8'><title>{html.escape(title)}"
+        f"</title><style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
+    )
 
 
-def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
-                  plots: bool = True) -> list[Path]:  # fmt: skip
+def compare_sweep(
+    folder: str | Path, *, a: str = "2d", b: str = "3d", plots: bool = True
+) -> list[Path]:
     """Write ``report.md`` and ``report.html`` (figures embedded) into a sweep folder.
 
     Parameters
@@ -408,9 +468,11 @@ def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
     folder = cases.folder
     for m in (a, b):
         if m not in cases.models:
-            raise ReportError(f"{folder}: no complete case of model {m!r} (models found: "
-                              f"{', '.join(cases.models) or 'none'}); run railvti envelope "
-                              f"--models {a} {b} --out {folder}")  # fmt: skip
+            raise ReportError(
+                f"{folder}: no complete case of model {m!r} (models found: "
+                f"{', '.join(cases.models) or 'none'}); run railvti envelope "
+                f"--models {a} {b} --out {folder}"
+            )
     matched = _matched(cases, a, b)
     if not matched:
         raise ReportError(f"{folder}: no profile and speed was run with both {a} and {b}")
@@ -418,14 +480,25 @@ def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
     sweep = json.loads((folder / "sweep.json").read_text())
     blocks: list[tuple] = [
         ("h", 1, title),
-        ("p", f"Sweep `{folder}` (code {sweep.get('code_version', '?')}): models "
-              f"{', '.join(cases.models)}; {len(cases.records)} complete cases. Ratios are "
-              f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
-              "force and the pad force are the means over the rails."),
+        (
+            "p",
+            f"Sweep `{folder}` (code {sweep.get('code_version', '?')}): models "
+            f"{', '.join(cases.models)}; {len(cases.records)} complete cases. Ratios are "
+            f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
+            "force and the pad force are the means over the rails.",
+        ),
         ("h", 2, "The paper's findings against this sweep"),
-        *([] if (a, b) == ("2d", "3d") else [
-            ("p", f"The paper compares its 2D model with its 3D model; here {a} takes the "
-                  f"place of 2D and {b} that of 3D.")]),
+        *(
+            []
+            if (a, b) == ("2d", "3d")
+            else [
+                (
+                    "p",
+                    f"The paper compares its 2D model with its 3D model; here {a} takes the "
+                    f"place of 2D and {b} that of 3D.",
+                )
+            ]
+        ),
         ("ul", _findings(cases, matched, a, b)),
         ("h", 2, "DAF envelopes and rail acceleration per speed (max over the profiles)"),
         ("table", *_envelope_rows(matched, a, b)),
@@ -438,19 +511,31 @@ def compare_sweep(folder: str | Path, *, a: str = "2d", b: str = "3d",
             if (folder / name).exists():
                 blocks.append(("img", folder / name, name))
     if {"2d", "3d", "3d-on-2d", "2d-on-3d"} <= set(cases.models):
-        blocks += [("h", 2, "What comes from the vehicle and what from the track"),
-                   ("p", "Means over the cases run with all four pairs. Each part is the "
-                         "mean of its two paths (vehicle: 2d → 3d-on-2d and 2d-on-3d → 3d; "
-                         "track: 2d → 2d-on-3d and 3d-on-2d → 3d), so the parts add up to "
-                         "3d − 2d. Vehicle share = |vehicle| / (|vehicle| + |track|)."),
-                   ("table", *_split_rows(cases))]
+        blocks += [
+            ("h", 2, "What comes from the vehicle and what from the track"),
+            (
+                "p",
+                "Means over the cases run with all four pairs. Each part is the "
+                "mean of its two paths (vehicle: 2d → 3d-on-2d and 2d-on-3d → 3d; "
+                "track: 2d → 2d-on-3d and 3d-on-2d → 3d), so the parts add up to "
+                "3d − 2d. Vehicle share = |vehicle| / (|vehicle| + |track|).",
+            ),
+            ("table", *_split_rows(cases)),
+        ]
     blocks.append(("h", 2, "Point by point"))
     for k in matched[0][1]:
         if k == _RESOLUTION:
             continue
-        rows = [[p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else ""), f"{p[1]:g}",
-                 _fmt(fa[k]), _fmt(fb[k]), _fmt(_ratio(fa[k], fb[k]))]
-                for p, fa, fb in matched]  # fmt: skip
+        rows = [
+            [
+                p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else ""),
+                f"{p[1]:g}",
+                _fmt(fa[k]),
+                _fmt(fb[k]),
+                _fmt(_ratio(fa[k], fb[k])),
+            ]
+            for p, fa, fb in matched
+        ]
         blocks += [("h", 3, k), ("table", ["profile", "speed (km/h)", a, b, f"{b}/{a}"], rows)]
     md, page = folder / "report.md", folder / "report.html"
     md.write_text(_md(blocks))

@@ -44,19 +44,25 @@ class Quantity(enum.Enum):
 
 
 _UNITS = {
-    Quantity.CONTACT_FORCE: "N", Quantity.PAD_FORCE: "N", Quantity.RAIL_DISPLACEMENT: "m",
-    Quantity.RAIL_ACCELERATION: "m_s2", Quantity.BODY_DISPLACEMENT: "m",
-    Quantity.BODY_ACCELERATION: "m_s2", Quantity.BODY_ROLL: "rad",
-}  # fmt: skip
+    Quantity.CONTACT_FORCE: "N",
+    Quantity.PAD_FORCE: "N",
+    Quantity.RAIL_DISPLACEMENT: "m",
+    Quantity.RAIL_ACCELERATION: "m_s2",
+    Quantity.BODY_DISPLACEMENT: "m",
+    Quantity.BODY_ACCELERATION: "m_s2",
+    Quantity.BODY_ROLL: "rad",
+}
 
 #: column stem of each quantity; ``{}`` takes the channel's tag
 _STEMS = {
-    Quantity.CONTACT_FORCE: "contact_force_{}", Quantity.PAD_FORCE: "pad_force_{}",
+    Quantity.CONTACT_FORCE: "contact_force_{}",
+    Quantity.PAD_FORCE: "pad_force_{}",
     Quantity.RAIL_DISPLACEMENT: "rail_displacement_{}",
     Quantity.RAIL_ACCELERATION: "rail_acceleration_{}",
-    Quantity.BODY_DISPLACEMENT: "{}_displacement", Quantity.BODY_ACCELERATION: "{}_acceleration",
+    Quantity.BODY_DISPLACEMENT: "{}_displacement",
+    Quantity.BODY_ACCELERATION: "{}_acceleration",
     Quantity.BODY_ROLL: "{}_roll",
-}  # fmt: skip
+}
 
 
 @dataclass(frozen=True)
@@ -245,61 +251,73 @@ class Result:
     # ------------------------------------------------------------------ figures
     def _stats(self, i: int) -> dict:
         c = self.channels[i]
-        return signal_stats(self.data[self.stats_start:, i], c.static)
+        return signal_stats(self.data[self.stats_start :, i], c.static)
 
     def _daf_max(self, quantity: Quantity) -> float | None:
-        dafs = [self._stats(i)["daf"] for i in self.indices(quantity)
-                if self.channels[i].static]  # fmt: skip
+        dafs = [self._stats(i)["daf"] for i in self.indices(quantity) if self.channels[i].static]
         return max(dafs) if dafs else None
 
     def summary(self) -> dict:
         """The numbers an engineer reads, as a JSON-ready mapping (SI)."""
         s0 = self.stats_start
         out: dict = {
-            "contact_force_N": {self.channels[i].name: self._stats(i)
-                                for i in self.indices(Quantity.CONTACT_FORCE)},
+            "contact_force_N": {
+                self.channels[i].name: self._stats(i) for i in self.indices(Quantity.CONTACT_FORCE)
+            },
             "contact_force_daf_max": self._daf_max(Quantity.CONTACT_FORCE),
-            "pad_force_N": {self.channels[i].name: self._stats(i)
-                            for i in self.indices(Quantity.PAD_FORCE)},
+            "pad_force_N": {
+                self.channels[i].name: self._stats(i) for i in self.indices(Quantity.PAD_FORCE)
+            },
             "pad_force_daf_max": self._daf_max(Quantity.PAD_FORCE),
-        }  # fmt: skip
+        }
         if self.indices(Quantity.RAIL_ACCELERATION):
             acc = self.of(Quantity.RAIL_ACCELERATION)[s0:]
             # on two rails: the larger of the two (per rail in the histories)
-            out.update({
-                "rail_acceleration_peak_m_s2": float(np.max(np.abs(
-                    self.rail_acceleration_bands[s0:]))),
-                "rail_acceleration_band_hz": float(self.acceleration_band_hz),
-                "rail_acceleration_peak_unfiltered_m_s2": float(np.max(np.abs(acc))),
-                "rail_acceleration_x_m": self.rail_x,
-            })  # fmt: skip
-        out["rail_displacement_m"] = {self.channels[i].name or "rail": self._stats(i)
-                                      for i in self.indices(Quantity.RAIL_DISPLACEMENT)}
+            out.update(
+                {
+                    "rail_acceleration_peak_m_s2": float(
+                        np.max(np.abs(self.rail_acceleration_bands[s0:]))
+                    ),
+                    "rail_acceleration_band_hz": float(self.acceleration_band_hz),
+                    "rail_acceleration_peak_unfiltered_m_s2": float(np.max(np.abs(acc))),
+                    "rail_acceleration_x_m": self.rail_x,
+                }
+            )
+        out["rail_displacement_m"] = {
+            self.channels[i].name or "rail": self._stats(i)
+            for i in self.indices(Quantity.RAIL_DISPLACEMENT)
+        }
         for i in self.indices(Quantity.BODY_DISPLACEMENT):
             out[f"{self.channels[i].name}_displacement_m"] = self._stats(i)
         for i in self.indices(Quantity.BODY_ACCELERATION):
             out[f"{self.channels[i].name}_acceleration_peak_m_s2"] = float(
-                np.max(np.abs(self.data[s0:, i])))
+                np.max(np.abs(self.data[s0:, i]))
+            )
         for i in self.indices(Quantity.BODY_ROLL):
             out[f"{self.channels[i].name}_roll_rad"] = self._stats(i)
-        out.update({
-            "static_wheel_load_N": self.static_wheel_load,
-            "static_pad_force_N": self.static_pad_force,
-            "contact_losses": [int(c) for c in self.contact_losses],
-            "statistics_from_s": float(self.time[s0]),
-            "dofs": int(self.dofs),
-            "steps": int(self.steps),
-            "runtime_s": float(self.runtime_s),
-            **self.extra,
-        })  # fmt: skip
+        out.update(
+            {
+                "static_wheel_load_N": self.static_wheel_load,
+                "static_pad_force_N": self.static_pad_force,
+                "contact_losses": [int(c) for c in self.contact_losses],
+                "statistics_from_s": float(self.time[s0]),
+                "dofs": int(self.dofs),
+                "steps": int(self.steps),
+                "runtime_s": float(self.runtime_s),
+                **self.extra,
+            }
+        )
         return out
 
     def history_columns(self) -> dict[str, np.ndarray]:
         """``time_s``, ``position_m`` and one column per channel (after each rail
         acceleration its band-limited version)."""
         cols = {"time_s": self.time, "position_m": self.position}
-        bands = iter(self.rail_acceleration_bands.T) if self.indices(
-            Quantity.RAIL_ACCELERATION) else iter(())  # fmt: skip
+        bands = (
+            iter(self.rail_acceleration_bands.T)
+            if self.indices(Quantity.RAIL_ACCELERATION)
+            else iter(())
+        )
         for i, c in enumerate(self.channels):
             cols[c.column()] = self.data[:, i]
             if c.quantity is Quantity.RAIL_ACCELERATION:

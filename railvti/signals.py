@@ -12,8 +12,13 @@ from types import MappingProxyType
 import numpy as np
 
 __all__ = [
-    "amplitude_spectrum", "low_pass", "signal_stats", "detect_peaks", "band_peaks",
-    "RESONANCE_BANDS", "dominant_frequency",
+    "amplitude_spectrum",
+    "low_pass",
+    "signal_stats",
+    "detect_peaks",
+    "band_peaks",
+    "RESONANCE_BANDS",
+    "dominant_frequency",
 ]
 
 
@@ -44,8 +49,9 @@ def amplitude_spectrum(signal: np.ndarray, dt: float) -> tuple[np.ndarray, np.nd
     return np.fft.rfftfreq(n, dt), amp
 
 
-def dominant_frequency(signal: np.ndarray, dt: float,
-                       band: tuple[float, float] = (2.0, 15.0)) -> tuple[float, float]:
+def dominant_frequency(
+    signal: np.ndarray, dt: float, band: tuple[float, float] = (2.0, 15.0)
+) -> tuple[float, float]:
     """Frequency of the largest amplitude of a record's spectrum in ``band``.
 
     The estimator the paper reads from its figures ("absolute value of the
@@ -110,8 +116,9 @@ def signal_stats(x: np.ndarray, static: float | None = None) -> dict:
     return out
 
 
-def detect_peaks(frequencies: np.ndarray, amplitude: np.ndarray,
-                 prominence: float = 0.1) -> np.ndarray:
+def detect_peaks(
+    frequencies: np.ndarray, amplitude: np.ndarray, prominence: float = 0.1
+) -> np.ndarray:
     """Resonance peaks of a receptance curve (Hz).
 
     A peak is a local maximum of ``log |H|`` with at least ``prominence``
@@ -132,8 +139,9 @@ RESONANCE_BANDS: Mapping[str, tuple[float, float]] = MappingProxyType(
 )
 
 
-def band_peaks(frequencies, amplitude,
-               bands: Mapping[str, tuple[float, float]] = RESONANCE_BANDS) -> dict[str, float]:
+def band_peaks(
+    frequencies, amplitude, bands: Mapping[str, tuple[float, float]] = RESONANCE_BANDS
+) -> dict[str, float]:
     """Most prominent local maximum of ``log |H|`` in each band.
 
     Parameters

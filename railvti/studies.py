@@ -27,8 +27,14 @@ from .errors import ConfigError
 from .model import build_models
 from .output.tables import write_json
 
-__all__ = ["EnvelopeStudy", "daf_envelope", "envelope_from_cases", "study_cases",
-           "DEFAULT_BATCH_3D", "SPECTRUM_GRID_HZ"]
+__all__ = [
+    "EnvelopeStudy",
+    "daf_envelope",
+    "envelope_from_cases",
+    "study_cases",
+    "DEFAULT_BATCH_3D",
+    "SPECTRUM_GRID_HZ",
+]
 
 log = logging.getLogger(__name__)
 
@@ -36,8 +42,9 @@ log = logging.getLogger(__name__)
 DEFAULT_BATCH_3D = 27
 
 
-def study_cases(base: RunConfig, speeds_kmh: Sequence[float],
-                profiles: Sequence[str]) -> list[RunConfig]:
+def study_cases(
+    base: RunConfig, speeds_kmh: Sequence[float], profiles: Sequence[str]
+) -> list[RunConfig]:
     """The independent configurations of a speed x profile study."""
     return [base.replace(speed_kmh=float(v), irregularity=p) for p in profiles for v in speeds_kmh]
 
@@ -98,21 +105,38 @@ class EnvelopeStudy:
         paths = [out / "envelope.csv", out / "envelope.json"]
         with open(paths[0], "w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(["profile", "speed_kmh", "contact_force_daf", "pad_force_daf",
-                        "rail_acceleration_peak_m_s2"])
+            w.writerow(
+                [
+                    "profile",
+                    "speed_kmh",
+                    "contact_force_daf",
+                    "pad_force_daf",
+                    "rail_acceleration_peak_m_s2",
+                ]
+            )
             for i, p in enumerate(self.profiles):
                 for j, v in enumerate(self.speeds_kmh):
-                    w.writerow([p, f"{v:g}", f"{self.contact_daf[i, j]:.6f}",
-                                f"{self.pad_daf[i, j]:.6f}", f"{self.rail_acceleration[i, j]:.4f}"])
-        write_json(paths[1], {
-            "speeds_kmh": self.speeds_kmh.tolist(),
-            "profiles": list(self.profiles),
-            "contact_force_daf": self.contact_daf.tolist(),
-            "pad_force_daf": self.pad_daf.tolist(),
-            "contact_force_daf_envelope": self.contact_envelope.tolist(),
-            "pad_force_daf_envelope": self.pad_envelope.tolist(),
-            "rail_acceleration_peak_m_s2": self.rail_acceleration.tolist(),
-        })
+                    w.writerow(
+                        [
+                            p,
+                            f"{v:g}",
+                            f"{self.contact_daf[i, j]:.6f}",
+                            f"{self.pad_daf[i, j]:.6f}",
+                            f"{self.rail_acceleration[i, j]:.4f}",
+                        ]
+                    )
+        write_json(
+            paths[1],
+            {
+                "speeds_kmh": self.speeds_kmh.tolist(),
+                "profiles": list(self.profiles),
+                "contact_force_daf": self.contact_daf.tolist(),
+                "pad_force_daf": self.pad_daf.tolist(),
+                "contact_force_daf_envelope": self.contact_envelope.tolist(),
+                "pad_force_daf_envelope": self.pad_envelope.tolist(),
+                "rail_acceleration_peak_m_s2": self.rail_acceleration.tolist(),
+            },
+        )
         if plots:
             from .output.plots import plot_envelope, plot_rail_acceleration, plot_spectrum_map
 
@@ -159,19 +183,27 @@ def daf_envelope(
     results = []
     with tqdm(total=len(cases), disable=not progress, unit="case", desc="envelope") as bar:
         for b in range(0, len(models), batch_size):
-            results += simulate_many(models[b:b + batch_size])
+            results += simulate_many(models[b : b + batch_size])
             bar.update(len(results) - bar.n)
     figures, spectra = {}, {}
     for cfg, r in zip(cases, results):
         s = r.summary()
         key = (cfg.irregularity, cfg.speed_kmh)
-        figures[key] = (s["contact_force_daf_max"], s["pad_force_daf_max"],
-                        s["rail_acceleration_peak_m_s2"])  # fmt: skip
+        figures[key] = (
+            s["contact_force_daf_max"],
+            s["pad_force_daf_max"],
+            s["rail_acceleration_peak_m_s2"],
+        )
         spectra[key] = amplitude_spectrum(r.contact_force[:, 0], r.dt)
-        log.info("%s %g km/h: contact DAF %.3f, pad DAF %.3f", cfg.irregularity,
-                 cfg.speed_kmh, *figures[key][:2])  # fmt: skip
-    return envelope_from_cases(speeds, list(profiles), figures, spectra,
-                               sleeper_spacing=base.track.sleeper_spacing)
+        log.info(
+            "%s %g km/h: contact DAF %.3f, pad DAF %.3f",
+            cfg.irregularity,
+            cfg.speed_kmh,
+            *figures[key][:2],
+        )
+    return envelope_from_cases(
+        speeds, list(profiles), figures, spectra, sleeper_spacing=base.track.sleeper_spacing
+    )
 
 
 #: frequencies (Hz) of the spectrum maps: the records of different speeds have
@@ -179,8 +211,14 @@ def daf_envelope(
 SPECTRUM_GRID_HZ = np.linspace(0.0, 500.0, 1001)
 
 
-def envelope_from_cases(speeds_kmh: np.ndarray, profiles: Sequence[str], figures: dict,
-                        spectra: dict, *, sleeper_spacing: float) -> EnvelopeStudy:
+def envelope_from_cases(
+    speeds_kmh: np.ndarray,
+    profiles: Sequence[str],
+    figures: dict,
+    spectra: dict,
+    *,
+    sleeper_spacing: float,
+) -> EnvelopeStudy:
     """Collect the cases' figures into an :class:`EnvelopeStudy`.
 
     Parameters
@@ -210,5 +248,6 @@ def envelope_from_cases(speeds_kmh: np.ndarray, profiles: Sequence[str], figures
             f, a = spectra[(p, float(v))]
             amp[j] = np.interp(SPECTRUM_GRID_HZ, f, a)
         maps[p] = (SPECTRUM_GRID_HZ, amp)
-    return EnvelopeStudy(speeds, list(profiles), cdaf, pdaf, acc, maps,
-                         sleeper_spacing=sleeper_spacing)
+    return EnvelopeStudy(
+        speeds, list(profiles), cdaf, pdaf, acc, maps, sleeper_spacing=sleeper_spacing
+    )

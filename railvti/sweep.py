@@ -57,9 +57,25 @@ from .output.tables import null_nan, write_json
 from .provenance import code_version
 from .studies import DEFAULT_BATCH_3D, EnvelopeStudy, envelope_from_cases
 
-__all__ = ["SweepOptions", "Study", "Case", "CaseStatus", "Outcome", "SweepResult",
-           "Executor", "PAIRS", "CASE_FILE", "DASK_TIMEOUT_S", "load_study", "run_sweep",
-           "run_batch", "batch_key", "case_digest", "plan_batches", "varied_label"]
+__all__ = [
+    "SweepOptions",
+    "Study",
+    "Case",
+    "CaseStatus",
+    "Outcome",
+    "SweepResult",
+    "Executor",
+    "PAIRS",
+    "CASE_FILE",
+    "DASK_TIMEOUT_S",
+    "load_study",
+    "run_sweep",
+    "run_batch",
+    "batch_key",
+    "case_digest",
+    "plan_batches",
+    "varied_label",
+]
 
 log = logging.getLogger(__name__)
 
@@ -73,6 +89,7 @@ PAIRS: dict[str, tuple[ModelKind, ModelKind]] = {
 
 #: keys a study sets through its own fields, not through ``vary``
 _SWEPT_KEYS = ("model", "vehicle_model", "track_model", "speed_kmh", "irregularity")
+
 
 class CaseStatus(enum.Enum):
     """A case's ``status`` in ``cases.csv``."""
@@ -124,37 +141,48 @@ class SweepOptions:
     case_plots: bool = False
 
     def __post_init__(self):
-        for key, values in (("models", self.models), ("speeds_kmh", self.speeds_kmh),
-                            ("profiles", self.profiles)):  # fmt: skip
+        for key, values in (
+            ("models", self.models),
+            ("speeds_kmh", self.speeds_kmh),
+            ("profiles", self.profiles),
+        ):
             if not values:
                 raise ConfigError(f"key 'sweep.{key}': expected at least one value, got none")
             if len(set(values)) != len(values):
-                raise ConfigError(f"key 'sweep.{key}': expected distinct values, got "
-                                  f"{list(values)}")  # fmt: skip
+                raise ConfigError(
+                    f"key 'sweep.{key}': expected distinct values, got {list(values)}"
+                )
         for m in self.models:
             if m not in PAIRS:
-                raise ConfigError(f"key 'sweep.models': expected pairs among "
-                                  f"{', '.join(PAIRS)}, got {m!r}")  # fmt: skip
+                raise ConfigError(
+                    f"key 'sweep.models': expected pairs among {', '.join(PAIRS)}, got {m!r}"
+                )
         for v in self.speeds_kmh:
             if not (np.isfinite(v) and v > 0):
-                raise ConfigError(f"key 'sweep.speeds_kmh': expected positive finite speeds "
-                                  f"(km/h), got {v}")  # fmt: skip
+                raise ConfigError(
+                    f"key 'sweep.speeds_kmh': expected positive finite speeds (km/h), got {v}"
+                )
         from railvti.contact.irregularity import preset_names
 
         canonical = {n.lower(): n for n in (*preset_names(), "smooth")}
         for p in self.profiles:
             if p.lower() not in canonical:
-                raise ConfigError(f"key 'sweep.profiles': expected presets among "
-                                  f"{', '.join(preset_names())}, smooth; got {p!r}")
+                raise ConfigError(
+                    f"key 'sweep.profiles': expected presets among "
+                    f"{', '.join(preset_names())}, smooth; got {p!r}"
+                )
         # one spelling per profile: 'd11' and 'D11' are one case, one folder, one digest
         names = tuple(canonical[p.lower()] for p in self.profiles)
         if len(set(names)) != len(names):
-            raise ConfigError(f"key 'sweep.profiles': expected distinct values, got "
-                              f"{list(self.profiles)}")  # fmt: skip
+            raise ConfigError(
+                f"key 'sweep.profiles': expected distinct values, got {list(self.profiles)}"
+            )
         object.__setattr__(self, "profiles", names)
         if self.batch_size is not None and self.batch_size < 1:
-            raise ConfigError(f"key 'sweep.batch_size': expected a positive number of cases, "
-                              f"got {self.batch_size}")  # fmt: skip
+            raise ConfigError(
+                f"key 'sweep.batch_size': expected a positive number of cases, "
+                f"got {self.batch_size}"
+            )
 
 
 def _set_key(mapping: dict, key: str, value: Any) -> None:
@@ -162,8 +190,9 @@ def _set_key(mapping: dict, key: str, value: Any) -> None:
     node = mapping
     for p in parents:
         if not isinstance(node.get(p), dict):
-            raise ConfigError(f"key 'sweep.vary.{key}': {p!r} is not a section of the "
-                              "configuration")  # fmt: skip
+            raise ConfigError(
+                f"key 'sweep.vary.{key}': {p!r} is not a section of the configuration"
+            )
         node = node[p]
     if leaf not in node:
         raise ConfigError(f"key 'sweep.vary.{key}': no such configuration key")
@@ -226,11 +255,12 @@ class Study:
     def __post_init__(self):
         for key, values in self.vary:
             if key.split(".")[0] in _SWEPT_KEYS:
-                raise ConfigError(f"key 'sweep.vary.{key}': sweep it with sweep.models, "
-                                  "sweep.speeds_kmh or sweep.profiles")  # fmt: skip
+                raise ConfigError(
+                    f"key 'sweep.vary.{key}': sweep it with sweep.models, "
+                    "sweep.speeds_kmh or sweep.profiles"
+                )
             if not values:
-                raise ConfigError(f"key 'sweep.vary.{key}': expected a non-empty list of "
-                                  "values")  # fmt: skip
+                raise ConfigError(f"key 'sweep.vary.{key}': expected a non-empty list of values")
         self.cases()  # every varied value must make a valid configuration
 
     def cases(self) -> list[Case]:
@@ -246,21 +276,28 @@ class Study:
             varied = tuple(zip(keys, values))
             for m in self.sweep.models:
                 vehicle, track = PAIRS[m]
-                pair = cfg.replace(model=track if vehicle is track else ModelKind.TWO_D,
-                                   vehicle_model=None if vehicle is track else vehicle,
-                                   track_model=None if vehicle is track else track)
+                pair = cfg.replace(
+                    model=track if vehicle is track else ModelKind.TWO_D,
+                    vehicle_model=None if vehicle is track else vehicle,
+                    track_model=None if vehicle is track else track,
+                )
                 for p in self.sweep.profiles:
                     for s in self.sweep.speeds_kmh:
                         c = pair.replace(speed_kmh=float(s), irregularity=p)
                         if c.output.vtk_every:
-                            raise ConfigError("key 'output.vtk_every': a sweep writes no VTK "
-                                              "frames; run the case alone (railvti run)")
+                            raise ConfigError(
+                                "key 'output.vtk_every': a sweep writes no VTK "
+                                "frames; run the case alone (railvti run)"
+                            )
                         out.append(Case(c, m, varied))
         return out
 
     def to_mapping(self) -> dict:
-        return {"base": self.base.to_mapping(), "sweep": to_mapping(self.sweep),
-                "vary": {k: list(v) for k, v in self.vary}}
+        return {
+            "base": self.base.to_mapping(),
+            "sweep": to_mapping(self.sweep),
+            "vary": {k: list(v) for k, v in self.vary},
+        }
 
 
 def load_study(path: str | Path) -> Study:
@@ -293,20 +330,22 @@ def load_study(path: str | Path) -> Study:
         raise ConfigError(f"{p}: key 'sweep': expected a table, got {type(sweep).__name__}")
     vary = sweep.pop("vary", {})
     if not isinstance(vary, dict):
-        raise ConfigError(f"{p}: key 'sweep.vary': expected a table, got "
-                          f"{type(vary).__name__}")  # fmt: skip
+        raise ConfigError(f"{p}: key 'sweep.vary': expected a table, got {type(vary).__name__}")
     pairs = []
     for k, v in vary.items():
         if not isinstance(v, list):
-            raise ConfigError(f"{p}: key 'sweep.vary.{k}': expected a list of values, got "
-                              f"{v!r}")  # fmt: skip
+            raise ConfigError(f"{p}: key 'sweep.vary.{k}': expected a list of values, got {v!r}")
         pairs.append((k, tuple(v)))
-    swept = {"model": "models", "vehicle_model": "models", "track_model": "models",
-             "speed_kmh": "speeds_kmh", "irregularity": "profiles"}
+    swept = {
+        "model": "models",
+        "vehicle_model": "models",
+        "track_model": "models",
+        "speed_kmh": "speeds_kmh",
+        "irregularity": "profiles",
+    }
     for key, where in swept.items():
         if key in data:
-            raise ConfigError(f"{p}: key {key!r}: a study sweeps it; set sweep.{where} "
-                              "instead")  # fmt: skip
+            raise ConfigError(f"{p}: key {key!r}: a study sweeps it; set sweep.{where} instead")
     base = from_mapping(RunConfig, data, where=str(p))
     options = from_mapping(SweepOptions, sweep, where=f"{p}: [sweep]")
     try:
@@ -318,8 +357,11 @@ def load_study(path: str | Path) -> Study:
 # --------------------------------------------------------------------------- identity
 def case_digest(config: RunConfig) -> str:
     """Hash of a case's resolved configuration and of :func:`code_version`."""
-    text = json.dumps({"config": null_nan(config.to_mapping()), "code": code_version()},
-                      sort_keys=True, allow_nan=False)  # fmt: skip
+    text = json.dumps(
+        {"config": null_nan(config.to_mapping()), "code": code_version()},
+        sort_keys=True,
+        allow_nan=False,
+    )
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -355,8 +397,7 @@ class Outcome:
         import traceback
 
         trace = "".join(traceback.format_exception(exc, limit=-4))
-        return cls(None, f"{type(exc).__name__}: {exc}", task_s, _worker(), code_version(),
-                   trace)  # fmt: skip
+        return cls(None, f"{type(exc).__name__}: {exc}", task_s, _worker(), code_version(), trace)
 
 
 def _worker() -> str:
@@ -383,8 +424,9 @@ def _relative_steps(config: RunConfig) -> float:
     return (track_length(config) - 2 * config.simulation.end_margin) / config.speed_kmh
 
 
-def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
-                 parallel: int = 1) -> list[list[Case]]:
+def plan_batches(
+    cases: Sequence[Case], batch_size: int | None = None, parallel: int = 1
+) -> list[list[Case]]:
     """Group cases that share an assembled system and the integration parameters into
     batches of at most ``batch_size`` (default: :data:`~railvti.studies.DEFAULT_BATCH_3D`
     on the 3D track, one on the 2D track).
@@ -421,8 +463,10 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
     for c in cases:
         groups.setdefault(_batch_key(c.config), []).append(c)
     members = list(groups.values())
-    caps = [batch_size or (DEFAULT_BATCH_3D if m[0].config.track_kind is ModelKind.THREE_D
-                           else 1) for m in members]  # fmt: skip
+    caps = [
+        batch_size or (DEFAULT_BATCH_3D if m[0].config.track_kind is ModelKind.THREE_D else 1)
+        for m in members
+    ]
     counts = [-(-len(m) // cap) for m, cap in zip(members, caps)]
     # the 3D track's batches are what keeps the workers busy (a 2D case takes ~2 s):
     # they are split while there are fewer of them than run at once
@@ -446,8 +490,10 @@ def plan_batches(cases: Sequence[Case], batch_size: int | None = None,
 def batch_key(batch: Sequence[Case]) -> str:
     """The Dask key of a batch: its cases' digests, so that a batch resubmitted by
     another client is recognised as the same task."""
-    return "railvti-batch-" + hashlib.sha256("".join(c.digest for c in batch).encode()
-                                             ).hexdigest()[:16]
+    return (
+        "railvti-batch-"
+        + hashlib.sha256("".join(c.digest for c in batch).encode()).hexdigest()[:16]
+    )
 
 
 def run_batch(configs: Sequence[RunConfig], progress: bool = False) -> list[Outcome]:
@@ -467,8 +513,7 @@ def run_batch(configs: Sequence[RunConfig], progress: bool = False) -> list[Outc
         results = simulate_many(build_models(list(configs)), progress=progress)
     except Exception as exc:  # noqa: BLE001 - a case's failure is data; the study goes on
         if len(configs) > 1:
-            log.warning("batch of %d failed (%s); running its cases one by one",
-                        len(configs), exc)  # fmt: skip
+            log.warning("batch of %d failed (%s); running its cases one by one", len(configs), exc)
             return [o for c in configs for o in run_batch([c], progress)]
         return [Outcome.failure(exc, time.perf_counter() - t0)]
     dt = time.perf_counter() - t0
@@ -505,11 +550,13 @@ def _run_processes(batches, workers) -> Iterator[tuple[int, list[Outcome]]]:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     # spawn, not fork: the parent may hold BLAS and matrix-product threads
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_limit_threads if workers > 1 else None)
+    pool = ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_limit_threads if workers > 1 else None,
+    )
     try:
-        futures = {pool.submit(run_batch, [c.config for c in b]): i
-                   for i, b in enumerate(batches)}  # fmt: skip
+        futures = {pool.submit(run_batch, [c.config for c in b]): i for i, b in enumerate(batches)}
         yield from _collect(futures, as_completed, batches)
     except BaseException:
         # interrupted (Ctrl-C, SIGTERM): stop the workers now rather than let them
@@ -535,13 +582,17 @@ def _connected(scheduler) -> Iterator[Executor | Any]:
     try:
         from distributed import Client
     except ImportError as exc:
-        raise ConfigError("scheduler: a Dask address needs dask.distributed; install it "
-                          "with pip install 'railvti[dist]'") from exc
+        raise ConfigError(
+            "scheduler: a Dask address needs dask.distributed; install it "
+            "with pip install 'railvti[dist]'"
+        ) from exc
     try:
         client = Client(scheduler, timeout=DASK_TIMEOUT_S)
     except (OSError, TimeoutError) as exc:
-        raise ConfigError(f"scheduler: cannot reach the Dask scheduler {scheduler!r} "
-                          f"within {DASK_TIMEOUT_S:g} s: {exc}") from exc
+        raise ConfigError(
+            f"scheduler: cannot reach the Dask scheduler {scheduler!r} "
+            f"within {DASK_TIMEOUT_S:g} s: {exc}"
+        ) from exc
     try:
         yield client
     finally:
@@ -551,8 +602,10 @@ def _connected(scheduler) -> Iterator[Executor | Any]:
 def _run_dask(batches, client) -> Iterator[tuple[int, list[Outcome]]]:
     from distributed import as_completed
 
-    futures = {client.submit(run_batch, [c.config for c in b], key=batch_key(b)): i
-               for i, b in enumerate(batches)}  # fmt: skip
+    futures = {
+        client.submit(run_batch, [c.config for c in b], key=batch_key(b)): i
+        for i, b in enumerate(batches)
+    }
     yield from _collect(futures, as_completed, batches)
 
 
@@ -577,11 +630,20 @@ def _flatten(d: dict, prefix: str = "") -> dict:
 def _row(case: Case, status: CaseStatus, **figures) -> dict:
     """A case's row of ``cases.csv``, JSON-ready (NaN is None: the same on resume)."""
     c = case.config
-    return null_nan({"case": case.name, "status": status.value, "model": case.model,
-                     "vehicle": c.vehicle_kind.value, "track": c.track_kind.value,
-                     "profile": c.irregularity, "speed_kmh": c.speed_kmh,
-                     **{f"vary.{k}": v for k, v in case.varied}, "digest": case.digest,
-                     **figures})  # fmt: skip
+    return null_nan(
+        {
+            "case": case.name,
+            "status": status.value,
+            "model": case.model,
+            "vehicle": c.vehicle_kind.value,
+            "track": c.track_kind.value,
+            "profile": c.irregularity,
+            "speed_kmh": c.speed_kmh,
+            **{f"vary.{k}": v for k, v in case.varied},
+            "digest": case.digest,
+            **figures,
+        }
+    )
 
 
 def _completed(folder: Path, case: Case) -> dict | None:
@@ -604,17 +666,27 @@ def _write_case(cases_dir: Path, case: Case, outcome: Outcome, plots: bool) -> d
     shutil.rmtree(tmp, ignore_errors=True)
     r.to_dir(tmp, plots=plots)
     summary = r.summary()
-    row = _row(case, CaseStatus.OK, task_s=outcome.task_s, worker=outcome.worker,
-               **_flatten(summary))
+    row = _row(
+        case, CaseStatus.OK, task_s=outcome.task_s, worker=outcome.worker, **_flatten(summary)
+    )
     lead = r.channels[r.indices(Quantity.CONTACT_FORCE)[0]].column()
-    write_json(tmp / CASE_FILE, {"digest": case.digest, "code_version": code_version(),
-                                 "model": case.model, "varied": dict(case.varied),
-                                 "leading_contact_column": lead, "row": row,
-                                 "figures": case_figures(r)})  # fmt: skip
+    write_json(
+        tmp / CASE_FILE,
+        {
+            "digest": case.digest,
+            "code_version": code_version(),
+            "model": case.model,
+            "varied": dict(case.varied),
+            "leading_contact_column": lead,
+            "row": row,
+            "figures": case_figures(r),
+        },
+    )
     # a case folder exists only complete: the old one goes aside, the new one in place
     if final.exists():
-        log.warning("case %s: replacing outputs of another configuration or code version",
-                    case.name)  # fmt: skip
+        log.warning(
+            "case %s: replacing outputs of another configuration or code version", case.name
+        )
         trash = cases_dir / f".{case.name}.old"
         shutil.rmtree(trash, ignore_errors=True)
         os.rename(final, trash)
@@ -631,8 +703,7 @@ def _leading_spectrum(folder: Path) -> tuple[np.ndarray, np.ndarray]:
     with open(folder / "spectra.csv", newline="") as fh:
         header = next(csv.reader(fh))
     j = header.index(meta["leading_contact_column"])
-    data = np.loadtxt(folder / "spectra.csv", delimiter=",", skiprows=1, usecols=(0, j),
-                      ndmin=2)  # fmt: skip
+    data = np.loadtxt(folder / "spectra.csv", delimiter=",", skiprows=1, usecols=(0, j), ndmin=2)
     return data[:, 0], data[:, 1]
 
 
@@ -682,8 +753,9 @@ class SweepResult:
         return [r for r in self.rows if r["status"] != CaseStatus.OK.value]
 
 
-def _envelopes(out: Path, cases: Sequence[Case], rows: Sequence[dict],
-               sweep: SweepOptions) -> dict[str, EnvelopeStudy]:
+def _envelopes(
+    out: Path, cases: Sequence[Case], rows: Sequence[dict], sweep: SweepOptions
+) -> dict[str, EnvelopeStudy]:
     studies = {}
     for group in dict.fromkeys(c.group for c in cases):
         members = [(c, r) for c, r in zip(cases, rows) if c.group == group]
@@ -692,12 +764,19 @@ def _envelopes(out: Path, cases: Sequence[Case], rows: Sequence[dict],
             if r["status"] != CaseStatus.OK.value:
                 continue
             k = (c.config.irregularity, c.config.speed_kmh)
-            figures[k] = (r.get("contact_force_daf_max"), r.get("pad_force_daf_max"),
-                          r.get("rail_acceleration_peak_m_s2"))  # fmt: skip
+            figures[k] = (
+                r.get("contact_force_daf_max"),
+                r.get("pad_force_daf_max"),
+                r.get("rail_acceleration_peak_m_s2"),
+            )
             spectra[k] = _leading_spectrum(out / "cases" / c.name)
         studies[group] = envelope_from_cases(
-            np.asarray(sweep.speeds_kmh, dtype=float), list(sweep.profiles), figures, spectra,
-            sleeper_spacing=members[0][0].config.track.sleeper_spacing)
+            np.asarray(sweep.speeds_kmh, dtype=float),
+            list(sweep.profiles),
+            figures,
+            spectra,
+            sleeper_spacing=members[0][0].config.track.sleeper_spacing,
+        )
     return studies
 
 
@@ -705,11 +784,15 @@ def _envelope_table(path: Path, studies: dict[str, EnvelopeStudy]) -> Path:
     rows = []
     for g, s in studies.items():
         for j, v in enumerate(s.speeds_kmh):
-            rows.append({"group": g, "speed_kmh": f"{v:g}",
-                         "contact_force_daf_envelope": f"{s.contact_envelope[j]:.6f}",
-                         "pad_force_daf_envelope": f"{s.pad_envelope[j]:.6f}",
-                         "rail_acceleration_peak_max_m_s2":
-                             f"{s.rail_acceleration_envelope[j]:.4f}"})  # fmt: skip
+            rows.append(
+                {
+                    "group": g,
+                    "speed_kmh": f"{v:g}",
+                    "contact_force_daf_envelope": f"{s.contact_envelope[j]:.6f}",
+                    "pad_force_daf_envelope": f"{s.pad_envelope[j]:.6f}",
+                    "rail_acceleration_peak_max_m_s2": f"{s.rail_acceleration_envelope[j]:.4f}",
+                }
+            )
     return _write_csv(path, rows, first=())
 
 
@@ -770,11 +853,12 @@ def run_sweep(
     scheduler = _resolve(scheduler)
     if workers is not None:
         if scheduler is not Executor.PROCESSES:
-            raise ConfigError("workers: a number of processes goes with the 'processes' "
-                              f"scheduler, not with {_scheduler_name(scheduler)}")
+            raise ConfigError(
+                "workers: a number of processes goes with the 'processes' "
+                f"scheduler, not with {_scheduler_name(scheduler)}"
+            )
         if workers < 1:
-            raise ConfigError(f"workers: expected a positive number of processes, got "
-                              f"{workers}")  # fmt: skip
+            raise ConfigError(f"workers: expected a positive number of processes, got {workers}")
     cases = study.cases()
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
@@ -791,15 +875,22 @@ def run_sweep(
             workers = _local_workers(todo)
         # a sweep with nothing left to run rewrites its tables without a scheduler
         where = stack.enter_context(_connected(scheduler)) if todo else scheduler
-        batches = plan_batches(todo, study.sweep.batch_size,
-                               _parallel(where, workers) if todo else 1)  # fmt: skip
-        log.info("sweep: %d cases, %d complete, %d to run in %d batches", len(cases),
-                 skipped, len(todo), len(batches))  # fmt: skip
+        batches = plan_batches(
+            todo, study.sweep.batch_size, _parallel(where, workers) if todo else 1
+        )
+        log.info(
+            "sweep: %d cases, %d complete, %d to run in %d batches",
+            len(cases),
+            skipped,
+            len(todo),
+            len(batches),
+        )
         index = {c.name: i for i, c in enumerate(cases)}
         traces: dict[str, str] = {}
         runner = _runner(batches, where, workers, progress)
-        with tqdm(total=len(cases), initial=skipped, disable=not progress, unit="case",
-                  desc="sweep") as bar:  # fmt: skip
+        with tqdm(
+            total=len(cases), initial=skipped, disable=not progress, unit="case", desc="sweep"
+        ) as bar:
             for b, outcomes in runner:
                 for case, o in zip(batches[b], outcomes):
                     row = _record(cases_dir, case, o, study.sweep.case_plots, traces)
@@ -819,24 +910,39 @@ def run_sweep(
             paths += plot_model_envelopes(studies, out)
         wall = time.perf_counter() - t0
         failed = [r for r in rows_done if r["status"] != CaseStatus.OK.value]
-        paths.append(write_json(out / "sweep.json", {
-            "study": study.to_mapping(), "code_version": code_version(),
-            "cases": len(cases), "skipped": skipped, "run": len(todo),
-            "batches": len(batches),
-            "failed": [{"case": r["case"], "error": r["error"],
-                        "traceback": traces.get(r["case"], "")} for r in failed],
-            "wall_s": wall,
-        }))  # fmt: skip
+        paths.append(
+            write_json(
+                out / "sweep.json",
+                {
+                    "study": study.to_mapping(),
+                    "code_version": code_version(),
+                    "cases": len(cases),
+                    "skipped": skipped,
+                    "run": len(todo),
+                    "batches": len(batches),
+                    "failed": [
+                        {
+                            "case": r["case"],
+                            "error": r["error"],
+                            "traceback": traces.get(r["case"], ""),
+                        }
+                        for r in failed
+                    ],
+                    "wall_s": wall,
+                },
+            )
+        )
     return SweepResult(out, cases, rows_done, studies, skipped, wall, paths)
 
 
-def _record(cases_dir: Path, case: Case, o: Outcome, plots: bool,
-            traces: dict[str, str]) -> dict:  # fmt: skip
+def _record(cases_dir: Path, case: Case, o: Outcome, plots: bool, traces: dict[str, str]) -> dict:
     """Write a case that ran, or record why it did not; returns its row."""
     error, trace = o.error, o.trace
     if error is None and o.code != code_version():
-        error = (f"VersionError: the worker {o.worker} runs railvti {o.code}, this client "
-                 f"{code_version()}; install the same code on every worker")
+        error = (
+            f"VersionError: the worker {o.worker} runs railvti {o.code}, this client "
+            f"{code_version()}; install the same code on every worker"
+        )
     if error is None:
         try:
             return _write_case(cases_dir, case, o, plots)
@@ -877,8 +983,10 @@ def _resolve(scheduler) -> Executor | str | Any:
         try:
             return Executor(scheduler)
         except ValueError:
-            raise ConfigError(f"scheduler: expected serial, processes or a Dask address "
-                              f"(tcp://HOST:PORT), got {scheduler!r}") from None
+            raise ConfigError(
+                f"scheduler: expected serial, processes or a Dask address "
+                f"(tcp://HOST:PORT), got {scheduler!r}"
+            ) from None
     return scheduler
 
 

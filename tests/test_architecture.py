@@ -23,8 +23,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PROJECT = "railvti"
 #: folders of the repository and the package each installs as (pyproject.toml)
-FOLDERS = {"fem": "railvti.fem", "mesh": "railvti.mesh", "vehicle": "railvti.vehicle",
-           "contact": "railvti.contact", "railvti": "railvti"}  # fmt: skip
+FOLDERS = {
+    "fem": "railvti.fem",
+    "mesh": "railvti.mesh",
+    "vehicle": "railvti.vehicle",
+    "contact": "railvti.contact",
+    "railvti": "railvti",
+}
 
 
 @dataclass(frozen=True)
@@ -57,56 +62,105 @@ class Rule:
 R = PROJECT + "."
 #: the import rule of docs/architecture.md, as data (keep the two in step)
 RULES: tuple[Rule, ...] = (
-    Rule("railvti.fem imports nothing of the project outside railvti.fem",
-         scope=(R + "fem",), allow=()),
-    Rule("railvti.mesh may import railvti.fem only",
-         scope=(R + "mesh",), allow=(R + "fem",)),
-    Rule("railvti.vehicle may import railvti.fem only (not contact, not mesh)",
-         scope=(R + "vehicle",), allow=(R + "fem",)),
-    Rule("railvti.contact may import railvti.fem only (not vehicle, not mesh)",
-         scope=(R + "contact",), allow=(R + "fem",)),
-    Rule("railvti.track may import railvti.fem and railvti.mesh only "
-         "(not vehicle, contact, nor the application)",
-         scope=(R + "track",), allow=(R + "fem", R + "mesh")),
-    Rule("railvti.errors and railvti.choices import nothing of the project",
-         scope=(R + "errors", R + "choices"), allow=()),
-    Rule("railvti._signals, railvti.provenance and railvti.heap import nothing of the "
-         "project (the CLI, the checkpoints and the driver stand on them)",
-         scope=(R + "_signals", R + "provenance", R + "heap"), allow=()),
-    Rule("railvti.checkpoint sits below the driver: it must not import railvti.model, "
-         "analysis, studies, sweep, report or cli",
-         scope=(R + "checkpoint",), deny=(R + "model", R + "analysis", R + "studies",
-                                          R + "sweep", R + "report", R + "cli")),
-    Rule("railvti.signals and railvti.units import nothing of the project but railvti.errors",
-         scope=(R + "signals", R + "units"), allow=(R + "errors",)),
-    Rule("railvti.output formats data it is given: it must not import railvti.results, "
-         "analysis, model, studies, sweep, report or cli",
-         scope=(R + "output",),
-         deny=(R + "results", R + "analysis", R + "model", R + "studies", R + "sweep",
-               R + "report", R + "cli")),
-    Rule("railvti.results may import railvti.signals, railvti.output and railvti.errors only",
-         scope=(R + "results",), allow=(R + "signals", R + "output", R + "errors")),
-    Rule("railvti.config, configio and presets sit below the model: they must not import "
-         "railvti.results, output, model, analysis, studies or cli",
-         scope=(R + "config", R + "configio", R + "presets"),
-         deny=(R + "results", R + "output", R + "model", R + "analysis", R + "studies",
-               R + "cli")),  # fmt: skip
-    Rule("railvti.model must not import railvti.analysis, studies, compare, sweep, report "
-         "or cli",
-         scope=(R + "model",), deny=(R + "analysis", R + "studies", R + "compare", R + "sweep",
-                                     R + "report", R + "cli")),
-    Rule("railvti.analysis must not import railvti.studies, compare, sweep, report or cli",
-         scope=(R + "analysis",), deny=(R + "studies", R + "compare", R + "sweep",
-                                        R + "report", R + "cli")),
-    Rule("railvti.studies and railvti.compare sit below the sweep: they must not import "
-         "railvti.sweep or railvti.report",
-         scope=(R + "studies", R + "compare"), deny=(R + "sweep", R + "report")),
-    Rule("nothing imports railvti.cli but railvti.cli (and the console entry point)",
-         scope=(PROJECT,), exempt=(R + "cli",), deny=(R + "cli",)),
-    Rule("import from the defining module, not from the lazy root package railvti "
-         "(its exports are for users and pull in the analyses)",
-         scope=(PROJECT,), deny=(PROJECT,), exact=True),
-)  # fmt: skip
+    Rule(
+        "railvti.fem imports nothing of the project outside railvti.fem",
+        scope=(R + "fem",),
+        allow=(),
+    ),
+    Rule("railvti.mesh may import railvti.fem only", scope=(R + "mesh",), allow=(R + "fem",)),
+    Rule(
+        "railvti.vehicle may import railvti.fem only (not contact, not mesh)",
+        scope=(R + "vehicle",),
+        allow=(R + "fem",),
+    ),
+    Rule(
+        "railvti.contact may import railvti.fem only (not vehicle, not mesh)",
+        scope=(R + "contact",),
+        allow=(R + "fem",),
+    ),
+    Rule(
+        "railvti.track may import railvti.fem and railvti.mesh only "
+        "(not vehicle, contact, nor the application)",
+        scope=(R + "track",),
+        allow=(R + "fem", R + "mesh"),
+    ),
+    Rule(
+        "railvti.errors and railvti.choices import nothing of the project",
+        scope=(R + "errors", R + "choices"),
+        allow=(),
+    ),
+    Rule(
+        "railvti._signals, railvti.provenance and railvti.heap import nothing of the "
+        "project (the CLI, the checkpoints and the driver stand on them)",
+        scope=(R + "_signals", R + "provenance", R + "heap"),
+        allow=(),
+    ),
+    Rule(
+        "railvti.checkpoint sits below the driver: it must not import railvti.model, "
+        "analysis, studies, sweep, report or cli",
+        scope=(R + "checkpoint",),
+        deny=(R + "model", R + "analysis", R + "studies", R + "sweep", R + "report", R + "cli"),
+    ),
+    Rule(
+        "railvti.signals and railvti.units import nothing of the project but railvti.errors",
+        scope=(R + "signals", R + "units"),
+        allow=(R + "errors",),
+    ),
+    Rule(
+        "railvti.output formats data it is given: it must not import railvti.results, "
+        "analysis, model, studies, sweep, report or cli",
+        scope=(R + "output",),
+        deny=(
+            R + "results",
+            R + "analysis",
+            R + "model",
+            R + "studies",
+            R + "sweep",
+            R + "report",
+            R + "cli",
+        ),
+    ),
+    Rule(
+        "railvti.results may import railvti.signals, railvti.output and railvti.errors only",
+        scope=(R + "results",),
+        allow=(R + "signals", R + "output", R + "errors"),
+    ),
+    Rule(
+        "railvti.config, configio and presets sit below the model: they must not import "
+        "railvti.results, output, model, analysis, studies or cli",
+        scope=(R + "config", R + "configio", R + "presets"),
+        deny=(R + "results", R + "output", R + "model", R + "analysis", R + "studies", R + "cli"),
+    ),
+    Rule(
+        "railvti.model must not import railvti.analysis, studies, compare, sweep, report or cli",
+        scope=(R + "model",),
+        deny=(R + "analysis", R + "studies", R + "compare", R + "sweep", R + "report", R + "cli"),
+    ),
+    Rule(
+        "railvti.analysis must not import railvti.studies, compare, sweep, report or cli",
+        scope=(R + "analysis",),
+        deny=(R + "studies", R + "compare", R + "sweep", R + "report", R + "cli"),
+    ),
+    Rule(
+        "railvti.studies and railvti.compare sit below the sweep: they must not import "
+        "railvti.sweep or railvti.report",
+        scope=(R + "studies", R + "compare"),
+        deny=(R + "sweep", R + "report"),
+    ),
+    Rule(
+        "nothing imports railvti.cli but railvti.cli (and the console entry point)",
+        scope=(PROJECT,),
+        exempt=(R + "cli",),
+        deny=(R + "cli",),
+    ),
+    Rule(
+        "import from the defining module, not from the lazy root package railvti "
+        "(its exports are for users and pull in the analyses)",
+        scope=(PROJECT,),
+        deny=(PROJECT,),
+        exact=True,
+    ),
+)
 
 
 def within(name: str, prefixes: tuple[str, ...]) -> bool:
@@ -146,14 +200,20 @@ def _resolve(base: str, level: int, package: str, where: str) -> str:
         return base
     parts = package.split(".")
     if level - 1 >= len(parts):
-        raise ImportProblem(f"{where}: relative import with {level} dots goes beyond the "
-                            f"top package of {package}")  # fmt: skip
+        raise ImportProblem(
+            f"{where}: relative import with {level} dots goes beyond the top package of {package}"
+        )
     head = ".".join(parts[: len(parts) - (level - 1)])
     return f"{head}.{base}" if base else head
 
 
-def imports_in(source: str, module: str, is_package: bool, path: str = "<string>",
-               known: frozenset[str] = frozenset()) -> list[Import]:  # fmt: skip
+def imports_in(
+    source: str,
+    module: str,
+    is_package: bool,
+    path: str = "<string>",
+    known: frozenset[str] = frozenset(),
+) -> list[Import]:
     """Every module ``source`` (the text of ``module``) imports, resolved to absolute names.
 
     ``from X import a`` imports ``X.a`` when that is a module in ``known`` (or, for
@@ -180,12 +240,20 @@ def imports_in(source: str, module: str, is_package: bool, path: str = "<string>
             for alias in node.names:
                 sub = f"{base}.{alias.name}"
                 add(node, sub if (sub in known or not node.module) else base, node.level)
-        elif (isinstance(node, ast.Call) and node.args
-              and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
-              and ((isinstance(node.func, ast.Attribute) and node.func.attr == "import_module")
-                   or (isinstance(node.func, ast.Name)
-                       and node.func.id in ("import_module", "__import__")))
-              and not node.args[0].value.startswith(".")):  # fmt: skip
+        elif (
+            isinstance(node, ast.Call)
+            and node.args
+            and isinstance(node.args[0], ast.Constant)
+            and isinstance(node.args[0].value, str)
+            and (
+                (isinstance(node.func, ast.Attribute) and node.func.attr == "import_module")
+                or (
+                    isinstance(node.func, ast.Name)
+                    and node.func.id in ("import_module", "__import__")
+                )
+            )
+            and not node.args[0].value.startswith(".")
+        ):
             add(node, node.args[0].value)
     return sorted(out, key=lambda i: (i.line, i.target))
 
@@ -197,13 +265,18 @@ def violations(imports: list[Import], rules: tuple[Rule, ...] = RULES) -> list[s
     for imp in imports:
         head = f"{imp.path}:{imp.line}: {imp.importer} imports {imp.target}"
         if imp.level == 0 and within(imp.target, bare):
-            msgs.append(f"{head}: the folders install as railvti.*; import "
-                        f"railvti.{imp.target} (a bare name works only from the source tree)")
+            msgs.append(
+                f"{head}: the folders install as railvti.*; import "
+                f"railvti.{imp.target} (a bare name works only from the source tree)"
+            )
             continue
         if not within(imp.target, (PROJECT,)):
             continue
-        msgs += [f"{head}: breaks rule '{r.text}'" for r in rules
-                 if r.applies_to(imp.importer) and r.forbids(imp.target)]  # fmt: skip
+        msgs += [
+            f"{head}: breaks rule '{r.text}'"
+            for r in rules
+            if r.applies_to(imp.importer) and r.forbids(imp.target)
+        ]
     return msgs
 
 
@@ -219,8 +292,9 @@ def scan() -> tuple[list[Path], set[str], list[Import]]:
     imports = []
     for p in files:
         name, is_package = names[p]
-        imports += imports_in(p.read_text(encoding="utf-8"), name, is_package,
-                              str(p.relative_to(ROOT)), known)  # fmt: skip
+        imports += imports_in(
+            p.read_text(encoding="utf-8"), name, is_package, str(p.relative_to(ROOT)), known
+        )
     return files, set(known), imports
 
 
@@ -255,8 +329,11 @@ def test_scan_is_not_vacuous(tree):
 def test_every_project_import_names_a_module_of_the_tree(tree):
     """Resolution check: a wrongly resolved relative import would name no real module."""
     _, modules, imports = tree
-    bad = [f"{i.path}:{i.line}: {i.importer} imports {i.target}" for i in imports
-           if within(i.target, (PROJECT,)) and i.target not in modules]  # fmt: skip
+    bad = [
+        f"{i.path}:{i.line}: {i.importer} imports {i.target}"
+        for i in imports
+        if within(i.target, (PROJECT,)) and i.target not in modules
+    ]
     assert not bad, "imports of modules that do not exist:\n" + "\n".join(bad)
 
 
@@ -289,76 +366,127 @@ def test_checker_reports_file_line_module_and_rule():
     assert found[1].startswith("x.py:5: railvti.fem.fake imports railvti.contact.hertz")
 
 
-@pytest.mark.parametrize("module, source, rule", [
-    ("railvti.fem.hht", "from railvti.mesh.grading import uniform_nodes", "railvti.fem imports"),
-    ("railvti.mesh.vtkio", "from railvti.track import rail", "railvti.mesh may"),
-    ("railvti.vehicle.parts", "from railvti.contact.hertz import HertzLaw", "railvti.vehicle"),
-    ("railvti.vehicle.parts", "import railvti.mesh.track3d", "railvti.vehicle"),
-    ("railvti.contact.hertz", "from railvti.vehicle import params", "railvti.contact"),
-    ("railvti.contact.hertz", "from ..mesh import grading", "railvti.contact"),
-    ("railvti.track.rail", "from railvti.contact.hertz import HertzLaw", "railvti.track"),
-    ("railvti.track.rail", "from railvti.config import RunConfig", "railvti.track"),
-    ("railvti.track.parts", "from ..errors import ConfigError", "railvti.track"),
-    ("railvti.errors", "from .units import KMH", "railvti.errors and railvti.choices"),
-    ("railvti.choices", "from railvti.contact.irregularity import Preset", "railvti.choices"),
-    ("railvti.signals", "from .results import Result", "railvti.signals and railvti.units"),
-    ("railvti._signals", "from .errors import ConfigError", "railvti._signals, railvti.provenance"),
-    ("railvti.provenance", "from .config import RunConfig", "railvti._signals, railvti.provenance"),
-    ("railvti.checkpoint", "from .model import build_model", "railvti.checkpoint sits"),
-    ("railvti.checkpoint", "from .analysis import transient", "railvti.checkpoint sits"),
-    ("railvti.output.plots", "def f():\n    from ..results import Quantity", "railvti.output"),
-    ("railvti.output.tables", "from railvti.analysis import static", "railvti.output"),
-    ("railvti.results", "from .model import Probes", "railvti.results may"),
-    ("railvti.results", "from .config import RunConfig", "railvti.results may"),
-    ("railvti.config", "from .model import build_model", "railvti.config, configio"),
-    ("railvti.model", "from .analysis.transient import simulate", "railvti.model must not"),
-    ("railvti.model", "from . import studies", "railvti.model must not"),
-    ("railvti.analysis.static", "from ..studies import daf_envelope", "railvti.analysis must"),
-    ("railvti.studies", "from railvti.cli import main", "nothing imports railvti.cli"),
-    ("railvti.analysis.transient", "import importlib\nimportlib.import_module('railvti.cli')",
-     "nothing imports railvti.cli"),
-    ("railvti.model", "from railvti import run", "lazy root package"),
-    ("railvti.results", "import fem.dofs", "install as railvti.*"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "module, source, rule",
+    [
+        (
+            "railvti.fem.hht",
+            "from railvti.mesh.grading import uniform_nodes",
+            "railvti.fem imports",
+        ),
+        ("railvti.mesh.vtkio", "from railvti.track import rail", "railvti.mesh may"),
+        ("railvti.vehicle.parts", "from railvti.contact.hertz import HertzLaw", "railvti.vehicle"),
+        ("railvti.vehicle.parts", "import railvti.mesh.track3d", "railvti.vehicle"),
+        ("railvti.contact.hertz", "from railvti.vehicle import params", "railvti.contact"),
+        ("railvti.contact.hertz", "from ..mesh import grading", "railvti.contact"),
+        ("railvti.track.rail", "from railvti.contact.hertz import HertzLaw", "railvti.track"),
+        ("railvti.track.rail", "from railvti.config import RunConfig", "railvti.track"),
+        ("railvti.track.parts", "from ..errors import ConfigError", "railvti.track"),
+        ("railvti.errors", "from .units import KMH", "railvti.errors and railvti.choices"),
+        ("railvti.choices", "from railvti.contact.irregularity import Preset", "railvti.choices"),
+        ("railvti.signals", "from .results import Result", "railvti.signals and railvti.units"),
+        (
+            "railvti._signals",
+            "from .errors import ConfigError",
+            "railvti._signals, railvti.provenance",
+        ),
+        (
+            "railvti.provenance",
+            "from .config import RunConfig",
+            "railvti._signals, railvti.provenance",
+        ),
+        ("railvti.checkpoint", "from .model import build_model", "railvti.checkpoint sits"),
+        ("railvti.checkpoint", "from .analysis import transient", "railvti.checkpoint sits"),
+        ("railvti.output.plots", "def f():\n    from ..results import Quantity", "railvti.output"),
+        ("railvti.output.tables", "from railvti.analysis import static", "railvti.output"),
+        ("railvti.results", "from .model import Probes", "railvti.results may"),
+        ("railvti.results", "from .config import RunConfig", "railvti.results may"),
+        ("railvti.config", "from .model import build_model", "railvti.config, configio"),
+        ("railvti.model", "from .analysis.transient import simulate", "railvti.model must not"),
+        ("railvti.model", "from . import studies", "railvti.model must not"),
+        ("railvti.analysis.static", "from ..studies import daf_envelope", "railvti.analysis must"),
+        ("railvti.studies", "from railvti.cli import main", "nothing imports railvti.cli"),
+        (
+            "railvti.analysis.transient",
+            "import importlib\nimportlib.import_module('railvti.cli')",
+            "nothing imports railvti.cli",
+        ),
+        ("railvti.model", "from railvti import run", "lazy root package"),
+        ("railvti.results", "import fem.dofs", "install as railvti.*"),
+    ],
+)
 def test_checker_catches_each_rule(module, source, rule):
-    known = {"railvti.track.rail", "railvti.vehicle.params", "railvti.mesh.grading",
-             "railvti.analysis.static", "railvti.studies"}  # fmt: skip
+    known = {
+        "railvti.track.rail",
+        "railvti.vehicle.params",
+        "railvti.mesh.grading",
+        "railvti.analysis.static",
+        "railvti.studies",
+    }
     found = _check(source, module, known=known)
     # the reason follows "<file>:<line>: <importer> imports <target>: "
     assert any(rule in f.split(": ", 2)[2] for f in found), found
 
 
-@pytest.mark.parametrize("module, is_package, source", [
-    ("railvti.fem.elements", True, "from .hex8 import hex8_matrices\nfrom ..errors import E"),
-    ("railvti.mesh.track3d", False, "from railvti.fem.elements.hex8 import x"),
-    ("railvti.track.track3d", False, "from railvti.mesh.track3d import TrackMesh3D\n"
-                                     "from .parts import Track"),
-    ("railvti.signals", False, "from .errors import ConfigError"),
-    ("railvti.output.plots", False, "from ..signals import low_pass\n"
-                                    "from railvti.mesh.vtkio import write_vtu"),
-    ("railvti.results", False, "from .output.tables import write_json"),
-    ("railvti.model", False, "from .results import Channel\nfrom railvti.track.parts import T"),
-    ("railvti.analysis.transient", False, "from ..model import build_model"),
-    ("railvti.studies", False, "from .analysis.transient import run"),
-    ("railvti.cli.run", False, "from ._common import x\nfrom railvti.cli import main\n"
-                               "from .. import studies"),
-    ("railvti", True, "from .analysis.transient import run"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "module, is_package, source",
+    [
+        ("railvti.fem.elements", True, "from .hex8 import hex8_matrices\nfrom ..errors import E"),
+        ("railvti.mesh.track3d", False, "from railvti.fem.elements.hex8 import x"),
+        (
+            "railvti.track.track3d",
+            False,
+            "from railvti.mesh.track3d import TrackMesh3D\nfrom .parts import Track",
+        ),
+        ("railvti.signals", False, "from .errors import ConfigError"),
+        (
+            "railvti.output.plots",
+            False,
+            "from ..signals import low_pass\nfrom railvti.mesh.vtkio import write_vtu",
+        ),
+        ("railvti.results", False, "from .output.tables import write_json"),
+        ("railvti.model", False, "from .results import Channel\nfrom railvti.track.parts import T"),
+        ("railvti.analysis.transient", False, "from ..model import build_model"),
+        ("railvti.studies", False, "from .analysis.transient import run"),
+        (
+            "railvti.cli.run",
+            False,
+            "from ._common import x\nfrom railvti.cli import main\nfrom .. import studies",
+        ),
+        ("railvti", True, "from .analysis.transient import run"),
+    ],
+)
 def test_checker_accepts_allowed_imports(module, is_package, source):
     assert _check(source, module, is_package, known={"railvti.studies"}) == []
 
 
-@pytest.mark.parametrize("module, is_package, source, target", [
-    ("railvti.fem.hht", False, "from .solvers import factorize", "railvti.fem.solvers"),
-    ("railvti.fem", True, "from .dofs import DofMap", "railvti.fem.dofs"),
-    ("railvti.fem.elements.hex8", False, "from ..quadrature import hex_gauss",
-     "railvti.fem.quadrature"),
-    ("railvti.track.parts", False, "from . import rail", "railvti.track.rail"),
-    ("railvti.cli.run", False, "from ..analysis.transient import run",
-     "railvti.analysis.transient"),
-    ("railvti.analysis.static", False, "from railvti.fem import solvers", "railvti.fem.solvers"),
-    ("railvti.analysis.static", False, "from railvti.fem import hht as h", "railvti.fem"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "module, is_package, source, target",
+    [
+        ("railvti.fem.hht", False, "from .solvers import factorize", "railvti.fem.solvers"),
+        ("railvti.fem", True, "from .dofs import DofMap", "railvti.fem.dofs"),
+        (
+            "railvti.fem.elements.hex8",
+            False,
+            "from ..quadrature import hex_gauss",
+            "railvti.fem.quadrature",
+        ),
+        ("railvti.track.parts", False, "from . import rail", "railvti.track.rail"),
+        (
+            "railvti.cli.run",
+            False,
+            "from ..analysis.transient import run",
+            "railvti.analysis.transient",
+        ),
+        (
+            "railvti.analysis.static",
+            False,
+            "from railvti.fem import solvers",
+            "railvti.fem.solvers",
+        ),
+        ("railvti.analysis.static", False, "from railvti.fem import hht as h", "railvti.fem"),
+    ],
+)
 def test_relative_imports_resolve_against_the_package(module, is_package, source, target):
     known = {"railvti.fem.solvers"}  # `from railvti.fem import hht` then stays railvti.fem
     (imp,) = imports_in(source, module, is_package, known=frozenset(known))

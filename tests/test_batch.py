@@ -36,13 +36,16 @@ def _assert_same_runs(batched, alone):
         # 1.7e-7 m/s^2 (1e-6 asked, a millionth of what a user reads)
         assert np.all(diff[acc] < 1e-6), diff[acc]
         assert rb.summary()["contact_force_daf_max"] == pytest.approx(
-            ra.summary()["contact_force_daf_max"], rel=1e-9)
+            ra.summary()["contact_force_daf_max"], rel=1e-9
+        )
 
 
 def test_2d_cases_at_several_speeds_and_profiles_batched_equal_separate_runs():
     base = RunConfig()
-    configs = [base.replace(speed_kmh=v, irregularity=p)
-               for v, p in [(200.0, "D11"), (300.0, "D11"), (360.0, "D12"), (250.0, "smooth")]]
+    configs = [
+        base.replace(speed_kmh=v, irregularity=p)
+        for v, p in [(200.0, "D11"), (300.0, "D11"), (360.0, "D12"), (250.0, "smooth")]
+    ]
     models = build_models(configs)
     assert len({id(m.system) for m in models}) == 1  # one track, assembled once
     assert len({m.n_steps for m in models}) == 4  # the faster cases leave the batch early
@@ -54,13 +57,12 @@ def test_2d_cases_at_several_speeds_and_profiles_batched_equal_separate_runs():
 
 @pytest.mark.slow
 def test_3d_coarse_cases_batched_equal_separate_runs():
-    base = RunConfig(model=ModelKind.THREE_D, track3d=Track3DOptions(mesh="coarse",
-                                                                     length=36.0))
-    base = base.replace(simulation=dataclasses.replace(base.simulation, dt=5e-4,
-                                                       end_margin=4.0),
-                        output=dataclasses.replace(base.output, n_pads=0, lead_in=0.01))
-    configs = [base.replace(speed_kmh=300.0), base.replace(speed_kmh=250.0,
-                                                           irregularity="D12")]
+    base = RunConfig(model=ModelKind.THREE_D, track3d=Track3DOptions(mesh="coarse", length=36.0))
+    base = base.replace(
+        simulation=dataclasses.replace(base.simulation, dt=5e-4, end_margin=4.0),
+        output=dataclasses.replace(base.output, n_pads=0, lead_in=0.01),
+    )
+    configs = [base.replace(speed_kmh=300.0), base.replace(speed_kmh=250.0, irregularity="D12")]
     models = build_models(configs)
     batched = simulate_many(models)
     alone = [simulate(build_model(c)) for c in configs]
@@ -88,8 +90,7 @@ def test_models_that_do_not_share_a_system_or_a_time_step_are_refused():
 
 
 #: RunConfig's fields, sorted by whether the assembled system depends on them
-IN_KEY = {"model", "vehicle_model", "track_model", "vehicle", "track", "rail", "track2d",
-          "track3d"}
+IN_KEY = {"model", "vehicle_model", "track_model", "vehicle", "track", "rail", "track2d", "track3d"}
 NOT_IN_KEY = {"speed_kmh", "irregularity", "seed", "hertz", "simulation", "output"}
 
 
@@ -99,11 +100,15 @@ def test_system_key_covers_what_the_matrices_depend_on():
     assert fields == IN_KEY | NOT_IN_KEY and not IN_KEY & NOT_IN_KEY
     base = RunConfig()
     other = base.replace(
-        speed_kmh=200.0, irregularity="D13", seed=7,
+        speed_kmh=200.0,
+        irregularity="D13",
+        seed=7,
         hertz=dataclasses.replace(base.hertz, wheel_radius=0.5),
-        simulation=dataclasses.replace(base.simulation, dt=1e-4, hht_alpha=-0.1,
-                                       end_margin=8.0, newton_tol=1e-10),
-        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.2))  # fmt: skip
+        simulation=dataclasses.replace(
+            base.simulation, dt=1e-4, hht_alpha=-0.1, end_margin=8.0, newton_tol=1e-10
+        ),
+        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.2),
+    )
     assert system_key(other) == system_key(base)
     a, b = build_model(base), build_model(other)  # built apart: nothing shared
     assert a.system is not b.system and a.dofmap.ndofs == b.dofmap.ndofs

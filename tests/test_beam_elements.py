@@ -34,8 +34,17 @@ def _rand_rotation(seed):
 
 
 def _props3d():
-    return dict(E=2.1e11, G=8.1e10, A=7.67e-3, Iy=5.13e-6, Iz=3.055e-5, J=2.13e-6,
-                kappa_y=0.4, kappa_z=0.5, rho=7850.0)
+    return dict(
+        E=2.1e11,
+        G=8.1e10,
+        A=7.67e-3,
+        Iy=5.13e-6,
+        Iz=3.055e-5,
+        J=2.13e-6,
+        kappa_y=0.4,
+        kappa_z=0.5,
+        rho=7850.0,
+    )
 
 
 # --------------------------------------------------------------------- 2D
@@ -44,8 +53,7 @@ def test_2d_symmetric_psd_rigid_modes(G):
     L = np.array([0.1, 0.6, 2.0])
     p = dict(RAIL, G=G)
     K = timoshenko2d_stiffness(L=L, **p)
-    M = timoshenko2d_mass(UIC60.density, UIC60.area, UIC60.I_vertical, L,
-                          timoshenko_phi(L=L, **p))
+    M = timoshenko2d_mass(UIC60.density, UIC60.area, UIC60.I_vertical, L, timoshenko_phi(L=L, **p))
     for A in (K, M):
         assert np.allclose(A, A.transpose(0, 2, 1), rtol=0, atol=RTOL * np.abs(A).max())
     for e in range(L.size):
@@ -63,14 +71,32 @@ def test_2d_reduces_to_hermite_at_phi0():
     L, EI = 0.7, 3.0
     K = timoshenko2d_stiffness(1.0, np.inf, 1.0, EI, 1.0, L)[0]
     # classical Euler-Bernoulli element (independent closed form)
-    ref = EI / L**3 * np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L * L, -6 * L, 2 * L * L],
-                                [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L * L, -6 * L, 4 * L * L]])
+    ref = (
+        EI
+        / L**3
+        * np.array(
+            [
+                [12, 6 * L, -12, 6 * L],
+                [6 * L, 4 * L * L, -6 * L, 2 * L * L],
+                [-12, -6 * L, 12, -6 * L],
+                [6 * L, 2 * L * L, -6 * L, 4 * L * L],
+            ]
+        )
+    )
     assert np.allclose(K, ref, rtol=1e-14, atol=0)  # same formula, round-off only
     M = timoshenko2d_mass(1.0, 1.0, 0.0, L, 0.0)[0]
-    refm = L / 420 * np.array([[156, 22 * L, 54, -13 * L],
-                               [22 * L, 4 * L * L, 13 * L, -3 * L * L],
-                               [54, 13 * L, 156, -22 * L],
-                               [-13 * L, -3 * L * L, -22 * L, 4 * L * L]])
+    refm = (
+        L
+        / 420
+        * np.array(
+            [
+                [156, 22 * L, 54, -13 * L],
+                [22 * L, 4 * L * L, 13 * L, -3 * L * L],
+                [54, 13 * L, 156, -22 * L],
+                [-13 * L, -3 * L * L, -22 * L, 4 * L * L],
+            ]
+        )
+    )
     assert np.allclose(M, refm, rtol=1e-13, atol=0)  # exact quadrature, round-off only
 
 
@@ -78,19 +104,37 @@ def test_2d_mass_matches_przemieniecki_closed_form():
     rho, A, I, L, p = 7850.0, 7.67e-3, 3.055e-5, 0.3, 0.9
     M = timoshenko2d_mass(rho, A, I, L, p)[0]
     # Przemieniecki (1968) Eq. 11.116 (translational) and 11.117 (rotary)
-    t = np.array([
-        [13 / 35 + 7 / 10 * p + p * p / 3, (11 / 210 + 11 / 120 * p + p * p / 24) * L,
-         9 / 70 + 3 / 10 * p + p * p / 6, -(13 / 420 + 3 / 40 * p + p * p / 24) * L],
-        [0, (1 / 105 + p / 60 + p * p / 120) * L * L, (13 / 420 + 3 / 40 * p + p * p / 24) * L,
-         -(1 / 140 + p / 60 + p * p / 120) * L * L],
-        [0, 0, 13 / 35 + 7 / 10 * p + p * p / 3, -(11 / 210 + 11 / 120 * p + p * p / 24) * L],
-        [0, 0, 0, (1 / 105 + p / 60 + p * p / 120) * L * L]])
-    r = np.array([
-        [6 / 5, (1 / 10 - p / 2) * L, -6 / 5, (1 / 10 - p / 2) * L],
-        [0, (2 / 15 + p / 6 + p * p / 3) * L * L, (-1 / 10 + p / 2) * L,
-         (-1 / 30 - p / 6 + p * p / 6) * L * L],
-        [0, 0, 6 / 5, (-1 / 10 + p / 2) * L],
-        [0, 0, 0, (2 / 15 + p / 6 + p * p / 3) * L * L]])
+    t = np.array(
+        [
+            [
+                13 / 35 + 7 / 10 * p + p * p / 3,
+                (11 / 210 + 11 / 120 * p + p * p / 24) * L,
+                9 / 70 + 3 / 10 * p + p * p / 6,
+                -(13 / 420 + 3 / 40 * p + p * p / 24) * L,
+            ],
+            [
+                0,
+                (1 / 105 + p / 60 + p * p / 120) * L * L,
+                (13 / 420 + 3 / 40 * p + p * p / 24) * L,
+                -(1 / 140 + p / 60 + p * p / 120) * L * L,
+            ],
+            [0, 0, 13 / 35 + 7 / 10 * p + p * p / 3, -(11 / 210 + 11 / 120 * p + p * p / 24) * L],
+            [0, 0, 0, (1 / 105 + p / 60 + p * p / 120) * L * L],
+        ]
+    )
+    r = np.array(
+        [
+            [6 / 5, (1 / 10 - p / 2) * L, -6 / 5, (1 / 10 - p / 2) * L],
+            [
+                0,
+                (2 / 15 + p / 6 + p * p / 3) * L * L,
+                (-1 / 10 + p / 2) * L,
+                (-1 / 30 - p / 6 + p * p / 6) * L * L,
+            ],
+            [0, 0, 6 / 5, (-1 / 10 + p / 2) * L],
+            [0, 0, 0, (2 / 15 + p / 6 + p * p / 3) * L * L],
+        ]
+    )
     t, r = t + np.triu(t, 1).T, r + np.triu(r, 1).T
     ref = rho * A * L / (1 + p) ** 2 * t + rho * I / (L * (1 + p) ** 2) * r
     assert np.allclose(M, ref, rtol=1e-12, atol=0)  # Gauss rule is exact: round-off only
@@ -185,11 +229,11 @@ def _rigid_modes_3d(X1, X2):
     """Columns: 3 translations and 3 small rotations about the origin."""
     R = np.zeros((12, 6))
     for a, X in enumerate((X1, X2)):
-        R[6 * a:6 * a + 3, :3] = np.eye(3)
+        R[6 * a : 6 * a + 3, :3] = np.eye(3)
         for j in range(3):
             e = np.eye(3)[j]
-            R[6 * a:6 * a + 3, 3 + j] = np.cross(e, X)
-            R[6 * a + 3:6 * a + 6, 3 + j] = e
+            R[6 * a : 6 * a + 3, 3 + j] = np.cross(e, X)
+            R[6 * a + 3 : 6 * a + 6, 3 + j] = e
     return R
 
 
@@ -356,8 +400,15 @@ def test_local_flexibility_completes_the_interpolated_deflection():
     def solve(x_nodes, load_node=None, load_e=None, xi=None):
         n = x_nodes.size
         Le = np.diff(x_nodes)
-        dofs = np.stack([2 * np.arange(n - 1), 2 * np.arange(n - 1) + 1,
-                         2 * np.arange(1, n), 2 * np.arange(1, n) + 1], axis=1)
+        dofs = np.stack(
+            [
+                2 * np.arange(n - 1),
+                2 * np.arange(n - 1) + 1,
+                2 * np.arange(1, n),
+                2 * np.arange(1, n) + 1,
+            ],
+            axis=1,
+        )
         g = ElementGroup(dofs)
         K = Pattern(2 * n, [g]).assemble({g: timoshenko2d_stiffness(E, G, A, I, kappa, Le)})
         f = np.zeros(2 * n)

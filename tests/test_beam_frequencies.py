@@ -22,12 +22,18 @@ from railvti.fem.elements import timoshenko2d_mass, timoshenko2d_stiffness, timo
 
 from railvti.track.params import UIC60
 
-RAIL = dict(Lb=3.0, E=UIC60.E, G=UIC60.G, A=UIC60.area, I=UIC60.I_vertical,
-            kappa=UIC60.shear_coefficient, rho=UIC60.density)
+RAIL = dict(
+    Lb=3.0,
+    E=UIC60.E,
+    G=UIC60.G,
+    A=UIC60.area,
+    I=UIC60.I_vertical,
+    kappa=UIC60.shear_coefficient,
+    rho=UIC60.density,
+)
 # steel bar 0.1 m x 0.3 m, 1 m span (L/h = 3.3): shear and rotary inertia dominate
 B, H = 0.1, 0.3
-STUBBY = dict(Lb=1.0, E=2.1e11, G=2.1e11 / 2.6, A=B * H, I=B * H**3 / 12, kappa=5 / 6,
-              rho=7850.0)
+STUBBY = dict(Lb=1.0, E=2.1e11, G=2.1e11 / 2.6, A=B * H, I=B * H**3 / 12, kappa=5 / 6, rho=7850.0)
 
 
 def fe_frequencies(ne, Lb, E, G, A, I, kappa, rho, Irot, nmodes):
@@ -44,8 +50,12 @@ def fe_frequencies(ne, Lb, E, G, A, I, kappa, rho, Irot, nmodes):
     M = pat.assemble({g: timoshenko2d_mass(rho, A, Irot, le, phi)}).toarray()
     fixed = rail.dof(np.array([0, ne]), "v")
     free = np.setdiff1d(np.arange(dm.ndofs), fixed)
-    w2 = sl.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True,
-                 subset_by_index=[0, nmodes - 1])
+    w2 = sl.eigh(
+        K[np.ix_(free, free)],
+        M[np.ix_(free, free)],
+        eigvals_only=True,
+        subset_by_index=[0, nmodes - 1],
+    )
     return np.sqrt(w2)
 
 
@@ -133,10 +143,12 @@ def test_shear_rigid_limits(rotary):
     p = dict(RAIL, G=np.inf)  # phi = 0: Hermite element
     lb, E, I, rho, A = p["Lb"], p["E"], p["I"], p["rho"], p["A"]
     ex = (rayleigh_exact if rotary else eb_exact)(lb, E, I, rho, A, 4)
-    errs = np.array([
-        np.abs(fe_frequencies(ne, **p, Irot=I if rotary else 0.0, nmodes=4) - ex) / ex
-        for ne in (8, 16, 32)
-    ])
+    errs = np.array(
+        [
+            np.abs(fe_frequencies(ne, **p, Irot=I if rotary else 0.0, nmodes=4) - ex) / ex
+            for ne in (8, 16, 32)
+        ]
+    )
     # Hermite cubics with consistent mass: frequency error O(h^4); measured
     # 1.6e-5 for mode 4 at 32 elements
     assert errs[-1].max() < 5e-5

@@ -21,28 +21,104 @@ COMMON = {"benchmark", "small", "dofs", "baseline_s", "machine"}
 
 #: keys of each benchmark's JSON besides COMMON
 KEYS = {
-    "bench_core": {"nnz_A", "factor_s", "solve_s", "hht_steps", "hht_step_s",
-                   "hht_solves_per_step", "factor_ratio", "solve_ratio", "hht_step_ratio"},
-    "bench_2d": {"steps", "wall_s", "s_per_step", "factor_s", "solve_s", "solve_share",
-                 "solves_per_step", "wall_ratio", "step_ratio", "case"},
-    "bench_3d": {"presets", "targets", "targets_preset", "factor_s", "solve_s", "dt_s",
-                 "hht_alpha"},
-    "bench_passage3d": {"steps", "wall_s", "s_per_step", "factor_s", "one_solve_s",
-                        "solve_ratio", "solves_per_step", "peak_rss_gb", "targets",
-                        "wall_ratio", "step_ratio", "build_s", "stepping_s", "mesh",
-                        "length_m", "contact_force_daf_max", "factors"},
-    "bench_batch": {"cases", "speeds_kmh", "steps", "steps_per_case", "build_s", "batched_s",
-                    "one_by_one_s",
-                    "speedup", "batched_solve_ratio", "max_contact_force_difference_N",
-                    "peak_rss_gb", "target_speedup", "wall_ratio", "mesh"},
-    "bench_widths": {"mesh", "widths", "solve_s", "width_solve_s", "width_solve_s_per_rhs",
-                     "solve_fit_s", "steps_per_case", "one_by_one_solve_s",
-                     "batched_solve_s", "solve_bound_speedup", "sweep_cases",
-                     "sweep_solve_bound_s", "factor_s"},
+    "bench_core": {
+        "nnz_A",
+        "factor_s",
+        "solve_s",
+        "hht_steps",
+        "hht_step_s",
+        "hht_solves_per_step",
+        "factor_ratio",
+        "solve_ratio",
+        "hht_step_ratio",
+    },
+    "bench_2d": {
+        "steps",
+        "wall_s",
+        "s_per_step",
+        "factor_s",
+        "solve_s",
+        "solve_share",
+        "solves_per_step",
+        "wall_ratio",
+        "step_ratio",
+        "case",
+    },
+    "bench_3d": {
+        "presets",
+        "targets",
+        "targets_preset",
+        "factor_s",
+        "solve_s",
+        "dt_s",
+        "hht_alpha",
+    },
+    "bench_passage3d": {
+        "steps",
+        "wall_s",
+        "s_per_step",
+        "factor_s",
+        "one_solve_s",
+        "solve_ratio",
+        "solves_per_step",
+        "peak_rss_gb",
+        "targets",
+        "wall_ratio",
+        "step_ratio",
+        "build_s",
+        "stepping_s",
+        "mesh",
+        "length_m",
+        "contact_force_daf_max",
+        "factors",
+    },
+    "bench_batch": {
+        "cases",
+        "speeds_kmh",
+        "steps",
+        "steps_per_case",
+        "build_s",
+        "batched_s",
+        "one_by_one_s",
+        "speedup",
+        "batched_solve_ratio",
+        "max_contact_force_difference_N",
+        "peak_rss_gb",
+        "target_speedup",
+        "wall_ratio",
+        "mesh",
+    },
+    "bench_widths": {
+        "mesh",
+        "widths",
+        "solve_s",
+        "width_solve_s",
+        "width_solve_s_per_rhs",
+        "solve_fit_s",
+        "steps_per_case",
+        "one_by_one_solve_s",
+        "batched_solve_s",
+        "solve_bound_speedup",
+        "sweep_cases",
+        "sweep_solve_bound_s",
+        "factor_s",
+    },
 }
 
-PRESET_KEYS = {"dofs", "nnz_K", "nnz_L", "mesh_s", "assembly_s", "factor_s", "solve_s",
-               "solve9_s", "peak_rss_gb", "factor_ratio", "solve_ratio", "solve_residual"}
+PRESET_KEYS = {
+    "dofs",
+    "nnz_K",
+    "nnz_L",
+    "mesh_s",
+    "assembly_s",
+    "factor_s",
+    "solve_s",
+    "solve9_s",
+    "peak_rss_gb",
+    "factor_ratio",
+    "solve_ratio",
+    "solve_residual",
+}
 
 
 @pytest.fixture
@@ -118,7 +194,9 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
     lines = md.splitlines()
     assert lines[0].startswith("| benchmark |")
     n = len(benchmarks.BENCHMARKS)
-    assert [ln.split(" |")[0] for ln in lines[2:2 + n]] == [f"| {b}" for b in benchmarks.BENCHMARKS]
+    assert [ln.split(" |")[0] for ln in lines[2 : 2 + n]] == [
+        f"| {b}" for b in benchmarks.BENCHMARKS
+    ]
     assert "## 3D track (bench_3d)" in md and "| coarse |" in md
     md3 = (tmp_path / "3d.md").read_text()
     assert md3.startswith("| preset |") and "| coarse |" in md3

@@ -38,13 +38,27 @@ from railvti.errors import CheckpointError, ConfigError
 
 #: the CLI in a child process, with SIGINT's default handler (a shell without job
 #: control, nohup or CI may start the tests with SIGINT ignored, which a child inherits)
-CMD = [sys.executable, "-c", "import signal, sys; signal.signal(signal.SIGINT, "
-       "signal.default_int_handler); from railvti.cli import main; sys.exit(main())"]
+CMD = [
+    sys.executable,
+    "-c",
+    "import signal, sys; signal.signal(signal.SIGINT, "
+    "signal.default_int_handler); from railvti.cli import main; sys.exit(main())",
+]
 
 #: what describes the computation rather than its answer: wall times, and the solve
 #: counts (a resumed run solves the columns of A^-1 its checkpoint does not hold again)
-WORK = {"runtime_s", "factor_time_s", "solve_time_s", "one_solve_s", "stepping_s", "cache_fill_s",
-        "solve_ratio", "n_solves", "solves_per_step", "mirrored_columns"}
+WORK = {
+    "runtime_s",
+    "factor_time_s",
+    "solve_time_s",
+    "one_solve_s",
+    "stepping_s",
+    "cache_fill_s",
+    "solve_ratio",
+    "n_solves",
+    "solves_per_step",
+    "mirrored_columns",
+}
 
 
 def _summary(folder: Path) -> dict:
@@ -65,8 +79,11 @@ def _laplacian_3d(m: int) -> sp.csc_matrix:
     CHOLMOD's block solves."""
     one = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(m, m))
     eye = sp.identity(m)
-    lap = (sp.kron(sp.kron(one, eye), eye) + sp.kron(sp.kron(eye, one), eye)
-           + sp.kron(sp.kron(eye, eye), one))  # fmt: skip
+    lap = (
+        sp.kron(sp.kron(one, eye), eye)
+        + sp.kron(sp.kron(eye, one), eye)
+        + sp.kron(sp.kron(eye, eye), one)
+    )
     return sp.csc_matrix(lap + 0.05 * sp.identity(m**3))
 
 
@@ -158,8 +175,7 @@ def test_a_second_ctrl_c_waits_until_the_checkpoint_is_written(checkpointed, mon
     assert not list(checkpointed.glob(".*.tmp"))
 
 
-def test_a_checkpoint_that_cannot_be_written_does_not_stop_the_run(tmp_path, monkeypatch,
-                                                                   caplog):  # fmt: skip
+def test_a_checkpoint_that_cannot_be_written_does_not_stop_the_run(tmp_path, monkeypatch, caplog):
     import railvti.checkpoint as module
 
     def full_disk(fh, **arrays):
@@ -205,8 +221,9 @@ def checkpointed(tmp_path, monkeypatch) -> Path:
 def test_a_damaged_checkpoint_is_refused_naming_the_file(checkpointed, damage):
     path = checkpointed / CHECKPOINT_FILE
     data = path.read_bytes()
-    path.write_bytes({"truncate": data[: len(data) // 2], "garbage": os.urandom(len(data)),
-                      "empty": b""}[damage])  # fmt: skip
+    path.write_bytes(
+        {"truncate": data[: len(data) // 2], "garbage": os.urandom(len(data)), "empty": b""}[damage]
+    )
     with pytest.raises(CheckpointError, match=r"checkpoint\.npz: not a readable checkpoint"):
         resume(checkpointed)
 
@@ -235,9 +252,13 @@ def test_an_inconsistent_checkpoint_is_refused(checkpointed):
 
 # --------------------------------------------------------------------------- CLI, real signals
 def _start(args: list[str]) -> subprocess.Popen:
-    return subprocess.Popen([*CMD, "run", "--quiet", "--no-plots", *args],
-                            env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    return subprocess.Popen(
+        [*CMD, "run", "--quiet", "--no-plots", *args],
+        env={**os.environ, "MPLBACKEND": "Agg"},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _stopped_folder(proc: subprocess.Popen, out: Path, timeout: float = 300) -> Path:
@@ -262,8 +283,9 @@ def _checkpointed(out: Path) -> tuple[Path, int, int] | None:
     return None
 
 
-def _kill_at_a_random_step(proc: subprocess.Popen, out: Path, after: int,
-                           rng: random.Random) -> int:  # fmt: skip
+def _kill_at_a_random_step(
+    proc: subprocess.Popen, out: Path, after: int, rng: random.Random
+) -> int:
     """SIGKILL the run once it has checkpointed a random step beyond ``after`` (before
     the last fifth of its steps); returns that step."""
     target = None
@@ -298,8 +320,12 @@ def _kill_and_resume(tmp_path: Path, args: list[str], every: int, kills: int) ->
     for _ in range(kills - 1):
         proc = _start(["--resume", str(out)])  # the stopped run's policy: every `every`
         step = _kill_at_a_random_step(proc, out, step, rng)
-    resumed = subprocess.run([*CMD, "run", "--quiet", "--no-plots", "--resume", str(out)],
-                             capture_output=True, text=True, timeout=600)  # fmt: skip
+    resumed = subprocess.run(
+        [*CMD, "run", "--quiet", "--no-plots", "--resume", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert resumed.returncode == 0, resumed.stderr
     assert not list(tmp_path.glob(".*"))  # the temporary folder became --out
     assert not (out / CHECKPOINT_FILE).exists()
@@ -329,9 +355,11 @@ def test_a_2d_run_killed_twice_at_random_steps_resumes_to_the_same_files(tmp_pat
 @pytest.mark.slow
 def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_files(tmp_path):
     config = tmp_path / "coarse.toml"
-    config.write_text('model = "3d"\nspeed_kmh = 300.0\n[track3d]\nmesh = "coarse"\n'
-                      'length = 36.0\n[simulation]\nend_margin = 4.0\n'
-                      '[output]\nn_pads = 0\nlead_in = 0.02\n')  # fmt: skip
+    config.write_text(
+        'model = "3d"\nspeed_kmh = 300.0\n[track3d]\nmesh = "coarse"\n'
+        "length = 36.0\n[simulation]\nend_margin = 4.0\n"
+        "[output]\nn_pads = 0\nlead_in = 0.02\n"
+    )
     args = ["--config", str(config)]
     ref = tmp_path / "ref"
     assert main(["run", *args, "--out", str(ref), "--quiet", "--no-plots"]) == 0
@@ -348,18 +376,21 @@ def test_an_interrupt_writes_a_checkpoint_and_says_how_to_resume(tmp_path, sig, 
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == code, stderr
     step, n = read_checkpoint(tmp).step, read_checkpoint(tmp).n_steps
-    assert stderr.strip() == (f"railvti run: interrupted ({signal.Signals(sig).name}); the "
-                              f"run is checkpointed at step {step} of {n}: go on with "
-                              f"railvti run --resume {out}")  # fmt: skip
+    assert stderr.strip() == (
+        f"railvti run: interrupted ({signal.Signals(sig).name}); the "
+        f"run is checkpointed at step {step} of {n}: go on with "
+        f"railvti run --resume {out}"
+    )
     assert 100 <= step < n and not out.exists()
     # --overwrite starts afresh and discards the stopped run
-    assert main(["run", "--speed", "200", "--out", str(out), "--overwrite", "--quiet",
-                 "--no-plots"]) == 0  # fmt: skip
+    assert (
+        main(["run", "--speed", "200", "--out", str(out), "--overwrite", "--quiet", "--no-plots"])
+        == 0
+    )
     assert not list(tmp_path.glob(".*")) and (out / "summary.json").is_file()
 
 
-def test_resume_refuses_nothing_to_resume_and_another_configuration(tmp_path, capsys,
-                                                                    monkeypatch):  # fmt: skip
+def test_resume_refuses_nothing_to_resume_and_another_configuration(tmp_path, capsys, monkeypatch):
     out = tmp_path / "run"
     assert main(["run", "--resume", str(out), "--quiet"]) == 2
     assert "has no stopped run to go on from" in capsys.readouterr().err
@@ -380,8 +411,9 @@ def test_resume_refuses_nothing_to_resume_and_another_configuration(tmp_path, ca
     assert (out / "summary.json").is_file() and not list(tmp_path.glob(".*"))
 
 
-def test_a_run_started_with_overwrite_resumes_over_the_earlier_folder(tmp_path, capsys,
-                                                                      monkeypatch):  # fmt: skip
+def test_a_run_started_with_overwrite_resumes_over_the_earlier_folder(
+    tmp_path, capsys, monkeypatch
+):
     out = tmp_path / "run"
     assert main(["run", "--smooth", "--out", str(out), "--quiet", "--no-plots"]) == 0
     _stop_at(monkeypatch, 300, KeyboardInterrupt)
@@ -389,7 +421,8 @@ def test_a_run_started_with_overwrite_resumes_over_the_earlier_folder(tmp_path, 
     monkeypatch.undo()
     assert json.loads((out / "summary.json").read_text())["config"]["irregularity"] == "smooth"
     capsys.readouterr()
-    assert main(["run", "--resume", str(out), "--quiet", "--no-plots"]) == 0, \
-        capsys.readouterr().err  # fmt: skip
+    assert main(["run", "--resume", str(out), "--quiet", "--no-plots"]) == 0, (
+        capsys.readouterr().err
+    )
     assert json.loads((out / "summary.json").read_text())["config"]["irregularity"] == "D11"
     assert not list(tmp_path.glob(".*"))

@@ -26,8 +26,9 @@ def _subparsers(parser: argparse.ArgumentParser) -> argparse._SubParsersAction:
 
 def test_every_command_module_is_in_commands():
     """A module added to railvti/cli (other than the private _common) is registered."""
-    modules = {m.name for m in pkgutil.iter_modules(railvti.cli.__path__)
-               if not m.name.startswith("_")}
+    modules = {
+        m.name for m in pkgutil.iter_modules(railvti.cli.__path__) if not m.name.startswith("_")
+    }
     assert modules == set(railvti.cli.COMMANDS)
 
 

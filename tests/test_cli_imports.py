@@ -46,8 +46,9 @@ print(json.dumps({"codes": codes, "heavy": heavy, "models": models}))
 
 
 def test_help_imports_no_numerics():
-    proc = subprocess.run([sys.executable, "-c", _HELP_SCRIPT, *HEAVY], capture_output=True,
-                          text=True, check=True)
+    proc = subprocess.run(
+        [sys.executable, "-c", _HELP_SCRIPT, *HEAVY], capture_output=True, text=True, check=True
+    )
     res = json.loads(proc.stdout.strip().splitlines()[-1])
     assert set(res["codes"].values()) == {0}
     assert res["heavy"] == []
@@ -124,10 +125,12 @@ def test_decimate_keeps_every_bin_extreme():
     b = np.minimum((x / 2.0 * columns).astype(int), columns - 1)
     bd = np.minimum((xd / 2.0 * columns).astype(int), columns - 1)
     starts = np.flatnonzero(np.r_[True, b[1:] != b[:-1]])
-    np.testing.assert_array_equal(np.maximum.reduceat(y, starts),
-                                  [yd[bd == k].max() for k in range(columns)])
-    np.testing.assert_array_equal(np.minimum.reduceat(y, starts),
-                                  [yd[bd == k].min() for k in range(columns)])
+    np.testing.assert_array_equal(
+        np.maximum.reduceat(y, starts), [yd[bd == k].max() for k in range(columns)]
+    )
+    np.testing.assert_array_equal(
+        np.minimum.reduceat(y, starts), [yd[bd == k].min() for k in range(columns)]
+    )
     # kept samples are samples of the line
     np.testing.assert_array_equal(yd, y[np.searchsorted(x, xd)])
 
@@ -147,15 +150,20 @@ def _fake_result(n: int = 700) -> types.SimpleNamespace:
     t = np.arange(n) * 2e-4
     wave = np.sin(2 * np.pi * 30 * t)
     return types.SimpleNamespace(
-        time=t, dt=2e-4, config={"speed_kmh": 300.0, "irregularity": "D11"},
+        time=t,
+        dt=2e-4,
+        config={"speed_kmh": 300.0, "irregularity": "D11"},
         contact_force=85e3 * (1 + 0.3 * wave[:, None] + 0.05 * rng.standard_normal((n, 4))),
         pad_force=30e3 * np.abs(wave[:, None] + 0.1 * rng.standard_normal((n, 5))),
         pad_x=np.array([44.1, 44.7, 45.3, 45.9, 46.5]),
         contact_force_labels=[f"wheel {j}" for j in range(1, 5)],
         pad_force_labels=[f"sleeper at {x}m" for x in (44.1, 44.7, 45.3, 45.9, 46.5)],
-        rail_acceleration=300 * rng.standard_normal(n), rail_acceleration_band=20 * wave,
-        acceleration_band_hz=500.0, rail_x=45.0,
-        bogie_displacement=-0.085 + 0.003 * wave, bogie_acceleration=10 * wave,
+        rail_acceleration=300 * rng.standard_normal(n),
+        rail_acceleration_band=20 * wave,
+        acceleration_band_hz=500.0,
+        rail_x=45.0,
+        bogie_displacement=-0.085 + 0.003 * wave,
+        bogie_acceleration=10 * wave,
     )
 
 
@@ -172,8 +180,12 @@ def test_reused_figure_draws_the_same_pixels_as_fresh_ones(tmp_path):
     r = _fake_result()
     paths = plot_result(r, tmp_path)
     assert [p.name for p in paths] == [
-        "bogie_displacement.png", "bogie_acceleration.png", "contact_force.png",
-        "pad_force.png", "rail_acceleration.png"]
+        "bogie_displacement.png",
+        "bogie_acceleration.png",
+        "contact_force.png",
+        "pad_force.png",
+        "rail_acceleration.png",
+    ]
     for path, (name, kw) in zip(paths, _history_figures(r), strict=True):
         fresh = plot_history_and_spectrum(path=tmp_path / f"fresh_{name}", **kw)
         np.testing.assert_array_equal(_pixels(path), _pixels(fresh), err_msg=name)
@@ -187,8 +199,14 @@ def test_history_figure_text_stays_inside_and_apart(level):
 
     t = np.arange(600) * 2e-4
     y = level * (1.0 + 0.01 * np.sin(2 * np.pi * 40 * t)) - 0.3 * level * np.cos(9 * t)
-    fig = _HistoryFigure().draw(t, [y, 0.9 * y], ["a", "b"], 2e-4, "quantity (unit)",
-                                "A title as long as the run's titles (300.0 km/h, D11)")
+    fig = _HistoryFigure().draw(
+        t,
+        [y, 0.9 * y],
+        ["a", "b"],
+        2e-4,
+        "quantity (unit)",
+        "A title as long as the run's titles (300.0 km/h, D11)",
+    )
     renderer = fig.canvas.get_renderer()
     a1, a2 = fig.axes
     b1, b2 = a1.get_tightbbox(renderer), a2.get_tightbbox(renderer)

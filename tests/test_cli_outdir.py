@@ -14,8 +14,12 @@ from railvti.cli._outdir import MARKER
 
 #: the CLI in a child process, with SIGINT's default handler (a shell without job
 #: control, nohup or CI may start the tests with SIGINT ignored, which a child inherits)
-CMD = [sys.executable, "-c", "import signal, sys; signal.signal(signal.SIGINT, "
-       "signal.default_int_handler); from railvti.cli import main; sys.exit(main())"]
+CMD = [
+    sys.executable,
+    "-c",
+    "import signal, sys; signal.signal(signal.SIGINT, "
+    "signal.default_int_handler); from railvti.cli import main; sys.exit(main())",
+]
 
 
 def test_bad_out_fails_at_once(tmp_path, capsys):
@@ -27,9 +31,11 @@ def test_bad_out_fails_at_once(tmp_path, capsys):
     ro = tmp_path / "read-only"
     ro.mkdir()
     ro.chmod(0o500)
-    cases = {str(tmp_path / "file"): "expected a folder",
-             str(tmp_path / "earlier"): "is not empty; give --overwrite",
-             "/proc/no/such/place": "cannot create a folder"}
+    cases = {
+        str(tmp_path / "file"): "expected a folder",
+        str(tmp_path / "earlier"): "is not empty; give --overwrite",
+        "/proc/no/such/place": "cannot create a folder",
+    }
     if os.geteuid() != 0:  # root writes into read-only folders
         cases[str(ro / "out")] = "cannot create a folder"
     for out, message in cases.items():
@@ -47,8 +53,7 @@ def test_overwrite_replaces_the_folder_as_a_whole(tmp_path, capsys):
     (out / "left-over.png").write_text("from an earlier run")
     assert main(["irregularity", "--profile", "D12", "--out", str(out)]) == 2
     assert main(["irregularity", "--profile", "D12", "--out", str(out), "--overwrite"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == [MARKER, "irregularity.csv",
-                                                     "irregularity.png"]
+    assert sorted(p.name for p in out.iterdir()) == [MARKER, "irregularity.csv", "irregularity.png"]
     assert str(out / "irregularity.csv") in capsys.readouterr().out  # the final path
     assert not list(tmp_path.glob(".*"))
 
@@ -91,10 +96,13 @@ def test_main_runs_in_a_thread_and_restores_the_sigterm_handler(capsys):
 
 def _start(out):
     # without checkpoints (tests/test_checkpoint.py: what an interrupt keeps with them)
-    proc = subprocess.Popen([*CMD, "run", "--speed", "200", "--out", str(out), "--quiet",
-                             "--no-checkpoint"],
-                            env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    proc = subprocess.Popen(
+        [*CMD, "run", "--speed", "200", "--out", str(out), "--quiet", "--no-checkpoint"],
+        env={**os.environ, "MPLBACKEND": "Agg"},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 60
     while not list(out.parent.glob(f".{out.name}.tmp-*")) and time.monotonic() < deadline:
         assert proc.poll() is None, proc.communicate()
@@ -111,8 +119,9 @@ def test_an_interrupted_run_ends_with_one_line_and_leaves_nothing(tmp_path, sig,
     proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == code, stderr
-    assert stderr.strip() == (f"railvti run: interrupted ({signal.Signals(sig).name}); "
-                              "nothing was written to --out")  # fmt: skip
+    assert stderr.strip() == (
+        f"railvti run: interrupted ({signal.Signals(sig).name}); nothing was written to --out"
+    )
     assert not out.exists() and not list(tmp_path.glob(".*"))
 
 
@@ -127,20 +136,24 @@ def test_a_killed_run_leaves_nothing_at_out_and_the_next_run_cleans_up(tmp_path)
     assert not list(tmp_path.glob(".*"))
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["static", "--load", "nan"], "argument --load: expected a positive finite number"),
-    (["static", "--load=-85e3"], "argument --load: expected a positive finite number"),
-    (["run", "--speed", "inf", "--out", "x"], "argument --speed: expected a positive finite"),
-    (["run", "--seed", "-1", "--out", "x"], "argument --seed: expected an integer >= 0"),
-    (["run", "--vtk-every", "1.5", "--out", "x"], "argument --vtk-every: expected an integer"),
-    (["receptance", "--length", "0", "--out", "x"], "argument --length: expected a positive"),
-    (["receptance", "--fmin", "100", "--fmax", "50", "--out", "x"], "expected fmin < fmax"),
-    (["receptance", "--df", "5000", "--out", "x"], "--df: expected a step within"),
-    (["irregularity", "--length", "-3", "--out", "x"], "argument --length: expected a"),
-    (["envelope", "--speeds", "300", "nan", "--out", "x"], "argument --speeds: expected a"),
-])  # fmt: skip
-def test_bad_numbers_on_the_command_line_exit_2_naming_the_option(argv, message, tmp_path,
-                                                                 capsys, monkeypatch):
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["static", "--load", "nan"], "argument --load: expected a positive finite number"),
+        (["static", "--load=-85e3"], "argument --load: expected a positive finite number"),
+        (["run", "--speed", "inf", "--out", "x"], "argument --speed: expected a positive finite"),
+        (["run", "--seed", "-1", "--out", "x"], "argument --seed: expected an integer >= 0"),
+        (["run", "--vtk-every", "1.5", "--out", "x"], "argument --vtk-every: expected an integer"),
+        (["receptance", "--length", "0", "--out", "x"], "argument --length: expected a positive"),
+        (["receptance", "--fmin", "100", "--fmax", "50", "--out", "x"], "expected fmin < fmax"),
+        (["receptance", "--df", "5000", "--out", "x"], "--df: expected a step within"),
+        (["irregularity", "--length", "-3", "--out", "x"], "argument --length: expected a"),
+        (["envelope", "--speeds", "300", "nan", "--out", "x"], "argument --speeds: expected a"),
+    ],
+)
+def test_bad_numbers_on_the_command_line_exit_2_naming_the_option(
+    argv, message, tmp_path, capsys, monkeypatch
+):
     monkeypatch.chdir(tmp_path)
     try:
         rc = main(argv)

@@ -29,12 +29,24 @@ def short_toml(tmp_path):
 
 def test_run_writes_every_file(tmp_path, short_toml, capsys):
     out = tmp_path / "out"
-    assert main(["run", "--config", str(short_toml), "--out", str(out), "--quiet",
-                 "--vtk-every", "200"]) == 0
+    assert (
+        main(
+            ["run", "--config", str(short_toml), "--out", str(out), "--quiet", "--vtk-every", "200"]
+        )
+        == 0
+    )
     names = {p.name for p in out.iterdir()}
-    expected = {"summary.json", "history.csv", "spectra.csv", "track.pvd",
-                "contact_force.png", "pad_force.png", "rail_acceleration.png",
-                "bogie_displacement.png", "bogie_acceleration.png"}
+    expected = {
+        "summary.json",
+        "history.csv",
+        "spectra.csv",
+        "track.pvd",
+        "contact_force.png",
+        "pad_force.png",
+        "rail_acceleration.png",
+        "bogie_displacement.png",
+        "bogie_acceleration.png",
+    }
     assert expected <= names
     s = json.loads((out / "summary.json").read_text())
     summary = s["summary"]
@@ -61,8 +73,22 @@ def test_unknown_config_key_is_one_line_exit_2(tmp_path, capsys):
 def test_static_receptance_modes_commands(tmp_path, capsys):
     assert main(["static", "--out", str(tmp_path / "s")]) == 0
     assert "mm" in capsys.readouterr().out
-    assert main(["receptance", "--fmin", "50", "--fmax", "100", "--df", "2",
-                 "--out", str(tmp_path / "r")]) == 0
+    assert (
+        main(
+            [
+                "receptance",
+                "--fmin",
+                "50",
+                "--fmax",
+                "100",
+                "--df",
+                "2",
+                "--out",
+                str(tmp_path / "r"),
+            ]
+        )
+        == 0
+    )
     rec = json.loads((tmp_path / "r" / "summary.json").read_text())
     # the first track resonance (74 Hz) lies inside the 50-100 Hz window
     assert any(60 < p < 90 for p in rec["peaks_hz"])
@@ -77,8 +103,21 @@ def test_static_receptance_modes_commands(tmp_path, capsys):
 
 def test_static_3d_mesh_options_reach_the_model(tmp_path, capsys):
     faces = ["left_side", "right_side", "bottom", "start_end", "finish_end"]
-    rc = main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6",
-               "--infinite", *faces, "--out", str(tmp_path)])
+    rc = main(
+        [
+            "static",
+            "--model",
+            "3d",
+            "--mesh",
+            "coarse",
+            "--length",
+            "6",
+            "--infinite",
+            *faces,
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["mesh_preset"] == "coarse" and s["length_m"] == 6.0
@@ -88,8 +127,9 @@ def test_static_3d_mesh_options_reach_the_model(tmp_path, capsys):
     free = float(capsys.readouterr().out.split("(midspan): ")[-1].split(" mm")[0])
     assert free > s["deflection_under_load_m"] * 1e3 * 1.001
     # a shallower subgrade box stiffens the track: the option reached the model
-    rc = main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6",
-               "--subgrade-depth", "1.5"])
+    rc = main(
+        ["static", "--model", "3d", "--mesh", "coarse", "--length", "6", "--subgrade-depth", "1.5"]
+    )
     shallow = float(capsys.readouterr().out.split("(midspan): ")[-1].split(" mm")[0])
     assert shallow < free * 0.999
     # a length that is not whole bays: one line naming the length, exit code 2

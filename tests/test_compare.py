@@ -33,7 +33,8 @@ def test_long_track_gives_the_record_asked_for():
 
     base = RunConfig()
     long = base.as_model(ModelKind.TWO_D).replace(
-        track=dataclasses.replace(base.track, length=_long_2d_length(base, 2.0)))
+        track=dataclasses.replace(base.track, length=_long_2d_length(base, 2.0))
+    )
     model = build_model(long)  # refuses a track whose monitored pads not every wheel passes
     record = model.n_steps * base.simulation.dt - base.output.lead_in
     # at least the 2 s asked for, at most a sleeper bay (0.6 m at 83 m/s: 7 ms) more
@@ -43,8 +44,10 @@ def test_long_track_gives_the_record_asked_for():
 @pytest.mark.slow
 def test_paper_case_writes_both_runs_and_the_comparison(tmp_path):
     cfg = RunConfig(speed_kmh=100.0, track3d=Track3DOptions(mesh="coarse", length=54.0))
-    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=1e-3, end_margin=4.0),
-                      output=dataclasses.replace(cfg.output, lead_in=0.05))
+    cfg = cfg.replace(
+        simulation=dataclasses.replace(cfg.simulation, dt=1e-3, end_margin=4.0),
+        output=dataclasses.replace(cfg.output, lead_in=0.05),
+    )
     case = paper_case(tmp_path, cfg, record_s=0.3)
     assert set(case.runs) == {"2D", "3D"}
     assert case.runs["3D"].contact_force.shape[1] == 8
@@ -52,8 +55,13 @@ def test_paper_case_writes_both_runs_and_the_comparison(tmp_path):
     for folder in ("2d", "3d", "frequency/2d", "frequency/3d-vehicle-on-2d-track"):
         assert (tmp_path / folder / "summary.json").is_file()
     md = (tmp_path / "compare.md").read_text()
-    for png in ("bogie_displacement", "bogie_acceleration", "contact_force", "pad_force",
-                "rail_acceleration"):
+    for png in (
+        "bogie_displacement",
+        "bogie_acceleration",
+        "contact_force",
+        "pad_force",
+        "rail_acceleration",
+    ):
         assert (tmp_path / f"compare_{png}.png").stat().st_size > 10_000  # bytes: not blank
         assert f"compare_{png}.png" in md
     row = next(line for line in md.splitlines() if line.startswith("| contact force, leading"))

@@ -106,8 +106,10 @@ def test_wrong_type_names_key_path_expected_and_got():
         ({"track": 3}, "key 'track': expected a table (TrackParams), got int 3"),
         ({"speeds": 3.0}, "key 'speeds': expected an array"),
         ({"speeds": [1.0, "x"]}, "key 'speeds[1]': expected a number (float), got str 'x'"),
-        ({"vehicle": {"car_inertia": [1.0, 2.0]}}, "key 'vehicle.car_inertia': expected an "
-         "array of 3 items"),
+        (
+            {"vehicle": {"car_inertia": [1.0, 2.0]}},
+            "key 'vehicle.car_inertia': expected an array of 3 items",
+        ),
         ({"seed": "x"}, "key 'seed': expected an integer (int), got str 'x'"),
         ({"amplitude": "x"}, "key 'amplitude': expected a number (float)"),
     ],
@@ -183,21 +185,31 @@ def test_non_finite_numbers_are_refused_with_their_key(tmp_path, value):
     """TOML has nan and inf; no option of railvti means either."""
     f = tmp_path / "nan.toml"
     f.write_text(f"[vehicle]\nk1v = {value}\n", encoding="utf-8")
-    with pytest.raises(ConfigError, match=r"key 'vehicle\.k1v': expected a finite number, "
-                                          r"got float (nan|inf|-inf)"):
+    with pytest.raises(
+        ConfigError,
+        match=r"key 'vehicle\.k1v': expected a finite number, "
+        r"got float (nan|inf|-inf)",
+    ):
         load_toml(Run, f)
 
 
-@pytest.mark.parametrize(("toml", "message"), [
-    ("[track]\npad_stiffness = 0", "key 'track.pad_stiffness': expected a value > 0, got 0.0"),
-    ("[track]\npad_damping = -1", "key 'track.pad_damping': expected a value >= 0, got -1.0"),
-    ("[vehicle]\ncar_inertia = [1e5, -1, 1e6]",
-     "key 'vehicle.car_inertia': expected a value > 0, got -1.0"),
-    ("[track]\nstress_angle_deg = 90", "key 'track.stress_angle_deg': expected a value in "
-                                       "(0, 90), got 90.0"),
-    ("[simulation]\nnewton_tol = 0", "key 'simulation.newton_tol': expected a value > 0"),
-    ("seed = -3", "key 'seed': expected a value >= 0, got -3"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    ("toml", "message"),
+    [
+        ("[track]\npad_stiffness = 0", "key 'track.pad_stiffness': expected a value > 0, got 0.0"),
+        ("[track]\npad_damping = -1", "key 'track.pad_damping': expected a value >= 0, got -1.0"),
+        (
+            "[vehicle]\ncar_inertia = [1e5, -1, 1e6]",
+            "key 'vehicle.car_inertia': expected a value > 0, got -1.0",
+        ),
+        (
+            "[track]\nstress_angle_deg = 90",
+            "key 'track.stress_angle_deg': expected a value in (0, 90), got 90.0",
+        ),
+        ("[simulation]\nnewton_tol = 0", "key 'simulation.newton_tol': expected a value > 0"),
+        ("seed = -3", "key 'seed': expected a value >= 0, got -3"),
+    ],
+)
 def test_physical_ranges_are_checked_before_any_work(tmp_path, toml, message):
     """Values a model cannot mean (a zero pad stiffness, a negative inertia) are
     refused when the configuration is made, naming the key: not as a failed Newton
@@ -223,8 +235,10 @@ def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
     from railvti.config import RunConfig, load_config
 
     p = tmp_path / "run.toml"
-    p.write_text('model = "3d"\n[track3d]\nmesh = "coarse"\nlength = 30.0\n'
-                 'infinite_boundaries = ["left_side", "right_side", "bottom", "start_end"]\n')
+    p.write_text(
+        'model = "3d"\n[track3d]\nmesh = "coarse"\nlength = 30.0\n'
+        'infinite_boundaries = ["left_side", "right_side", "bottom", "start_end"]\n'
+    )
     cfg = load_config(p)
     assert cfg.track3d.mesh is MeshPreset.COARSE and cfg.track3d.length == 30.0
     assert cfg.track3d.infinite_boundaries[-1] is Boundary.START_END
@@ -232,10 +246,10 @@ def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
     p.write_text('[track3d]\ninfinite_boundaries = ["left_side", "top"]\n')
     with pytest.raises(ConfigError, match=r"track3d\.infinite_boundaries\[1\].*top"):
         load_config(p)
-    p.write_text('[track3d]\nlength = -6.0\n')
+    p.write_text("[track3d]\nlength = -6.0\n")
     with pytest.raises(ConfigError, match=r"key 'track3d\.length': expected a value > 0"):
         load_config(p)
-    p.write_text('[track3d]\nsubgrade_depth = 0.0\n')
+    p.write_text("[track3d]\nsubgrade_depth = 0.0\n")
     with pytest.raises(ConfigError, match=r"key 'track3d\.subgrade_depth': expected a value > 0"):
         load_config(p)
 

@@ -8,8 +8,10 @@ from railvti.fem.materials import isotropic_D
 
 def test_translated_copies_share_one_matrix_and_others_do_not():
     rng = np.random.default_rng(5)
-    cube = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],
-                     [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], dtype=float)
+    cube = np.array(
+        [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]],
+        dtype=float,
+    )
     distorted = cube + 0.1 * rng.standard_normal(cube.shape)
     shapes = [cube, distorted, cube * [2.0, 1.0, 1.0]]
     X, mat = [], []

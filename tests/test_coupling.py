@@ -87,9 +87,15 @@ def test_wheel_rail_geometry_gap_and_local_flexibility():
     def z(x):
         return 1e-3 * np.sin(x)
 
-    c = WheelRailCoupling(rails=(left, right), wheel_dofs=wheel, wheel_coeffs=coeffs,
-                          x0=np.array([2.0, 2.0]), speed=10.0, irregularity=(z, z),
-                          law=HertzLaw(9.351e10, nominal_load=83e3))  # fmt: skip
+    c = WheelRailCoupling(
+        rails=(left, right),
+        wheel_dofs=wheel,
+        wheel_coeffs=coeffs,
+        x0=np.array([2.0, 2.0]),
+        speed=10.0,
+        irregularity=(z, z),
+        law=HertzLaw(9.351e10, nominal_load=83e3),
+    )
     t = 0.0123  # wheels at 2.123 m, inside an element
     geom = c.geometry(t)
     assert geom.dofs.shape == (2, 6)
@@ -204,8 +210,9 @@ def test_a_dof_with_a_column_in_one_half_only_and_an_empty_list_are_served():
     # 60 is its own image with sign +1: its column lies in the symmetric half only,
     # so the first matrix of the slot has no antisymmetric column at all
     cache = InverseColumns(fac)
-    np.testing.assert_allclose(cache.combine([60], [2.0]), 2.0 * Ainv[:, 60], rtol=1e-10,
-                               atol=1e-14)  # fmt: skip
+    np.testing.assert_allclose(
+        cache.combine([60], [2.0]), 2.0 * Ainv[:, 60], rtol=1e-10, atol=1e-14
+    )
     assert cache.misses == 1
     empty = np.zeros(0, dtype=np.int64)
     for c in (InverseColumns(factorize(A)), InverseColumns(fac)):
@@ -293,9 +300,15 @@ def test_the_extent_of_a_train_covers_its_look_ahead_and_the_rail_between_its_wh
     left, right = _rail(0), _rail(82)
     wheel = np.array([[164], [165], [164], [165]])
     x0 = np.array([1.0, 1.0, 2.4, 2.4])  # two axles, 1.4 m apart, on both rails
-    c = WheelRailCoupling(rails=(left, right, left, right), wheel_dofs=wheel,
-                          x0=x0, speed=10.0, irregularity=(np.zeros_like,) * 4,
-                          law=HertzLaw(9.351e10, nominal_load=83e3), look_ahead=0.6)  # fmt: skip
+    c = WheelRailCoupling(
+        rails=(left, right, left, right),
+        wheel_dofs=wheel,
+        x0=x0,
+        speed=10.0,
+        irregularity=(np.zeros_like,) * 4,
+        law=HertzLaw(9.351e10, nominal_load=83e3),
+        look_ahead=0.6,
+    )
     t = 0.01  # wheels at 1.1 and 2.5 m
     ext, ahead = c.extent_dofs(t), c.upcoming_dofs(t)
     assert set(ahead.tolist()) <= set(ext.tolist())
@@ -319,17 +332,27 @@ def test_warm_cache_skips_couplings_without_an_extent_and_extents_beyond_the_bud
     integ = HHT(M, 1e-4 * K, K, 1e-3)
     assert integ.warm_cache([None], 0.0) == 0
     left, right = _rail(0), _rail(82)
-    c = WheelRailCoupling(rails=(left, right), wheel_dofs=np.array([[164], [165]]),
-                          x0=np.array([1.0, 1.0]), speed=10.0,
-                          irregularity=(np.zeros_like,) * 2,
-                          law=HertzLaw(9.351e10, nominal_load=83e3), look_ahead=0.6)  # fmt: skip
+    c = WheelRailCoupling(
+        rails=(left, right),
+        wheel_dofs=np.array([[164], [165]]),
+        x0=np.array([1.0, 1.0]),
+        speed=10.0,
+        irregularity=(np.zeros_like,) * 2,
+        law=HertzLaw(9.351e10, nominal_load=83e3),
+        look_ahead=0.6,
+    )
     warmed = integ.warm_cache([c], 0.0)
     assert warmed == c.extent_dofs(0.0).size and integ.cache.misses == warmed
     assert integ.cache.has(c.extent_dofs(0.0))
     small = HHT(M, 1e-4 * K, K, 1e-3, cache_bytes=0)  # 64 columns
-    long = WheelRailCoupling(rails=(left, right), wheel_dofs=np.array([[164], [165]]),
-                             x0=np.array([0.5, 0.5]), speed=10.0,
-                             irregularity=(np.zeros_like,) * 2,
-                             law=HertzLaw(9.351e10, nominal_load=83e3), look_ahead=5.0)  # fmt: skip
+    long = WheelRailCoupling(
+        rails=(left, right),
+        wheel_dofs=np.array([[164], [165]]),
+        x0=np.array([0.5, 0.5]),
+        speed=10.0,
+        irregularity=(np.zeros_like,) * 2,
+        law=HertzLaw(9.351e10, nominal_load=83e3),
+        look_ahead=5.0,
+    )
     assert long.extent_dofs(0.0).size > 64
     assert small.warm_cache([long], 0.0) == 0

@@ -32,8 +32,10 @@ def test_two_dof_damped_receptance_matches_closed_form():
     d12 = -(k2 + 1j * w * c2)
     d22 = k2 - w**2 * m2 + 1j * w * c2
     det = d11 * d22 - d12**2
-    for node, H_ref in ((0, np.column_stack([d22, -d12]) / det[:, None]),
-                        (1, np.column_stack([-d12, d11]) / det[:, None])):  # fmt: skip
+    for node, H_ref in (
+        (0, np.column_stack([d22, -d12]) / det[:, None]),
+        (1, np.column_stack([-d12, d11]) / det[:, None]),
+    ):
         load = np.zeros(2)
         load[node] = 1.0
         H = frequency_response(M, C, K, load, f, [0, 1])

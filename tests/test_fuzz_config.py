@@ -45,8 +45,11 @@ def outside(spec: str | None) -> list[float]:
     spec = spec.strip()
     if spec[0] in "[(":
         lo, hi = (float(x) for x in spec[1:-1].split(","))
-        bad += [lo - 1.0, hi + 1.0] + ([lo] if spec[0] == "(" else []) + \
-            ([hi] if spec[-1] == ")" else [])  # fmt: skip
+        bad += (
+            [lo - 1.0, hi + 1.0]
+            + ([lo] if spec[0] == "(" else [])
+            + ([hi] if spec[-1] == ")" else [])
+        )
     else:
         op, bound = spec.split()
         b = float(bound)
@@ -58,8 +61,11 @@ def toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v == math.inf else
-                                            "-inf" if v == -math.inf else repr(v))
+        return (
+            "nan"
+            if math.isnan(v)
+            else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+        )
     if isinstance(v, int):
         return str(v)
     if isinstance(v, str):
@@ -72,8 +78,11 @@ def invalid_entry(draw):
     section, key, spec, default = draw(st.sampled_from(FIELDS))
     kind = draw(st.sampled_from(["number", "type"]))
     if kind == "type":
-        value = draw(st.sampled_from(["stiff", True, [1.0, 2.0]] if not isinstance(
-            default, tuple) else ["stiff", 1.0]))  # fmt: skip
+        value = draw(
+            st.sampled_from(
+                ["stiff", True, [1.0, 2.0]] if not isinstance(default, tuple) else ["stiff", 1.0]
+            )
+        )
     else:
         bad = draw(st.sampled_from(outside(spec)))
         if isinstance(default, int) and math.isfinite(bad):
@@ -91,8 +100,11 @@ def invalid_entry(draw):
 N_INVALID = 300
 
 
-@settings(max_examples=N_INVALID, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@settings(
+    max_examples=N_INVALID,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(entry=invalid_entry())
 def test_every_invalid_number_exits_2_naming_its_key(entry, tmp_path_factory, capsys):
     section, key, value = entry
@@ -112,26 +124,47 @@ def test_every_invalid_number_exits_2_naming_its_key(entry, tmp_path_factory, ca
 
 
 #: geometry that other keys must agree with (whole bays, the monitored pad, the box)
-GEOMETRY = {"length", "sleeper_spacing", "bogie_distance", "wheelset_distance",
-            "stress_angle_deg", "ballast_depth", "sleeper_width",
-            "effective_half_sleeper_length", "nu", "shear_coefficient"}  # fmt: skip
+GEOMETRY = {
+    "length",
+    "sleeper_spacing",
+    "bogie_distance",
+    "wheelset_distance",
+    "stress_angle_deg",
+    "ballast_depth",
+    "sleeper_width",
+    "effective_half_sleeper_length",
+    "nu",
+    "shear_coefficient",
+}
 
 
 @st.composite
 def valid_entry(draw):
-    section, key, spec, default = draw(st.sampled_from(
-        [f for f in FIELDS if f[0] in ("vehicle", "track", "rail", "hertz")
-         and isinstance(f[3], float) and f[3] > 0 and f[1] not in GEOMETRY]))  # fmt: skip
+    section, key, spec, default = draw(
+        st.sampled_from(
+            [
+                f
+                for f in FIELDS
+                if f[0] in ("vehicle", "track", "rail", "hertz")
+                and isinstance(f[3], float)
+                and f[3] > 0
+                and f[1] not in GEOMETRY
+            ]
+        )
+    )
     return section, key, default * draw(st.floats(0.5, 2.0))
 
 
-SHORT = ('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
-         '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n')
+SHORT = (
+    "[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n"
+    "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
+)
 
 
 @pytest.mark.slow
-@settings(max_examples=25, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
 @given(entry=valid_entry())
 def test_valid_perturbations_run_or_fail_cleanly(entry, tmp_path_factory, capsys):
     """A mass, stiffness, damping or modulus of the vehicle, track, rail or contact

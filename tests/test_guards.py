@@ -21,8 +21,7 @@ def with_sim(cfg, **kw):
 def test_time_steps_too_coarse_for_the_output_band_are_warned():
     cfg = short_config()
     assert plausibility_warnings(cfg) == []  # the paper's 0.2 ms and 500 Hz: dt/T = 0.1
-    assert cfg.simulation.dt * cfg.output.acceleration_band_hz == pytest.approx(
-        CHOPRA_DT_OVER_T)
+    assert cfg.simulation.dt * cfg.output.acceleration_band_hz == pytest.approx(CHOPRA_DT_OVER_T)
     (w,) = plausibility_warnings(with_sim(cfg, dt=5e-4))
     assert "dt/T = 0.25 > 0.1" in w and "use dt <= 0.0002 s" in w
     (w,) = plausibility_warnings(with_sim(cfg, dt=1e-2))
@@ -39,9 +38,12 @@ def test_the_warning_reaches_the_summary_and_the_log(caplog):
 def test_a_pad_of_one_newton_per_metre_stops_at_the_static_start():
     cfg = short_config()
     cfg = cfg.replace(track=dataclasses.replace(cfg.track, pad_stiffness=1.0))
-    with pytest.raises(SimulationError, match=r"static deflection of the track of .* m "
-                                              r"\(> 1 m\) at step 0 \(t = 0 s, leading "
-                                              r"wheel at x = .*check the track's stiff"):
+    with pytest.raises(
+        SimulationError,
+        match=r"static deflection of the track of .* m "
+        r"\(> 1 m\) at step 0 \(t = 0 s, leading "
+        r"wheel at x = .*check the track's stiff",
+    ):
         run(cfg)
 
 

@@ -32,11 +32,22 @@ def box_from_axes(xs, ys, zs):
     def nid(i, j, k):
         return (k * (ny + 1) + j) * (nx + 1) + i
 
-    k, j, i = (a.ravel() for a in np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx),
-                                              indexing="ij"))
-    conn = np.stack([nid(i, j, k), nid(i + 1, j, k), nid(i + 1, j + 1, k), nid(i, j + 1, k),
-                     nid(i, j, k + 1), nid(i + 1, j, k + 1), nid(i + 1, j + 1, k + 1),
-                     nid(i, j + 1, k + 1)], axis=1)
+    k, j, i = (
+        a.ravel() for a in np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
+    )
+    conn = np.stack(
+        [
+            nid(i, j, k),
+            nid(i + 1, j, k),
+            nid(i + 1, j + 1, k),
+            nid(i, j + 1, k),
+            nid(i, j, k + 1),
+            nid(i + 1, j, k + 1),
+            nid(i + 1, j + 1, k + 1),
+            nid(i, j + 1, k + 1),
+        ],
+        axis=1,
+    )
     return nodes, conn
 
 
@@ -79,8 +90,9 @@ def surface_dofs(nodes, free, radii):
     """Reduced indices of u_z at the surface nodes (x = r, y = 0, z = 0)."""
     idx = []
     for r in radii:
-        node = np.nonzero(np.isclose(nodes[:, 0], r) & np.isclose(nodes[:, 1], 0.0)
-                          & np.isclose(nodes[:, 2], 0.0))[0][0]
+        node = np.nonzero(
+            np.isclose(nodes[:, 0], r) & np.isclose(nodes[:, 1], 0.0) & np.isclose(nodes[:, 2], 0.0)
+        )[0][0]
         idx.append(np.searchsorted(free, 3 * node + 2))
     return np.array(idx)
 

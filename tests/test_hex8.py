@@ -35,8 +35,16 @@ def box_mesh(nx, ny, nz, lx, ly, lz):
     k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
     i, j, k = i.ravel(), j.ravel(), k.ravel()
     conn = np.stack(
-        [nid(i, j, k), nid(i + 1, j, k), nid(i + 1, j + 1, k), nid(i, j + 1, k),
-         nid(i, j, k + 1), nid(i + 1, j, k + 1), nid(i + 1, j + 1, k + 1), nid(i, j + 1, k + 1)],
+        [
+            nid(i, j, k),
+            nid(i + 1, j, k),
+            nid(i + 1, j + 1, k),
+            nid(i, j + 1, k),
+            nid(i, j, k + 1),
+            nid(i + 1, j, k + 1),
+            nid(i + 1, j + 1, k + 1),
+            nid(i, j + 1, k + 1),
+        ],
         axis=1,
     )
     return nodes, conn
@@ -91,8 +99,9 @@ def test_patch_test_distorted(form):
     u[free] = spla.spsolve(Kd[free][:, free], rhs)
     # 1e-12 relative: a passed patch test is exact up to round-off of O(1) matrices
     np.testing.assert_allclose(u[free], u_exact[free], rtol=0, atol=1e-12 * np.abs(u).max())
-    eps = np.array([A[0, 0], A[1, 1], A[2, 2], A[1, 2] + A[2, 1], A[0, 2] + A[2, 0],
-                    A[0, 1] + A[1, 0]])
+    eps = np.array(
+        [A[0, 0], A[1, 1], A[2, 2], A[1, 2] + A[2, 1], A[0, 2] + A[2, 0], A[0, 1] + A[1, 0]]
+    )
     sig = hex8_stress(nodes[conn], D, u[(3 * conn[:, :, None] + np.arange(3)).reshape(-1, 24)])
     # same round-off argument for the constant stress in every element
     np.testing.assert_allclose(sig, np.tile(D @ eps, (8, 1)), atol=1e-12 * np.abs(D @ eps).max())
@@ -169,8 +178,7 @@ def test_mass_totals():
         M = hex8_mass(Xe, rho, lumped=lumped)
         np.testing.assert_allclose(M, np.swapaxes(M, 1, 2), atol=1e-12 * M.max())
         for d in range(3):  # total mass per translation direction, exact to round-off
-            np.testing.assert_allclose(M[:, d::3, d::3].sum(axis=(1, 2)), rho * V_exact,
-                                       rtol=1e-12)
+            np.testing.assert_allclose(M[:, d::3, d::3].sum(axis=(1, 2)), rho * V_exact, rtol=1e-12)
         # no coupling between directions
         assert np.all(M[:, 0::3, 1::3] == 0.0)
         if lumped:

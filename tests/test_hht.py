@@ -58,7 +58,7 @@ def sdof_series(alpha: float, ratio: float, n_steps: int) -> np.ndarray:
 
 
 def prony_roots(u: np.ndarray, order: int = 3) -> np.ndarray:
-    rows = np.array([u[i:i + order] for i in range(len(u) - order)])
+    rows = np.array([u[i : i + order] for i in range(len(u) - order)])
     c, *_ = np.linalg.lstsq(rows, u[order:], rcond=None)
     return np.roots(np.r_[1.0, -c[::-1]])
 
@@ -69,6 +69,7 @@ def test_period_elongation_and_damping_match_theory(alpha, ratio):
     A = amplification_matrix(alpha, 2 * np.pi * ratio)
     lam_theory = principal_root(np.linalg.eigvals(A))
     lam_run = principal_root(prony_roots(sdof_series(alpha, ratio, 60)))
+
     # period ratio Tbar/T and algorithmic damping ratio from the principal root
     def period_damping(lam):
         phase = np.angle(lam)
@@ -159,8 +160,11 @@ def test_effective_matrix_is_the_factorised_one():
     # independent reference: the formula of the module docstring, with
     # beta = (1 - alpha)^2 / 4 and gamma = (1 - 2 alpha) / 2 written out
     beta, gamma = (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2
-    A_ref = (M.toarray() / (beta * dt**2) + (1 + alpha) * gamma / (beta * dt) * C.toarray()
-             + (1 + alpha) * K.toarray())  # fmt: skip
+    A_ref = (
+        M.toarray() / (beta * dt**2)
+        + (1 + alpha) * gamma / (beta * dt) * C.toarray()
+        + (1 + alpha) * K.toarray()
+    )
     A = effective_matrix(M, C, K, dt, HHTParameters(alpha))
     assert sp.issparse(A) and A.format == "csc"
     # 1e-14 relative: three scaled additions, only round-off differs
@@ -208,8 +212,10 @@ _BUMP_C_H = 9.351e10
 def _bump_coupling(v: float, amp: float = 2e-4, lam: float = 1.0) -> HertzOnGround:
     """The two-mass system's Hertz contact over one cosine dip (amp, lam in m)
     passing at ``v`` m/s."""
+
     def bump(t):
         return amp * (1 - np.cos(2 * np.pi * v * t / lam)) / 2 if v * t < lam else 0.0
+
     return HertzOnGround(_BUMP_C_H, 0, bump)
 
 
@@ -254,8 +260,16 @@ def test_hertz_coupled_run_matches_ode_reference_and_restarts():
         return [v1, v2, a1, a2]
 
     t_eval = dt * np.arange(1, n + 1)
-    ref = solve_ivp(rhs, (0, t_eval[-1]), [*st.u, 0, 0], t_eval=t_eval, rtol=1e-10,
-                    atol=1e-14, method="DOP853", max_step=dt)
+    ref = solve_ivp(
+        rhs,
+        (0, t_eval[-1]),
+        [*st.u, 0, 0],
+        t_eval=t_eval,
+        rtol=1e-10,
+        atol=1e-14,
+        method="DOP853",
+        max_step=dt,
+    )
     Fref = C_H * np.maximum(np.array([bump(t) for t in t_eval]) - ref.y[0], 0) ** 1.5
     Fmax_ref = Fref.max()
     # dt = 2e-5 s resolves the ~250 Hz contact resonance with ~200 steps per period:
@@ -298,8 +312,13 @@ def test_carried_products_keep_the_hht_equation_to_round_off_over_many_steps(alp
     for _ in range(steps):
         prev, s = s, integ.step(s, load)
     Mk, Ck = M.tocsr(), C.tocsr()
-    r = (Mk @ s.a + (1 + alpha) * (Ck @ s.v + k @ s.u) - alpha * (Ck @ prev.v + k @ prev.u)
-         - (1 + alpha) * s.f + alpha * prev.f)  # fmt: skip
+    r = (
+        Mk @ s.a
+        + (1 + alpha) * (Ck @ s.v + k @ s.u)
+        - alpha * (Ck @ prev.v + k @ prev.u)
+        - (1 + alpha) * s.f
+        + alpha * prev.f
+    )
     scale = np.max(np.abs(Mk @ s.a)) + np.max(np.abs(k @ s.u)) + np.max(np.abs(s.f))
     # measured: 3e-12 with products recomputed at every step, 4e-10 (alpha = 0) and 8e-11
     # (-0.05) carried with the refresh, 8e-6 at alpha = 0 without it. K u taken from
@@ -334,8 +353,9 @@ def test_systems_stepped_in_lockstep_equal_separate_runs():
         active = [j for j in active if n_steps[j] > i]
         for j in {0, 1, 2} - set(active):
             integ.release(cps[j])
-        new = integ.step_many([states[j] for j in active], [f] * len(active),
-                              [cps[j] for j in active])  # fmt: skip
+        new = integ.step_many(
+            [states[j] for j in active], [f] * len(active), [cps[j] for j in active]
+        )
         for j, s in zip(active, new):
             states[j] = s
         assert integ.cache.n_slots == len(active)  # a case that left freed its columns
@@ -413,9 +433,18 @@ def test_the_split_products_solve_the_step_equation_with_a_coupling_force():
     zero = np.zeros(n)
     out = [(np.empty(n), np.empty(n), np.empty(n), np.empty((7, n)))]
     h = dt * dt * (0.5 - params.beta)
-    update_many(X, (M @ u1)[:, None], rest, B, [(zero, zero, zero, np.zeros((7, n)))], [fc1],
-                out, np.array([integ._c0, dt, h, params.gamma, params.alpha, split.alpha,
-                               split.beta, integ._c1]))  # fmt: skip
+    update_many(
+        X,
+        (M @ u1)[:, None],
+        rest,
+        B,
+        [(zero, zero, zero, np.zeros((7, n)))],
+        [fc1],
+        out,
+        np.array(
+            [integ._c0, dt, h, params.gamma, params.alpha, split.alpha, split.beta, integ._c1]
+        ),
+    )
     Cu1, Ku1 = out[0][3][3], out[0][3][6]
     # b is c0 M u1 ~ 2.6e7 |u1| against K u1 ~ 1e4 |u1|: round-off of b, ~1e-16 x 2.6e7
     # / 1e4, is what K u1 and C u1 can hold (1e-11 relative)
@@ -435,8 +464,7 @@ def test_overwrite_steps_the_same_bits_in_the_states_own_arrays():
     for overwrite in (False, True):
         integ = HHT(M, C, K, dt, HHTParameters(-0.05), newton_tol=1e-14)
         cps = [coupling(v) for v in (10.0, 20.0)]
-        states = [integ.initial_state(st.u, a0=np.zeros(2), load=f, coupling=cp)
-                  for cp in cps]  # fmt: skip
+        states = [integ.initial_state(st.u, a0=np.zeros(2), load=f, coupling=cp) for cp in cps]
         for _ in range(700):
             old = states
             states = integ.step_many(states, [f, f], cps, overwrite=overwrite)

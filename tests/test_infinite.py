@@ -94,8 +94,14 @@ def test_stiffness_and_mass_against_gauss_laguerre(warp, tol):
         B = np.zeros((6, 12))
         for i in range(4):
             gx, gy, gz = g[i]
-            B[:, 3 * i:3 * i + 3] = [[gx, 0, 0], [0, gy, 0], [0, 0, gz],
-                                     [0, gz, gy], [gz, 0, gx], [gy, gx, 0]]
+            B[:, 3 * i : 3 * i + 3] = [
+                [gx, 0, 0],
+                [0, gy, 0],
+                [0, 0, gz],
+                [0, gz, gy],
+                [gz, 0, gx],
+                [gy, gx, 0],
+            ]
         Nm = np.kron(N[0] * e, np.eye(3))
         wt = wk * abs(np.linalg.det(J)) / e**2  # divide out the weight function
         Kr += wt * (B.T @ MAT.D @ B)
@@ -140,8 +146,7 @@ def newmark(M, C, K, f, load, dt, nt, rec):
         rhs = (
             f * load((k + 1) * dt)
             + M @ (u / (beta * dt * dt) + v / (beta * dt) + (0.5 / beta - 1) * a)
-            + C @ (gam / (beta * dt) * u + (gam / beta - 1) * v
-                   + dt * (gam / (2 * beta) - 1) * a)
+            + C @ (gam / (beta * dt) * u + (gam / beta - 1) * v + dt * (gam / (2 * beta) - 1) * a)
         )
         u1 = lu.solve(rhs)
         a1 = (u1 - u) / (beta * dt * dt) - v / (beta * dt) - (0.5 / beta - 1) * a
@@ -167,8 +172,9 @@ def column_response(depth, wave, bottom, decay_length=None, use=("K", "C")):
     gi = ElementGroup((3 * bot[:, None] + np.arange(3)).reshape(1, 12), "infinite")
     pat = Pattern(n, [gh, gi])
     X = nodes[conn]
-    Ki, Mi, Ci = infinite_face_matrices(nodes[bot][None], [0.0, 0.0, -1.0], MAT,
-                                        decay_length or 1.0)
+    Ki, Mi, Ci = infinite_face_matrices(
+        nodes[bot][None], [0.0, 0.0, -1.0], MAT, decay_length or 1.0
+    )
     on = bottom == "infinite"
     zero = np.zeros_like(Ki)
     K = pat.assemble({gh: hex8_stiffness(X, MAT.D), gi: Ki if on and "K" in use else zero})

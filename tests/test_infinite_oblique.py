@@ -67,8 +67,12 @@ def _plane_wave(s, d):
     return LAM * (d @ s) * np.eye(2) + MU * (np.outer(d, s) + np.outer(s, d))
 
 
-def lk_reflection(theta: float, boundary: str = "viscous", decay_length: float | None = None,
-                  omega: float | None = None) -> tuple[complex, complex, float]:
+def lk_reflection(
+    theta: float,
+    boundary: str = "viscous",
+    decay_length: float | None = None,
+    omega: float | None = None,
+) -> tuple[complex, complex, float]:
     """Plane P wave at ``theta`` (rad, from the normal) on a boundary of the medium y > 0.
 
     ``boundary``: "viscous" (Lysmer-Kuhlemeyer: sigma_yy = rho c_p v_y,
@@ -138,8 +142,9 @@ def ricker(t, f0, t0):
     return (1 - 2 * x) * np.exp(-x)
 
 
-def slab_response(theta: float, depth: float, bottom: str,
-                  decay_length: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def slab_response(
+    theta: float, depth: float, bottom: str, decay_length: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Velocities (nt + 1, n_rec, 2) at the receivers and the time axis (s).
 
     ``bottom``: "C" (LK dashpots), "KC" (infinite elements K + C, as in the 3D
@@ -165,13 +170,14 @@ def slab_response(theta: float, depth: float, bottom: str,
     faces = {
         "bottom": np.stack([nid(i, 0, 0), nid(i + 1, 0, 0), nid(i + 1, 0, 1), nid(i, 0, 1)], 1),
         "left": np.stack([nid(0, j, 0), nid(0, j + 1, 0), nid(0, j + 1, 1), nid(0, j, 1)], 1),
-        "right": np.stack([nid(nx, j, 0), nid(nx, j + 1, 0), nid(nx, j + 1, 1),
-                           nid(nx, j, 1)], 1),  # fmt: skip
+        "right": np.stack([nid(nx, j, 0), nid(nx, j + 1, 0), nid(nx, j + 1, 1), nid(nx, j, 1)], 1),
     }
     hdofs = (3 * conn[:, :, None] + np.arange(3)).reshape(-1, 24)
     gh = ElementGroup(hdofs, "hex")
-    groups = {k: ElementGroup((3 * f[:, :, None] + np.arange(3)).reshape(-1, 12), k)
-              for k, f in faces.items()}  # fmt: skip
+    groups = {
+        k: ElementGroup((3 * f[:, :, None] + np.arange(3)).reshape(-1, 12), k)
+        for k, f in faces.items()
+    }
     pat = Pattern(3 * nn, [gh, *groups.values()])
     X = nodes[conn]
     z12 = {g: np.zeros((len(faces[k]), 12, 12)) for k, g in groups.items()}
@@ -179,8 +185,9 @@ def slab_response(theta: float, depth: float, bottom: str,
     for side in ("left", "right"):
         Cf[groups[side]] = lysmer_damping(nodes[faces[side]], RHO, CP, CS)
     if bottom in ("C", "KC"):
-        Kb, _, Cb = infinite_face_matrices(nodes[faces["bottom"]], (0.0, -1.0, 0.0), MAT,
-                                           decay_length or depth)  # fmt: skip
+        Kb, _, Cb = infinite_face_matrices(
+            nodes[faces["bottom"]], (0.0, -1.0, 0.0), MAT, decay_length or depth
+        )
         Cf[groups["bottom"]] = Cb
         if bottom == "KC":
             Kf[groups["bottom"]] = Kb
@@ -215,23 +222,32 @@ def slab_response(theta: float, depth: float, bottom: str,
 
     dt = 0.25 * H / CP
     # record: the last (SV) reflection has passed the receivers
-    t_end = t0 + 1.2 / f0 + (X_REC.max() * np.sin(theta) + (DEPTH - D_REC) * np.cos(theta)
-                             + D_REC * (np.cos(theta) + np.cos(np.arcsin(np.sin(theta) * CS / CP))
-                                        * CP / CS)) / CP  # fmt: skip
+    t_end = (
+        t0
+        + 1.2 / f0
+        + (
+            X_REC.max() * np.sin(theta)
+            + (DEPTH - D_REC) * np.cos(theta)
+            + D_REC * (np.cos(theta) + np.cos(np.arcsin(np.sin(theta) * CS / CP)) * CP / CS)
+        )
+        / CP
+    )
     nt = int(np.ceil(t_end / dt))
     beta, gam = 0.25, 0.5  # average acceleration: no numerical damping
-    lu = spla.splu((M / (beta * dt * dt) + C * (gam / (beta * dt)) + K).tocsc(),
-                   permc_spec="MMD_AT_PLUS_A")  # fmt: skip
+    lu = spla.splu(
+        (M / (beta * dt * dt) + C * (gam / (beta * dt)) + K).tocsc(), permc_spec="MMD_AT_PLUS_A"
+    )
     u = np.zeros(K.shape[0])
     v = np.zeros_like(u)
     a = np.zeros_like(u)
     out = np.zeros((nt + 1, rec.size))
     for s in range(nt):
         t = (s + 1) * dt
-        rhs = (fvec * ricker(t - delay, f0, t0)
-               + M @ (u / (beta * dt * dt) + v / (beta * dt) + (0.5 / beta - 1) * a)
-               + C @ (gam / (beta * dt) * u + (gam / beta - 1) * v
-                      + dt * (gam / (2 * beta) - 1) * a))  # fmt: skip
+        rhs = (
+            fvec * ricker(t - delay, f0, t0)
+            + M @ (u / (beta * dt * dt) + v / (beta * dt) + (0.5 / beta - 1) * a)
+            + C @ (gam / (beta * dt) * u + (gam / beta - 1) * v + dt * (gam / (2 * beta) - 1) * a)
+        )
         u1 = lu.solve(rhs)
         a1 = (u1 - u) / (beta * dt * dt) - v / (beta * dt) - (0.5 / beta - 1) * a
         v = v + dt * ((1 - gam) * a + gam * a1)
@@ -240,8 +256,9 @@ def slab_response(theta: float, depth: float, bottom: str,
     return out.reshape(nt + 1, -1, 2), np.arange(nt + 1) * dt
 
 
-def measured_reflection(theta: float, bottom: str, ref=None,
-                        decay_length: float | None = None) -> tuple[float, float, float]:
+def measured_reflection(
+    theta: float, bottom: str, ref=None, decay_length: float | None = None
+) -> tuple[float, float, float]:
     """(energy fraction, R_P, R_S) at the receivers; R are rms velocity-amplitude ratios."""
     v, _ = slab_response(theta, DEPTH, bottom, decay_length)
     if ref is None:
@@ -288,8 +305,16 @@ def test_oblique_p_reflection(angle_deg, record_property):
         record_property(f"{tag}_energy_theory_{key}", theory[key])
         record_property(f"{tag}_R_P_{key}", rp)
         record_property(f"{tag}_R_S_{key}", rs)
-        log.info("P wave at %g deg, bottom %s: reflected energy %.4f (theory %.4f), rms R_P "
-                 "%.3f, R_S %.3f", angle_deg, key, e, theory[key], rp, rs)  # fmt: skip
+        log.info(
+            "P wave at %g deg, bottom %s: reflected energy %.4f (theory %.4f), rms R_P "
+            "%.3f, R_S %.3f",
+            angle_deg,
+            key,
+            e,
+            theory[key],
+            rp,
+            rs,
+        )
     # loose sanity bound on the LK dashpots: exact only at normal incidence, theory
     # gives < 1 % of the energy up to 45 deg; 30 % would mean a broken boundary
     assert res["C"][0] < 0.3
@@ -310,7 +335,8 @@ def test_measure_sees_a_rigid_bottom(record_property):
     theta = np.radians(30.0)
     e, rp, rs = measured_reflection(theta, "fixed", _ref(theta))
     record_property("theta30_energy_fixed", e)
-    log.info("P wave at 30 deg on a fixed bottom: reflected energy %.3f (R_P %.3f, R_S %.3f)",
-             e, rp, rs)  # fmt: skip
+    log.info(
+        "P wave at 30 deg on a fixed bottom: reflected energy %.3f (R_P %.3f, R_S %.3f)", e, rp, rs
+    )
     # energy conservation at a rigid wall; 10 % for discretisation and edge waves
     assert abs(e - 1.0) < 0.1

@@ -266,12 +266,15 @@ def test_a_shifted_profile_is_the_same_surface_moved_along_the_track():
     assert q.length == pytest.approx(54.0) and q.dx == pytest.approx(p.dx, rel=1e-3)
     # q's exact samples are p's cosine sums 12 m back (where p is defined: 12-42 m of q)
     inside = (q.x >= 12.0) & (q.x <= 42.0)
-    for mine, amp, ph in ((q.vertical_samples, p.amplitude_vertical, p.phase_vertical),
-                          (q.cross_level_samples, p.amplitude_cross, p.phase_cross)):
+    for mine, amp, ph in (
+        (q.vertical_samples, p.amplitude_vertical, p.phase_vertical),
+        (q.cross_level_samples, p.amplitude_cross, p.phase_cross),
+    ):
         ref = cosine_sum(q.x[inside] - 12.0, p.omega, amp, ph)
         np.testing.assert_allclose(mine[inside], ref, atol=1e-12 * np.abs(amp).sum())
     # 12 m is a whole number of grid steps: at p's nodes both interpolate exact samples
     assert abs(12.0 / p.dx - round(12.0 / p.dx)) < 1e-9
     on = p.x[(p.x > 0.5) & (p.x < 29.5)]
-    np.testing.assert_allclose(q.vertical(on + 12.0), p.vertical(on),
-                               atol=1e-12 * np.abs(p.amplitude_vertical).sum())  # fmt: skip
+    np.testing.assert_allclose(
+        q.vertical(on + 12.0), p.vertical(on), atol=1e-12 * np.abs(p.amplitude_vertical).sum()
+    )

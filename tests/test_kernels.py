@@ -24,8 +24,10 @@ def _batch(rng, k):
     """Solved displacements, products, right-hand sides, states and coupling forces."""
     X, B = (np.asfortranarray(rng.standard_normal((N, k))) for _ in range(2))
     MX, R0, R1, R2 = (rng.standard_normal((N, k)) for _ in range(4))  # row-major
-    states = [tuple(rng.standard_normal(N) for _ in range(3)) + (rng.standard_normal((7, N)),)
-              for _ in range(k)]  # fmt: skip
+    states = [
+        tuple(rng.standard_normal(N) for _ in range(3)) + (rng.standard_normal((7, N)),)
+        for _ in range(k)
+    ]
     return X, MX, (R0, R1, R2), B, states, [rng.standard_normal(N) for _ in range(k)]
 
 
@@ -55,8 +57,7 @@ def test_update_many_is_the_update_formulas_per_system(k):
     update_many(X, MX, rest, B, states, fcs, out, COEFS)
     assert CHUNK < 11
     for j in range(k):
-        ref = _reference(X[:, j], MX[:, j], *(R[:, j] for R in rest), B[:, j], *states[j],
-                         fcs[j])  # fmt: skip
+        ref = _reference(X[:, j], MX[:, j], *(R[:, j] for R in rest), B[:, j], *states[j], fcs[j])
         for got, want in zip(out[j], ref):
             # the same operations on the same operands, but for a product by a
             # reciprocal (1/(1+al)) where numpy divides: an ulp or two of the largest
@@ -71,10 +72,17 @@ def test_a_system_s_update_does_not_depend_on_its_batch(j):
     X, MX, rest, B, states, fcs = _batch(np.random.default_rng(5), 11)
     many, one = _outputs(11), _outputs(1)
     update_many(X, MX, rest, B, states, fcs, many, COEFS)
-    col = [np.ascontiguousarray(Y[:, j:j + 1]) for Y in (MX, *rest)]
-    update_many(np.asfortranarray(X[:, j:j + 1]), col[0], tuple(col[1:]),
-                np.asfortranarray(B[:, j:j + 1]), states[j:j + 1], fcs[j:j + 1], one,
-                COEFS)  # fmt: skip
+    col = [np.ascontiguousarray(Y[:, j : j + 1]) for Y in (MX, *rest)]
+    update_many(
+        np.asfortranarray(X[:, j : j + 1]),
+        col[0],
+        tuple(col[1:]),
+        np.asfortranarray(B[:, j : j + 1]),
+        states[j : j + 1],
+        fcs[j : j + 1],
+        one,
+        COEFS,
+    )
     for got, want in zip(one[0], many[j]):
         assert np.array_equal(got, want)
 
@@ -89,8 +97,9 @@ def test_without_a_split_k_u_is_the_step_equation_alone_and_c_u_the_product():
     coefs[5:7] = 0.0
     update_many(X, MX, (zero, zero, CX), B, states, fcs, out, coefs)
     for j in range(2):
-        ref = _reference(X[:, j], MX[:, j], 0.0, 0.0, CX[:, j], B[:, j], *states[j], fcs[j],
-                         aR=0.0, bR=0.0)  # fmt: skip
+        ref = _reference(
+            X[:, j], MX[:, j], 0.0, 0.0, CX[:, j], B[:, j], *states[j], fcs[j], aR=0.0, bR=0.0
+        )
         assert np.array_equal(out[j][3][3], CX[:, j])  # 0 * (..) + R2 - 0 * 0, exactly
         want = ref[3][6]
         np.testing.assert_allclose(out[j][3][6], want, rtol=0, atol=1e-14 * np.abs(want).max())
@@ -154,8 +163,9 @@ def _one_per_row(rng, n, m):
     return col, w
 
 
-@pytest.mark.parametrize("order, k, index", [("C", 5, np.int32), ("F", 5, np.int64),
-                                              ("F", 1, np.int32)])  # fmt: skip
+@pytest.mark.parametrize(
+    "order, k, index", [("C", 5, np.int32), ("F", 5, np.int64), ("F", 1, np.int32)]
+)
 def test_gather_rows_has_the_bits_of_scipy_s_product(order, k, index):
     rng = np.random.default_rng(8)
     # 2.5 blocks of rows, with two and three entries in some
@@ -190,8 +200,9 @@ def test_expand_parts_has_the_bits_of_the_sum_of_scipy_s_products(order):
     rng = np.random.default_rng(9)
     parts = [_one_per_row(rng, N, 700), _one_per_row(rng, N, 600)]
     Ys = [np.asarray(rng.standard_normal((m, 4)), order=order) for m in (700, 600)]
-    Ts = [sp.csr_matrix((w, (np.arange(N), c)), shape=(N, Y.shape[0]))
-          for (c, w), Y in zip(parts, Ys)]  # fmt: skip
+    Ts = [
+        sp.csr_matrix((w, (np.arange(N), c)), shape=(N, Y.shape[0])) for (c, w), Y in zip(parts, Ys)
+    ]
     out = np.empty((N, 4), order=order)
     assert expand_parts(Ys, parts, out) is out
     np.testing.assert_array_equal(out, Ts[0] @ Ys[0] + Ts[1] @ Ys[1])
@@ -215,8 +226,16 @@ def test_an_update_in_place_checks_every_output_before_it_writes_any():
     with pytest.raises(FemError, match=rf"out\[{CHUNK + 1}\]\.P1: .* read-only"):
         update_many(X, MX, rest, B, states, fcs, states, COEFS)
     with pytest.raises(FemError, match=r"states\[0\]\.u: expected shape"):
-        update_many(X, MX, rest, B, [(st[0][:-1], *st[1:]) for st in states], fcs, _outputs(
-            CHUNK + 2), COEFS)  # fmt: skip
+        update_many(
+            X,
+            MX,
+            rest,
+            B,
+            [(st[0][:-1], *st[1:]) for st in states],
+            fcs,
+            _outputs(CHUNK + 2),
+            COEFS,
+        )
     for st, old in zip(states, before):
         for x, y in zip(st, old):
             np.testing.assert_array_equal(x, y)

@@ -21,13 +21,13 @@ def _mirror(n_pairs: int, n_plus: int, n_minus: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     n = 2 * n_pairs + n_plus + n_minus
     order = rng.permutation(n)
-    a, b = order[:n_pairs], order[n_pairs:2 * n_pairs]
+    a, b = order[:n_pairs], order[n_pairs : 2 * n_pairs]
     p = np.arange(n)
     p[a], p[b] = b, a
     s = np.ones(n)
     flip = rng.random(n_pairs) < 0.5
     s[a[flip]] = s[b[flip]] = -1.0
-    s[order[2 * n_pairs + n_plus:]] = -1.0
+    s[order[2 * n_pairs + n_plus :]] = -1.0
     return p, s
 
 
@@ -88,15 +88,22 @@ def _first_pair(p):
     return int(np.flatnonzero(p != np.arange(p.size))[0])
 
 
-@pytest.mark.parametrize("change, match", [
-    (lambda p, s: (np.roll(p, 1), s), "must be an involution"),
-    (lambda p, s: (p, np.where(np.arange(p.size) == 0, 2.0, s)),
-     "must be \\+1 or -1, got 2 at DOF 0"),
-    (lambda p, s: (p, np.where(np.arange(p.size) == _first_pair(p), -s, s)),
-     "must agree within a pair"),
-    (lambda p, s: (p[:-1], s[:-1]), "of shape \\(14,\\)"),
-    (lambda p, s: (p.astype(float), s), "integer p"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (lambda p, s: (np.roll(p, 1), s), "must be an involution"),
+        (
+            lambda p, s: (p, np.where(np.arange(p.size) == 0, 2.0, s)),
+            "must be \\+1 or -1, got 2 at DOF 0",
+        ),
+        (
+            lambda p, s: (p, np.where(np.arange(p.size) == _first_pair(p), -s, s)),
+            "must agree within a pair",
+        ),
+        (lambda p, s: (p[:-1], s[:-1]), "of shape \\(14,\\)"),
+        (lambda p, s: (p.astype(float), s), "integer p"),
+    ],
+)
 def test_what_is_not_a_mirror_is_refused(change, match):
     p, s = _mirror(6, 1, 1)
     with pytest.raises(FemError, match=match):
@@ -151,8 +158,9 @@ def test_unit_columns_of_the_halves_equal_the_full_inverse():
         X = fac.unit_columns(d, width=6)
         assert X.shape == (p.size, 6)
         # condition ~10: round-off of the solves
-        np.testing.assert_allclose(X[:, :5], Ainv[:, d], rtol=1e-12,
-                                   atol=1e-15 * np.abs(Ainv).max())  # fmt: skip
+        np.testing.assert_allclose(
+            X[:, :5], Ainv[:, d], rtol=1e-12, atol=1e-15 * np.abs(Ainv).max()
+        )
         assert np.all(X[:, 5:] == 0.0)  # the padding: zero right-hand sides
         with pytest.raises(FemError, match="width"):
             fac.unit_columns(d, width=3)
@@ -217,8 +225,11 @@ def test_the_halves_solve_with_the_bits_of_the_sparse_products_and_into_out():
     (Fs, Fa), (Ts, Ta) = half.halves, half.bases
     rng = np.random.default_rng(3)
     n = A.shape[0]
-    for b in (rng.standard_normal(n), rng.standard_normal((n, 3)),
-              np.asfortranarray(rng.standard_normal((n, 3)))):  # fmt: skip
+    for b in (
+        rng.standard_normal(n),
+        rng.standard_normal((n, 3)),
+        np.asfortranarray(rng.standard_normal((n, 3))),
+    ):
         ref = Ts @ Fs.solve(Ts.T @ b) + Ta @ Fa.solve(Ta.T @ b)
         # the same sums in the same order (scipy's x86-64 builds do not fuse them to FMAs)
         np.testing.assert_array_equal(half.solve(b), ref)

@@ -19,8 +19,12 @@ FACES = ("left_side", "right_side", "bottom", "start_end", "finish_end")
 
 
 def test_pad_daf_reference_on_the_3d_track_is_the_axle_standing_on_the_sleeper():
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=5.0, irregularity="smooth",
-                    track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES))
+    cfg = RunConfig(
+        model=ModelKind.THREE_D,
+        speed_kmh=5.0,
+        irregularity="smooth",
+        track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES),
+    )
     cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=1e-2, end_margin=3.0))
     m = build_model(cfg, loads=(MovingLoad(85e3, 3.0, 0), MovingLoad(85e3, 3.0, 1)))
     # independent path: the static axle load above the centre sleeper (analysis.static)
@@ -60,10 +64,16 @@ def test_the_27_dof_vehicle_on_the_3d_track_is_mirror_symmetric_and_eighth_cars_
     C), which lets the HHT cache map the right rail's columns from the left's."""
     import scipy.sparse as sp
 
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=20.0, irregularity="D11",
-                    track3d=Track3DOptions(mesh="coarse", length=30.0))
-    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
-                      output=dataclasses.replace(cfg.output, n_pads=0))
+    cfg = RunConfig(
+        model=ModelKind.THREE_D,
+        speed_kmh=20.0,
+        irregularity="D11",
+        track3d=Track3DOptions(mesh="coarse", length=30.0),
+    )
+    cfg = cfg.replace(
+        simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+        output=dataclasses.replace(cfg.output, n_pads=0),
+    )
     m = build_model(cfg)
     p, s = m.mirror()
     n = m.n_dofs

@@ -127,12 +127,15 @@ def timoshenko_winkler_moving(xi, P, v, k, sec: RailSection):
     def h(rr):  # Theta / W of a root
         return kGA * rr / (b * rr**2 + kGA)
 
-    A = np.array([
-        [1, 1, -1, -1],
-        np.r_[h(neg), -h(pos)],
-        np.r_[h(neg) * neg, -h(pos) * pos],
-        np.r_[neg, -pos],
-    ], dtype=complex)
+    A = np.array(
+        [
+            [1, 1, -1, -1],
+            np.r_[h(neg), -h(pos)],
+            np.r_[h(neg) * neg, -h(pos) * pos],
+            np.r_[neg, -pos],
+        ],
+        dtype=complex,
+    )
     c = np.linalg.solve(A, np.array([0, 0, 0, -P / a], dtype=complex))
     return _superpose(xi, neg, pos, c, h)
 
@@ -161,8 +164,9 @@ def _superpose(xi, neg, pos, c, h):
 
 PAPER = TrackParams()
 #: support stiffness per sleeper of the paper's track: pad, ballast, subgrade in series
-K_SUPPORT = 1.0 / (1.0 / PAPER.pad_stiffness + 1.0 / PAPER.ballast_stiffness
-                   + 1.0 / PAPER.subgrade_stiffness)
+K_SUPPORT = 1.0 / (
+    1.0 / PAPER.pad_stiffness + 1.0 / PAPER.ballast_stiffness + 1.0 / PAPER.subgrade_stiffness
+)
 K_WINKLER = K_SUPPORT / PAPER.sleeper_spacing  # 51.3 MN/m^2
 DENSE_SPACING = 0.1  # m, 1/53 of the beam-on-foundation wavelength 2 pi / beta = 5.3 m
 
@@ -173,10 +177,16 @@ def dense_track():
     massless sleepers and no damping: a rail on (nearly) continuous springs."""
     s = DENSE_SPACING / PAPER.sleeper_spacing
     tp = dataclasses.replace(
-        PAPER, length=60.0, sleeper_spacing=DENSE_SPACING,
-        pad_stiffness=PAPER.pad_stiffness * s, ballast_stiffness=PAPER.ballast_stiffness * s,
+        PAPER,
+        length=60.0,
+        sleeper_spacing=DENSE_SPACING,
+        pad_stiffness=PAPER.pad_stiffness * s,
+        ballast_stiffness=PAPER.ballast_stiffness * s,
         subgrade_stiffness=PAPER.subgrade_stiffness * s,
-        pad_damping=0.0, ballast_damping=0.0, subgrade_damping=0.0, half_sleeper_mass=0.0,
+        pad_damping=0.0,
+        ballast_damping=0.0,
+        subgrade_damping=0.0,
+        half_sleeper_mass=0.0,
     )
     dm = DofMap()
     tr = build_track2d(dm, tp, UIC60, Track2DOptions(elements_per_bay=4))
@@ -245,10 +255,14 @@ def test_moving_load_steady_state_on_winkler_track(dense_track, ratio):
 
     w, th = timoshenko_winkler_moving(tr.x - x0, P, v, K_WINKLER, UIC60)
     h = 1e-4  # central differences of the closed form for d/dxi (error ~1e-8 relative)
-    wp = (timoshenko_winkler_moving(tr.x - x0 + h, P, v, K_WINKLER, UIC60)[0]
-          - timoshenko_winkler_moving(tr.x - x0 - h, P, v, K_WINKLER, UIC60)[0]) / (2 * h)
-    thp = (timoshenko_winkler_moving(tr.x - x0 + h, P, v, K_WINKLER, UIC60)[1]
-           - timoshenko_winkler_moving(tr.x - x0 - h, P, v, K_WINKLER, UIC60)[1]) / (2 * h)
+    wp = (
+        timoshenko_winkler_moving(tr.x - x0 + h, P, v, K_WINKLER, UIC60)[0]
+        - timoshenko_winkler_moving(tr.x - x0 - h, P, v, K_WINKLER, UIC60)[0]
+    ) / (2 * h)
+    thp = (
+        timoshenko_winkler_moving(tr.x - x0 + h, P, v, K_WINKLER, UIC60)[1]
+        - timoshenko_winkler_moving(tr.x - x0 - h, P, v, K_WINKLER, UIC60)[1]
+    ) / (2 * h)
     u0 = np.zeros(n)
     u0[dv], u0[dr] = w, th
     Kc = K.tocsr()
@@ -285,9 +299,11 @@ def test_moving_load_steady_state_on_winkler_track(dense_track, ratio):
 
 def _undamped_glued_config(alpha: float, speed_kmh: float) -> RunConfig:
     return RunConfig(
-        speed_kmh=speed_kmh, irregularity="smooth",
-        track=dataclasses.replace(TrackParams(), pad_damping=0.0, ballast_damping=0.0,
-                                  subgrade_damping=0.0),
+        speed_kmh=speed_kmh,
+        irregularity="smooth",
+        track=dataclasses.replace(
+            TrackParams(), pad_damping=0.0, ballast_damping=0.0, subgrade_damping=0.0
+        ),
         vehicle=dataclasses.replace(VehicleParams(), c1v=0.0, c2v=0.0),
         simulation=SimulationOptions(contact=ContactModel.LINEAR, hht_alpha=alpha),
     )
@@ -331,8 +347,12 @@ def _energy_balance(alpha: float, speed_kmh: float, n_steps: int):
 
     def energy(u, vel, t):
         g = m.coupling.geometry(t).gaps(u)
-        return (0.5 * vel @ (m.M @ vel) + 0.5 * u @ (m.K @ u)
-                + np.sum(0.5 * law.k_H * g**2 + c_aff * g) - m.gravity @ u)
+        return (
+            0.5 * vel @ (m.M @ vel)
+            + 0.5 * u @ (m.K @ u)
+            + np.sum(0.5 * law.k_H * g**2 + c_aff * g)
+            - m.gravity @ u
+        )
 
     E0 = energy(s.u, s.v, s.t)
     E_osc = E0 - energy(s.u, np.zeros(m.n_dofs), s.t)
@@ -424,8 +444,9 @@ def _end_pair(irregularity: str):
     base = RunConfig(speed_kmh=300, irregularity=irregularity)
     far = base.replace(
         track=dataclasses.replace(base.track, length=base.track.length + 2 * END_SHIFT),
-        simulation=dataclasses.replace(base.simulation,
-                                       end_margin=base.simulation.end_margin + END_SHIFT),
+        simulation=dataclasses.replace(
+            base.simulation, end_margin=base.simulation.end_margin + END_SHIFT
+        ),
     )
     m_base = build_model(base)
     m_far = build_model(far, profile=ShiftedProfile(m_base.profile, END_SHIFT))
@@ -453,8 +474,9 @@ def test_peak_contact_force_converges_in_dt_and_mesh():
     peaks = {}
     for epb in (4, 8):
         for dt in (0.4e-3, 0.2e-3, 0.1e-3):
-            cfg = RunConfig(track2d=Track2DOptions(elements_per_bay=epb),
-                            simulation=SimulationOptions(dt=dt))
+            cfg = RunConfig(
+                track2d=Track2DOptions(elements_per_bay=epb), simulation=SimulationOptions(dt=dt)
+            )
             peaks[epb, dt] = run(cfg).contact_force.max()
     finest = peaks[8, 0.1e-3]
     spread = max(abs(p / finest - 1) for p in peaks.values())
@@ -472,9 +494,15 @@ def test_peak_contact_force_mesh_refinement_to_32_elements_per_bay():
     # measured: 134.16 / 134.01 / 133.95 / 133.93 kN for 4 / 8 / 16 / 32 elements
     # per bay at dt = 0.1 ms (without the local rail flexibility the sequence was
     # 140.4 / 139.2 / 136.7 / 135.2 kN: first-order, through the shear bubble)
-    peaks = [run(RunConfig(track2d=Track2DOptions(elements_per_bay=epb),
-                             simulation=SimulationOptions(dt=0.1e-3))).contact_force.max()
-             for epb in (4, 8, 16, 32)]
+    peaks = [
+        run(
+            RunConfig(
+                track2d=Track2DOptions(elements_per_bay=epb),
+                simulation=SimulationOptions(dt=0.1e-3),
+            )
+        ).contact_force.max()
+        for epb in (4, 8, 16, 32)
+    ]
     d = np.abs(np.diff(peaks))
     # convergence: successive mesh differences shrink
     assert np.all(d[1:] < d[:-1]), peaks
@@ -489,9 +517,12 @@ def test_band_limited_rail_acceleration_converges():
     # 4 el./bay at 0.2 ms, 8 and 16 el./bay at 0.1 ms
     vals = []
     for epb, dt in ((4, 0.2e-3), (8, 0.1e-3), (16, 0.1e-3)):
-        cfg = RunConfig(speed_kmh=200, irregularity="D13",
-                        track2d=Track2DOptions(elements_per_bay=epb),
-                        simulation=SimulationOptions(dt=dt))
+        cfg = RunConfig(
+            speed_kmh=200,
+            irregularity="D13",
+            track2d=Track2DOptions(elements_per_bay=epb),
+            simulation=SimulationOptions(dt=dt),
+        )
         vals.append(run(cfg).summary()["rail_acceleration_peak_m_s2"])
     # 2 %: the two finest agree to the filter's edge effects; 10 % for the default
     assert abs(vals[2] / vals[1] - 1) < 0.02, vals

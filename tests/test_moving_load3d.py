@@ -29,12 +29,18 @@ FACES = ("left_side", "right_side", "bottom", "start_end", "finish_end")
 
 
 def test_slow_moving_axle_load_gives_the_static_3d_deflection(tmp_path):
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=5.0, irregularity="smooth",
-                    track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES))
+    cfg = RunConfig(
+        model=ModelKind.THREE_D,
+        speed_kmh=5.0,
+        irregularity="smooth",
+        track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES),
+    )
     # dt = 10 ms: the load moves 14 mm per step, 3 to 9 m in 432 steps (quasi-static:
     # HHT is unconditionally stable and damps the unresolved track modes)
-    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=1e-2, end_margin=3.0),
-                      output=dataclasses.replace(cfg.output, vtk_every=216))
+    cfg = cfg.replace(
+        simulation=dataclasses.replace(cfg.simulation, dt=1e-2, end_margin=3.0),
+        output=dataclasses.replace(cfg.output, vtk_every=216),
+    )
     static = static3d(cfg, load=85e3, out_fields=False)
     assert static.load_x == pytest.approx(6.0)
     model = build_model(cfg, loads=(MovingLoad(85e3, 3.0, 0), MovingLoad(85e3, 3.0, 1)))
@@ -47,8 +53,13 @@ def test_slow_moving_axle_load_gives_the_static_3d_deflection(tmp_path):
     assert result.position[-1] == pytest.approx(9.0, abs=0.02)
     # the frames were streamed: the solid mesh and both rails, with fields
     names = sorted(p.name for p in result.files)
-    assert names == ["probes.npy", "track.pvd", "track_000000.vtu", "track_000001.vtu",
-                     "track_000002.vtu"]  # fmt: skip
+    assert names == [
+        "probes.npy",
+        "track.pvd",
+        "track_000000.vtu",
+        "track_000001.vtu",
+        "track_000002.vtu",
+    ]
     # the channels were streamed to disk as the run went
     np.testing.assert_array_equal(np.load(tmp_path / "probes.npy"), result.data)
     frame = meshio.read(tmp_path / "track_000001.vtu")

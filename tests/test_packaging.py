@@ -44,8 +44,17 @@ SUBPACKAGES = tuple(n.removeprefix("railvti.") for n in _tree_packages() if n !=
 
 #: not copied into the build tree: venvs, VCS data, build and run products
 IGNORE = shutil.ignore_patterns(
-    ".venv", ".git", "build", "dist", "*.egg-info", "__pycache__", ".pytest_cache",
-    ".ruff_cache", ".hypothesis", "out", "results",
+    ".venv",
+    ".git",
+    "build",
+    "dist",
+    "*.egg-info",
+    "__pycache__",
+    ".pytest_cache",
+    ".ruff_cache",
+    ".hypothesis",
+    "out",
+    "results",
 )
 
 
@@ -67,8 +76,10 @@ def _can_build_wheels() -> bool:
 
 def test_wheel_installs_and_runs_in_a_clean_venv(tmp_path):
     if not _can_build_wheels():
-        pytest.fail(f"setuptools {version('setuptools')} of {sys.prefix} has no bdist_wheel: "
-                    "the dev venv needs setuptools >= 70.1 or the `wheel` package")
+        pytest.fail(
+            f"setuptools {version('setuptools')} of {sys.prefix} has no bdist_wheel: "
+            "the dev venv needs setuptools >= 70.1 or the `wheel` package"
+        )
     # build from a copy of the working tree: an in-tree build would write
     # build/ and *.egg-info into the repository, and setuptools' build/lib keeps
     # files of earlier builds that a fresh wheel must not rely on
@@ -76,15 +87,29 @@ def test_wheel_installs_and_runs_in_a_clean_venv(tmp_path):
     src = tmp_path / "src"
     shutil.copytree(REPO, src, ignore=IGNORE)
     wheels = tmp_path / "wheels"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-          "--no-index", "-q", "-w", wheels, src])
+    _run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-q",
+            "-w",
+            wheels,
+            src,
+        ]
+    )
     (wheel,) = wheels.glob("railvti-*.whl")
 
     venv = tmp_path / "venv"
     _run([sys.executable, "-m", "venv", venv])
     py = venv / "bin" / "python"
-    purelib = Path(_run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"])
-                   .stdout.strip())
+    purelib = Path(
+        _run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"]).stdout.strip()
+    )
     dev_purelib = Path(sysconfig.get_paths()["purelib"])
     assert purelib.is_dir() and purelib != dev_purelib
     (purelib / "dev_dependencies.pth").write_text(f"{dev_purelib}\n")
@@ -92,8 +117,9 @@ def test_wheel_installs_and_runs_in_a_clean_venv(tmp_path):
 
     cwd = tmp_path / "elsewhere"  # not the repository: ./railvti, ./fem are not importable
     cwd.mkdir()
-    env = {k: v for k, v in os.environ.items()
-           if not k.startswith(("PYTHON", "VIRTUAL_ENV", "PIP_"))}
+    env = {
+        k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV", "PIP_"))
+    }
     env["PYTHONNOUSERSITE"] = "1"
 
     proc = _run([venv / "bin" / "railvti", "--help"], cwd=cwd, env=env)

@@ -49,13 +49,17 @@ def test_rail_acceleration_grows_with_speed(d13_runs):
     assert np.abs(hi.rail_acceleration).max() > np.abs(lo.rail_acceleration).max()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured on the default mesh (4 el./bay, dt = 0.2 ms), D13: peak rail acceleration "
-    "low-passed at the paper's 500 Hz band is 29 / 95 m/s^2 at 200 / 360 km/h "
-    "(paper 167 / 306); unfiltered it is 312 / 524 m/s^2 but not converged (content near "
-    "and above the 1.08 kHz pinned-pinned resonance; 1115 / 1531 m/s^2 with 16 el./bay at "
-    "dt = 0.1 ms); low-passed at 1 kHz it is 146 / 264 and converged (133 / 236 at 8 and "
-    "16 el./bay). Which band the paper's figure shows is not stated"))
+@pytest.mark.xfail(
+    strict=True,
+    reason=(
+        "measured on the default mesh (4 el./bay, dt = 0.2 ms), D13: peak rail acceleration "
+        "low-passed at the paper's 500 Hz band is 29 / 95 m/s^2 at 200 / 360 km/h "
+        "(paper 167 / 306); unfiltered it is 312 / 524 m/s^2 but not converged (content near "
+        "and above the 1.08 kHz pinned-pinned resonance; 1115 / 1531 m/s^2 with 16 el./bay at "
+        "dt = 0.1 ms); low-passed at 1 kHz it is 146 / 264 and converged (133 / 236 at 8 and "
+        "16 el./bay). Which band the paper's figure shows is not stated"
+    ),
+)
 @pytest.mark.parametrize("speed_kmh", [200, 360])
 def test_rail_acceleration_d13_magnitude(speed_kmh, d13_runs):
     peak = d13_runs[speed_kmh].summary()["rail_acceleration_peak_m_s2"]

@@ -46,9 +46,7 @@ def eq3_ballast_mass() -> float:
     t = math.tan(PHI_B)
     h0 = H_B - (L_S - L_B) / (2 * t)
     return RHO_B * (
-        L_B * H_B * (L_E + H_B * t)
-        + L_E * (H_B**2 - h0**2) * t
-        + 4 / 3 * (H_B**3 - h0**3) * t**2
+        L_B * H_B * (L_E + H_B * t) + L_E * (H_B**2 - h0**2) * t + 4 / 3 * (H_B**3 - h0**3) * t**2
     )
 
 
@@ -182,10 +180,14 @@ def test_preset_round_trips_through_configio():
     [
         ({"dt": 0.0}, "preset 'x': key 'dt': expected a positive time step, got 0.0"),
         ({"dt": float("nan")}, "preset 'x': key 'dt': expected a positive time step, got nan"),
-        ({"hht_alpha": -0.4},
-         r"preset 'x': key 'hht_alpha': expected a value in \[-1/3, 0\], got -0.4"),
-        ({"hht_alpha": 0.05},
-         r"preset 'x': key 'hht_alpha': expected a value in \[-1/3, 0\], got 0.05"),
+        (
+            {"hht_alpha": -0.4},
+            r"preset 'x': key 'hht_alpha': expected a value in \[-1/3, 0\], got -0.4",
+        ),
+        (
+            {"hht_alpha": 0.05},
+            r"preset 'x': key 'hht_alpha': expected a value in \[-1/3, 0\], got 0.05",
+        ),
         ({"speeds_kmh": (200.0, 0.0)}, "preset 'x': speeds must be > 0 km/h"),
     ],
 )

@@ -37,8 +37,9 @@ def chain():
 def test_reduced_matches_direct_solves(chain):
     K, M, C, f, c = chain
     tol = 1e-4
-    red = rational_krylov_model(K, M, C, f, c, fmin=1.0, fmax=100.0, n_initial=6,
-                                n_moments=4, tol=tol)  # fmt: skip
+    red = rational_krylov_model(
+        K, M, C, f, c, fmin=1.0, fmax=100.0, n_initial=6, n_moments=4, tol=tol
+    )
     assert red.stats.converged and red.stats.max_error < tol, red.stats
     assert red.stats.reduced_dofs == N and red.stats.shifts <= 80
     # a real orthonormal basis (round-off of the twice-repeated Gram-Schmidt)
@@ -75,10 +76,13 @@ def test_hermite_interpolation_at_the_shifts(chain):
     is collocated with the load (the variational case of the module docstring)."""
     K, M, C, f, c = chain
     errs = {}
-    for name, out, d, dfs in (("apart", c, N // 2, (0.05, 0.025)),
-                              ("collocated", f, N - 1, (0.2, 0.1))):  # fmt: skip
-        red = rational_krylov_model(K, M, C, f, out, fmin=10.0, fmax=20.0, n_initial=2,
-                                    n_moments=2, tol=1.0)  # fmt: skip
+    for name, out, d, dfs in (
+        ("apart", c, N // 2, (0.05, 0.025)),
+        ("collocated", f, N - 1, (0.2, 0.1)),
+    ):
+        red = rational_krylov_model(
+            K, M, C, f, out, fmin=10.0, fmax=20.0, n_initial=2, n_moments=2, tol=1.0
+        )
         # shifts 10 and 20 Hz, and the midpoint checked (and added) once
         assert red.stats.shifts == 3 and red.stats.shift_hz[0] == pytest.approx(10.0)
         assert _error_near_shift(red, K, M, C, f, d, 0.0) < 1e-10
@@ -92,8 +96,9 @@ def test_hermite_interpolation_at_the_shifts(chain):
 
 def test_schur_sweep_equals_dense_solves(chain):
     K, M, C, f, c = chain
-    red = rational_krylov_model(K, M, C, f, c, fmin=1.0, fmax=50.0, n_initial=4,
-                                n_moments=3, tol=1e-2)  # fmt: skip
+    red = rational_krylov_model(
+        K, M, C, f, c, fmin=1.0, fmax=50.0, n_initial=4, n_moments=3, tol=1e-2
+    )
     cr = red.output(c)
     freqs = [3.3, 17.0, 42.5]
     hs = SchurSweep(red.Kr, red.Mr, red.Cr, red.fr).output(cr, freqs)
@@ -128,8 +133,9 @@ def test_embedding_rows_fields_outputs():
 def test_shift_budget_and_input_errors(chain):
     K, M, C, f, c = chain
     # 3 shifts over 1-100 Hz leave both intervals above tol; a budget of 4 checks one
-    red = rational_krylov_model(K, M, C, f, c, fmin=1.0, fmax=100.0, n_initial=3,
-                                n_moments=2, tol=1e-6, max_shifts=4)  # fmt: skip
+    red = rational_krylov_model(
+        K, M, C, f, c, fmin=1.0, fmax=100.0, n_initial=3, n_moments=2, tol=1e-6, max_shifts=4
+    )
     assert red.stats.shifts == 4 and len(red.stats.midpoint_errors) == 1
     assert not red.stats.converged and red.stats.max_error is None
     with pytest.raises(FemError):

@@ -31,11 +31,25 @@ def write_sweep(folder, records) -> None:
     for model, speed, figures in records:
         name = f"{model}_D11_{speed:g}kmh"
         (folder / "cases" / name).mkdir()
-        row = {"case": name, "status": "ok", "model": model, "profile": "D11",
-               "speed_kmh": speed, "digest": f"digest of {name}"}  # fmt: skip
-        (folder / "cases" / name / "case.json").write_text(json.dumps({
-            "model": model, "varied": {}, "figures": figures, "digest": row["digest"],
-            "row": row}))
+        row = {
+            "case": name,
+            "status": "ok",
+            "model": model,
+            "profile": "D11",
+            "speed_kmh": speed,
+            "digest": f"digest of {name}",
+        }
+        (folder / "cases" / name / "case.json").write_text(
+            json.dumps(
+                {
+                    "model": model,
+                    "varied": {},
+                    "figures": figures,
+                    "digest": row["digest"],
+                    "row": row,
+                }
+            )
+        )
         rows.append(row)
     with open(folder / "cases.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -69,20 +83,59 @@ def test_the_verdicts_follow_the_numbers(tmp_path, keys):
     daf = "contact-force DAF, all wheels"
     agree, differ = tmp_path / "agree", tmp_path / "differ"
     # amplitudes 20 % apart, frequencies equal, the sleeper peak stronger in 2D, DAFs 5 %
-    write_sweep(agree, [(m, v, figures(keys, 10.0, **{
-        sleeper: 5.0 if m == "2d" else 4.0, daf: 1.5 if m == "2d" else 1.575,
-        CONTACT_FREQUENCY: 80.0, "bogie dominant frequency (Hz)": 5.0,
-        **({} if m == "2d" else {k: 12.0 for k in keys if "kN" in k and k != sleeper})}))
-        for m in ("2d", "3d") for v in SPEEDS])
+    write_sweep(
+        agree,
+        [
+            (
+                m,
+                v,
+                figures(
+                    keys,
+                    10.0,
+                    **{
+                        sleeper: 5.0 if m == "2d" else 4.0,
+                        daf: 1.5 if m == "2d" else 1.575,
+                        CONTACT_FREQUENCY: 80.0,
+                        "bogie dominant frequency (Hz)": 5.0,
+                        **(
+                            {}
+                            if m == "2d"
+                            else {k: 12.0 for k in keys if "kN" in k and k != sleeper}
+                        ),
+                    },
+                ),
+            )
+            for m in ("2d", "3d")
+            for v in SPEEDS
+        ],
+    )
     # amplitudes equal, frequencies 50 % apart, the sleeper peak stronger in 3D, DAFs 20 %
-    write_sweep(differ, [(m, v, figures(keys, 10.0, **{
-        sleeper: 4.0 if m == "2d" else 5.0, daf: 1.5 if m == "2d" else 1.8,
-        CONTACT_FREQUENCY: 80.0 if m == "2d" else 120.0,
-        "bogie dominant frequency (Hz)": 4.0 if m == "2d" else 6.0}))
-        for m in ("2d", "3d") for v in SPEEDS])
-    titles = ("Amplitudes differ more than frequencies",
-              "The sleeper-passing peak is stronger in 2D",
-              "The 2D model predicts the dynamic increments with sufficient accuracy")
+    write_sweep(
+        differ,
+        [
+            (
+                m,
+                v,
+                figures(
+                    keys,
+                    10.0,
+                    **{
+                        sleeper: 4.0 if m == "2d" else 5.0,
+                        daf: 1.5 if m == "2d" else 1.8,
+                        CONTACT_FREQUENCY: 80.0 if m == "2d" else 120.0,
+                        "bogie dominant frequency (Hz)": 4.0 if m == "2d" else 6.0,
+                    },
+                ),
+            )
+            for m in ("2d", "3d")
+            for v in SPEEDS
+        ],
+    )
+    titles = (
+        "Amplitudes differ more than frequencies",
+        "The sleeper-passing peak is stronger in 2D",
+        "The 2D model predicts the dynamic increments with sufficient accuracy",
+    )
     for folder, verdict in ((agree, "agrees"), (differ, "differs")):
         paths = compare_sweep(folder, plots=False)
         got = findings(paths[0].read_text())
@@ -93,8 +146,10 @@ def test_the_verdicts_follow_the_numbers(tmp_path, keys):
 def test_the_vehicle_and_track_parts_add_up(tmp_path, keys):
     daf = "contact-force DAF, all wheels"
     values = {"2d": 1.0, "3d-on-2d": 1.5, "2d-on-3d": 1.2, "3d": 2.0}
-    write_sweep(tmp_path, [(m, v, figures(keys, 3.0, **{daf: x}))
-                           for m, x in values.items() for v in SPEEDS])  # fmt: skip
+    write_sweep(
+        tmp_path,
+        [(m, v, figures(keys, 3.0, **{daf: x})) for m, x in values.items() for v in SPEEDS],
+    )
     split = vehicle_track_split(load_sweep_cases(tmp_path))
     d = split[daf]
     # vehicle: (1.5 - 1.0 + 2.0 - 1.2) / 2, track: (1.2 - 1.0 + 2.0 - 1.5) / 2
@@ -106,15 +161,18 @@ def test_the_vehicle_and_track_parts_add_up(tmp_path, keys):
 
 
 def test_report_of_a_real_sweep_and_its_cli(tmp_path, capsys):
-    study = Study(short_config(), SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0,
-                                                                                  330.0),
-                                               profiles=("D11",)))  # fmt: skip
+    study = Study(
+        short_config(),
+        SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0, 330.0), profiles=("D11",)),
+    )
     run_sweep(study, tmp_path, scheduler="serial")
     assert main(["compare", str(tmp_path), "--against", "3d-on-2d"]) == 0
     assert "report.html" in capsys.readouterr().out
     md = (tmp_path / "report.md").read_text()
-    rows = {(r["model"], float(r["speed_kmh"])): float(r["contact_force_daf_max"])
-            for r in read_rows(tmp_path / "cases.csv")}  # fmt: skip
+    rows = {
+        (r["model"], float(r["speed_kmh"])): float(r["contact_force_daf_max"])
+        for r in read_rows(tmp_path / "cases.csv")
+    }
     for v in (250.0, 330.0):
         a, b = rows[("2d", v)], rows[("3d-on-2d", v)]
         assert f"| D11 | {v:g} | {a:.4g} | {b:.4g} | {b / a:.4g} |" in md
@@ -147,20 +205,37 @@ def test_all_four_pairs_through_the_cli_on_the_coarse_3d_track(tmp_path, capsys)
     base = short_config()
     f = tmp_path / "study.toml"
     f.write_text(
-        f'[track]\nlength = {base.track.length}\n'
+        f"[track]\nlength = {base.track.length}\n"
         f'[track3d]\nmesh = "coarse"\nlength = {base.track.length}\n'
-        '[simulation]\ndt = 1e-3\nend_margin = 4.0\n'
-        '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n'
-        '[sweep]\nspeeds_kmh = [330]\nprofiles = ["D11"]\n')
+        "[simulation]\ndt = 1e-3\nend_margin = 4.0\n"
+        "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
+        '[sweep]\nspeeds_kmh = [330]\nprofiles = ["D11"]\n'
+    )
     out = tmp_path / "sweep"
-    assert main(["envelope", "--config", str(f), "--pairs", "all", "--scheduler", "serial",
-                 "--out", str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "envelope",
+                "--config",
+                str(f),
+                "--pairs",
+                "all",
+                "--scheduler",
+                "serial",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     assert "4 cases: 4 run" in capsys.readouterr().out
     assert main(["compare", str(out)]) == 0
     md = (out / "report.md").read_text()
     assert "What comes from the vehicle and what from the track" in md
     split = vehicle_track_split(load_sweep_cases(out))
     for k, d in split.items():
-        assert d["vehicle"] + d["track"] == pytest.approx(d["total"], rel=1e-12,
-                                                          abs=1e-12 * abs(d["2d"])), k
+        assert d["vehicle"] + d["track"] == pytest.approx(
+            d["total"], rel=1e-12, abs=1e-12 * abs(d["2d"])
+        ), k
         assert np.isfinite(d["total"]), k

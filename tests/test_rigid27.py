@@ -34,8 +34,11 @@ def test_free_vehicle_has_its_rigid_body_motions():
     g = v.geometry
     height = {"car": g.car_cg_height, "bogie": g.bogie_cg_height, "wheelset": g.axle_height}
     scale = np.abs(K).max()
-    for q in (_state(names, y=lambda n: 1.0), _state(names, z=lambda n: 1.0),
-              _state(names, z=lambda n: height[n.split()[0]], rx=lambda n: 1.0)):
+    for q in (
+        _state(names, y=lambda n: 1.0),
+        _state(names, z=lambda n: 1.0),
+        _state(names, z=lambda n: height[n.split()[0]], rx=lambda n: 1.0),
+    ):
         assert np.max(np.abs(K @ q)) < 1e-9 * scale * np.max(np.abs(q))
         assert np.max(np.abs(C @ q)) < 1e-9 * np.abs(C).max() * np.max(np.abs(q))
     # ... and nothing else: a pitch of the car alone is resisted

@@ -23,10 +23,16 @@ from railvti.track.track3d import Track3DOptions
 
 
 def _config(irregularity: str) -> RunConfig:
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=20.0, irregularity=irregularity,
-                    track3d=Track3DOptions(mesh="coarse", length=30.0))
-    return cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=2e-3, end_margin=4.0),
-                       output=dataclasses.replace(cfg.output, n_pads=0))  # fmt: skip
+    cfg = RunConfig(
+        model=ModelKind.THREE_D,
+        speed_kmh=20.0,
+        irregularity=irregularity,
+        track3d=Track3DOptions(mesh="coarse", length=30.0),
+    )
+    return cfg.replace(
+        simulation=dataclasses.replace(cfg.simulation, dt=2e-3, end_margin=4.0),
+        output=dataclasses.replace(cfg.output, n_pads=0),
+    )
 
 
 def _left_right(result):
@@ -72,8 +78,9 @@ def test_eighth_cars_on_the_3d_track_carry_their_static_load():
     cfg = _config("smooth").replace(vehicle_model=ModelKind.TWO_D)
     r = simulate(build_model(cfg))
     assert r.contact_force.shape[1] == 8
-    np.testing.assert_allclose(r.contact_force[r.stats_start:].mean(axis=0),
-                               r.static_wheel_load, rtol=5e-3)  # fmt: skip
+    np.testing.assert_allclose(
+        r.contact_force[r.stats_start :].mean(axis=0), r.static_wheel_load, rtol=5e-3
+    )
     left, right = _left_right(r)
     np.testing.assert_allclose(left, right, rtol=1e-9, atol=1e-6)
 
@@ -85,21 +92,28 @@ def test_track_ends_12_m_further_out_change_the_peak_contact_force_below_half_a_
     on a 54 m ``coarse`` track with 4 m end margins (about the shortest on which every
     wheel passes the monitored pads, at 29.1 m, after the lead-in) and on one 24 m longer
     (16 m margins, the pads 12 m further on)."""
-    base = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11",
-                     track3d=Track3DOptions(mesh="coarse", length=54.0))
-    base = base.replace(simulation=dataclasses.replace(base.simulation, end_margin=4.0),
-                        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05,
-                                                   monitor_x=29.1))  # fmt: skip
-    longer = base.replace(track3d=Track3DOptions(mesh="coarse", length=78.0),
-                          simulation=dataclasses.replace(base.simulation, end_margin=16.0),
-                          output=dataclasses.replace(base.output, monitor_x=41.1))
+    base = RunConfig(
+        model=ModelKind.THREE_D,
+        speed_kmh=300.0,
+        irregularity="D11",
+        track3d=Track3DOptions(mesh="coarse", length=54.0),
+    )
+    base = base.replace(
+        simulation=dataclasses.replace(base.simulation, end_margin=4.0),
+        output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05, monitor_x=29.1),
+    )
+    longer = base.replace(
+        track3d=Track3DOptions(mesh="coarse", length=78.0),
+        simulation=dataclasses.replace(base.simulation, end_margin=16.0),
+        output=dataclasses.replace(base.output, monitor_x=41.1),
+    )
     p = profile_from_name("D11", length=54.0)
     ra = simulate(build_model(base, profile=p))
     rb = simulate(build_model(longer, profile=p.shifted(12.0, 78.0)))
     assert ra.steps == rb.steps
     np.testing.assert_allclose(rb.position - 12.0, ra.position, atol=1e-9)
-    peak_a = ra.contact_force[ra.stats_start:].max()
-    peak_b = rb.contact_force[rb.stats_start:].max()
+    peak_a = ra.contact_force[ra.stats_start :].max()
+    peak_b = rb.contact_force[rb.stats_start :].max()
     assert abs(peak_b / peak_a - 1.0) < 5e-3
     # and the railpads mid-track (DAF) move as little
     assert abs(rb.summary()["pad_force_daf_max"] / ra.summary()["pad_force_daf_max"] - 1) < 5e-3
@@ -112,16 +126,22 @@ def test_local_rail_flexibility_removes_the_element_passing_ripple_in_3d():
     harmonics; without the rail element's local flexibility in series with the Hertz
     spring the wheel also sees the nodal interpolation's stiffness, which peaks at every
     rail node: a ripple at V / L_e (coarse: L_e = 0.15 m, 556 Hz at 300 km/h)."""
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="smooth",
-                    track3d=Track3DOptions(mesh="coarse", length=36.0))
-    cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
-                      output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.02))
+    cfg = RunConfig(
+        model=ModelKind.THREE_D,
+        speed_kmh=300.0,
+        irregularity="smooth",
+        track3d=Track3DOptions(mesh="coarse", length=36.0),
+    )
+    cfg = cfg.replace(
+        simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
+        output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.02),
+    )
 
     def ripple(flexible: bool) -> tuple[float, float]:
         m = build_model(cfg)
         m.coupling.local_flexibility = flexible
         r = simulate(m)
-        F = r.contact_force[r.stats_start:, 0]
+        F = r.contact_force[r.stats_start :, 0]
         f, amp = amplitude_spectrum(F, r.dt)
         le = float(np.diff(m.track.rails[0].x).max())
         fe = cfg.speed / le
@@ -146,8 +166,9 @@ def test_warming_the_cache_before_the_steps_changes_no_bit(monkeypatch):
     cfg = _config("D11")
     warmed = []
     warm_cache = HHT.warm_cache
-    monkeypatch.setattr(HHT, "warm_cache",
-                        lambda self, c, t: warmed.append(warm_cache(self, c, t)) or warmed[-1])
+    monkeypatch.setattr(
+        HHT, "warm_cache", lambda self, c, t: warmed.append(warm_cache(self, c, t)) or warmed[-1]
+    )
     warm = simulate(build_model(cfg))
     assert warmed and warmed[0] > 100  # the rail under the whole train, both rails
     monkeypatch.setattr(HHT, "warm_cache", lambda self, couplings, t: 0)

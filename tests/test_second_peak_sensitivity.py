@@ -39,8 +39,9 @@ def test_pad_footprint_defaults_and_point():
     seat = (mesh.geometry.sleeper_width, mesh.geometry.rail_seat_width)
     tracks = {}
     for key, fp in (("default", None), ("seat", seat), ("point", (0.0, 0.0))):
-        tracks[key] = build_track3d(DofMap(), mesh, p, boundaries=_T3.infinite_boundaries,
-                                    pad_footprint=fp)  # fmt: skip
+        tracks[key] = build_track3d(
+            DofMap(), mesh, p, boundaries=_T3.infinite_boundaries, pad_footprint=fp
+        )
     # a footprint of the whole seat is the default spread, matrix for matrix
     a, b = _pad_uy_group(tracks["default"]), _pad_uy_group(tracks["seat"])
     assert np.array_equal(a.group.dofs, b.group.dofs) and np.array_equal(a.K, b.K)
@@ -84,8 +85,25 @@ def test_main_small_study(tmp_path):
     # baseline and two variants: 16-19 s with one BLAS thread beside another job (slow:
     # close to 20 s on the shared machine)
     out = tmp_path / "sps"
-    res = sps.main(["--mesh", "coarse", "--length", "12", "--fmin", "150", "--fmax", "450",
-                    "--df", "2", "--variants", "pad_k_x1.3", "sleeper_E_x2", "--out", str(out)])
+    res = sps.main(
+        [
+            "--mesh",
+            "coarse",
+            "--length",
+            "12",
+            "--fmin",
+            "150",
+            "--fmax",
+            "450",
+            "--df",
+            "2",
+            "--variants",
+            "pad_k_x1.3",
+            "sleeper_E_x2",
+            "--out",
+            str(out),
+        ]
+    )
     assert list(res["variants"]) == ["baseline", "pad_k_x1.3", "sleeper_E_x2"]
     data = json.loads((out / "second_peak_sensitivity.json").read_text())
     table = (out / "second_peak_sensitivity.md").read_text().splitlines()

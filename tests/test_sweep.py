@@ -30,13 +30,21 @@ from railvti.track.track3d import Track3DOptions
 
 #: columns that differ run to run: wall times, ratios of wall times, and the process
 #: that ran the case
-TIMINGS = {"task_s", "runtime_s", "factor_time_s", "solve_time_s", "one_solve_s", "cache_fill_s",
-           "stepping_s", "solve_ratio", "worker"}  # fmt: skip
+TIMINGS = {
+    "task_s",
+    "runtime_s",
+    "factor_time_s",
+    "solve_time_s",
+    "one_solve_s",
+    "cache_fill_s",
+    "stepping_s",
+    "solve_ratio",
+    "worker",
+}
 
 
 def small_study(**sweep) -> Study:
-    opts = {"models": ("2d",), "speeds_kmh": (250.0, 330.0), "profiles": ("D11", "D12"),
-            **sweep}  # fmt: skip
+    opts = {"models": ("2d",), "speeds_kmh": (250.0, 330.0), "profiles": ("D11", "D12"), **sweep}
     return Study(short_config(), SweepOptions(**opts))
 
 
@@ -72,19 +80,26 @@ def assert_same_rows(rows: list[dict], ref: list[dict]) -> None:
 
 
 def test_cases_cover_pairs_varied_values_profiles_and_speeds():
-    study = Study(short_config(), SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0,),
-                                               profiles=("D11", "smooth")),
-                  vary=(("track.pad_stiffness", (100e6, 200e6)),))  # fmt: skip
+    study = Study(
+        short_config(),
+        SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0,), profiles=("D11", "smooth")),
+        vary=(("track.pad_stiffness", (100e6, 200e6)),),
+    )
     cases = study.cases()
     assert len(cases) == 2 * 2 * 2 * 1
     assert len({c.name for c in cases}) == len(cases)
     kinds = {(c.model, c.config.vehicle_kind, c.config.track_kind) for c in cases}
-    assert kinds == {("2d", ModelKind.TWO_D, ModelKind.TWO_D),
-                     ("3d-on-2d", ModelKind.THREE_D, ModelKind.TWO_D)}  # fmt: skip
+    assert kinds == {
+        ("2d", ModelKind.TWO_D, ModelKind.TWO_D),
+        ("3d-on-2d", ModelKind.THREE_D, ModelKind.TWO_D),
+    }
     assert {c.config.track.pad_stiffness for c in cases} == {100e6, 200e6}
-    assert {c.group for c in cases} == {"2d_pad_stiffness=1e+08", "2d_pad_stiffness=2e+08",
-                                        "3d-on-2d_pad_stiffness=1e+08",
-                                        "3d-on-2d_pad_stiffness=2e+08"}  # fmt: skip
+    assert {c.group for c in cases} == {
+        "2d_pad_stiffness=1e+08",
+        "2d_pad_stiffness=2e+08",
+        "3d-on-2d_pad_stiffness=1e+08",
+        "3d-on-2d_pad_stiffness=2e+08",
+    }
     # the digest is the configuration's: equal configurations, equal digests
     assert case_digest(cases[0].config) == case_digest(dataclasses.replace(cases[0].config))
     assert len({c.digest for c in cases}) == len(cases)
@@ -94,35 +109,51 @@ def test_the_code_version_covers_the_numerics_not_the_presentation():
     from railvti.provenance import code_version, source_files
 
     names = {f.relative_to(f.parents[1]).as_posix() for f in source_files()}
-    for module in ("fem/hht.py", "contact/hertz.py", "railvti/model.py", "railvti/results.py",
-                   "output/tables.py", "railvti/sweep.py", "railvti/compare.py"):
+    for module in (
+        "fem/hht.py",
+        "contact/hertz.py",
+        "railvti/model.py",
+        "railvti/results.py",
+        "output/tables.py",
+        "railvti/sweep.py",
+        "railvti/compare.py",
+    ):
         assert module in names, module
-    for module in ("railvti/report.py", "cli/envelope.py", "output/plots.py",
-                   "railvti/studies.py"):
+    for module in ("railvti/report.py", "cli/envelope.py", "output/plots.py", "railvti/studies.py"):
         assert module not in names, module
     assert code_version().startswith("0.") and len(code_version().split("+")[1]) == 12
 
 
 def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
     t3 = Track3DOptions(mesh="coarse", length=36.0)
-    study = Study(RunConfig(track3d=t3), SweepOptions(models=("3d", "2d"),
-                                                      speeds_kmh=tuple(range(200, 361, 20))))
+    study = Study(
+        RunConfig(track3d=t3),
+        SweepOptions(models=("3d", "2d"), speeds_kmh=tuple(range(200, 361, 20))),
+    )
     batches = plan_batches(study.cases())
     sizes = [(b[0].model, len(b)) for b in batches]
     assert sizes == [("3d", 27)] + [("2d", 1)] * 27
     assert [c.name for c in batches[0]] == [c.name for c in study.cases() if c.model == "3d"]
     # cases of one system but another dt go to batches of their own
-    dt = [c if c.config.irregularity != "D12" else
-          dataclasses.replace(c, config=c.config.replace(simulation=dataclasses.replace(
-              c.config.simulation, dt=1e-4))) for c in study.cases() if c.model == "3d"]
+    dt = [
+        c
+        if c.config.irregularity != "D12"
+        else dataclasses.replace(
+            c, config=c.config.replace(simulation=dataclasses.replace(c.config.simulation, dt=1e-4))
+        )
+        for c in study.cases()
+        if c.model == "3d"
+    ]
     assert [len(b) for b in plan_batches(dt, 4)] == [3, 3, 4, 4, 4, 3, 3, 3]
     for b in plan_batches(dt, 4):
         assert len({c.config.simulation.dt for c in b}) == 1
 
 
 def test_batches_are_dealt_to_the_workers_by_their_steps():
-    study = Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-                  SweepOptions(models=("3d",), speeds_kmh=tuple(range(200, 361, 20))))
+    study = Study(
+        RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+        SweepOptions(models=("3d",), speeds_kmh=tuple(range(200, 361, 20))),
+    )
     cases = study.cases()
     batches = plan_batches(cases, parallel=2)
     assert sorted(len(b) for b in batches) == [13, 14]
@@ -143,18 +174,26 @@ def test_batches_are_dealt_to_the_workers_by_their_steps():
 def test_groups_are_split_only_while_workers_would_idle():
     """Two 3D groups (another dt) fill two workers as they are; more workers split the
     group with the most cases per batch; 2D cases do not count."""
-    cases = [c if c.config.irregularity != "D12" else
-             dataclasses.replace(c, config=c.config.replace(simulation=dataclasses.replace(
-                 c.config.simulation, dt=1e-4)))
-             for c in Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-                            SweepOptions(models=("3d",))).cases()]  # fmt: skip
+    cases = [
+        c
+        if c.config.irregularity != "D12"
+        else dataclasses.replace(
+            c, config=c.config.replace(simulation=dataclasses.replace(c.config.simulation, dt=1e-4))
+        )
+        for c in Study(
+            RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+            SweepOptions(models=("3d",)),
+        ).cases()
+    ]
     assert [len(b) for b in plan_batches(cases, parallel=2)] == [18, 9]
     assert [len(b) for b in plan_batches(cases, parallel=3)] == [9, 9, 9]
     assert sorted(len(b) for b in plan_batches(cases, parallel=4)) == [6, 6, 6, 9]
     # the paper's sweep, 2D and 3D: 27 quick 2D cases do not keep two workers busy,
     # the 3D cases are split over both
-    both = Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-                 SweepOptions(models=("2d", "3d"))).cases()
+    both = Study(
+        RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+        SweepOptions(models=("2d", "3d")),
+    ).cases()
     sizes = [(b[0].model, len(b)) for b in plan_batches(both, parallel=2)]
     assert sizes[:27] == [("2d", 1)] * 27 and sorted(sizes[27:]) == [("3d", 13), ("3d", 14)]
     with pytest.raises(ConfigError, match="batch_size: expected a positive"):
@@ -164,8 +203,10 @@ def test_groups_are_split_only_while_workers_would_idle():
 def test_default_local_workers_follow_the_cpus_and_the_memory(monkeypatch):
     from railvti import sweep
 
-    cases3 = Study(RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-                   SweepOptions(models=("3d",), profiles=("D11",))).cases()
+    cases3 = Study(
+        RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
+        SweepOptions(models=("3d",), profiles=("D11",)),
+    ).cases()
     cases2 = Study(RunConfig(), SweepOptions(models=("2d",), profiles=("D11",))).cases()
     assert sweep._available_memory() > 0 and sweep._cpus() >= 1  # this machine's
     monkeypatch.setattr(sweep, "_cpus", lambda: 8)
@@ -191,9 +232,11 @@ def test_batches_at_once_per_executor():
 
 def test_study_file_and_its_errors(tmp_path):
     f = tmp_path / "study.toml"
-    f.write_text('seed = 7\n[track]\nlength = 50.4\n'
-                 '[sweep]\nmodels = ["2d", "3d"]\nspeeds_kmh = [200, 300]\nprofiles = ["D11"]\n'
-                 '[sweep.vary]\n"track.pad_stiffness" = [1e8, 2e8]\n')
+    f.write_text(
+        "seed = 7\n[track]\nlength = 50.4\n"
+        '[sweep]\nmodels = ["2d", "3d"]\nspeeds_kmh = [200, 300]\nprofiles = ["D11"]\n'
+        '[sweep.vary]\n"track.pad_stiffness" = [1e8, 2e8]\n'
+    )
     study = load_study(f)
     assert study.base.track.length == 50.4 and study.base.seed == 7
     assert study.sweep.models == ("2d", "3d") and study.sweep.speeds_kmh == (200.0, 300.0)
@@ -201,17 +244,17 @@ def test_study_file_and_its_errors(tmp_path):
     assert len(study.cases()) == 2 * 2 * 2
     assert SweepOptions(profiles=("d11", "SMOOTH")).profiles == ("D11", "smooth")
     bad = {
-        '[sweep]\nspeds_kmh = [200]\n': "speeds_kmh",             # typo: a suggestion
+        "[sweep]\nspeds_kmh = [200]\n": "speeds_kmh",  # typo: a suggestion
         '[sweep]\nmodels = ["4d"]\n': "sweep.models",
-        '[sweep]\nspeeds_kmh = [-5]\n': "sweep.speeds_kmh",
-        '[sweep]\nspeeds_kmh = []\n': "sweep.speeds_kmh",
+        "[sweep]\nspeeds_kmh = [-5]\n": "sweep.speeds_kmh",
+        "[sweep]\nspeeds_kmh = []\n": "sweep.speeds_kmh",
         '[sweep]\nprofiles = ["D99"]\n': "sweep.profiles",
-        '[sweep]\nbatch_size = 0\n': "sweep.batch_size",
+        "[sweep]\nbatch_size = 0\n": "sweep.batch_size",
         '[sweep.vary]\n"track.pad_stifness" = [1e8]\n': "sweep.vary.track.pad_stifness",
         '[sweep.vary]\n"speed_kmh" = [100]\n': "sweep.vary.speed_kmh",
         '[sweep.vary]\n"track.pad_stiffness" = 1e8\n': "sweep.vary.track.pad_stiffness",
         '[sweep.vary]\n"track.pad_stiffness" = ["stiff"]\n': "track.pad_stiffness",
-        'speed_kmh = 300\n': "sweep.speeds_kmh",               # swept, not a base key
+        "speed_kmh = 300\n": "sweep.speeds_kmh",  # swept, not a base key
         'irregularity = "D12"\n': "sweep.profiles",
         'model = "3d"\n': "sweep.models",
         '[sweep]\nprofiles = ["d11", "D11"]\n': "distinct",
@@ -232,19 +275,29 @@ def test_sweep_equals_the_envelope_of_separate_runs_and_writes_its_files(tmp_pat
     ref = daf_envelope(study.base, study.sweep.speeds_kmh, study.sweep.profiles)
     res = run_sweep(study, tmp_path, scheduler="serial")
     s = res.studies["2d"]
-    for a, b in ((s.contact_daf, ref.contact_daf), (s.pad_daf, ref.pad_daf),
-                 (s.rail_acceleration, ref.rail_acceleration)):
+    for a, b in (
+        (s.contact_daf, ref.contact_daf),
+        (s.pad_daf, ref.pad_daf),
+        (s.rail_acceleration, ref.rail_acceleration),
+    ):
         np.testing.assert_array_equal(a, b)
     for p in study.sweep.profiles:
-        np.testing.assert_allclose(s.spectra[p][1], ref.spectra[p][1], rtol=0,
-                                   atol=1e-6 * ref.spectra[p][1].max())  # fmt: skip
+        np.testing.assert_allclose(
+            s.spectra[p][1], ref.spectra[p][1], rtol=0, atol=1e-6 * ref.spectra[p][1].max()
+        )
     names = {p.name for p in res.paths}
-    assert {"cases.csv", "envelope.csv", "sweep.json", "envelope_models.png",
-            "rail_acceleration_models.png"} <= names
+    assert {
+        "cases.csv",
+        "envelope.csv",
+        "sweep.json",
+        "envelope_models.png",
+        "rail_acceleration_models.png",
+    } <= names
     for c in res.cases:
         folder = tmp_path / "cases" / c.name
         assert {"summary.json", "history.csv", "spectra.csv", "case.json"} <= {
-            p.name for p in folder.iterdir()}
+            p.name for p in folder.iterdir()
+        }
     assert (tmp_path / "2d" / "envelope.csv").exists()
     rows = read_rows(tmp_path / "cases.csv")
     assert [r["case"] for r in rows] == [c.name for c in res.cases]
@@ -252,8 +305,9 @@ def test_sweep_equals_the_envelope_of_separate_runs_and_writes_its_files(tmp_pat
     assert float(rows[0]["contact_force_daf_max"]) == ref.contact_daf[0, 0]
     env = read_rows(tmp_path / "envelope.csv")
     assert [(r["group"], float(r["speed_kmh"])) for r in env] == [("2d", 250.0), ("2d", 330.0)]
-    np.testing.assert_allclose([float(r["contact_force_daf_envelope"]) for r in env],
-                               ref.contact_envelope, rtol=1e-6)  # written with 6 decimals
+    np.testing.assert_allclose(
+        [float(r["contact_force_daf_envelope"]) for r in env], ref.contact_envelope, rtol=1e-6
+    )  # written with 6 decimals
     # local processes give the same figures (one BLAS thread per process)
     other = run_sweep(study, tmp_path / "p", scheduler="processes", workers=2, plots=False)
     np.testing.assert_allclose(other.studies["2d"].contact_daf, ref.contact_daf, rtol=1e-12)
@@ -287,8 +341,11 @@ def test_resume_skips_complete_cases_and_reruns_changed_or_missing_ones(tmp_path
 
 
 def test_varied_keys_make_groups_with_their_own_envelopes(tmp_path):
-    study = Study(short_config(), SweepOptions(speeds_kmh=(300.0,), profiles=("D11",)),
-                  vary=(("track.pad_stiffness", (100e6, 400e6)),))  # fmt: skip
+    study = Study(
+        short_config(),
+        SweepOptions(speeds_kmh=(300.0,), profiles=("D11",)),
+        vary=(("track.pad_stiffness", (100e6, 400e6)),),
+    )
     res = run_sweep(study, tmp_path, scheduler="serial")
     groups = ["2d_pad_stiffness=1e+08", "2d_pad_stiffness=4e+08"]
     assert list(res.studies) == groups
@@ -341,16 +398,33 @@ def test_a_failed_case_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, c
     study = small_study(batch_size=2)  # a failing batch is rerun case by case
     res = run_sweep(study, tmp_path, scheduler="serial", plots=False)
     status = {r["case"]: r["status"] for r in res.rows}
-    assert status == {"2d_D11_250kmh": "ok", "2d_D11_330kmh": "failed",
-                      "2d_D12_250kmh": "ok", "2d_D12_330kmh": "failed"}  # fmt: skip
+    assert status == {
+        "2d_D11_250kmh": "ok",
+        "2d_D11_330kmh": "failed",
+        "2d_D12_250kmh": "ok",
+        "2d_D12_330kmh": "failed",
+    }
     assert "ConvergenceError: no convergence (injected)" in res.failed[0]["error"]
     assert not (tmp_path / "cases" / "2d_D11_330kmh").exists()
     assert np.isnan(res.studies["2d"].contact_envelope[1])
     assert np.isfinite(res.studies["2d"].contact_envelope[0])
     sweep = json.loads((tmp_path / "sweep.json").read_text())
     assert [f["case"] for f in sweep["failed"]] == ["2d_D11_330kmh", "2d_D12_330kmh"]
-    rc = main(["envelope", "--speeds", "250", "330", "--profiles", "D11", "--scheduler",
-               "serial", "--out", str(tmp_path / "cli"), "--quiet"])
+    rc = main(
+        [
+            "envelope",
+            "--speeds",
+            "250",
+            "330",
+            "--profiles",
+            "D11",
+            "--scheduler",
+            "serial",
+            "--out",
+            str(tmp_path / "cli"),
+            "--quiet",
+        ]
+    )
     assert rc == 1
     assert "case 2d_D11_330kmh failed: ConvergenceError" in capsys.readouterr().err
     monkeypatch.undo()  # the fault is gone: the resumed sweep runs only the failed cases
@@ -360,18 +434,39 @@ def test_a_failed_case_is_recorded_and_the_others_go_on(tmp_path, monkeypatch, c
 
 def test_cli_sweep_and_bad_options(tmp_path, capsys):
     f = tmp_path / "study.toml"
-    f.write_text('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
-                 '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n'
-                 '[sweep]\nspeeds_kmh = [300]\nprofiles = ["smooth", "D11"]\n')
-    assert main(["envelope", "--config", str(f), "--models", "2d", "--out",
-                 str(tmp_path / "s"), "--quiet", "--workers", "2"]) == 0
+    f.write_text(
+        "[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n"
+        "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
+        '[sweep]\nspeeds_kmh = [300]\nprofiles = ["smooth", "D11"]\n'
+    )
+    assert (
+        main(
+            [
+                "envelope",
+                "--config",
+                str(f),
+                "--models",
+                "2d",
+                "--out",
+                str(tmp_path / "s"),
+                "--quiet",
+                "--workers",
+                "2",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "2 cases: 2 run, 0 complete before, 0 failed" in out
     assert main(["envelope", "--config", str(f), "--out", str(tmp_path / "s"), "--quiet"]) == 0
     assert "0 run, 2 complete before" in capsys.readouterr().out
-    for args, key in ((["--scheduler", "nowhere"], "scheduler"), (["--workers", "0"], "workers"),
-                      (["--workers", "2", "--scheduler", "serial"], "workers"),
-                      (["--batch", "0"], "batch_size"), (["--speeds", "0"], "--speeds")):
+    for args, key in (
+        (["--scheduler", "nowhere"], "scheduler"),
+        (["--workers", "0"], "workers"),
+        (["--workers", "2", "--scheduler", "serial"], "workers"),
+        (["--batch", "0"], "batch_size"),
+        (["--speeds", "0"], "--speeds"),
+    ):
         out = tmp_path / "never"
         try:
             rc = main(["envelope", "--config", str(f), "--out", str(out), *args])
@@ -389,23 +484,34 @@ def test_a_sweep_killed_and_started_again_ends_as_an_uninterrupted_one(tmp_path)
     Every case's history.csv is then byte for byte the uninterrupted sweep's, and
     cases.csv and envelope.csv agree apart from wall times."""
     f = tmp_path / "study.toml"
-    f.write_text('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
-                 '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n'
-                 '[sweep]\nspeeds_kmh = [220, 280, 340]\nprofiles = ["D11", "D13"]\n')
-    cmd = [sys.executable, "-c", "import sys; from railvti.cli import main; sys.exit(main())",
-           "envelope", "--config", str(f), "--scheduler", "serial", "--quiet"]
+    f.write_text(
+        "[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n"
+        "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
+        '[sweep]\nspeeds_kmh = [220, 280, 340]\nprofiles = ["D11", "D13"]\n'
+    )
+    cmd = [
+        sys.executable,
+        "-c",
+        "import sys; from railvti.cli import main; sys.exit(main())",
+        "envelope",
+        "--config",
+        str(f),
+        "--scheduler",
+        "serial",
+        "--quiet",
+    ]
     ref, killed = tmp_path / "ref", tmp_path / "killed"
     env = {**os.environ, "MPLBACKEND": "Agg"}
     subprocess.run([*cmd, "--out", str(ref)], check=True, env=env, capture_output=True)
-    proc = subprocess.Popen([*cmd, "--out", str(killed)], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(killed)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     seed = int(time.time())
     print(f"kill delay seed {seed}")  # shown by pytest on a failure, to reproduce it
     rng = np.random.default_rng(seed)
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
-        done = [p for p in (killed / "cases").glob("[!.]*")] if (killed / "cases").exists() \
-            else []  # fmt: skip
+        done = [p for p in (killed / "cases").glob("[!.]*")] if (killed / "cases").exists() else []
         if len(done) >= 2:
             time.sleep(rng.uniform(0.0, 2.0))
             break
@@ -416,12 +522,14 @@ def test_a_sweep_killed_and_started_again_ends_as_an_uninterrupted_one(tmp_path)
     assert not (killed / "cases.csv").exists()
     n_before = len(list((killed / "cases").glob("[!.]*")))
     assert 2 <= n_before < 6
-    out = subprocess.run([*cmd, "--out", str(killed)], check=True, env=env,
-                         capture_output=True, text=True).stdout  # fmt: skip
+    out = subprocess.run(
+        [*cmd, "--out", str(killed)], check=True, env=env, capture_output=True, text=True
+    ).stdout
     assert f"{6 - n_before} run, {n_before} complete before, 0 failed" in out
     for case in (ref / "cases").iterdir():
-        assert (killed / "cases" / case.name / "history.csv").read_bytes() == \
-            (case / "history.csv").read_bytes(), case.name  # fmt: skip
+        assert (killed / "cases" / case.name / "history.csv").read_bytes() == (
+            case / "history.csv"
+        ).read_bytes(), case.name
     assert_same_rows(read_rows(killed / "cases.csv"), read_rows(ref / "cases.csv"))
     assert (killed / "envelope.csv").read_bytes() == (ref / "envelope.csv").read_bytes()
     assert not list((killed / "cases").glob(".*"))

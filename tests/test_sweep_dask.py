@@ -23,15 +23,17 @@ def serial(tmp_path_factory):
 
 @pytest.fixture
 def cluster():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as c:  # fmt: skip
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as c:
         yield c
 
 
 def _same_cases(out_a, out_b):
     for case in (out_a / "cases").iterdir():
-        assert (out_b / "cases" / case.name / "history.csv").read_bytes() == \
-            (case / "history.csv").read_bytes(), case.name  # fmt: skip
+        assert (out_b / "cases" / case.name / "history.csv").read_bytes() == (
+            case / "history.csv"
+        ).read_bytes(), case.name
 
 
 def test_sweep_through_the_scheduler_equals_the_serial_one(serial, cluster, tmp_path, capsys):
@@ -42,9 +44,28 @@ def test_sweep_through_the_scheduler_equals_the_serial_one(serial, cluster, tmp_
     _same_cases(ref_out, tmp_path)
     # the CLI's --scheduler, into a fresh folder
     out = tmp_path / "cli"
-    assert main(["envelope", "--speeds", "230", "290", "350", "--profiles", "D11", "D12",
-                 "--scheduler", cluster.scheduler_address, "--out", str(out), "--quiet",
-                 "--config", str(_study_file(tmp_path))]) == 0
+    assert (
+        main(
+            [
+                "envelope",
+                "--speeds",
+                "230",
+                "290",
+                "350",
+                "--profiles",
+                "D11",
+                "D12",
+                "--scheduler",
+                cluster.scheduler_address,
+                "--out",
+                str(out),
+                "--quiet",
+                "--config",
+                str(_study_file(tmp_path)),
+            ]
+        )
+        == 0
+    )
     assert "6 cases: 6 run" in capsys.readouterr().out
     assert_same_rows(read_rows(out / "cases.csv"), read_rows(ref_out / "cases.csv"))
     _same_cases(ref_out, out)
@@ -52,8 +73,10 @@ def test_sweep_through_the_scheduler_equals_the_serial_one(serial, cluster, tmp_
 
 def _study_file(tmp_path):
     f = tmp_path / "study.toml"
-    f.write_text('[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n'
-                 '[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n')
+    f.write_text(
+        "[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n"
+        "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
+    )
     return f
 
 
@@ -64,6 +87,7 @@ def test_a_worker_killed_mid_sweep_costs_only_a_rerun(serial, cluster, tmp_path)
     study, ref, ref_out = serial
     killed = []
     with Client(cluster) as client:
+
         def kill_a_busy_worker(row):
             if killed:
                 return
@@ -75,8 +99,7 @@ def test_a_worker_killed_mid_sweep_costs_only_a_rerun(serial, cluster, tmp_path)
             os.kill(pid, signal.SIGKILL)
             killed.append((pid, set(keys)))
 
-        res = run_sweep(study, tmp_path, scheduler=client, plots=False,
-                        on_case=kill_a_busy_worker)  # fmt: skip
+        res = run_sweep(study, tmp_path, scheduler=client, plots=False, on_case=kill_a_busy_worker)
     assert killed, "no worker was busy when the first case came in"
     pid, keys = killed[0]
     with pytest.raises(ProcessLookupError):

@@ -34,8 +34,9 @@ def test_reduced_matches_full_direct_solves(short_default):
     for fr, h in zip(freqs, Hr, strict=True):
         w = 2 * np.pi * fr
         A = (tr.K - w * w * tr.M + 1j * w * tr.C).tocsc()
-        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True},
-                       diag_pivot_thresh=0.0)  # fmt: skip
+        lu = spla.splu(
+            A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}, diag_pivot_thresh=0.0
+        )
         # independent reference: full system (no symmetry reduction, no projection)
         href = lu.solve(f.astype(complex))[d]
         err = abs(h - href) / abs(href)
@@ -64,7 +65,8 @@ def test_static_deflection_converges_from_default_to_fine():
 
     out = []
     for mesh in ("default", "fine"):
-        cfg = RunConfig(track3d=Track3DOptions(mesh=mesh, length=6.0,
-                                               infinite_boundaries=tuple(Boundary)))  # fmt: skip
+        cfg = RunConfig(
+            track3d=Track3DOptions(mesh=mesh, length=6.0, infinite_boundaries=tuple(Boundary))
+        )
         out.append(static3d(cfg).max_deflection)
     assert out[0] < out[1] < 1.02 * out[0]

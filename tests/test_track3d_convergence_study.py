@@ -48,8 +48,24 @@ def test_band_peaks_find_the_most_prominent_resonance_per_band():
 @pytest.mark.slow
 def test_convergence_cli_writes_table_and_curves(tmp_path, capsys):
     # coarse vs default on a 6 m track in 2 Hz steps: the files and the table, ~1 min
-    rc = cli_main(["convergence", "--meshes", "coarse", "default", "--length", "6",
-                   "--fmin", "40", "--fmax", "1300", "--df", "2", "--out", str(tmp_path)])
+    rc = cli_main(
+        [
+            "convergence",
+            "--meshes",
+            "coarse",
+            "default",
+            "--length",
+            "6",
+            "--fmin",
+            "40",
+            "--fmax",
+            "1300",
+            "--df",
+            "2",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert rc == 0
     out = capsys.readouterr().out
     assert out.startswith("| resonance | coarse (Hz) | default (Hz) |")
@@ -77,8 +93,14 @@ def test_study_changes_table_and_strict_json(tmp_path):
     # the "fine" mesh: every resonance 3 % lower (a stiffness 6 % lower)
     finer = [(fn * 0.97, z, k) for fn, z, k in base]
     amps = np.vstack([_sdof_sum(f, base), _sdof_sum(f, finer)])
-    st = ConvergenceStudy(("default", "fine"), 30.0, f, amps,
-                          [band_peaks(f, a) for a in amps], [{"dofs": 1}, {"dofs": 8}])
+    st = ConvergenceStudy(
+        ("default", "fine"),
+        30.0,
+        f,
+        amps,
+        [band_peaks(f, a) for a in amps],
+        [{"dofs": 1}, {"dofs": 8}],
+    )
     (ch,) = st.changes()
     # each peak of |H| moves with its natural frequency; its neighbours shift it by less
     # than 0.1 % of the 3 % (separated, lightly damped modes)
@@ -98,8 +120,13 @@ def test_study_changes_table_and_strict_json(tmp_path):
     assert [p.name for p in paths] == ["convergence.json", "convergence.csv", "convergence.md"]
 
 
-@pytest.mark.parametrize("kw, key", [({"meshes": ("default", "finest")}, "meshes"),
-                                     ({"boundaries": ("bottom", "top")}, "boundaries")])
+@pytest.mark.parametrize(
+    "kw, key",
+    [
+        ({"meshes": ("default", "finest")}, "meshes"),
+        ({"boundaries": ("bottom", "top")}, "boundaries"),
+    ],
+)
 def test_unknown_mesh_or_face_is_a_config_error_naming_the_argument(kw, key):
     """Checked before any model is built: the message names the argument, the bad value
     and the accepted ones."""

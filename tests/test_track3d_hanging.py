@@ -117,8 +117,9 @@ def test_patch_test_across_hanging_interfaces(pair, formulation):
     u = (m.points @ A.T + np.array([1e-3, -2e-3, 5e-4])).ravel()
     dof = 3 * m.hanging[:, None] + np.arange(3)  # (H, 3): continuum-only numbering
     mdof = 3 * m.hanging_masters[:, None, :] + np.arange(3)[None, :, None]  # (H, 3, 2)
-    Q = tie_matrix(m.n_dofs, dof.ravel(), mdof.reshape(-1, 2),
-                   np.repeat(m.hanging_weights, 3, axis=0))  # fmt: skip
+    Q = tie_matrix(
+        m.n_dofs, dof.ravel(), mdof.reshape(-1, 2), np.repeat(m.hanging_weights, 3, axis=0)
+    )
     np.testing.assert_allclose(Q @ u, u, atol=1e-15)
     inner = ~_on_surface(m.points, full)
     inner[m.hanging] = False  # their equations are carried by the masters
@@ -224,8 +225,9 @@ def test_symmetric_subspace_leaves_out_tied_dofs_and_stays_exact():
     u = spla.spsolve(A, f.astype(complex))
     # an exact restriction: round-off of two direct solves
     assert abs(us[d] - u[d]) < 1e-9 * abs(u[d])
-    np.testing.assert_allclose(tr.track.soil_displacement(us), tr.track.soil_displacement(u),
-                               atol=1e-9 * np.abs(u).max())  # fmt: skip
+    np.testing.assert_allclose(
+        tr.track.soil_displacement(us), tr.track.soil_displacement(u), atol=1e-9 * np.abs(u).max()
+    )
 
 
 def test_the_rayleigh_split_of_a_tied_mesh_gives_its_damping(pair):
@@ -240,8 +242,7 @@ def test_the_rayleigh_split_of_a_tied_mesh_gives_its_damping(pair):
     assert split is not None and (split.alpha, split.beta) == (23.445, 9.9502e-5)
     M, C, K = model.M, model.C, model.K
     x = np.random.default_rng(3).standard_normal(M.shape[0])
-    cx = split.alpha * (M @ x - split.M0 @ x) + split.beta * (K @ x - split.K0 @ x) \
-        + split.C0 @ x
+    cx = split.alpha * (M @ x - split.M0 @ x) + split.beta * (K @ x - split.K0 @ x) + split.C0 @ x
     # two assemblies of the same element matrices in another order: round-off
     assert np.max(np.abs(cx - C @ x)) <= 1e-12 * np.max(np.abs(C) @ np.abs(x))
     tied = model.track.ties.dofs

@@ -31,9 +31,18 @@ TOL = 1e-9
 
 # VTK hexahedron reference coordinates (independent of the generator's tables)
 _REF = np.array(
-    [[-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
-     [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1]], dtype=float,
-)  # fmt: skip
+    [
+        [-1, -1, -1],
+        [1, -1, -1],
+        [1, 1, -1],
+        [-1, 1, -1],
+        [-1, -1, 1],
+        [1, -1, 1],
+        [1, 1, 1],
+        [-1, 1, 1],
+    ],
+    dtype=float,
+)
 
 
 def _jacobian_dets(points, cells, xi):
@@ -68,8 +77,10 @@ def default_mesh():
     t0 = time.perf_counter()
     m = preset_mesh(MeshPreset.DEFAULT)
     dt = time.perf_counter() - t0
-    print(f"\n[default 90 m mesh: {m.n_nodes} nodes, {m.n_cells} cells, {m.n_dofs} DOFs, "
-          f"generated in {dt:.3f} s]")  # fmt: skip
+    print(
+        f"\n[default 90 m mesh: {m.n_nodes} nodes, {m.n_cells} cells, {m.n_dofs} DOFs, "
+        f"generated in {dt:.3f} s]"
+    )
     return m
 
 
@@ -142,9 +153,13 @@ def test_node_planes_at_sleepers_edges_and_mid_spans(coarse):
     g = coarse.geometry
     xs = np.unique(np.round(coarse.points[:, 0], 9))
     wanted = np.concatenate(
-        [g.sleeper_x, g.mid_span_x, g.sleeper_x - g.sleeper_width / 2,
-         g.sleeper_x + g.sleeper_width / 2]
-    )  # fmt: skip
+        [
+            g.sleeper_x,
+            g.mid_span_x,
+            g.sleeper_x - g.sleeper_width / 2,
+            g.sleeper_x + g.sleeper_width / 2,
+        ]
+    )
     dist = np.abs(wanted[:, None] - xs[None, :]).min(axis=1)
     assert dist.max() < TOL
     assert g.mid_span_x[0] == 0.0 and g.mid_span_x[-1] == pytest.approx(g.length, abs=TOL)
@@ -273,8 +288,9 @@ def test_materials_table():
     assert mats[MaterialId.BALLAST].damping.alpha == p.rayleigh_alpha == 23.445
     assert mats[MaterialId.SUBGRADE].damping.beta == p.rayleigh_beta == 9.9502e-5
     pc = mats.per_cell(np.array([1, 2, 3, 2]))
-    assert np.array_equal(pc["density"], [p.sleeper_density, p.ballast_density,
-                                          p.subgrade_density, p.ballast_density])  # fmt: skip
+    assert np.array_equal(
+        pc["density"], [p.sleeper_density, p.ballast_density, p.subgrade_density, p.ballast_density]
+    )
     with pytest.raises(FemError):
         mats.per_cell(np.array([4]))
 
@@ -307,19 +323,39 @@ def test_cli_mesh_writes_vtu(tmp_path, capsys):
     assert summary["boundary_faces"]["bottom"] == len(ref.boundary_faces[Boundary.BOTTOM])
     back = meshio.read(tmp_path / "mesh.vtu")
     np.testing.assert_array_equal(back.cell_data["material_id"][0], ref.material)
-    assert main(["mesh", "--preset", "coarse", "--length", "1.0", "--out", str(tmp_path),
-                 "--overwrite"]) == 2
+    assert (
+        main(
+            ["mesh", "--preset", "coarse", "--length", "1.0", "--out", str(tmp_path), "--overwrite"]
+        )
+        == 2
+    )
     assert "length" in capsys.readouterr().err
     assert (tmp_path / "mesh.vtu").exists()  # a failed run leaves the earlier one
     # the box options of `static`/`receptance --model 3d` write the mesh those solve
-    rc = main(["mesh", "--preset", "coarse", "--length", "3.6", "--subgrade-depth", "1.5",
-               "--half-width", "4", "--out", str(tmp_path), "--json", "--overwrite"])
+    rc = main(
+        [
+            "mesh",
+            "--preset",
+            "coarse",
+            "--length",
+            "3.6",
+            "--subgrade-depth",
+            "1.5",
+            "--half-width",
+            "4",
+            "--out",
+            str(tmp_path),
+            "--json",
+            "--overwrite",
+        ]
+    )
     assert rc == 0
     box = preset_mesh("coarse", length=3.6, subgrade_depth=1.5, half_width=4.0)
     assert json.loads(capsys.readouterr().out)["dofs"] == box.n_dofs
     pts = meshio.read(tmp_path / "mesh.vtu").points
-    np.testing.assert_allclose([pts[:, 1].min(), pts[:, 2].max()],
-                               [box.points[:, 1].min(), 4.0], atol=1e-12)
+    np.testing.assert_allclose(
+        [pts[:, 1].min(), pts[:, 2].max()], [box.points[:, 1].min(), 4.0], atol=1e-12
+    )
     assert box.points[:, 1].min() > ref.points[:, 1].min() + 1.0  # 1.5 m shallower
 
 
@@ -387,8 +423,9 @@ def test_seat_weights_are_tributary_areas(coarse):
     w = _seat_weights(coarse.points, seats)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=1e-14)
     p = coarse.points[seats]
-    centre = np.column_stack([coarse.sleeper_x, np.zeros(len(seats)),
-                              np.full(len(seats), coarse.rail_z[0])])  # fmt: skip
+    centre = np.column_stack(
+        [coarse.sleeper_x, np.zeros(len(seats)), np.full(len(seats), coarse.rail_z[0])]
+    )
     np.testing.assert_allclose(np.einsum("sn,snk->sk", w, p), centre, atol=1e-12)
     # a 3 x 3 grid of unit spacing: corners 1/16, edges 1/8, centre 1/4
     g = np.array([[x, 0.0, z] for x in (0.0, 1.0, 2.0) for z in (0.0, 1.0, 2.0)])

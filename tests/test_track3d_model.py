@@ -46,15 +46,21 @@ def test_rail_interpolation_reproduces_nodes(track):
     x = t3.rail_x[1:-1]
     dofs, N = t3.rail(Rail.LEFT).interpolation(x)
     # shape functions are interpolating at nodes: exact up to round-off
-    np.testing.assert_allclose(np.einsum("mk,mk->m", N, u[dofs]),
-                               t3.rail_vertical(u, Rail.LEFT)[1:-1], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("mk,mk->m", N, u[dofs]),
+        t3.rail_vertical(u, Rail.LEFT)[1:-1],
+        rtol=1e-12,
+        atol=1e-12,
+    )
 
 
 def test_static_deflection_close_to_2d():
     res = static3d(COARSE, load=85e3, point=LoadPoint.MIDSPAN, out_fields=False)
     ratio = res.max_deflection / res.extra["deflection_2d_m"]
-    print(f"3D {res.max_deflection * 1e3:.4f} mm, 2D {res.extra['deflection_2d_m'] * 1e3:.4f} mm,"
-          f" ratio {ratio:.4f}")
+    print(
+        f"3D {res.max_deflection * 1e3:.4f} mm, 2D {res.extra['deflection_2d_m'] * 1e3:.4f} mm,"
+        f" ratio {ratio:.4f}"
+    )
     # paper: 2D and 3D "very close"; the 3D continuum is 13 % softer than the 2D springs.
     # Reference: the ratio computed on the finer 90 m default mesh; the 12 m coarse mesh
     # differs from it by its discretisation (and length) error, measured +1.2 % (1.2028
@@ -71,8 +77,9 @@ def _direct(track, f, d, fr):
     """Independent reference: SuperLU on the full complex dynamic stiffness."""
     w = 2 * np.pi * fr
     A = (track.K - w * w * track.M + 1j * w * track.C).tocsc()
-    lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True},
-                   diag_pivot_thresh=0.0)  # fmt: skip
+    lu = spla.splu(
+        A, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True}, diag_pivot_thresh=0.0
+    )
     return lu.solve(f.astype(complex))[d]
 
 

@@ -26,18 +26,24 @@ from railvti.track.track2d import BallastMass, Track2DOptions
 
 DATA = Path(__file__).parent / "data" / "run2d_before_relayering.npz"
 
+
 def _then(cfg: RunConfig) -> RunConfig:
     """``cfg`` with the start of e58f918: at rest, 20 m end margins."""
-    return cfg.replace(simulation=dataclasses.replace(cfg.simulation, start=StartState.REST,
-                                                      end_margin=20.0),
-                       output=dataclasses.replace(cfg.output, lead_in=0.0))
+    return cfg.replace(
+        simulation=dataclasses.replace(cfg.simulation, start=StartState.REST, end_margin=20.0),
+        output=dataclasses.replace(cfg.output, lead_in=0.0),
+    )
 
 
 CASES = {
     "d11_300": _then(RunConfig()),
-    "smooth_340_discrete": _then(RunConfig(
-        speed_kmh=340, irregularity="smooth",
-        track2d=Track2DOptions(ballast_mass=BallastMass.DISCRETE))),
+    "smooth_340_discrete": _then(
+        RunConfig(
+            speed_kmh=340,
+            irregularity="smooth",
+            track2d=Track2DOptions(ballast_mass=BallastMass.DISCRETE),
+        )
+    ),
 }
 
 
@@ -47,8 +53,15 @@ def test_driver_reproduces_the_recorded_2d_run(name):
 
     ref = np.load(DATA)
     r = run(CASES[name])
-    for key in ("contact_force", "pad_force", "rail_acceleration", "bogie_displacement",
-                "bogie_acceleration", "time", "position"):
+    for key in (
+        "contact_force",
+        "pad_force",
+        "rail_acceleration",
+        "bogie_displacement",
+        "bogie_acceleration",
+        "time",
+        "position",
+    ):
         want = ref[f"{name}/{key}"]
         got = getattr(r, key)
         assert got.shape == want.shape, key
@@ -60,19 +73,23 @@ def test_driver_reproduces_the_recorded_2d_run(name):
         # that much, and accelerations, a = (u_n+1 - u_pred) / (beta dt^2), by that over
         # beta dt^2
         sim = CASES[name].simulation
-        floor = {"displacement": sim.newton_tol,
-                 "acceleration": sim.newton_tol / (HHTParameters(sim.hht_alpha).beta
-                                                   * sim.dt**2)}  # fmt: skip
-        atol = max(1e-9 * np.ptp(want), 1e-10 * np.max(np.abs(want)),
-                   floor.get(key.rsplit("_", 1)[-1], 0.0))  # fmt: skip
+        floor = {
+            "displacement": sim.newton_tol,
+            "acceleration": sim.newton_tol / (HHTParameters(sim.hht_alpha).beta * sim.dt**2),
+        }
+        atol = max(
+            1e-9 * np.ptp(want),
+            1e-10 * np.max(np.abs(want)),
+            floor.get(key.rsplit("_", 1)[-1], 0.0),
+        )
         np.testing.assert_allclose(got, want, rtol=0, atol=atol, err_msg=key)
-    assert r.static_wheel_load == pytest.approx(float(ref[f"{name}/static_wheel_load"]),
-                                                rel=1e-12)
+    assert r.static_wheel_load == pytest.approx(float(ref[f"{name}/static_wheel_load"]), rel=1e-12)
     assert r.static_pad_force == pytest.approx(float(ref[f"{name}/static_pad_force"]), rel=1e-9)
 
 
 def test_the_driver_overwrites_its_states_unless_an_interrupt_may_checkpoint_them(
-        monkeypatch, tmp_path):  # fmt: skip
+    monkeypatch, tmp_path
+):
     """A step writes over the last one's arrays (HHT.step_many(overwrite=True)) unless
     an interrupt may write that state as a checkpoint midway; the results are the same
     bits either way."""
@@ -92,12 +109,17 @@ def test_the_driver_overwrites_its_states_unless_an_interrupt_may_checkpoint_the
     cfg = _then(RunConfig(speed_kmh=360.0))
     results = {}
     for name, out, policy, expected in (
-            ("no folder", None, None, True),
-            ("default", tmp_path / "a", None, False),  # on_interrupt by default
-            ("off", tmp_path / "b", Checkpointing.off(), True),
-            ("periodic, kept", tmp_path / "c",
-             Checkpointing(every_steps=50, on_interrupt=False, keep_final=True), True),
-            ("kept, on interrupt", tmp_path / "d", Checkpointing(keep_final=True), False)):
+        ("no folder", None, None, True),
+        ("default", tmp_path / "a", None, False),  # on_interrupt by default
+        ("off", tmp_path / "b", Checkpointing.off(), True),
+        (
+            "periodic, kept",
+            tmp_path / "c",
+            Checkpointing(every_steps=50, on_interrupt=False, keep_final=True),
+            True,
+        ),
+        ("kept, on interrupt", tmp_path / "d", Checkpointing(keep_final=True), False),
+    ):
         seen.clear()
         results[name] = run(cfg, out=out, checkpointing=policy)
         assert seen and set(seen) == {expected}, name

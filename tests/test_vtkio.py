@@ -113,10 +113,12 @@ def test_render_deformed_box_differs_from_undeformed(tmp_path):
     u = np.zeros_like(nodes)
     u[:, 1] = -0.05 * nodes[:, 0] ** 2
     size = (320, 240)
-    p0, s0 = render_deformed_png(nodes, conn, 0 * u, tmp_path / "u0.png", window_size=size,
-                                 scalars="displacement_y_m")  # fmt: skip
-    p1, s1 = render_deformed_png(nodes, conn, u, tmp_path / "u1.png", window_size=size,
-                                 scalars="displacement_y_m")  # fmt: skip
+    p0, s0 = render_deformed_png(
+        nodes, conn, 0 * u, tmp_path / "u0.png", window_size=size, scalars="displacement_y_m"
+    )
+    p1, s1 = render_deformed_png(
+        nodes, conn, u, tmp_path / "u1.png", window_size=size, scalars="displacement_y_m"
+    )
     assert s0 == 1.0  # zero field: unit scale
     # automatic scale: max displacement drawn as 10 % of the box diagonal
     diag = np.linalg.norm(nodes.max(0) - nodes.min(0))

@@ -116,8 +116,9 @@ def test_euler_bernoulli_fe_matches_hetenyi(k):
 # measured errors: 3.1e-5 (soft, h = 5 cm) and 1.4e-4 (stiff, h = 2.5 cm); the
 # element converges as h^2 here (see below), tolerances give a factor ~3 margin
 # while the Timoshenko-vs-Hetenyi difference is 5 % (soft) and 19 % (stiff)
-@pytest.mark.parametrize("k, h, tol", [(K_SOFT, 0.05, 1e-4), (K_STIFF, 0.025, 5e-4)],
-                         ids=["soft", "stiff"])
+@pytest.mark.parametrize(
+    "k, h, tol", [(K_SOFT, 0.05, 1e-4), (K_STIFF, 0.025, 5e-4)], ids=["soft", "stiff"]
+)
 def test_timoshenko_fe_matches_closed_form(k, h, tol):
     x, v, th = fe_winkler(h, k, G=UIC60.G)
     w, psi = timoshenko_winkler(x, k)

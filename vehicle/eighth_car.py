@@ -108,8 +108,9 @@ class EighthCarVehicle:
             C=np.broadcast_to(car.damping(), (nw, 3, 3)),
             M=np.broadcast_to(car.mass(), (nw, 3, 3)),
         )
-        names = tuple(f"{j + 1}" if nr == 1 else f"{j + 1}_{r}"
-                      for j in range(x.size) for r in rails)  # fmt: skip
+        names = tuple(
+            f"{j + 1}" if nr == 1 else f"{j + 1}_{r}" for j in range(x.size) for r in rails
+        )
         return VehicleParts(
             parts=[part],
             gravity_dofs=unit_dofs.ravel(),

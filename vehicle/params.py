@@ -52,11 +52,13 @@ class VehicleParams:
     bogie_distance: float = field(default=17.375, metadata=_POSITIVE)
     wheelset_distance: float = field(default=2.5, metadata=_POSITIVE)
     car_mass: float = field(default=53_500.0, metadata=_POSITIVE)
-    car_inertia: tuple[float, float, float] = field(default=(9.57e4, 1.69e6, 1.69e6),
-                                                    metadata=_POSITIVE)
+    car_inertia: tuple[float, float, float] = field(
+        default=(9.57e4, 1.69e6, 1.69e6), metadata=_POSITIVE
+    )
     bogie_mass: float = field(default=3_500.0, metadata=_POSITIVE)
-    bogie_inertia: tuple[float, float, float] = field(default=(2231.0, 4569.0, 2802.0),
-                                                      metadata=_POSITIVE)
+    bogie_inertia: tuple[float, float, float] = field(
+        default=(2231.0, 4569.0, 2802.0), metadata=_POSITIVE
+    )
     wheelset_mass: float = field(default=1_800.0, metadata=_POSITIVE)
     wheelset_inertia_x: float = field(default=880.0, metadata=_POSITIVE)
     k2v: float = field(default=410e3, metadata=_POSITIVE)

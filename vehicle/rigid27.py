@@ -127,25 +127,48 @@ class RigidVehicle:
         names = tuple(f"{j + 1}_{r}" for j in range(4) for r in rails)
         load = p.static_wheel_load
         return VehicleParts(
-            parts=parts, gravity_dofs=ydofs, gravity_values=weights,
-            wheel_dofs=wheel_dofs, wheel_coeffs=wheel_coeffs,
-            wheel_x=np.repeat(self.wheelset_x, 2), wheel_rail=np.tile([0, 1], 4),
-            wheel_names=names, static_wheel_loads=np.full(8, load),
+            parts=parts,
+            gravity_dofs=ydofs,
+            gravity_values=weights,
+            wheel_dofs=wheel_dofs,
+            wheel_coeffs=wheel_coeffs,
+            wheel_x=np.repeat(self.wheelset_x, 2),
+            wheel_rail=np.tile([0, 1], 4),
+            wheel_names=names,
+            static_wheel_loads=np.full(8, load),
             bodies={"bogie": int(bog.dof(0, "y")), "car": int(car.dof(0, "y"))},
             rolls={"bogie": int(bog.dof(0, "rx")), "car": int(car.dof(0, "rx"))},
             boxes=self._boxes(car.dofs(0), bog.dofs(np.arange(2)), ws.dofs(np.arange(4))),
-        )  # fmt: skip
+        )
 
     def _boxes(self, car: np.ndarray, bogies: np.ndarray, wheelsets: np.ndarray) -> BodyBoxes:
         """The seven bodies as boxes (drawing sizes: car 26 x 3.4 x 2.8 m around its centre
         of gravity, bogies 3.4 x 2.6 x 0.5 m, wheelsets 0.9 x 1.6 x 0.9 m)."""
         g = self.geometry
-        centres = np.array([[0.0, g.car_cg_height], *[[x, g.bogie_cg_height] for x in self.bogie_x],
-                            *[[x, g.axle_height] for x in self.wheelset_x]])  # fmt: skip
+        centres = np.array(
+            [
+                [0.0, g.car_cg_height],
+                *[[x, g.bogie_cg_height] for x in self.bogie_x],
+                *[[x, g.axle_height] for x in self.wheelset_x],
+            ]
+        )
         size = np.array([[26.0, 2.8, 3.4]] + [[3.4, 0.5, 2.6]] * 2 + [[0.9, 0.9, 1.6]] * 4)
         # VTK hexahedron corner order: bottom face counter-clockwise, then the top face
-        unit = np.array([[-1, -1, -1], [1, -1, -1], [1, -1, 1], [-1, -1, 1],
-                         [-1, 1, -1], [1, 1, -1], [1, 1, 1], [-1, 1, 1]]) * 0.5  # fmt: skip
+        unit = (
+            np.array(
+                [
+                    [-1, -1, -1],
+                    [1, -1, -1],
+                    [1, -1, 1],
+                    [-1, -1, 1],
+                    [-1, 1, -1],
+                    [1, 1, -1],
+                    [1, 1, 1],
+                    [-1, 1, 1],
+                ]
+            )
+            * 0.5
+        )
         rel = unit[None] * size[:, None, :]  # (7, 8, 3) from each centre
         points = (rel + np.column_stack([centres, np.zeros(7)])[:, None, :]).reshape(-1, 3)
         maps = np.concatenate([_point_map(r, 5) for r in rel])  # (56, 3, 5)
@@ -165,25 +188,30 @@ class RigidVehicle:
         p, g = self.params, self.geometry
         Mc, Mb, Mw = self._masses()
         mass = [
-            GroupMatrices(ElementGroup(car[None], "car_mass"),
-                          M=np.diag([Mc, Mc, *p.car_inertia])[None]),
-            GroupMatrices(ElementGroup(bogies, "bogie_mass"),
-                          M=np.broadcast_to(np.diag([Mb, Mb, *p.bogie_inertia]), (2, 5, 5))),
-            GroupMatrices(ElementGroup(wheelsets, "wheelset_mass"),
-                          M=np.broadcast_to(np.diag([Mw, Mw, p.wheelset_inertia_x]), (4, 3, 3))),
-        ]  # fmt: skip
+            GroupMatrices(
+                ElementGroup(car[None], "car_mass"), M=np.diag([Mc, Mc, *p.car_inertia])[None]
+            ),
+            GroupMatrices(
+                ElementGroup(bogies, "bogie_mass"),
+                M=np.broadcast_to(np.diag([Mb, Mb, *p.bogie_inertia]), (2, 5, 5)),
+            ),
+            GroupMatrices(
+                ElementGroup(wheelsets, "wheelset_mass"),
+                M=np.broadcast_to(np.diag([Mw, Mw, p.wheelset_inertia_x]), (4, 3, 3)),
+            ),
+        ]
         side = np.array([-1.0, 1.0])
         # secondary: per bogie and side, car-bogie, at the secondary plane
         xs = np.repeat(self.bogie_x, 2)
         zs = np.tile(side * g.secondary_half_spacing, 2)
         rc = np.column_stack([xs, np.full(4, g.secondary_height - g.car_cg_height), zs])
-        rb = np.column_stack([np.zeros(4), np.full(4, g.secondary_height - g.bogie_cg_height),
-                              zs])  # fmt: skip
+        rb = np.column_stack([np.zeros(4), np.full(4, g.secondary_height - g.bogie_cg_height), zs])
         k2 = np.array([p.k2l, p.k2v, p.k2h])
         c2 = np.array([p.c2l, p.c2v, p.c2h])
         PA, PB = _point_map(rc, 5), _point_map(rb, 5)
-        sec_dofs = np.concatenate([np.broadcast_to(car, (4, 5)), np.repeat(bogies, 2, axis=0)],
-                                  axis=1)  # fmt: skip
+        sec_dofs = np.concatenate(
+            [np.broadcast_to(car, (4, 5)), np.repeat(bogies, 2, axis=0)], axis=1
+        )
         # primary: per wheelset and side, bogie-wheelset, at the axle height
         xw = self.wheelset_x - np.repeat(self.bogie_x, 2)  # from the bogie centre
         xp = np.repeat(xw, 2)
@@ -194,16 +222,20 @@ class RigidVehicle:
         k1 = np.array([p.k1l, p.k1v, p.k1h])
         c1 = np.array([p.c1l, p.c1v, p.c1h])
         QA, QB = _point_map(rb1, 5), _point_map(rw, 3)
-        pri_dofs = np.concatenate([np.repeat(np.repeat(bogies, 2, axis=0), 2, axis=0),
-                                   np.repeat(wheelsets, 2, axis=0)], axis=1)  # fmt: skip
+        pri_dofs = np.concatenate(
+            [np.repeat(np.repeat(bogies, 2, axis=0), 2, axis=0), np.repeat(wheelsets, 2, axis=0)],
+            axis=1,
+        )
         lat = np.full((4, 1, 1), g.wheelset_lateral_stiffness)
         return mass + [
-            GroupMatrices(ElementGroup(sec_dofs, "secondary"), K=_springs(PA, PB, k2),
-                          C=_springs(PA, PB, c2)),
-            GroupMatrices(ElementGroup(pri_dofs, "primary"), K=_springs(QA, QB, k1),
-                          C=_springs(QA, QB, c1)),
+            GroupMatrices(
+                ElementGroup(sec_dofs, "secondary"), K=_springs(PA, PB, k2), C=_springs(PA, PB, c2)
+            ),
+            GroupMatrices(
+                ElementGroup(pri_dofs, "primary"), K=_springs(QA, QB, k1), C=_springs(QA, QB, c1)
+            ),
             GroupMatrices(ElementGroup(wheelsets[:, 1:2], "wheelset_lateral_restraint"), K=lat),
-        ]  # fmt: skip
+        ]
 
     def matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
         """Dense M, C, K (27 x 27) of the vehicle alone and the DOF names."""
@@ -211,31 +243,47 @@ class RigidVehicle:
         car = dm.add("car", 1, BODY_COMPONENTS)
         bog = dm.add("bogie", 2, BODY_COMPONENTS)
         ws = dm.add("wheelset", 4, WHEELSET_COMPONENTS)
-        M, C, K, _ = assemble_system(dm.ndofs, self.parts(car.dofs(0), bog.dofs(np.arange(2)),
-                                                          ws.dofs(np.arange(4))))  # fmt: skip
-        names = ([f"car {c}" for c in BODY_COMPONENTS]
-                 + [f"bogie {i + 1} {c}" for i in range(2) for c in BODY_COMPONENTS]
-                 + [f"wheelset {i + 1} {c}" for i in range(4) for c in WHEELSET_COMPONENTS])
+        M, C, K, _ = assemble_system(
+            dm.ndofs, self.parts(car.dofs(0), bog.dofs(np.arange(2)), ws.dofs(np.arange(4)))
+        )
+        names = (
+            [f"car {c}" for c in BODY_COMPONENTS]
+            + [f"bogie {i + 1} {c}" for i in range(2) for c in BODY_COMPONENTS]
+            + [f"wheelset {i + 1} {c}" for i in range(4) for c in WHEELSET_COMPONENTS]
+        )
         return M.toarray(), C.toarray(), K.toarray(), names
 
     def modes(self) -> list[Mode]:
         """Natural modes with the wheelsets held vertically and in roll by the rails (no
         Hertz spring, as Table 2): 19 modes, ascending."""
         M, _, K, names = self.matrices()
-        free = [i for i, n in enumerate(names)
-                if not (n.startswith("wheelset") and n.endswith((" y", " rx")))]
+        free = [
+            i
+            for i, n in enumerate(names)
+            if not (n.startswith("wheelset") and n.endswith((" y", " rx")))
+        ]
         w2, phi = sla.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)])
         out = []
         for j in range(len(free)):
             energy = np.diag(M)[free] * phi[:, j] ** 2  # kinetic-energy share per DOF
             dom = names[free[int(np.argmax(energy))]]
-            out.append(Mode(float(np.sqrt(max(w2[j], 0.0)) / (2 * np.pi)), dom,
-                            _describe(dom, phi[:, j], [names[i] for i in free])))
+            out.append(
+                Mode(
+                    float(np.sqrt(max(w2[j], 0.0)) / (2 * np.pi)),
+                    dom,
+                    _describe(dom, phi[:, j], [names[i] for i in free]),
+                )
+            )
         return out
 
 
-_WORDS = {"y": "vertical movement", "z": "lateral movement", "rx": "rolling",
-          "ry": "yawing", "rz": "pitching"}  # fmt: skip
+_WORDS = {
+    "y": "vertical movement",
+    "z": "lateral movement",
+    "rx": "rolling",
+    "ry": "yawing",
+    "rz": "pitching",
+}
 
 
 def _describe(dominant: str, shape: np.ndarray, names: list[str]) -> str:
@@ -246,7 +294,10 @@ def _describe(dominant: str, shape: np.ndarray, names: list[str]) -> str:
     # the same DOF of the two (four) like bodies: in or out of phase
     same = [i for i, n in enumerate(names) if n.startswith(body) and n.endswith(f" {comp}")]
     a = shape[same]
-    phase = "in phase" if np.all(a * a[np.argmax(np.abs(a))] >= -1e-9 * np.max(a**2)) else \
-        "out of phase"  # fmt: skip
+    phase = (
+        "in phase"
+        if np.all(a * a[np.argmax(np.abs(a))] >= -1e-9 * np.max(a**2))
+        else "out of phase"
+    )
     plural = {"bogie": "bogies", "wheelset": "wheelsets"}[body]
     return f"{_WORDS[comp]} of {plural} ({phase})"

@@ -92,5 +92,7 @@ def distributing_spring(k, c, weights) -> tuple[np.ndarray, np.ndarray]:
     B = np.concatenate([-np.ones((w.shape[0], 1)), w], axis=1)
     B = np.broadcast_to(B, (ne, B.shape[1]))
     BB = B[:, :, None] * B[:, None, :]
-    return (np.broadcast_to(k, (ne,))[:, None, None] * BB,
-            np.broadcast_to(c, (ne,))[:, None, None] * BB)
+    return (
+        np.broadcast_to(k, (ne,))[:, None, None] * BB,
+        np.broadcast_to(c, (ne,))[:, None, None] * BB,
+    )

@@ -61,8 +61,14 @@ CHUNK = 512
 #: Reference coordinates of the 8 nodes, VTK_HEXAHEDRON order, shape (8, 3).
 HEX8_NODES_REF = np.array(
     [
-        [-1, -1, -1], [1, -1, -1], [1, 1, -1], [-1, 1, -1],
-        [-1, -1, 1], [1, -1, 1], [1, 1, 1], [-1, 1, 1],
+        [-1, -1, -1],
+        [1, -1, -1],
+        [1, 1, -1],
+        [-1, 1, -1],
+        [-1, -1, 1],
+        [1, -1, 1],
+        [1, 1, 1],
+        [-1, 1, 1],
     ],
     dtype=float,
 )
@@ -190,9 +196,7 @@ def _stiffness_chunk(X, D, formulation):
     return 0.5 * (Kc + np.swapaxes(Kc, 1, 2))
 
 
-def hex8_stiffness(
-    X, D, formulation: Hex8Formulation = Hex8Formulation.INCOMPATIBLE
-) -> np.ndarray:
+def hex8_stiffness(X, D, formulation: Hex8Formulation = Hex8Formulation.INCOMPATIBLE) -> np.ndarray:
     """Element stiffness matrices.
 
     Parameters

@@ -102,16 +102,21 @@ class ConvergenceStudy:
 
     def summary(self) -> dict:
         """JSON-ready results (a missing resonance is ``null``)."""
-        return null_nan({
-            "meshes": list(self.meshes),
-            "length_m": self.length,
-            "peaks_hz": {m: p for m, p in zip(self.meshes, self.peaks, strict=True)},
-            "change_to_finest": {m: c for m, c in zip(self.meshes, self.changes(), strict=False)},
-            "receptance_change_to_finest": {
-                m: c for m, c in zip(self.meshes, self.curve_changes(), strict=False)},
-            "bands_hz": {k: list(v) for k, v in RESONANCE_BANDS.items()},
-            "runs": {m: i for m, i in zip(self.meshes, self.info, strict=True)},
-        })
+        return null_nan(
+            {
+                "meshes": list(self.meshes),
+                "length_m": self.length,
+                "peaks_hz": {m: p for m, p in zip(self.meshes, self.peaks, strict=True)},
+                "change_to_finest": {
+                    m: c for m, c in zip(self.meshes, self.changes(), strict=False)
+                },
+                "receptance_change_to_finest": {
+                    m: c for m, c in zip(self.meshes, self.curve_changes(), strict=False)
+                },
+                "bands_hz": {k: list(v) for k, v in RESONANCE_BANDS.items()},
+                "runs": {m: i for m, i in zip(self.meshes, self.info, strict=True)},
+            }
+        )
 
     def markdown_table(self) -> str:
         """The convergence table: peak per mesh and the change to the finest mesh."""
@@ -127,8 +132,9 @@ class ConvergenceStudy:
         curves = self.curve_changes()
         for k in names:
             cells = blank + [f"{c[k]:.1%}" for c in curves]
-            lines.append(f"| max \\|H / H_{self.meshes[-1]} − 1\\| ({k} band) | "
-                         + " | ".join(cells) + " |")
+            lines.append(
+                f"| max \\|H / H_{self.meshes[-1]} − 1\\| ({k} band) | " + " | ".join(cells) + " |"
+            )
         dofs = [str(i.get("dofs", "")) for i in self.info]
         lines.append("| DOFs | " + " | ".join(dofs + [""] * len(ch)) + " |")
         return "\n".join(lines) + "\n"
@@ -141,8 +147,14 @@ class ConvergenceStudy:
         paths = [out / "convergence.json", out / "convergence.csv", out / "convergence.md"]
         write_json(paths[0], self.summary())
         header = ",".join(["frequency_hz", *(f"receptance_{m}_m_per_n" for m in self.meshes)])
-        np.savetxt(paths[1], np.column_stack([self.frequency, self.amplitude.T]), delimiter=",",
-                   header=header, comments="", fmt="%.9g")  # fmt: skip
+        np.savetxt(
+            paths[1],
+            np.column_stack([self.frequency, self.amplitude.T]),
+            delimiter=",",
+            header=header,
+            comments="",
+            fmt="%.9g",
+        )
         paths[2].write_text(self.markdown_table())
         if plots:
             from ..output.plots import plot_convergence
@@ -157,16 +169,19 @@ def _member(tp: type[enum.Enum], value, name: str) -> enum.Enum:
         return value if isinstance(value, tp) else tp(value)
     except ValueError:
         valid = ", ".join(repr(m.value) for m in tp)
-        raise ConfigError(f"{name}: expected one of {valid} ({tp.__name__}), "
-                          f"got {value!r}") from None
+        raise ConfigError(
+            f"{name}: expected one of {valid} ({tp.__name__}), got {value!r}"
+        ) from None
 
 
-def receptance_convergence(config: RunConfig | None = None,
-                           meshes: Sequence[MeshPreset | str] = (MeshPreset.DEFAULT,
-                                                                 MeshPreset.FINE),
-                           length: float = 30.0, frequencies=None, tol: float = 2e-3,
-                           boundaries: Sequence[Boundary] = tuple(Boundary),
-                           ) -> ConvergenceStudy:  # fmt: skip
+def receptance_convergence(
+    config: RunConfig | None = None,
+    meshes: Sequence[MeshPreset | str] = (MeshPreset.DEFAULT, MeshPreset.FINE),
+    length: float = 30.0,
+    frequencies=None,
+    tol: float = 2e-3,
+    boundaries: Sequence[Boundary] = tuple(Boundary),
+) -> ConvergenceStudy:
     """Receptance of the same 3D track on several meshes, and its resonances.
 
     Parameters
@@ -194,19 +209,24 @@ def receptance_convergence(config: RunConfig | None = None,
     faces = tuple(_member(Boundary, b, "boundaries") for b in boundaries)
     if len(presets) < 2:
         raise ConfigError(f"a convergence study needs at least two meshes, got {len(presets)}")
-    freqs = (np.arange(20.0, 1400.0 + 0.25, 0.5) if frequencies is None
-             else np.asarray(frequencies, dtype=float))  # fmt: skip
+    freqs = (
+        np.arange(20.0, 1400.0 + 0.25, 0.5)
+        if frequencies is None
+        else np.asarray(frequencies, dtype=float)
+    )
     amps, peaks, info = [], [], []
     for p in presets:
-        t3 = dataclasses.replace(config.track3d, mesh=p, length=float(length),
-                                 infinite_boundaries=faces)
-        res = receptance3d(config.replace(track3d=t3), point=LoadPoint.MIDSPAN,
-                           frequencies=freqs, tol=tol)  # fmt: skip
+        t3 = dataclasses.replace(
+            config.track3d, mesh=p, length=float(length), infinite_boundaries=faces
+        )
+        res = receptance3d(
+            config.replace(track3d=t3), point=LoadPoint.MIDSPAN, frequencies=freqs, tol=tol
+        )
         amps.append(res.amplitude)
         peaks.append(band_peaks(freqs, res.amplitude))
         info.append(res.extra)
-        log.info("convergence: mesh %s, %d DOFs, peaks %s", p.value, res.extra["dofs"],
-                 peaks[-1])  # fmt: skip
+        log.info("convergence: mesh %s, %d DOFs, peaks %s", p.value, res.extra["dofs"], peaks[-1])
         del res
-    return ConvergenceStudy(tuple(p.value for p in presets), float(length), freqs,
-                            np.vstack(amps), peaks, info)  # fmt: skip
+    return ConvergenceStudy(
+        tuple(p.value for p in presets), float(length), freqs, np.vstack(amps), peaks, info
+    )

@@ -64,8 +64,14 @@ from ..signals import band_peaks, detect_peaks
 from .static import LoadPoint, _load_node, axle_load, build_track3d_model
 
 __all__ = [
-    "Receptance", "Receptance3D", "receptance2d", "receptance3d", "ReducedModel",
-    "ReductionStats", "reduced_model", "PEAK_PROMINENCE",
+    "Receptance",
+    "Receptance3D",
+    "receptance2d",
+    "receptance3d",
+    "ReducedModel",
+    "ReductionStats",
+    "reduced_model",
+    "PEAK_PROMINENCE",
 ]
 
 log = logging.getLogger(__name__)
@@ -132,7 +138,9 @@ class Receptance:
         np.savetxt(
             paths[0],
             np.column_stack([self.frequency, self.amplitude, np.angle(self.response)]),
-            delimiter=",", header="frequency_hz,receptance_m_per_n,phase_rad", comments="",
+            delimiter=",",
+            header="frequency_hz,receptance_m_per_n,phase_rad",
+            comments="",
             fmt="%.9g",
         )
         write_json(paths[1], self.summary())
@@ -161,11 +169,19 @@ def receptance2d(
     return Receptance(freqs, H, detect_peaks(freqs, np.abs(H)), x, point)
 
 
-def reduced_model(model: TrackModel, f: np.ndarray, *, fmin: float = 1.0, fmax: float = 2000.0,
-                  n_initial: int = 12, n_moments: int = 6, tol: float = 1e-3,
-                  max_shifts: int = 80,
-                  symmetric: bool = True,
-                  output_dof: int | None = None) -> ReducedModel:  # fmt: skip
+def reduced_model(
+    model: TrackModel,
+    f: np.ndarray,
+    *,
+    fmin: float = 1.0,
+    fmax: float = 2000.0,
+    n_initial: int = 12,
+    n_moments: int = 6,
+    tol: float = 1e-3,
+    max_shifts: int = 80,
+    symmetric: bool = True,
+    output_dof: int | None = None,
+) -> ReducedModel:
     """Reduced model of the 3D track for a frequency sweep.
 
     1. If ``symmetric`` and the load is symmetric about ``z = 0`` and
@@ -224,10 +240,22 @@ def reduced_model(model: TrackModel, f: np.ndarray, *, fmin: float = 1.0, fmax: 
         cs = np.zeros(f.size)
         cs[d] = 1.0
     t_sym = time.perf_counter() - t0
-    red = rational_krylov_model(K, M, C, fs, cs, fmin=fmin, fmax=fmax, n_initial=n_initial,
-                                n_moments=n_moments, tol=tol, max_shifts=max_shifts)
-    stats = dataclasses.replace(red.stats, restriction_time_s=t_sym,
-                                total_time_s=time.perf_counter() - t0)
+    red = rational_krylov_model(
+        K,
+        M,
+        C,
+        fs,
+        cs,
+        fmin=fmin,
+        fmax=fmax,
+        n_initial=n_initial,
+        n_moments=n_moments,
+        tol=tol,
+        max_shifts=max_shifts,
+    )
+    stats = dataclasses.replace(
+        red.stats, restriction_time_s=t_sym, total_time_s=time.perf_counter() - t0
+    )
     return dataclasses.replace(red, stats=stats, T=T)
 
 
@@ -247,10 +275,15 @@ class Receptance3D(Receptance):
             u = self.reduced.field(self.reduced.solve(float(fp)))
             track = self.track_model.track
             ud = track.soil_displacement(u)
-            paths.append(write_vtu(Path(out) / f"ods_{fp:.0f}Hz.vtu", track.mesh.points,
-                                   track.mesh.cells, cell_data=track.mesh.cell_data(),
-                                   point_data={"displacement_real_m_N": ud.real,
-                                               "displacement_imag_m_N": ud.imag}))  # fmt: skip
+            paths.append(
+                write_vtu(
+                    Path(out) / f"ods_{fp:.0f}Hz.vtu",
+                    track.mesh.points,
+                    track.mesh.cells,
+                    cell_data=track.mesh.cell_data(),
+                    point_data={"displacement_real_m_N": ud.real, "displacement_imag_m_N": ud.imag},
+                )
+            )
         return paths
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
@@ -260,8 +293,12 @@ class Receptance3D(Receptance):
         return paths
 
 
-def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.MIDSPAN,
-                 frequencies=None, tol: float = 1e-3) -> Receptance3D:  # fmt: skip
+def receptance3d(
+    config: RunConfig | None = None,
+    point: LoadPoint = LoadPoint.MIDSPAN,
+    frequencies=None,
+    tol: float = 1e-3,
+) -> Receptance3D:
     """Receptance of the 3D track (left rail, unit force on each rail) by a reduced model.
 
     Default frequencies: 1-500 Hz every 1 Hz, then 502-2000 Hz every 2 Hz.
@@ -283,8 +320,9 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
     model = build_track3d_model(config)
     track = model.track
     f, x, d = axle_load(model, point, -1.0)  # upward unit force: H = u/F directly
-    red = reduced_model(model, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol,
-                        output_dof=d)
+    red = reduced_model(
+        model, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol, output_dof=d
+    )
     t0 = time.perf_counter()
     H = red.response(freqs, d)
     t_sweep = time.perf_counter() - t0
@@ -304,12 +342,28 @@ def receptance3d(config: RunConfig | None = None, point: LoadPoint = LoadPoint.M
         "reduction_time_s": st.total_time_s,
         "sweep_time_s": t_sweep,
     }
-    log.info("3D receptance: %d DOFs (%d symmetric), %d shifts, basis %d, max midpoint error "
-             "%s, factorisations %.1f s, reduction %.1f s", model.n_dofs, st.reduced_dofs,
-             st.shifts, red.basis_size, st.max_error, st.factor_time_s,
-             st.total_time_s)  # fmt: skip
+    log.info(
+        "3D receptance: %d DOFs (%d symmetric), %d shifts, basis %d, max midpoint error "
+        "%s, factorisations %.1f s, reduction %.1f s",
+        model.n_dofs,
+        st.reduced_dofs,
+        st.shifts,
+        red.basis_size,
+        st.max_error,
+        st.factor_time_s,
+        st.total_time_s,
+    )
     # the first (track-on-ballast) resonance of the 3D model is flattened by radiation into
     # the continuum: log-prominence 0.09 on the 90 m mesh, below the 2D default of 0.1
     peaks = detect_peaks(freqs, np.abs(H), prominence=PEAK_PROMINENCE)
-    return Receptance3D(freqs, H, peaks, x, point, model=ModelKind.THREE_D,
-                        extra=extra, track_model=model, reduced=red)  # fmt: skip
+    return Receptance3D(
+        freqs,
+        H,
+        peaks,
+        x,
+        point,
+        model=ModelKind.THREE_D,
+        extra=extra,
+        track_model=model,
+        reduced=red,
+    )

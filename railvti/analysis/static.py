@@ -30,8 +30,15 @@ from ..config import ModelKind, RunConfig
 from ..model import TrackModel, build_track_model
 from ..output.tables import write_json
 
-__all__ = ["LoadPoint", "StaticResponse", "StaticResponse3D", "static2d", "static3d",
-           "build_track3d_model", "axle_load"]
+__all__ = [
+    "LoadPoint",
+    "StaticResponse",
+    "StaticResponse3D",
+    "static2d",
+    "static3d",
+    "build_track3d_model",
+    "axle_load",
+]
 
 log = logging.getLogger(__name__)
 
@@ -47,8 +54,7 @@ def _load_node(track: Track2D, point: LoadPoint) -> tuple[int, float]:
     """Rail node and position (m) of the load at the centre of the 2D track."""
     centre = 0.5 * track.length
     pads = track.pads[0]
-    x = pads.midspan(centre) if point is LoadPoint.MIDSPAN else float(
-        pads.x[pads.nearest(centre)])
+    x = pads.midspan(centre) if point is LoadPoint.MIDSPAN else float(pads.x[pads.nearest(centre)])
     return track.rails[0].node_at(x), x
 
 
@@ -103,8 +109,14 @@ class StaticResponse:
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "summary.json", out / "static.csv"]
         write_json(paths[0], self.summary())
-        np.savetxt(paths[1], np.column_stack([self.x, self.deflection]), delimiter=",",
-                   header="x_m,deflection_m", comments="", fmt="%.9g")
+        np.savetxt(
+            paths[1],
+            np.column_stack([self.x, self.deflection]),
+            delimiter=",",
+            header="x_m,deflection_m",
+            comments="",
+            fmt="%.9g",
+        )
         if plots:
             from ..output.plots import plot_static
 
@@ -112,8 +124,9 @@ class StaticResponse:
         return paths
 
 
-def static2d(config: RunConfig | None = None, load: float = 85e3,
-             point: LoadPoint = LoadPoint.MIDSPAN) -> StaticResponse:
+def static2d(
+    config: RunConfig | None = None, load: float = 85e3, point: LoadPoint = LoadPoint.MIDSPAN
+) -> StaticResponse:
     """Static deflection of the 2D track under ``load`` (N) at the centre of the track."""
     config = RunConfig() if config is None else config
     model = build_track_model(config.as_model(ModelKind.TWO_D))
@@ -123,8 +136,15 @@ def static2d(config: RunConfig | None = None, load: float = 85e3,
     f[track.rail.dof(node, "v")] = -load
     u = factorize(K).solve(f)
     w = u[track.rail.all("v")]
-    return StaticResponse(track.x, w, load, x, float(-w[node]),
-                          track.pads[0].forces(u, np.zeros_like(u)), track.sleeper_x)
+    return StaticResponse(
+        track.x,
+        w,
+        load,
+        x,
+        float(-w[node]),
+        track.pads[0].forces(u, np.zeros_like(u)),
+        track.sleeper_x,
+    )
 
 
 def build_track3d_model(config: RunConfig) -> TrackModel:
@@ -137,8 +157,9 @@ def build_track3d_model(config: RunConfig) -> TrackModel:
     return model
 
 
-def axle_load(model: TrackModel, point: LoadPoint, load: float = 1.0) -> tuple[np.ndarray, float,
-                                                                             int]:  # fmt: skip
+def axle_load(
+    model: TrackModel, point: LoadPoint, load: float = 1.0
+) -> tuple[np.ndarray, float, int]:
     """Vertical load vector (N, downward ``load`` on both rails) at the centre of the 3D track.
 
     Returns
@@ -177,9 +198,13 @@ class StaticResponse3D(StaticResponse):
         tr = self.track
         data = tr.mesh.cell_data()
         data[field_name("stress", "Pa")] = tr.cell_stress(self.u)
-        return write_vtu(path, tr.mesh.points, tr.mesh.cells, cell_data=data,
-                         point_data={field_name("displacement", "m"):
-                                     tr.soil_displacement(self.u)})  # fmt: skip
+        return write_vtu(
+            path,
+            tr.mesh.points,
+            tr.mesh.cells,
+            cell_data=data,
+            point_data={field_name("displacement", "m"): tr.soil_displacement(self.u)},
+        )
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
         paths = super().to_dir(out, plots=plots)
@@ -188,9 +213,12 @@ class StaticResponse3D(StaticResponse):
         return paths
 
 
-def static3d(config: RunConfig | None = None, load: float = 85e3,
-             point: LoadPoint = LoadPoint.MIDSPAN,
-             out_fields: bool = True) -> StaticResponse3D:  # fmt: skip
+def static3d(
+    config: RunConfig | None = None,
+    load: float = 85e3,
+    point: LoadPoint = LoadPoint.MIDSPAN,
+    out_fields: bool = True,
+) -> StaticResponse3D:
     """Static deflection of the 3D track under ``load`` (N) on *each* rail (an axle).
 
     ``extra`` holds ``deflection_2d_m`` (2D model, ``load`` on its single rail),
@@ -210,17 +238,32 @@ def static3d(config: RunConfig | None = None, load: float = 85e3,
         "mesh_preset": config.track3d.mesh.value,
         "length_m": track.mesh.geometry.length,
         "load_per_rail_N": load,
-        "deflection_right_rail_m": float(-track.rail_vertical(u, Rail.RIGHT)[
-            track.rail_node(Rail.RIGHT, x)]),
+        "deflection_right_rail_m": float(
+            -track.rail_vertical(u, Rail.RIGHT)[track.rail_node(Rail.RIGHT, x)]
+        ),
         "deflection_2d_m": float(d2),
         "ratio_3d_2d": wmax / float(d2),
         "dofs": model.n_dofs,
         "factor_time_s": F.factor_time,
         "build_time_s": track.timings.get("mesh_and_build_s"),
     }
-    log.info("3D static: %.4f mm (2D %.4f mm), %d DOFs, factor %.2f s", wmax * 1e3, d2 * 1e3,
-             model.n_dofs, F.factor_time)  # fmt: skip
-    return StaticResponse3D(track.rail_x, w, load, x, wmax, track.pad_forces(u, Rail.LEFT),
-                            np.asarray(track.mesh.sleeper_x), model=ModelKind.THREE_D, extra=extra,
-                            track=track if out_fields else None,
-                            u=u if out_fields else None)  # fmt: skip
+    log.info(
+        "3D static: %.4f mm (2D %.4f mm), %d DOFs, factor %.2f s",
+        wmax * 1e3,
+        d2 * 1e3,
+        model.n_dofs,
+        F.factor_time,
+    )
+    return StaticResponse3D(
+        track.rail_x,
+        w,
+        load,
+        x,
+        wmax,
+        track.pad_forces(u, Rail.LEFT),
+        np.asarray(track.mesh.sleeper_x),
+        model=ModelKind.THREE_D,
+        extra=extra,
+        track=track if out_fields else None,
+        u=u if out_fields else None,
+    )

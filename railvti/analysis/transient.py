@@ -59,8 +59,13 @@ __all__ = ["run", "simulate", "simulate_many", "resume", "moving_start", "integr
 log = logging.getLogger(__name__)
 
 
-def run(config: RunConfig | None = None, *, out: str | Path | None = None,
-        progress: bool = False, checkpointing: Checkpointing | None = None) -> Result:  # fmt: skip
+def run(
+    config: RunConfig | None = None,
+    *,
+    out: str | Path | None = None,
+    progress: bool = False,
+    checkpointing: Checkpointing | None = None,
+) -> Result:
     """Simulate one vehicle passage.
 
     Parameters
@@ -86,8 +91,13 @@ def run(config: RunConfig | None = None, *, out: str | Path | None = None,
     return simulate(build_model(config), out=out, progress=progress, checkpointing=checkpointing)
 
 
-def simulate(model: CoupledModel, *, out: str | Path | None = None, progress: bool = False,
-             checkpointing: Checkpointing | None = None) -> Result:  # fmt: skip
+def simulate(
+    model: CoupledModel,
+    *,
+    out: str | Path | None = None,
+    progress: bool = False,
+    checkpointing: Checkpointing | None = None,
+) -> Result:
     """Integrate a coupled model from static equilibrium over ``model.n_steps`` steps.
 
     Parameters
@@ -118,8 +128,13 @@ def simulate(model: CoupledModel, *, out: str | Path | None = None, progress: bo
     return _integrate([model], [out], progress, policy, None)[0]
 
 
-def resume(folder: str | Path, *, config: RunConfig | None = None, progress: bool = False,
-           checkpointing: Checkpointing | None = None) -> Result:  # fmt: skip
+def resume(
+    folder: str | Path,
+    *,
+    config: RunConfig | None = None,
+    progress: bool = False,
+    checkpointing: Checkpointing | None = None,
+) -> Result:
     """Continue an interrupted run from ``folder/checkpoint.npz``.
 
     The run ends as the uninterrupted one would have: its channels, statistics and
@@ -153,28 +168,38 @@ def resume(folder: str | Path, *, config: RunConfig | None = None, progress: boo
     ckpt = read_checkpoint(folder)
     where = folder / CHECKPOINT_FILE
     if ckpt.code_version != code_version():
-        raise CheckpointError(f"{where}: written by railvti {ckpt.code_version}, this is "
-                              f"{code_version()}; a run resumes only with the code that "
-                              "started it: start it again")  # fmt: skip
+        raise CheckpointError(
+            f"{where}: written by railvti {ckpt.code_version}, this is "
+            f"{code_version()}; a run resumes only with the code that "
+            "started it: start it again"
+        )
     if config is not None:
         diff = config_differences(config.to_mapping(), ckpt.config)
         if diff:
-            raise CheckpointMismatch(f"{where}: the checkpoint is of another configuration "
-                                     f"(keys {', '.join(diff)} differ); resume it without "
-                                     "changing the configuration, or start afresh")  # fmt: skip
+            raise CheckpointMismatch(
+                f"{where}: the checkpoint is of another configuration "
+                f"(keys {', '.join(diff)} differ); resume it without "
+                "changing the configuration, or start afresh"
+            )
     try:
         saved = RunConfig.from_mapping(ckpt.config)
     except ConfigError as exc:
         raise CheckpointError(f"{where}: invalid configuration ({exc})") from exc
     model = build_model(saved)
     if model.n_steps != ckpt.n_steps or model.n_dofs != ckpt.u0.size:
-        raise CheckpointError(f"{where}: {ckpt.n_steps} steps of {ckpt.u0.size} DOFs, but its "
-                              f"configuration gives {model.n_steps} of {model.n_dofs}")  # fmt: skip
+        raise CheckpointError(
+            f"{where}: {ckpt.n_steps} steps of {ckpt.u0.size} DOFs, but its "
+            f"configuration gives {model.n_steps} of {model.n_dofs}"
+        )
     here = platform()
     if ckpt.platform != here:
-        log.warning("%s was written with %s, this process has %s: the resumed steps give the "
-                    "same answer, but not necessarily the same bits", where, ckpt.platform,
-                    here)  # fmt: skip
+        log.warning(
+            "%s was written with %s, this process has %s: the resumed steps give the "
+            "same answer, but not necessarily the same bits",
+            where,
+            ckpt.platform,
+            here,
+        )
     log.info("resuming %s at step %d of %d", folder, ckpt.step, ckpt.n_steps)
     return _integrate([model], [folder], progress, checkpointing or ckpt.policy, ckpt)[0]
 
@@ -185,9 +210,12 @@ def integration_key(config: RunConfig) -> tuple:
     return sim.dt, sim.hht_alpha, sim.newton_tol
 
 
-def simulate_many(models: Sequence[CoupledModel], *,
-                  outs: Sequence[str | Path | None] | None = None,
-                  progress: bool = False) -> list[Result]:  # fmt: skip
+def simulate_many(
+    models: Sequence[CoupledModel],
+    *,
+    outs: Sequence[str | Path | None] | None = None,
+    progress: bool = False,
+) -> list[Result]:
     """Integrate models that share one system in lockstep: one factor, one multi-RHS
     solve per step, one cache of ``A^{-1}`` columns.
 
@@ -226,39 +254,50 @@ def simulate_many(models: Sequence[CoupledModel], *,
     return _integrate(list(models), outs, progress, None, None)
 
 
-def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | None,
-               progress: bool, policy: Checkpointing | None,
-               restart: Checkpoint | None) -> list[Result]:  # fmt: skip
+def _integrate(
+    models: list[CoupledModel],
+    outs: Sequence[str | Path | None] | None,
+    progress: bool,
+    policy: Checkpointing | None,
+    restart: Checkpoint | None,
+) -> list[Result]:
     """:func:`simulate_many`, and for one model with a folder its checkpoints
     (``policy``) and its continuation from ``restart``."""
     if not models:
         return []
     outs = [None] * len(models) if outs is None else list(outs)
     if len(outs) != len(models):
-        raise ConfigError(f"simulate_many: {len(models)} models and {len(outs)} output "
-                          "folders; give one folder (or None) per model")  # fmt: skip
+        raise ConfigError(
+            f"simulate_many: {len(models)} models and {len(outs)} output "
+            "folders; give one folder (or None) per model"
+        )
     for m, o in zip(models, outs):
         if m.config.output.vtk_every and o is None:
-            raise ConfigError("key 'output.vtk_every': VTK frames need an output folder "
-                              "(run(config, out=...) or --out)")  # fmt: skip
+            raise ConfigError(
+                "key 'output.vtk_every': VTK frames need an output folder "
+                "(run(config, out=...) or --out)"
+            )
     folders = [Path(o).resolve() for o in outs if o is not None]
     if len(set(folders)) != len(folders):
-        raise ConfigError("simulate_many: two cases share an output folder; give each "
-                          "its own")  # fmt: skip
+        raise ConfigError("simulate_many: two cases share an output folder; give each its own")
     first = models[0]
     for m in models[1:]:
         if m.system is not first.system:
-            raise ConfigError("simulate_many: the models do not share one system; build "
-                              "them with build_models from configurations whose track "
-                              "and vehicle agree (railvti.model.system_key)")  # fmt: skip
+            raise ConfigError(
+                "simulate_many: the models do not share one system; build "
+                "them with build_models from configurations whose track "
+                "and vehicle agree (railvti.model.system_key)"
+            )
         if integration_key(m.config) != integration_key(first.config):
             raise ConfigError(
                 "simulate_many: keys 'simulation.dt', 'simulation.hht_alpha' and "
                 "'simulation.newton_tol' must agree in a batch, got "
-                f"{integration_key(first.config)} and {integration_key(m.config)}")
+                f"{integration_key(first.config)} and {integration_key(m.config)}"
+            )
     if (policy is not None or restart is not None) and (len(models) > 1 or outs[0] is None):
-        raise ConfigError("checkpoints are written and read for one run with an output "
-                          "folder, not for a batch")  # fmt: skip
+        raise ConfigError(
+            "checkpoints are written and read for one run with an output folder, not for a batch"
+        )
     # the code that runs is the code at the start (a source edited meanwhile is not it)
     version = code_version() if policy is not None else ""
     warnings = [m.warnings() for m in models]
@@ -275,12 +314,21 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     sim = first.config.simulation
     t_start = time.perf_counter()
     coupled = any(m.coupling is not None for m in models)
-    integ = HHT(first.M, first.C, first.K, sim.dt, HHTParameters(sim.hht_alpha),
-                newton_tol=sim.newton_tol, rayleigh=first.system.rayleigh,
-                mirror=first.mirror() if coupled else None)  # fmt: skip
+    integ = HHT(
+        first.M,
+        first.C,
+        first.K,
+        sim.dt,
+        HHTParameters(sim.hht_alpha),
+        newton_tol=sim.newton_tol,
+        rayleigh=first.system.rayleigh,
+        mirror=first.mirror() if coupled else None,
+    )
     if restart is None:
-        states = [integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load,
-                                      coupling=c.model.coupling) for c in cases]  # fmt: skip
+        states = [
+            integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load, coupling=c.model.coupling)
+            for c in cases
+        ]
         for m, c, st in zip(models, cases, states):
             _guard(m, 0, st, c.u0)  # the static start: step 0
             c.record(0, st)
@@ -291,14 +339,20 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     # set-up before the steps, as the factorisation is, and left out of their mean: the
     # cache's warm-up and the yardstick's solves (carried over a restart)
     setup = {"cache_fill_s": 0.0, "setup_solves": 0.0}
-    saver = (None if policy is None else
-             _Checkpointer(policy, cases[0], integ, restart, t_start, version, setup))  # fmt: skip
+    saver = (
+        None
+        if policy is None
+        else _Checkpointer(policy, cases[0], integ, restart, t_start, version, setup)
+    )
     from threadpoolctl import threadpool_limits
     from tqdm import tqdm
 
     n_max = max(m.n_steps for m in models)
-    desc = (f"{first.config.model.value} {first.config.speed_kmh:g} km/h" if len(models) == 1
-            else f"{len(models)} cases")  # fmt: skip
+    desc = (
+        f"{first.config.model.value} {first.config.speed_kmh:g} km/h"
+        if len(models) == 1
+        else f"{len(models)} cases"
+    )
     # One BLAS thread while stepping: measured on the 3D coarse track, two threads
     # made the step's single-RHS solve 5x slower (the BLAS threads of the other
     # dense products spin against the triangular solve) and no column batch faster.
@@ -307,9 +361,17 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     # may write them as a checkpoint midway (periodic and final checkpoints are
     # written between steps)
     overwrite = policy is None or not policy.on_interrupt
-    with threadpool_limits(limits=1, user_api="blas"), \
-            tqdm(total=n_max, initial=first_step - 1, disable=not progress, delay=1.0,
-                 unit="step", desc=desc) as bar:  # fmt: skip
+    with (
+        threadpool_limits(limits=1, user_api="blas"),
+        tqdm(
+            total=n_max,
+            initial=first_step - 1,
+            disable=not progress,
+            delay=1.0,
+            unit="step",
+            desc=desc,
+        ) as bar,
+    ):
         # the columns of the rail the train already covers, solved before the steps
         t_fill, n_setup = time.perf_counter(), integ.factor.n_solves
         integ.warm_cache([m.coupling for m in models], states[0].t)
@@ -329,16 +391,19 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
                         integ.release(models[j].coupling)
                     active.remove(j)
                 try:
-                    new = integ.step_many([states[j] for j in active],
-                                          [models[j].load for j in active],
-                                          [models[j].coupling for j in active],
-                                          overwrite=overwrite)  # fmt: skip
+                    new = integ.step_many(
+                        [states[j] for j in active],
+                        [models[j].load for j in active],
+                        [models[j].coupling for j in active],
+                        overwrite=overwrite,
+                    )
                 except ConvergenceError as exc:
                     if len(active) == 1:
                         raise
                     c = models[active[getattr(exc, "system", 0)]].config
-                    raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: "
-                                           f"{exc}") from exc  # fmt: skip
+                    raise ConvergenceError(
+                        f"case {c.speed_kmh:g} km/h, {c.irregularity}: {exc}"
+                    ) from exc
                 for j, st in zip(active, new):
                     _guard(models[j], i, st, cases[j].u0)
                     states[j] = st
@@ -382,24 +447,36 @@ def _integrate(models: list[CoupledModel], outs: Sequence[str | Path | None] | N
     return [c.result(batch, runtime) for c in cases]
 
 
-def _work(integ: HHT, runtime: float, stepping: float, restart: Checkpoint | None,
-          setup: dict[str, float]) -> dict[str, float]:  # fmt: skip
+def _work(
+    integ: HHT, runtime: float, stepping: float, restart: Checkpoint | None, setup: dict[str, float]
+) -> dict[str, float]:
     """Wall times and solve counts of the run so far, the part before ``restart`` included
     (``setup``: the cache's warm-up time and the solves outside the steps)."""
     prior = {} if restart is None else restart.counters
-    now = {"runtime_s": runtime, "stepping_s": stepping,
-           "n_solves": integ.factor.n_solves, "solve_time_s": integ.factor.solve_time,
-           "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
-           **setup}  # fmt: skip
+    now = {
+        "runtime_s": runtime,
+        "stepping_s": stepping,
+        "n_solves": integ.factor.n_solves,
+        "solve_time_s": integ.factor.solve_time,
+        "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
+        **setup,
+    }
     return {k: float(v) + prior.get(k, 0.0) for k, v in now.items()}
 
 
 class _Checkpointer:
     """Writes one run's checkpoints: when :class:`Checkpointing` says and on an interrupt."""
 
-    def __init__(self, policy: Checkpointing, case: _Case, integ: HHT,
-                 restart: Checkpoint | None, t_start: float, version: str,
-                 setup: dict[str, float]):  # fmt: skip
+    def __init__(
+        self,
+        policy: Checkpointing,
+        case: _Case,
+        integ: HHT,
+        restart: Checkpoint | None,
+        t_start: float,
+        version: str,
+        setup: dict[str, float],
+    ):
         self.policy, self.case, self.integ = policy, case, integ
         self.restart, self.t_start, self.version = restart, t_start, version
         self.setup = setup  # filled in before the steps
@@ -442,13 +519,25 @@ class _Checkpointer:
         now = time.perf_counter()
         try:
             case.flush()  # the channels up to step i are on disk before the checkpoint
-            write_checkpoint(case.out, Checkpoint(
-                step=i, n_steps=case.model.n_steps, state=state, coupling=coupling,
-                u0=case.u0, iterations=case.iters[:i + 1].copy(), frames=case.frame_steps(i),
-                config=case.model.config.to_mapping(), code_version=self.version,
-                counters=_work(self.integ, now - self.t_start, now - t_steps, self.restart,
-                               self.setup),
-                policy=self.policy, platform=self.platform))  # fmt: skip
+            write_checkpoint(
+                case.out,
+                Checkpoint(
+                    step=i,
+                    n_steps=case.model.n_steps,
+                    state=state,
+                    coupling=coupling,
+                    u0=case.u0,
+                    iterations=case.iters[: i + 1].copy(),
+                    frames=case.frame_steps(i),
+                    config=case.model.config.to_mapping(),
+                    code_version=self.version,
+                    counters=_work(
+                        self.integ, now - self.t_start, now - t_steps, self.restart, self.setup
+                    ),
+                    policy=self.policy,
+                    platform=self.platform,
+                ),
+            )
         except (CheckpointError, OSError) as exc:
             log.warning("%s; the previous checkpoint stays (the next is tried when due)", exc)
         else:
@@ -486,23 +575,29 @@ class _Case:
             # an earlier run's checkpoint would resume into this run's channels
             for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp"):
                 (Path(out) / name).unlink(missing_ok=True)
-            self.data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+",
-                                                  shape=shape)  # fmt: skip
+            self.data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+", shape=shape)
         else:
             path = Path(out) / "probes.npy"
             try:
                 self.data = np.lib.format.open_memmap(path, mode="r+")
             except (OSError, ValueError) as exc:
-                raise CheckpointError(f"{path}: the channels recorded before the checkpoint "
-                                      f"cannot be read ({exc}); start the run again") from exc
+                raise CheckpointError(
+                    f"{path}: the channels recorded before the checkpoint "
+                    f"cannot be read ({exc}); start the run again"
+                ) from exc
             if self.data.shape != shape:
-                raise CheckpointError(f"{path}: expected {shape[0]} steps of {shape[1]} "
-                                      f"channels, got shape {self.data.shape}")  # fmt: skip
+                raise CheckpointError(
+                    f"{path}: expected {shape[0]} steps of {shape[1]} "
+                    f"channels, got shape {self.data.shape}"
+                )
         self.iters = np.zeros(n, dtype=np.int64)
         if restart is not None:
-            self.iters[:restart.step + 1] = restart.iterations
-        self.frames = (_FrameWriter(model, Path(out), None if restart is None else restart.frames)
-                       if self.every else None)  # fmt: skip
+            self.iters[: restart.step + 1] = restart.iterations
+        self.frames = (
+            _FrameWriter(model, Path(out), None if restart is None else restart.frames)
+            if self.every
+            else None
+        )
 
     def flush(self) -> None:
         """Write the recorded channels through to ``probes.npy``."""
@@ -513,7 +608,7 @@ class _Case:
         """Per VTK series, the frames of steps 0 to ``i``."""
         if self.frames is None:
             return []
-        return [w.steps[:i // self.every + 1] for w in self.frames.writers]
+        return [w.steps[: i // self.every + 1] for w in self.frames.writers]
 
     def record(self, i: int, st) -> None:
         self.data[i] = self.probes(st)
@@ -533,15 +628,17 @@ class _Case:
         t = sim.dt * np.arange(n)
         stats_start = min(int(np.ceil(opts.lead_in / sim.dt - 1e-9)), n - 1)
         # counted after the lead-in, as every statistic
-        in_contact = data[stats_start:, :self.probes.n_contact] > 0
+        in_contact = data[stats_start:, : self.probes.n_contact] > 0
         losses = np.sum(in_contact[:-1] & ~in_contact[1:], axis=0)
         extra = dict(batch)
-        extra.update({
-            "warnings": self.warnings,
-            "newton_iterations_mean": float(self.iters[1:].mean()) if n > 1 else 0.0,
-            "speed_kmh": config.speed_kmh,
-            "irregularity": config.irregularity,
-        })
+        extra.update(
+            {
+                "warnings": self.warnings,
+                "newton_iterations_mean": float(self.iters[1:].mean()) if n > 1 else 0.0,
+                "speed_kmh": config.speed_kmh,
+                "irregularity": config.irregularity,
+            }
+        )
         return Result(
             config=config.to_mapping(),
             time=t,
@@ -571,7 +668,7 @@ def _guard(model: CoupledModel, i: int, st, u0: np.ndarray) -> None:
     (step 0: the track's static deflection), saying where."""
     # every step of every case: one pass over u, no temporaries
     if i == 0:
-        peak = float(np.max(np.abs(st.u[:model.n_track])))
+        peak = float(np.max(np.abs(st.u[: model.n_track])))
     else:
         peak = max_abs_difference(st.u, u0)
     if peak <= MAX_DISPLACEMENT_M:  # False for NaN too
@@ -588,8 +685,9 @@ def _guard(model: CoupledModel, i: int, st, u0: np.ndarray) -> None:
     else:
         what = f"a motion of {peak:.3g} m from the static start (> {MAX_DISPLACEMENT_M:g} m)"
         hint = "simulation.dt and the stiffnesses of the track and the vehicle"
-    raise SimulationError(f"{case}: {what} at step {i} (t = {t:.4g} s, leading wheel at "
-                          f"x = {x:.2f} m); check {hint}")
+    raise SimulationError(
+        f"{case}: {what} at step {i} (t = {t:.4g} s, leading wheel at x = {x:.2f} m); check {hint}"
+    )
 
 
 def _best_solve_time(factor, b: np.ndarray, repeat: int = 3) -> float:
@@ -602,8 +700,7 @@ def _best_solve_time(factor, b: np.ndarray, repeat: int = 3) -> float:
     return best
 
 
-def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.ndarray,
-                                                                          np.ndarray]:  # fmt: skip
+def moving_start(model: CoupledModel, u0: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Velocity and acceleration of the quasi-static moving state at ``t = 0``.
 
     Released from rest, a static equilibrium rings: the deflection basin under
@@ -644,14 +741,16 @@ class _FrameWriter:
     (``track.pvd``) and, when the vehicle draws its bodies, ``vehicle.pvd`` (the
     bodies as boxes, moving along the track: displacement = travel + rigid motion)."""
 
-    def __init__(self, model: CoupledModel, out: Path,
-                 steps: list[list[tuple[float, str]]] | None = None):  # fmt: skip
+    def __init__(
+        self, model: CoupledModel, out: Path, steps: list[list[tuple[float, str]]] | None = None
+    ):
         from railvti.mesh.vtkio import PVDWriter
 
         self.spec = model.track.frames()
         self.paths = [out / "track.pvd"]
-        self.writers = [PVDWriter(self.paths[0], self.spec.points, self.spec.cells,
-                                  self.spec.cell_data)]  # fmt: skip
+        self.writers = [
+            PVDWriter(self.paths[0], self.spec.points, self.spec.cells, self.spec.cell_data)
+        ]
         self.boxes = None if model.vehicle is None else model.vehicle.boxes
         if self.boxes is not None:
             c = model.coupling
@@ -659,13 +758,20 @@ class _FrameWriter:
             points = self.boxes.points + np.array([centre0, 0.0, 0.0])
             self.speed = c.speed
             self.paths.append(out / "vehicle.pvd")
-            self.writers.append(PVDWriter(self.paths[1], points, [("hexahedron",
-                                                                    self.boxes.cells)],
-                                          {"body_id": [np.arange(len(self.boxes.names))]}))
+            self.writers.append(
+                PVDWriter(
+                    self.paths[1],
+                    points,
+                    [("hexahedron", self.boxes.cells)],
+                    {"body_id": [np.arange(len(self.boxes.names))]},
+                )
+            )
         if steps is not None:  # a resumed run: the frames written before its checkpoint
             if len(steps) != len(self.writers):
-                raise CheckpointError(f"{out}: the checkpoint lists {len(steps)} VTK series, "
-                                      f"the run writes {len(self.writers)}")  # fmt: skip
+                raise CheckpointError(
+                    f"{out}: the checkpoint lists {len(steps)} VTK series, "
+                    f"the run writes {len(self.writers)}"
+                )
             for w, s in zip(self.writers, steps):
                 w.steps = list(s)
 
@@ -681,8 +787,11 @@ class _FrameWriter:
     def close(self) -> list[Path]:
         """The files written, and ``passage.png``: the last frame of every series,
         rendered off screen (when a vehicle is drawn, and pyvista is installed)."""
-        files = [p for w, path in zip(self.writers, self.paths, strict=True)
-                 for p in [path] + [path.parent / name for _, name in w.steps]]
+        files = [
+            p
+            for w, path in zip(self.writers, self.paths, strict=True)
+            for p in [path] + [path.parent / name for _, name in w.steps]
+        ]
         if self.boxes is not None and self.writers[0].steps:
             import importlib.util
 
@@ -691,7 +800,9 @@ class _FrameWriter:
                 return files
             from railvti.mesh.vtkio import render_frames_png
 
-            last = [path.parent / w.steps[-1][1] for w, path in zip(self.writers, self.paths,
-                                                                     strict=True)]  # fmt: skip
+            last = [
+                path.parent / w.steps[-1][1]
+                for w, path in zip(self.writers, self.paths, strict=True)
+            ]
             files.append(render_frames_png(last, self.paths[0].parent / "passage.png"))
         return files

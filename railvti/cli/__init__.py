@@ -36,8 +36,17 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: subcommand modules, in the order ``railvti --help`` lists them
 COMMANDS = (
-    "params", "modes", "run", "paper", "envelope", "compare", "static", "receptance", "convergence",
-    "irregularity", "mesh",
+    "params",
+    "modes",
+    "run",
+    "paper",
+    "envelope",
+    "compare",
+    "static",
+    "receptance",
+    "convergence",
+    "irregularity",
+    "mesh",
 )
 
 
@@ -47,8 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Railway vehicle-track interaction on ballasted track (2D and 3D FE models).",
     )
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
-    parser.add_argument("--debug", action="store_true",
-                        help="show the traceback of an error instead of one line")
+    parser.add_argument(
+        "--debug", action="store_true", help="show the traceback of an error instead of one line"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMANDS:
@@ -91,8 +101,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             after = "; nothing was written to --out"
         else:
             after = ""
-        print(f"railvti {args.command}: interrupted ({signal.Signals(signum).name}){after}",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"railvti {args.command}: interrupted ({signal.Signals(signum).name}){after}",
+            file=sys.stderr,
+        )
         return 128 + signum
     finally:
         if previous is not None:

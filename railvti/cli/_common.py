@@ -19,9 +19,18 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..config import RunConfig
 
-__all__ = ["positive", "non_negative", "non_negative_int",
-           "add_config_options", "add_model_option", "add_track3d_options", "add_box_options",
-           "add_frequency_options", "frequencies_from_args", "config_from_args"]
+__all__ = [
+    "positive",
+    "non_negative",
+    "non_negative_int",
+    "add_config_options",
+    "add_model_option",
+    "add_track3d_options",
+    "add_box_options",
+    "add_frequency_options",
+    "frequencies_from_args",
+    "config_from_args",
+]
 
 
 def _number(text: str, kind: type, ok, what: str):
@@ -49,8 +58,9 @@ def non_negative_int(text: str) -> int:
     return _number(text, int, lambda v: v >= 0, "an integer >= 0")
 
 
-def add_config_options(p: argparse.ArgumentParser,
-                       help: str = "run configuration file (TOML)") -> None:  # noqa: A002
+def add_config_options(
+    p: argparse.ArgumentParser, help: str = "run configuration file (TOML)"
+) -> None:  # noqa: A002
     """``--config TOML``: the run configuration file."""
     p.add_argument("--config", metavar="TOML", help=help)
 
@@ -63,13 +73,25 @@ def add_model_option(p: argparse.ArgumentParser) -> None:
 def add_track3d_options(p: argparse.ArgumentParser) -> None:
     """``--mesh``, ``--length``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``:
     overrides of the ``[track3d]`` section."""
-    p.add_argument("--mesh", choices=MESH_PRESETS,
-                   help="3D mesh density preset (default: the config's, 'default')")
-    p.add_argument("--length", type=positive, metavar="M",
-                   help="3D track length in m, whole sleeper bays (default: the preset's)")
-    p.add_argument("--infinite", nargs="+", choices=BOUNDARIES,
-                   metavar="FACE", help="faces with infinite elements (default: left_side "
-                   f"right_side bottom; choices: {' '.join(BOUNDARIES)})")
+    p.add_argument(
+        "--mesh",
+        choices=MESH_PRESETS,
+        help="3D mesh density preset (default: the config's, 'default')",
+    )
+    p.add_argument(
+        "--length",
+        type=positive,
+        metavar="M",
+        help="3D track length in m, whole sleeper bays (default: the preset's)",
+    )
+    p.add_argument(
+        "--infinite",
+        nargs="+",
+        choices=BOUNDARIES,
+        metavar="FACE",
+        help="faces with infinite elements (default: left_side "
+        f"right_side bottom; choices: {' '.join(BOUNDARIES)})",
+    )
     add_box_options(p)
 
 
@@ -78,8 +100,9 @@ def add_case_options(p: argparse.ArgumentParser, *, smooth: bool = False) -> Non
     the alternative to ``--profile``); read back by :func:`case_overrides`."""
     p.add_argument("--speed", type=positive, metavar="KMH", help="speed in km/h (default 300)")
     g = p.add_mutually_exclusive_group() if smooth else p
-    g.add_argument("--profile", metavar="NAME",
-                   help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}")
+    g.add_argument(
+        "--profile", metavar="NAME", help=f"irregularity preset: {', '.join(IRREGULARITY_PRESETS)}"
+    )
     if smooth:
         g.add_argument("--smooth", action="store_true", help="no irregularity")
 
@@ -98,17 +121,25 @@ def case_overrides(args) -> dict:
 
 def add_box_options(p: argparse.ArgumentParser) -> None:
     """``--subgrade-depth`` and ``--half-width``: the size of the 3D subgrade box."""
-    p.add_argument("--subgrade-depth", type=positive, metavar="M",
-                   help="3D subgrade depth below the formation in m (default 3)")
-    p.add_argument("--half-width", type=positive, metavar="M",
-                   help="3D subgrade half-width, track centre to a side face, in m (default 5)")
+    p.add_argument(
+        "--subgrade-depth",
+        type=positive,
+        metavar="M",
+        help="3D subgrade depth below the formation in m (default 3)",
+    )
+    p.add_argument(
+        "--half-width",
+        type=positive,
+        metavar="M",
+        help="3D subgrade half-width, track centre to a side face, in m (default 5)",
+    )
 
 
-def add_frequency_options(p: argparse.ArgumentParser, fmin: float, fmax: float,
-                          df: float) -> None:
+def add_frequency_options(p: argparse.ArgumentParser, fmin: float, fmax: float, df: float) -> None:
     """``--fmin``, ``--fmax``, ``--df`` (Hz) of a frequency sweep, with their defaults."""
-    p.add_argument("--fmin", type=non_negative, default=fmin,
-                   help=f"lowest frequency, Hz ({fmin:g})")
+    p.add_argument(
+        "--fmin", type=non_negative, default=fmin, help=f"lowest frequency, Hz ({fmin:g})"
+    )
     p.add_argument("--fmax", type=positive, default=fmax, help=f"highest frequency, Hz ({fmax:g})")
     p.add_argument("--df", type=positive, default=df, help=f"frequency step, Hz ({df:g})")
 
@@ -120,11 +151,14 @@ def frequencies_from_args(args) -> np.ndarray:
     from ..errors import ConfigError
 
     if not args.fmin < args.fmax:
-        raise ConfigError(f"--fmin, --fmax: expected fmin < fmax, got {args.fmin:g} and "
-                          f"{args.fmax:g} Hz")  # fmt: skip
+        raise ConfigError(
+            f"--fmin, --fmax: expected fmin < fmax, got {args.fmin:g} and {args.fmax:g} Hz"
+        )
     if args.df > args.fmax - args.fmin:
-        raise ConfigError(f"--df: expected a step within fmax - fmin = "
-                          f"{args.fmax - args.fmin:g} Hz, got {args.df:g} Hz")  # fmt: skip
+        raise ConfigError(
+            f"--df: expected a step within fmax - fmin = "
+            f"{args.fmax - args.fmin:g} Hz, got {args.df:g} Hz"
+        )
 
     return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
 

@@ -34,8 +34,15 @@ from .._signals import signals_deferred
 from ..choices import CHECKPOINT_FILE
 from ..errors import ConfigError
 
-__all__ = ["add_out_option", "check_out", "OutputFolder", "output_folder", "partial_runs",
-           "resume_hint", "MARKER"]
+__all__ = [
+    "add_out_option",
+    "check_out",
+    "OutputFolder",
+    "output_folder",
+    "partial_runs",
+    "resume_hint",
+    "MARKER",
+]
 
 #: the file that marks a folder as a railvti command's output
 MARKER = ".railvti-output"
@@ -45,12 +52,16 @@ _LOCK = ".lock"
 _REPLACES = ".replaces-out"
 
 
-def add_out_option(p: argparse.ArgumentParser, *, required: bool = True,
-                   help: str = "output directory") -> None:  # noqa: A002  # fmt: skip
+def add_out_option(
+    p: argparse.ArgumentParser, *, required: bool = True, help: str = "output directory"
+) -> None:  # noqa: A002
     """``--out DIR`` and ``--overwrite``."""
     p.add_argument("--out", required=required, metavar="DIR", help=help)
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an --out folder that an earlier railvti run wrote, as a whole")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an --out folder that an earlier railvti run wrote, as a whole",
+    )
 
 
 class OutputFolder:
@@ -81,15 +92,18 @@ def _check(final: Path, overwrite: bool) -> None:
     if not (final.is_dir() and any(final.iterdir())):
         return
     if not overwrite:
-        raise ConfigError(f"--out: {final} is not empty; give --overwrite to replace an "
-                          "earlier run's folder, or another folder")  # fmt: skip
+        raise ConfigError(
+            f"--out: {final} is not empty; give --overwrite to replace an "
+            "earlier run's folder, or another folder"
+        )
     cwd = Path.cwd().resolve()
     if cwd == final or final in cwd.parents:
-        raise ConfigError(f"--out: {final} is the current folder or holds it; it is not "
-                          "replaced")  # fmt: skip
+        raise ConfigError(f"--out: {final} is the current folder or holds it; it is not replaced")
     if not (final / MARKER).exists():
-        raise ConfigError(f"--out: {final} holds files that no railvti run wrote; it is "
-                          "not replaced, give another folder")  # fmt: skip
+        raise ConfigError(
+            f"--out: {final} holds files that no railvti run wrote; it is "
+            "not replaced, give another folder"
+        )
 
 
 def check_out(out: str | Path | None, overwrite: bool = False, *, resume: bool = False) -> None:
@@ -100,11 +114,15 @@ def check_out(out: str | Path | None, overwrite: bool = False, *, resume: bool =
     final = _final(out)
     stopped = partial_runs(final)
     if resume and not stopped:
-        raise ConfigError(f"--resume: {final} has no stopped run to go on from (no "
-                          "temporary folder with a checkpoint beside it)")  # fmt: skip
+        raise ConfigError(
+            f"--resume: {final} has no stopped run to go on from (no "
+            "temporary folder with a checkpoint beside it)"
+        )
     if not resume and not overwrite and stopped:
-        raise ConfigError(f"--out: a stopped run of {final} can go on: railvti run --resume "
-                          f"{out}; or give --overwrite to start afresh (it is discarded)")
+        raise ConfigError(
+            f"--out: a stopped run of {final} can go on: railvti run --resume "
+            f"{out}; or give --overwrite to start afresh (it is discarded)"
+        )
     # a resumed run replaces --out if the run it goes on was started to
     _check(final, overwrite or (resume and (stopped[0] / _REPLACES).exists()))
     parent = final.parent
@@ -115,8 +133,9 @@ def check_out(out: str | Path | None, overwrite: bool = False, *, resume: bool =
 
 
 def _tmp_glob(final: Path, kind: str) -> list[Path]:
-    return [Path(p) for p in glob.glob(glob.escape(str(final.parent / f".{final.name}."))
-                                       + f"{kind}-*")]  # fmt: skip
+    return [
+        Path(p) for p in glob.glob(glob.escape(str(final.parent / f".{final.name}.")) + f"{kind}-*")
+    ]
 
 
 def _live(p: Path) -> bool:
@@ -164,8 +183,9 @@ def _cleanup(final: Path, discard: bool = False) -> None:
 
 
 @contextlib.contextmanager
-def output_folder(out: str | Path, overwrite: bool = False, *,
-                  resume: bool = False) -> Iterator[OutputFolder]:  # fmt: skip
+def output_folder(
+    out: str | Path, overwrite: bool = False, *, resume: bool = False
+) -> Iterator[OutputFolder]:
     """Check ``out`` now and yield a temporary folder beside it (with ``resume``: the
     latest stopped run's, taken over); on success the temporary folder replaces
     ``out``. On an error or interrupt it is removed, unless it holds a checkpoint:
@@ -198,8 +218,9 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
             if overwrite:
                 (tmp / _REPLACES).touch()
     except OSError as exc:
-        raise ConfigError(f"--out: cannot create a folder beside {final}: "
-                          f"{exc.strerror or exc}") from exc  # fmt: skip
+        raise ConfigError(
+            f"--out: cannot create a folder beside {final}: {exc.strerror or exc}"
+        ) from exc
     try:
         try:
             yield OutputFolder(final, tmp)
@@ -226,9 +247,11 @@ def output_folder(out: str | Path, overwrite: bool = False, *,
                 except OSError as exc:
                     if old.exists() and not final.exists():
                         os.rename(old, final)  # the earlier run back in its place
-                    raise ConfigError(f"--out: cannot move the run into {final} "
-                                      f"({exc.strerror or exc}); its files are in "
-                                      f"{_keep(tmp, final, tag)}") from exc  # fmt: skip
+                    raise ConfigError(
+                        f"--out: cannot move the run into {final} "
+                        f"({exc.strerror or exc}); its files are in "
+                        f"{_keep(tmp, final, tag)}"
+                    ) from exc
                 # in place and complete: nothing to resume (kept until now, so that a
                 # kill before the swap left a stopped run to go on from)
                 for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
@@ -284,15 +307,22 @@ def resume_hint(exc: BaseException) -> str:
 
     runs = partial_runs(out)
     at = checkpoint_step(runs[0]) if runs else None
-    if at is None or (isinstance(exc, CheckpointError)
-                      and not isinstance(exc, CheckpointMismatch)):  # fmt: skip
-        return (f"; the stopped run beside {out} cannot go on: --overwrite starts afresh "
-                "and discards it")  # fmt: skip
+    if at is None or (isinstance(exc, CheckpointError) and not isinstance(exc, CheckpointMismatch)):
+        return (
+            f"; the stopped run beside {out} cannot go on: --overwrite starts afresh "
+            "and discards it"
+        )
     if isinstance(exc, CheckpointMismatch):
-        return (f"; its checkpoint (step {at[0]} of {at[1]}) is kept: railvti run --resume "
-                f"{out} goes on with the configuration it was started with")  # fmt: skip
+        return (
+            f"; its checkpoint (step {at[0]} of {at[1]}) is kept: railvti run --resume "
+            f"{out} goes on with the configuration it was started with"
+        )
     if isinstance(exc, Exception):
-        return (f"; the last checkpoint (step {at[0]} of {at[1]}) is kept: railvti run "
-                f"--resume {out} goes on from it, --overwrite discards it")  # fmt: skip
-    return (f"; the run is checkpointed at step {at[0]} of {at[1]}: go on with railvti run "
-            f"--resume {out}")  # fmt: skip
+        return (
+            f"; the last checkpoint (step {at[0]} of {at[1]}) is kept: railvti run "
+            f"--resume {out} goes on from it, --overwrite discards it"
+        )
+    return (
+        f"; the run is checkpointed at step {at[0]} of {at[1]}: go on with railvti run "
+        f"--resume {out}"
+    )

@@ -11,7 +11,8 @@ __all__ = ["register", "run"]
 
 def register(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "compare", help="2D-vs-3D report of a sweep (report.md, report.html)",
+        "compare",
+        help="2D-vs-3D report of a sweep (report.md, report.html)",
         description="Compare the models of a sweep folder (railvti envelope --models 2d 3d "
         "--out DIR) point by point, next to the paper's findings; with all four "
         "vehicle/track pairs (--pairs all) split each difference into a vehicle and a "
@@ -19,10 +20,18 @@ def register(sub) -> argparse.ArgumentParser:
         "DIR/report_ratios.png.",
     )
     p.add_argument("folder", metavar="DIR", help="sweep folder")
-    p.add_argument("--base", default="2d", choices=MODEL_PAIRS,
-                   help="the pair in the denominator of the ratios (default 2d)")
-    p.add_argument("--against", default="3d", choices=MODEL_PAIRS,
-                   help="the pair compared with it (default 3d)")
+    p.add_argument(
+        "--base",
+        default="2d",
+        choices=MODEL_PAIRS,
+        help="the pair in the denominator of the ratios (default 2d)",
+    )
+    p.add_argument(
+        "--against",
+        default="3d",
+        choices=MODEL_PAIRS,
+        help="the pair compared with it (default 3d)",
+    )
     return p
 
 

@@ -20,18 +20,28 @@ __all__ = ["register", "run"]
 
 def register(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
-        "convergence", help="mesh convergence of the 3D receptance peaks",
+        "convergence",
+        help="mesh convergence of the 3D receptance peaks",
         description="3D receptance of one track on several mesh presets; the most prominent "
         "peak in each resonance band (40-150, 150-600, 800-1400 Hz) and its change to the "
         "finest mesh. Writes convergence.json, convergence.csv, convergence.md and "
         "convergence.png.",
     )
     add_config_options(p)
-    p.add_argument("--meshes", nargs="+", choices=MESH_PRESETS,
-                   default=["default", "fine"], help="mesh presets, coarsest first "
-                   "(default: default fine)")
-    p.add_argument("--length", type=positive, default=30.0, metavar="M",
-                   help="track length in m (default 30; infinite elements on all faces)")
+    p.add_argument(
+        "--meshes",
+        nargs="+",
+        choices=MESH_PRESETS,
+        default=["default", "fine"],
+        help="mesh presets, coarsest first (default: default fine)",
+    )
+    p.add_argument(
+        "--length",
+        type=positive,
+        default=30.0,
+        metavar="M",
+        help="track length in m (default 30; infinite elements on all faces)",
+    )
     add_box_options(p)
     add_frequency_options(p, fmin=20.0, fmax=1400.0, df=0.5)
     add_out_option(p)
@@ -46,9 +56,13 @@ def run(args) -> int:
 
     freqs = frequencies_from_args(args)
     with output_folder(args.out, args.overwrite) as folder:
-        study = receptance_convergence(config_from_args(args), args.meshes,
-                                       length=args.length, frequencies=freqs,
-                                       boundaries=tuple(Boundary))  # fmt: skip
+        study = receptance_convergence(
+            config_from_args(args),
+            args.meshes,
+            length=args.length,
+            frequencies=freqs,
+            boundaries=tuple(Boundary),
+        )
         paths = [folder.shown(p) for p in study.to_dir(folder.path)]
     print(study.markdown_table(), end="")
     for path in paths:

@@ -35,8 +35,12 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
         metavar="M",
         help="track length covered, m (default 120)",
     )
-    p.add_argument("--seed", type=non_negative_int, default=None,
-                   help="override the preset's fixed random seed")
+    p.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=None,
+        help="override the preset's fixed random seed",
+    )
     return p
 
 

@@ -36,9 +36,12 @@ def register(subparsers) -> argparse.ArgumentParser:
     )
     add_out_option(p)
     p.add_argument(
-        "--length", type=positive, default=None, metavar="M",
+        "--length",
+        type=positive,
+        default=None,
+        metavar="M",
         help="track length in m (a whole number of 0.6 m sleeper bays)",
-    )  # fmt: skip
+    )
     add_box_options(p)
     p.add_argument("--no-cribs", action="store_true", help="leave the cribs empty")
     p.add_argument("--png", action="store_true", help="also render DIR/mesh.png off-screen")
@@ -76,8 +79,10 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(summary, indent=2))
         return 0
     g = mesh.geometry
-    print(f"3D track mesh, preset {args.preset}: {g.length:g} m, {g.n_sleepers} sleepers "
-          f"(h_s = {g.sleeper_height:.4f} m), built in {t_build:.3f} s")  # fmt: skip
+    print(
+        f"3D track mesh, preset {args.preset}: {g.length:g} m, {g.n_sleepers} sleepers "
+        f"(h_s = {g.sleeper_height:.4f} m), built in {t_build:.3f} s"
+    )
     print(f"  nodes {mesh.n_nodes:>10d}")
     print(f"  cells {mesh.n_cells:>10d}")
     print(f"  DOFs  {mesh.n_dofs:>10d}  (3 per node)")
@@ -86,9 +91,13 @@ def run(args: argparse.Namespace) -> int:
     print("  boundary faces:")
     for name, n in summary["boundary_faces"].items():
         print(f"    {name:<12s}{n:>8d}")
-    print("  cells per region: " + ", ".join(
-        f"{r.name.lower()} {int((mesh.region == r).sum())}" for r in Region))  # fmt: skip
-    print("  cells per material: " + ", ".join(
-        f"{m.name.lower()} {int((mesh.material == m).sum())}" for m in MaterialId))  # fmt: skip
+    print(
+        "  cells per region: "
+        + ", ".join(f"{r.name.lower()} {int((mesh.region == r).sum())}" for r in Region)
+    )
+    print(
+        "  cells per material: "
+        + ", ".join(f"{m.name.lower()} {int((mesh.material == m).sum())}" for m in MaterialId)
+    )
     print(f"  wrote {vtu}" + (f" and {png}" if png else ""))
     return 0

@@ -11,13 +11,20 @@ __all__ = ["register", "run"]
 
 
 def register(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser("modes", help="vehicle natural frequencies (wheelset fixed)",
-                       description="Natural frequencies of the vehicle model with the "
-                       "wheelsets fixed (the Hertz spring excluded), cf. Table 1.")
+    p = sub.add_parser(
+        "modes",
+        help="vehicle natural frequencies (wheelset fixed)",
+        description="Natural frequencies of the vehicle model with the "
+        "wheelsets fixed (the Hertz spring excluded), cf. Table 1.",
+    )
     add_config_options(p)
-    p.add_argument("--vehicle", choices=["2d", "3d"], default="2d",
-                   help="vehicle model: 2d is the 1/8 car of Eq. 1, 3d the 27-DOF rigid "
-                   "vehicle (wheelsets held by the rails, compared with Table 2)")
+    p.add_argument(
+        "--vehicle",
+        choices=["2d", "3d"],
+        default="2d",
+        help="vehicle model: 2d is the 1/8 car of Eq. 1, 3d the 27-DOF rigid "
+        "vehicle (wheelsets held by the rails, compared with Table 2)",
+    )
     p.add_argument("--json", action="store_true", help="JSON output")
     return p
 
@@ -45,15 +52,30 @@ def _run3d(args) -> int:
 
     cfg = config_from_args(args)
     modes = RigidVehicle(cfg.vehicle).modes()
-    paper = {i: row for row, i in zip(TABLE2_MODES, table2_counterparts(modes).values(),
-                                      strict=True)}  # fmt: skip
+    paper = {
+        i: row for row, i in zip(TABLE2_MODES, table2_counterparts(modes).values(), strict=True)
+    }
     if args.json:
-        print(json.dumps([{"frequency_hz": m.frequency_hz, "dominant": m.dominant,
-                           "description": m.description,
-                           "table2": None if i not in paper else
-                           {"mode": paper[i][0], "frequency_hz": paper[i][1],
-                            "description": paper[i][2]}}
-                          for i, m in enumerate(modes)], indent=2))  # fmt: skip
+        print(
+            json.dumps(
+                [
+                    {
+                        "frequency_hz": m.frequency_hz,
+                        "dominant": m.dominant,
+                        "description": m.description,
+                        "table2": None
+                        if i not in paper
+                        else {
+                            "mode": paper[i][0],
+                            "frequency_hz": paper[i][1],
+                            "description": paper[i][2],
+                        },
+                    }
+                    for i, m in enumerate(modes)
+                ],
+                indent=2,
+            )
+        )
         return 0
     print("27-DOF vehicle, wheelsets held by the rails (no Hertz spring), against Table 2")
     print(f"  {'mode':>4} {'Hz':>10}  {'dominant DOF':<18} {'description':<44} Table 2")

@@ -37,12 +37,14 @@ def run(args) -> int:
     from ..compare import paper_case
 
     with output_folder(args.out, args.overwrite) as folder:
-        case = paper_case(folder.path, config_from_args(args, **case_overrides(args)),
-                          progress=not args.quiet)
+        case = paper_case(
+            folder.path, config_from_args(args, **case_overrides(args)), progress=not args.quiet
+        )
     for label, r in {**case.runs, **case.frequency_runs}.items():
         s = r.summary()
-        print(f"{label}: {s['dofs']} DOFs, {s['steps']} steps in {s['runtime_s']:.1f} s, "
-              f"contact-force DAF {s['contact_force_daf_max']:.3f}")
-    print(f"comparison: {args.out}/compare.md ({len(case.files)} files written under "
-          f"{args.out})")
+        print(
+            f"{label}: {s['dofs']} DOFs, {s['steps']} steps in {s['runtime_s']:.1f} s, "
+            f"contact-force DAF {s['contact_force_daf_max']:.3f}"
+        )
+    print(f"comparison: {args.out}/compare.md ({len(case.files)} files written under {args.out})")
     return 0

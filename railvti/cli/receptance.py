@@ -19,9 +19,12 @@ __all__ = ["register", "run"]
 
 
 def register(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser("receptance", help="track receptance by frequency sweep",
-                       description="Harmonic unit load on the rail at the track centre; "
-                       "writes receptance.csv, summary.json (peaks_hz) and receptance.png.")
+    p = sub.add_parser(
+        "receptance",
+        help="track receptance by frequency sweep",
+        description="Harmonic unit load on the rail at the track centre; "
+        "writes receptance.csv, summary.json (peaks_hz) and receptance.png.",
+    )
     add_config_options(p)
     add_model_option(p)
     add_track3d_options(p)
@@ -48,8 +51,9 @@ def run(args) -> int:
             res = receptance2d(cfg, point=point, frequencies=freqs)
         paths = [folder.shown(p) for p in res.to_dir(folder.path)]
     peaks = ", ".join(f"{p:.0f}" for p in res.peaks_hz)
-    print(f"{res.model.value} receptance at x = {res.load_x:.2f} m ({point.value}): "
-          f"peaks {peaks} Hz")
+    print(
+        f"{res.model.value} receptance at x = {res.load_x:.2f} m ({point.value}): peaks {peaks} Hz"
+    )
     bands = ", ".join(f"{k.replace('_', '-')} {v:.1f}" for k, v in res.resonances_hz.items())
     print(f"  resonances (most prominent peak per band): {bands} Hz")
     for p in paths:

@@ -20,8 +20,17 @@ from ._outdir import add_out_option, check_out, output_folder
 
 #: the options that say how and where to run, not what: every other option sets the
 #: configuration (with --resume, those given must give the checkpoint's)
-_RUN_OPTIONS = {"help", "out", "overwrite", "resume", "checkpoint_every",
-                "checkpoint_seconds", "no_checkpoint", "no_plots", "quiet"}  # fmt: skip
+_RUN_OPTIONS = {
+    "help",
+    "out",
+    "overwrite",
+    "resume",
+    "checkpoint_every",
+    "checkpoint_seconds",
+    "no_checkpoint",
+    "no_plots",
+    "quiet",
+}
 
 __all__ = ["register", "run"]
 
@@ -36,31 +45,53 @@ def register(sub) -> argparse.ArgumentParser:
     )
     add_config_options(p)
     add_model_option(p)
-    p.add_argument("--vehicle", choices=MODEL_KINDS,
-                   help="vehicle apart from --model: 2d the 1/8 cars, 3d the 27-DOF vehicle")
-    p.add_argument("--track", choices=MODEL_KINDS,
-                   help="track apart from --model: 2d (one under each rail for the 3d "
-                   "vehicle) or 3d")
+    p.add_argument(
+        "--vehicle",
+        choices=MODEL_KINDS,
+        help="vehicle apart from --model: 2d the 1/8 cars, 3d the 27-DOF vehicle",
+    )
+    p.add_argument(
+        "--track",
+        choices=MODEL_KINDS,
+        help="track apart from --model: 2d (one under each rail for the 3d vehicle) or 3d",
+    )
     add_track3d_options(p)
     add_case_options(p, smooth=True)
     p.add_argument("--seed", type=non_negative_int, help="override the irregularity seed")
     add_out_option(p, required=False, help="output directory (or --resume)")
-    p.add_argument("--resume", metavar="DIR",
-                   help="finish the stopped run whose --out was DIR, from its checkpoint "
-                   "(options, if any, must give the same configuration)")
-    p.add_argument("--checkpoint-every", type=non_negative_int, metavar="N",
-                   help="write a checkpoint every N steps (default 0: off)")
-    p.add_argument("--checkpoint-seconds", type=non_negative, metavar="S",
-                   help="write a checkpoint every S s of wall time (default: every minute on "
-                   "the 3D track, off on the 2D track; 0: off)")
-    p.add_argument("--no-checkpoint", action="store_true",
-                   help="no checkpoint at all, not even on Ctrl-C (a stopped run is lost)")
+    p.add_argument(
+        "--resume",
+        metavar="DIR",
+        help="finish the stopped run whose --out was DIR, from its checkpoint "
+        "(options, if any, must give the same configuration)",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=non_negative_int,
+        metavar="N",
+        help="write a checkpoint every N steps (default 0: off)",
+    )
+    p.add_argument(
+        "--checkpoint-seconds",
+        type=non_negative,
+        metavar="S",
+        help="write a checkpoint every S s of wall time (default: every minute on "
+        "the 3D track, off on the 2D track; 0: off)",
+    )
+    p.add_argument(
+        "--no-checkpoint",
+        action="store_true",
+        help="no checkpoint at all, not even on Ctrl-C (a stopped run is lost)",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    p.add_argument("--vtk-every", type=non_negative_int, metavar="N",
-                   help="write the track's displacement to track.pvd every N steps")
+    p.add_argument(
+        "--vtk-every",
+        type=non_negative_int,
+        metavar="N",
+        help="write the track's displacement to track.pvd every N steps",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(_config_options=tuple(a.dest for a in p._actions
-                                         if a.dest not in _RUN_OPTIONS))  # fmt: skip
+    p.set_defaults(_config_options=tuple(a.dest for a in p._actions if a.dest not in _RUN_OPTIONS))
     return p
 
 
@@ -82,10 +113,14 @@ def run(args) -> int:
     header = checkpoint_header(partial_runs(out)[0]) if args.resume else None
     # an option given (a store_true one as True) sets the configuration: laid over the
     # stopped run's (or --config), it must give the stopped run's again
-    given = [k for k in args._config_options
-             if getattr(args, k) is not None and getattr(args, k) is not False]
-    base = (RunConfig.from_mapping(header["config"])
-            if header is not None and not args.config else None)  # fmt: skip
+    given = [
+        k
+        for k in args._config_options
+        if getattr(args, k) is not None and getattr(args, k) is not False
+    ]
+    base = (
+        RunConfig.from_mapping(header["config"]) if header is not None and not args.config else None
+    )
     cfg = _config(args, base) if args.resume is None or given else None
     if args.resume is None:
         before = default_checkpointing(cfg)
@@ -98,22 +133,25 @@ def run(args) -> int:
     # (output_folder removes it): a kill while the figures are drawn loses nothing
     if args.no_checkpoint:
         if args.checkpoint_every or args.checkpoint_seconds:
-            raise ConfigError("--no-checkpoint: not with --checkpoint-every or "
-                              "--checkpoint-seconds")  # fmt: skip
+            raise ConfigError(
+                "--no-checkpoint: not with --checkpoint-every or --checkpoint-seconds"
+            )
         policy = Checkpointing.off()
     else:  # the options given replace what they say, the rest stays the default's
         steps, seconds = args.checkpoint_every, args.checkpoint_seconds
         policy = dataclasses.replace(
-            before, keep_final=True,
+            before,
+            keep_final=True,
             every_steps=before.every_steps if steps is None else steps,
-            every_seconds=before.every_seconds if seconds is None else seconds)
+            every_seconds=before.every_seconds if seconds is None else seconds,
+        )
     with output_folder(out, args.overwrite, resume=args.resume is not None) as folder:
         if args.resume is None:
-            result = simulate(build_model(cfg), out=folder.path, progress=not args.quiet,
-                              checkpointing=policy)  # fmt: skip
+            result = simulate(
+                build_model(cfg), out=folder.path, progress=not args.quiet, checkpointing=policy
+            )
         else:
-            result = resume(folder.path, config=cfg, progress=not args.quiet,
-                            checkpointing=policy)  # fmt: skip
+            result = resume(folder.path, config=cfg, progress=not args.quiet, checkpointing=policy)
         paths = [folder.shown(p) for p in result.to_dir(folder.path, plots=not args.no_plots)]
     cfg = RunConfig.from_mapping(result.config)
     s = result.summary()

@@ -19,16 +19,20 @@ __all__ = ["register", "run"]
 
 
 def register(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser("static", help="static deflection under a point load",
-                       description="Static rail deflection under a point load at the track "
-                       "centre (mid-span between sleepers by default).")
+    p = sub.add_parser(
+        "static",
+        help="static deflection under a point load",
+        description="Static rail deflection under a point load at the track "
+        "centre (mid-span between sleepers by default).",
+    )
     add_config_options(p)
     add_model_option(p)
     add_track3d_options(p)
     p.add_argument("--load", type=positive, default=85e3, help="load in N (default 85e3)")
     p.add_argument("--point", choices=LOAD_POINTS, default="midspan")
-    add_out_option(p, required=False,
-                   help="output directory (summary.json, static.csv, static.png)")
+    add_out_option(
+        p, required=False, help="output directory (summary.json, static.csv, static.png)"
+    )
     return p
 
 
@@ -41,8 +45,9 @@ def run(args) -> int:
     cfg = config_from_args(args)
     point = LoadPoint(args.point)
     paths = []
-    with output_folder(args.out, args.overwrite) if args.out else contextlib.nullcontext() \
-            as folder:  # fmt: skip
+    with (
+        output_folder(args.out, args.overwrite) if args.out else contextlib.nullcontext() as folder
+    ):
         if cfg.model is ModelKind.THREE_D:
             res = static3d(cfg, load=args.load, point=point)
         else:
@@ -51,8 +56,10 @@ def run(args) -> int:
             paths = [folder.shown(p) for p in res.to_dir(folder.path)]
     # the 3D model carries an axle: the load on each rail, as the 2D model's one rail
     per_rail = " per rail" if cfg.model is ModelKind.THREE_D else ""
-    print(f"{res.model.value}: deflection under {args.load / 1e3:g} kN{per_rail} at "
-          f"x = {res.load_x:.2f} m ({point.value}): {res.max_deflection * 1e3:.4f} mm")
+    print(
+        f"{res.model.value}: deflection under {args.load / 1e3:g} kN{per_rail} at "
+        f"x = {res.load_x:.2f} m ({point.value}): {res.max_deflection * 1e3:.4f} mm"
+    )
     for k, v in res.extra.items():
         print(f"  {k}: {v}")
     for p in paths:

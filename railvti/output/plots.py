@@ -34,11 +34,22 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
-    "plot_result", "plot_receptance", "plot_static", "plot_history_and_spectrum",
-    "plot_envelope", "plot_rail_acceleration", "plot_model_envelopes", "plot_ratios",
+    "plot_result",
+    "plot_receptance",
+    "plot_static",
+    "plot_history_and_spectrum",
+    "plot_envelope",
+    "plot_rail_acceleration",
+    "plot_model_envelopes",
+    "plot_ratios",
     "plot_spectrum_map",
-    "plot_convergence", "plot_overlay", "decimate_minmax",
-    "HISTORY_FIGSIZE", "HISTORY_LAYOUT", "MAX_TICK_LABEL_CHARS", "DPI",
+    "plot_convergence",
+    "plot_overlay",
+    "decimate_minmax",
+    "HISTORY_FIGSIZE",
+    "HISTORY_LAYOUT",
+    "MAX_TICK_LABEL_CHARS",
+    "DPI",
 ]
 
 #: resolution of every PNG (dots per inch)
@@ -149,15 +160,19 @@ class _HistoryFigure:
         w, h = HISTORY_FIGSIZE
         lay = HISTORY_LAYOUT
         width = (w - lay["left"] - lay["right"] - lay["gap"]) / 2.0
-        self.fig.subplots_adjust(left=lay["left"] / w, right=1.0 - lay["right"] / w,
-                                 bottom=lay["bottom"] / h, top=1.0 - lay["top"] / h,
-                                 wspace=lay["gap"] / width)
-        if max(_longest_ytick_label(self.a1), _longest_ytick_label(self.a2)) \
-                > MAX_TICK_LABEL_CHARS:
+        self.fig.subplots_adjust(
+            left=lay["left"] / w,
+            right=1.0 - lay["right"] / w,
+            bottom=lay["bottom"] / h,
+            top=1.0 - lay["top"] / h,
+            wspace=lay["gap"] / width,
+        )
+        if max(_longest_ytick_label(self.a1), _longest_ytick_label(self.a2)) > MAX_TICK_LABEL_CHARS:
             self.fig.tight_layout()
 
-    def draw(self, t, signals, labels, dt, ylabel, title, *, fmax: float = 500.0,
-             scale: float = 1.0) -> Figure:
+    def draw(
+        self, t, signals, labels, dt, ylabel, title, *, fmax: float = 500.0, scale: float = 1.0
+    ) -> Figure:
         """Plot ``signals`` (time history left, amplitude spectrum up to ``fmax`` right)."""
         self._reset()
         a1, a2 = self.a1, self.a2
@@ -192,16 +207,23 @@ def _longest_ytick_label(ax: Axes) -> int:
     return max((len(s) for s in ax.yaxis.get_major_formatter().format_ticks(locs)), default=0)
 
 
-def plot_history_and_spectrum(t, signals, labels, dt, ylabel, title, path, *,
-                              fmax: float = 500.0, scale: float = 1.0) -> Path:
+def plot_history_and_spectrum(
+    t, signals, labels, dt, ylabel, title, path, *, fmax: float = 500.0, scale: float = 1.0
+) -> Path:
     """Two panels: time history (left) and single-sided amplitude spectrum (right)."""
     fig = _HistoryFigure()
     fig.draw(t, signals, labels, dt, ylabel, title, fmax=fmax, scale=scale)
     return fig.save(path)
 
 
-def plot_overlay(series: Sequence[tuple[str, np.ndarray, np.ndarray, float]], ylabel: str,
-                 title: str, path, *, fmax: float = 500.0) -> Path:
+def plot_overlay(
+    series: Sequence[tuple[str, np.ndarray, np.ndarray, float]],
+    ylabel: str,
+    title: str,
+    path,
+    *,
+    fmax: float = 500.0,
+) -> Path:
     """Several runs' signals overlaid: time histories (left) and amplitude spectra up to
     ``fmax`` Hz (right).
 
@@ -245,32 +267,72 @@ def _history_figures(r) -> list[tuple[str, dict]]:
     nw = r.contact_force.shape[1]
 
     def fig(signals: Sequence, labels: Sequence[str], ylabel: str, title: str, **kw) -> dict:
-        return dict(t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel,
-                    title=title, **kw)
+        return dict(
+            t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel, title=title, **kw
+        )
 
     figs = []
     if r.bogie_displacement is not None:
         figs += [
-            ("bogie_displacement.png", fig(
-                [r.bogie_displacement], ["bogie"], "bogie displacement (mm)",
-                f"Vertical displacement of the leading bogie ({tag})", fmax=50.0, scale=1e3)),
-            ("bogie_acceleration.png", fig(
-                [r.bogie_acceleration], ["bogie"], "bogie acceleration (m/s²)",
-                f"Vertical acceleration of the leading bogie ({tag})", fmax=100.0)),
+            (
+                "bogie_displacement.png",
+                fig(
+                    [r.bogie_displacement],
+                    ["bogie"],
+                    "bogie displacement (mm)",
+                    f"Vertical displacement of the leading bogie ({tag})",
+                    fmax=50.0,
+                    scale=1e3,
+                ),
+            ),
+            (
+                "bogie_acceleration.png",
+                fig(
+                    [r.bogie_acceleration],
+                    ["bogie"],
+                    "bogie acceleration (m/s²)",
+                    f"Vertical acceleration of the leading bogie ({tag})",
+                    fmax=100.0,
+                ),
+            ),
         ]
     if nw:
-        figs.append(("contact_force.png", fig(
-            [r.contact_force[:, j] for j in range(nw)], r.contact_force_labels,
-            "contact force (kN)", f"Wheel-rail contact force ({tag})", scale=1e-3)))
+        figs.append(
+            (
+                "contact_force.png",
+                fig(
+                    [r.contact_force[:, j] for j in range(nw)],
+                    r.contact_force_labels,
+                    "contact force (kN)",
+                    f"Wheel-rail contact force ({tag})",
+                    scale=1e-3,
+                ),
+            )
+        )
     if r.pad_force.shape[1]:
-        figs.append(("pad_force.png", fig(
-            [r.pad_force[:, i] for i in range(r.pad_force.shape[1])],
-            r.pad_force_labels, "railpad force (kN)",
-            f"Force transmitted by railpads ({tag})", scale=1e-3)))
-    figs.append(("rail_acceleration.png", fig(
-        [r.rail_acceleration, r.rail_acceleration_band],
-        ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"], "rail acceleration (m/s²)",
-        f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})")))
+        figs.append(
+            (
+                "pad_force.png",
+                fig(
+                    [r.pad_force[:, i] for i in range(r.pad_force.shape[1])],
+                    r.pad_force_labels,
+                    "railpad force (kN)",
+                    f"Force transmitted by railpads ({tag})",
+                    scale=1e-3,
+                ),
+            )
+        )
+    figs.append(
+        (
+            "rail_acceleration.png",
+            fig(
+                [r.rail_acceleration, r.rail_acceleration_band],
+                ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"],
+                "rail acceleration (m/s²)",
+                f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})",
+            ),
+        )
+    )
     return figs
 
 
@@ -300,8 +362,13 @@ def plot_receptance(curves, path) -> Path:
         ax.loglog(c.frequency, c.amplitude, lw=1.0, label=f"{c.model.value}, {c.point.value}")
         for p in c.peaks_hz:
             i = int(np.argmin(np.abs(c.frequency - p)))
-            ax.annotate(f"{p:.0f} Hz", (p, c.amplitude[i]), textcoords="offset points",
-                        xytext=(4, 6), fontsize=8)
+            ax.annotate(
+                f"{p:.0f} Hz",
+                (p, c.amplitude[i]),
+                textcoords="offset points",
+                xytext=(4, 6),
+                fontsize=8,
+            )
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("receptance (m/N)")
     ax.grid(alpha=0.3, which="both")
@@ -351,10 +418,13 @@ def plot_envelope(study, out: Path) -> list[Path]:
     """DAF per profile against speed with the envelope (cf. Fig. 17 and 18)."""
     paths = []
     for name, data, env, label in (
-        ("envelope_contact_force.png", study.contact_daf, study.contact_envelope,
-         "DAF of the wheel-rail contact force"),
-        ("envelope_pad_force.png", study.pad_daf, study.pad_envelope,
-         "DAF of the railpad force"),
+        (
+            "envelope_contact_force.png",
+            study.contact_daf,
+            study.contact_envelope,
+            "DAF of the wheel-rail contact force",
+        ),
+        ("envelope_pad_force.png", study.pad_daf, study.pad_envelope, "DAF of the railpad force"),
     ):
         fig = _new_figure((7, 4.2))
         ax = fig.subplots()
@@ -374,8 +444,9 @@ def plot_envelope(study, out: Path) -> list[Path]:
 
 def plot_rail_acceleration(study, out: Path) -> list[Path]:
     """Peak band-limited rail acceleration per profile against speed (cf. Figs. 15-16)."""
-    lines = [(p, study.speeds_kmh, study.rail_acceleration[i], 1.0)
-             for i, p in enumerate(study.profiles)]  # fmt: skip
+    lines = [
+        (p, study.speeds_kmh, study.rail_acceleration[i], 1.0) for i, p in enumerate(study.profiles)
+    ]
     return [_rail_acceleration_figure(lines, Path(out) / "rail_acceleration.png")]
 
 
@@ -423,8 +494,10 @@ def plot_model_envelopes(studies: dict, out: Path) -> list[Path]:
     several groups of a sweep (models, varied values) against speed, one line each."""
     fig = _new_figure((10, 4.2))
     axes = fig.subplots(1, 2, sharey=True)
-    for ax, attr, title in ((axes[0], "contact_envelope", "wheel-rail contact force"),
-                            (axes[1], "pad_envelope", "railpad force")):  # fmt: skip
+    for ax, attr, title in (
+        (axes[0], "contact_envelope", "wheel-rail contact force"),
+        (axes[1], "pad_envelope", "railpad force"),
+    ):
         for g, s in studies.items():
             ax.plot(s.speeds_kmh, getattr(s, attr), "o-", lw=1.2, ms=4, label=g)
         ax.set_xlabel("speed (km/h)")
@@ -435,8 +508,10 @@ def plot_model_envelopes(studies: dict, out: Path) -> list[Path]:
     fig.tight_layout()
     paths = [Path(out) / "envelope_models.png"]
     fig.savefig(paths[0], dpi=DPI)
-    lines = [(f"{g} (max over {', '.join(s.profiles)})", s.speeds_kmh,
-              s.rail_acceleration_envelope, 1.2) for g, s in studies.items()]  # fmt: skip
+    lines = [
+        (f"{g} (max over {', '.join(s.profiles)})", s.speeds_kmh, s.rail_acceleration_envelope, 1.2)
+        for g, s in studies.items()
+    ]
     paths.append(_rail_acceleration_figure(lines, Path(out) / "rail_acceleration_models.png"))
     return paths
 

@@ -43,11 +43,14 @@ def winkler_critical_speed(track: TrackParams, rail: RailSection) -> float:
     float
         ``(4 k EI / m^2)^(1/4)``, m/s.
     """
-    seat = 1.0 / (1.0 / track.pad_stiffness + 1.0 / track.ballast_stiffness
-                  + 1.0 / track.subgrade_stiffness)  # fmt: skip
+    seat = 1.0 / (
+        1.0 / track.pad_stiffness + 1.0 / track.ballast_stiffness + 1.0 / track.subgrade_stiffness
+    )
     k = seat / track.sleeper_spacing
-    m = (rail.density * rail.area
-         + (track.half_sleeper_mass + track.ballast_mass) / track.sleeper_spacing)  # fmt: skip
+    m = (
+        rail.density * rail.area
+        + (track.half_sleeper_mass + track.ballast_mass) / track.sleeper_spacing
+    )
     return (4.0 * k * rail.E * rail.I_vertical / (m * m)) ** 0.25
 
 

@@ -84,15 +84,23 @@ class Materials:
         """Table 3 moduli and densities, assumed Poisson ratios, the params' Rayleigh damping."""
         p = params
         ray = RayleighDamping(p.rayleigh_alpha, p.rayleigh_beta)
-        return cls({
-            MaterialId.SLEEPER: TrackMaterial(
-                "sleeper", ElasticMaterial(p.sleeper_modulus, nu_sleeper, p.sleeper_density)),
-            MaterialId.BALLAST: TrackMaterial(
-                "ballast", ElasticMaterial(p.ballast_modulus, nu_ballast, p.ballast_density), ray),
-            MaterialId.SUBGRADE: TrackMaterial(
-                "subgrade", ElasticMaterial(p.subgrade_modulus, nu_subgrade, p.subgrade_density),
-                ray),
-        })  # fmt: skip
+        return cls(
+            {
+                MaterialId.SLEEPER: TrackMaterial(
+                    "sleeper", ElasticMaterial(p.sleeper_modulus, nu_sleeper, p.sleeper_density)
+                ),
+                MaterialId.BALLAST: TrackMaterial(
+                    "ballast",
+                    ElasticMaterial(p.ballast_modulus, nu_ballast, p.ballast_density),
+                    ray,
+                ),
+                MaterialId.SUBGRADE: TrackMaterial(
+                    "subgrade",
+                    ElasticMaterial(p.subgrade_modulus, nu_subgrade, p.subgrade_density),
+                    ray,
+                ),
+            }
+        )
 
     def per_cell(self, material: np.ndarray) -> dict[str, np.ndarray]:
         """Cell-wise property arrays for an array of material ids.
@@ -108,10 +116,12 @@ class Materials:
         if not np.isin(material, ids).all():
             raise FemError(f"material ids {np.setdiff1d(material, ids)} not in the table")
         getters = {
-            "E": lambda m: m.solid.E, "nu": lambda m: m.solid.nu,
+            "E": lambda m: m.solid.E,
+            "nu": lambda m: m.solid.nu,
             "density": lambda m: m.solid.density,
-            "rayleigh_alpha": lambda m: m.damping.alpha, "rayleigh_beta": lambda m: m.damping.beta,
-        }  # fmt: skip
+            "rayleigh_alpha": lambda m: m.damping.alpha,
+            "rayleigh_beta": lambda m: m.damping.beta,
+        }
         lut = np.zeros((len(getters), int(ids.max()) + 1))
         for k, m in self.table.items():
             lut[:, int(k)] = [get(m) for get in getters.values()]

@@ -154,8 +154,11 @@ def ballast_vibrating_mass(p: TrackParams) -> float:
     with t = tan(phi_b) and h_0 = h_b - (l_s - l_b) / (2 t).
     """
     t = _tan(p)
-    hb, lb, le, ls = p.ballast_depth, p.sleeper_width, p.effective_half_sleeper_length, (
-        p.sleeper_spacing
+    hb, lb, le, ls = (
+        p.ballast_depth,
+        p.sleeper_width,
+        p.effective_half_sleeper_length,
+        (p.sleeper_spacing),
     )
     h0 = hb - (ls - lb) / (2 * t)
     return p.ballast_density * (
@@ -165,9 +168,11 @@ def ballast_vibrating_mass(p: TrackParams) -> float:
 
 def subgrade_stiffness(p: TrackParams) -> float:
     """Eq. 4: k_c = l_s (l_e + 2 h_b tan phi_b) E_f (N/m)."""
-    return p.sleeper_spacing * (
-        p.effective_half_sleeper_length + 2 * p.ballast_depth * _tan(p)
-    ) * p.subgrade_modulus
+    return (
+        p.sleeper_spacing
+        * (p.effective_half_sleeper_length + 2 * p.ballast_depth * _tan(p))
+        * p.subgrade_modulus
+    )
 
 
 def critical_damping_fraction(k: float, m: float, ratio: float = 0.1) -> float:
@@ -182,8 +187,11 @@ def ballast_modulus(p: TrackParams) -> float:
     a2 = l_s (l_s - l_b + 2 l_e + 2 h_b t) t / (l_b - l_s + 2 h_b t)
     """
     t = _tan(p)
-    hb, lb, le, ls = p.ballast_depth, p.sleeper_width, p.effective_half_sleeper_length, (
-        p.sleeper_spacing
+    hb, lb, le, ls = (
+        p.ballast_depth,
+        p.sleeper_width,
+        p.effective_half_sleeper_length,
+        (p.sleeper_spacing),
     )
     a1 = 2 * (le - lb) * t / math.log(le * ls / (lb * (le + ls - lb)))
     a2 = ls * (ls - lb + 2 * le + 2 * hb * t) * t / (lb - ls + 2 * hb * t)

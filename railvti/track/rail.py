@@ -66,8 +66,9 @@ class TimoshenkoRail:
         if self.v_dofs.shape != self.x.shape or self.r_dofs.shape != self.x.shape:
             raise FemError(f"rail {self.name!r}: one vertical and one rotation DOF per node")
         s = self.section
-        self.phi = timoshenko_phi(s.E, s.G, s.area, s.I_vertical, s.shear_coefficient,
-                                  np.diff(self.x))  # fmt: skip
+        self.phi = timoshenko_phi(
+            s.E, s.G, s.area, s.I_vertical, s.shear_coefficient, np.diff(self.x)
+        )
 
     @property
     def element_dofs(self) -> np.ndarray:
@@ -105,8 +106,9 @@ class TimoshenkoRail:
         misses (:func:`railvti.fem.elements.beam2d.timoshenko2d_local_flexibility`)."""
         e, xi = self.locate(xq)
         s = self.section
-        f = timoshenko2d_local_flexibility(xi, self.x[e + 1] - self.x[e], s.E, s.G, s.area,
-                                           s.I_vertical, s.shear_coefficient)  # fmt: skip
+        f = timoshenko2d_local_flexibility(
+            xi, self.x[e + 1] - self.x[e], s.E, s.G, s.area, s.I_vertical, s.shear_coefficient
+        )
         return (*self._shape(e, xi), f)
 
     def _shape(self, e: np.ndarray, xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -33,8 +33,14 @@ from .params import RailSection, TrackParams
 from .parts import Frames
 from .rail import Pads, TimoshenkoRail
 
-__all__ = ["BallastMass", "Track2DOptions", "Track2D", "build_track2d", "Track2DPair",
-           "build_track2d_pair"]
+__all__ = [
+    "BallastMass",
+    "Track2DOptions",
+    "Track2D",
+    "build_track2d",
+    "Track2DPair",
+    "build_track2d_pair",
+]
 
 
 class BallastMass(enum.Enum):
@@ -64,9 +70,7 @@ class Track2DOptions:
 
     def __post_init__(self):
         if self.elements_per_bay < 4 or self.elements_per_bay % 2:
-            raise FemError(
-                f"elements_per_bay must be even and >= 4, got {self.elements_per_bay}"
-            )
+            raise FemError(f"elements_per_bay must be even and >= 4, got {self.elements_per_bay}")
 
 
 @dataclass
@@ -118,10 +122,10 @@ class Track2D:
         nr, ns = self.x.size, self.sleeper_x.size
         points = np.zeros((nr + 2 * ns, 3))
         points[:nr, 0] = self.x
-        points[nr:nr + ns, 0] = self.sleeper_x
-        points[nr:nr + ns, 1] = -0.2
-        points[nr + ns:, 0] = self.sleeper_x
-        points[nr + ns:, 1] = -0.6
+        points[nr : nr + ns, 0] = self.sleeper_x
+        points[nr : nr + ns, 1] = -0.2
+        points[nr + ns :, 0] = self.sleeper_x
+        points[nr + ns :, 1] = -0.6
         rail = np.stack([np.arange(nr - 1), np.arange(1, nr)], axis=1)
         pads = np.stack([self.sleeper_node, nr + np.arange(ns)], axis=1)
         ballast = np.stack([nr + np.arange(ns), nr + ns + np.arange(ns)], axis=1)
@@ -212,15 +216,33 @@ def build_track2d(
             )
         )
     sub_dofs = np.stack([ballast.dof(isl, "v"), np.full(n_bays, -1)], axis=1)
-    Ksg, Csg = spring_dashpot(
-        np.full(n_bays, params.subgrade_stiffness), params.subgrade_damping
-    )
+    Ksg, Csg = spring_dashpot(np.full(n_bays, params.subgrade_stiffness), params.subgrade_damping)
     parts.append(GroupMatrices(ElementGroup(sub_dofs, "subgrade"), K=Ksg, C=Csg))
     rails = (TimoshenkoRail(name, x, rail.all("v"), rail.all("rz"), section),)
-    pads = (Pads(name, sleeper_x, pad_dofs, np.tile([-1.0, 1.0], (n_bays, 1)),
-                 params.pad_stiffness, params.pad_damping),)  # fmt: skip
-    return Track2D(params, section, options, x, sleeper_x, sleeper_node, rail, sleeper,
-                   ballast, parts, rails, pads)  # fmt: skip
+    pads = (
+        Pads(
+            name,
+            sleeper_x,
+            pad_dofs,
+            np.tile([-1.0, 1.0], (n_bays, 1)),
+            params.pad_stiffness,
+            params.pad_damping,
+        ),
+    )
+    return Track2D(
+        params,
+        section,
+        options,
+        x,
+        sleeper_x,
+        sleeper_node,
+        rail,
+        sleeper,
+        ballast,
+        parts,
+        rails,
+        pads,
+    )
 
 
 @dataclass(eq=False)
@@ -260,8 +282,7 @@ class Track2DPair:
         pl[:, 2], pr[:, 2] = -0.75, 0.75
         (kind, lines_l), (_, lines_r) = fl.cells[0], fr.cells[0]
         cells = [(kind, np.concatenate([lines_l, lines_r + pl.shape[0]]))]
-        data = {k: [np.concatenate([fl.cell_data[k][0], fr.cell_data[k][0]])]
-                for k in fl.cell_data}  # fmt: skip
+        data = {k: [np.concatenate([fl.cell_data[k][0], fr.cell_data[k][0]])] for k in fl.cell_data}
 
         def fields(u, v):
             a, b = fl.fields(u, v), fr.fields(u, v)
@@ -270,8 +291,14 @@ class Track2DPair:
         return Frames(np.concatenate([pl, pr]), cells, data, fields)
 
 
-def build_track2d_pair(dofmap: DofMap, params: TrackParams, section: RailSection,
-                       options: Track2DOptions = Track2DOptions()) -> Track2DPair:  # fmt: skip
+def build_track2d_pair(
+    dofmap: DofMap,
+    params: TrackParams,
+    section: RailSection,
+    options: Track2DOptions = Track2DOptions(),
+) -> Track2DPair:
     """One 2D track under each rail (``left``, ``right``), on ``dofmap``."""
-    return Track2DPair(build_track2d(dofmap, params, section, options, name="left"),
-                       build_track2d(dofmap, params, section, options, name="right"))
+    return Track2DPair(
+        build_track2d(dofmap, params, section, options, name="left"),
+        build_track2d(dofmap, params, section, options, name="right"),
+    )

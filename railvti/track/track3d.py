@@ -143,19 +143,24 @@ class Track3DOptions:
         # accept the values' names too (``mesh="fine"``), as the TOML loader does
         try:
             object.__setattr__(self, "mesh", MeshPreset(self.mesh))
-            object.__setattr__(self, "infinite_boundaries",
-                               tuple(Boundary(b) for b in self.infinite_boundaries))
+            object.__setattr__(
+                self, "infinite_boundaries", tuple(Boundary(b) for b in self.infinite_boundaries)
+            )
         except ValueError as exc:
-            raise FemError(f"Track3DOptions: {exc}; expected mesh in "
-                           f"{[m.value for m in MeshPreset]} and faces in "
-                           f"{[b.value for b in Boundary]}") from None  # fmt: skip
+            raise FemError(
+                f"Track3DOptions: {exc}; expected mesh in "
+                f"{[m.value for m in MeshPreset]} and faces in "
+                f"{[b.value for b in Boundary]}"
+            ) from None
         for name in ("length", "subgrade_depth", "half_width"):
             v = getattr(self, name)
             if v is not None and not v > 0:
                 raise FemError(f"Track3DOptions.{name} must be positive (m), got {v!r}")
         if len(set(self.infinite_boundaries)) != len(self.infinite_boundaries):
-            raise FemError("Track3DOptions.infinite_boundaries lists a face twice: "
-                           f"{[b.value for b in self.infinite_boundaries]}")  # fmt: skip
+            raise FemError(
+                "Track3DOptions.infinite_boundaries lists a face twice: "
+                f"{[b.value for b in self.infinite_boundaries]}"
+            )
 
     def resolved_length(self) -> float:
         """Track length (m): :attr:`length`, or the preset's when it is None."""
@@ -164,12 +169,17 @@ class Track3DOptions:
     def build_mesh(self, params: TrackParams = NGUYEN2014_TRACK) -> TrackMesh3D:
         """The mesh these options describe, with the sleeper spacing, sleeper width and
         mass, sleeper density and ballast depth of ``params``."""
-        return preset_mesh(self.mesh, length=self.length, subgrade_depth=self.subgrade_depth,
-                           half_width=self.half_width, sleeper_spacing=params.sleeper_spacing,
-                           sleeper_width=params.sleeper_width,
-                           sleeper_mass=2.0 * params.half_sleeper_mass,
-                           sleeper_density=params.sleeper_density,
-                           ballast_depth=params.ballast_depth)  # fmt: skip
+        return preset_mesh(
+            self.mesh,
+            length=self.length,
+            subgrade_depth=self.subgrade_depth,
+            half_width=self.half_width,
+            sleeper_spacing=params.sleeper_spacing,
+            sleeper_width=params.sleeper_width,
+            sleeper_mass=2.0 * params.half_sleeper_mass,
+            sleeper_density=params.sleeper_density,
+            ballast_depth=params.ballast_depth,
+        )
 
 
 _OUTWARD = {
@@ -303,16 +313,21 @@ class Track3D:
         displacement and velocity at the points and the stress in the cells."""
         m = self.mesh
         N, nr = m.n_nodes, self.rail_x.size
-        rail_pts = [np.column_stack([self.rail_x, np.full(nr, self.rail_y), np.full(nr, z)])
-                    for z in np.asarray(m.rail_z, dtype=float)]  # fmt: skip
+        rail_pts = [
+            np.column_stack([self.rail_x, np.full(nr, self.rail_y), np.full(nr, z)])
+            for z in np.asarray(m.rail_z, dtype=float)
+        ]
         points = np.concatenate([m.points, *rail_pts])
         seg = np.stack([np.arange(nr - 1), np.arange(1, nr)], axis=1)
         lines = np.concatenate([N + seg, N + nr + seg])
         cd = m.cell_data()
-        cell_data = {k: [np.asarray(v), np.full(len(lines), -1, dtype=np.asarray(v).dtype)]
-                     for k, v in cd.items()}  # fmt: skip
+        cell_data = {
+            k: [np.asarray(v), np.full(len(lines), -1, dtype=np.asarray(v).dtype)]
+            for k, v in cd.items()
+        }
         rail_dofs = np.concatenate(
-            [self.rail_block(r).dofs(np.arange(nr))[:, :3] for r in (Rail.LEFT, Rail.RIGHT)])
+            [self.rail_block(r).dofs(np.arange(nr))[:, :3] for r in (Rail.LEFT, Rail.RIGHT)]
+        )
 
         def point_field(x):
             return np.concatenate([self.soil_displacement(x), x[rail_dofs]])
@@ -323,8 +338,9 @@ class Track3D:
         def cell_fields(u):
             return {"stress_Pa": [self.cell_stress(u), np.zeros((len(lines), 6))]}
 
-        return Frames(points, [("hexahedron", m.cells), ("line", lines)], cell_data, fields,
-                      cell_fields)  # fmt: skip
+        return Frames(
+            points, [("hexahedron", m.cells), ("line", lines)], cell_data, fields, cell_fields
+        )
 
     def mirror_map(self, z: bool = True, x: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """The track's DOFs under the mirror ``z -> -z`` and/or ``x -> L - x``.
@@ -382,8 +398,11 @@ class Track3D:
         nm = node_map(q)
         img[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = soil.dofs(nm).ravel()
         sg[soil.dofs(np.arange(self.mesh.n_nodes)).ravel()] = np.tile(sg_soil, p.shape[0])
-        ri = (np.abs(self.rail_x[None, :] - (L - self.rail_x)[:, None]).argmin(axis=1) if x
-              else np.arange(nr))  # fmt: skip
+        ri = (
+            np.abs(self.rail_x[None, :] - (L - self.rail_x)[:, None]).argmin(axis=1)
+            if x
+            else np.arange(nr)
+        )
         for src, dst in ((rl, rr if z else rl), (rr, rl if z else rr)):
             img[src.dofs(np.arange(nr)).ravel()] = dst.dofs(ri).ravel()
             sg[src.dofs(np.arange(nr)).ravel()] = np.tile(sg_rail, nr)
@@ -475,8 +494,13 @@ def _seat_weights(points: np.ndarray, seats: np.ndarray) -> np.ndarray:
     return w / w.sum(axis=1, keepdims=True)
 
 
-def _footprint_nodes(points: np.ndarray, seats: np.ndarray, sleeper_x: np.ndarray,
-                     rail_z: float, footprint: tuple[float, float]) -> np.ndarray:
+def _footprint_nodes(
+    points: np.ndarray,
+    seats: np.ndarray,
+    sleeper_x: np.ndarray,
+    rail_z: float,
+    footprint: tuple[float, float],
+) -> np.ndarray:
     """The seat nodes within ``footprint = (length_x, width_z)`` (m) of each seat centre
     ``(sleeper_x[i], rail_z)``, shape (S, m); the same count on every seat."""
     a, b = (float(v) for v in footprint)
@@ -484,12 +508,15 @@ def _footprint_nodes(points: np.ndarray, seats: np.ndarray, sleeper_x: np.ndarra
         raise FemError(f"pad_footprint must be two lengths >= 0 (m), got {footprint!r}")
     p = points[seats]
     tol = 1e-9
-    inside = ((np.abs(p[..., 0] - np.asarray(sleeper_x)[:, None]) <= 0.5 * a + tol)
-              & (np.abs(p[..., 2] - rail_z) <= 0.5 * b + tol))  # fmt: skip
+    inside = (np.abs(p[..., 0] - np.asarray(sleeper_x)[:, None]) <= 0.5 * a + tol) & (
+        np.abs(p[..., 2] - rail_z) <= 0.5 * b + tol
+    )
     m = inside.sum(axis=1)
     if m.min() < 1 or np.any(m != m[0]):
-        raise FemError(f"pad_footprint {footprint!r}: no seat node inside, or not the same "
-                       "number on every seat")  # fmt: skip
+        raise FemError(
+            f"pad_footprint {footprint!r}: no seat node inside, or not the same "
+            "number on every seat"
+        )
     return seats[inside].reshape(seats.shape[0], m[0])
 
 
@@ -578,10 +605,16 @@ def build_track3d(
         cells = np.flatnonzero(np.all(pairs == ab, axis=1))
         damped = bool(np.any(ab > 0))
         name = f"hex8 Rayleigh ({ab[0]:g}, {ab[1]:g})" if damped else "hex8 undamped"
-        parts.append(GroupMatrices(
-            ElementGroup(hex_dofs[cells], name), K=Ku, M=Mu, index=inv[cells],
-            C=Cu if damped else None,
-            rayleigh=(float(ab[0]), float(ab[1])) if damped else None))  # fmt: skip
+        parts.append(
+            GroupMatrices(
+                ElementGroup(hex_dofs[cells], name),
+                K=Ku,
+                M=Mu,
+                index=inv[cells],
+                C=Cu if damped else None,
+                rayleigh=(float(ab[0]), float(ab[1])) if damped else None,
+            )
+        )
     del Cu
     timings["hex8_s"] = time.perf_counter() - t0
     kmax = float(np.max(np.einsum("eii->ei", Ku)))
@@ -623,9 +656,20 @@ def build_track3d(
     s = section
     for rail, blk in rails.items():
         P = np.column_stack([xr, np.full(nr, rail_height), np.full(nr, zr[rail])])
-        Kb, Mb = timoshenko3d(P[:-1], P[1:], (0.0, 1.0, 0.0), s.E, s.G, s.area,
-                              s.I_lateral, s.I_vertical, s.J, s.shear_coefficient,
-                              s.shear_coefficient, s.density)  # fmt: skip
+        Kb, Mb = timoshenko3d(
+            P[:-1],
+            P[1:],
+            (0.0, 1.0, 0.0),
+            s.E,
+            s.G,
+            s.area,
+            s.I_lateral,
+            s.I_vertical,
+            s.J,
+            s.shear_coefficient,
+            s.shear_coefficient,
+            s.density,
+        )
         bd = np.concatenate([blk.dofs(np.arange(nr - 1)), blk.dofs(np.arange(1, nr))], axis=1)
         parts.append(GroupMatrices(ElementGroup(bd, f"beam_{rail.name.lower()}"), K=Kb, M=Mb))
 
@@ -644,14 +688,18 @@ def build_track3d(
         if pad_footprint is not None:
             pseats = _footprint_nodes(mesh.points, seats, sx, zr[rail], pad_footprint)
             pw = _seat_weights(mesh.points, pseats)
-        for comp, k, c in (("uy", pads.k_vertical, pads.c_vertical),
-                           ("ux", pads.k_longitudinal, pads.c_longitudinal),
-                           ("uz", pads.k_lateral, pads.c_lateral)):  # fmt: skip
-            dofs = np.concatenate([blk.dof(rail_nodes, comp)[:, None],
-                                   soil.dof(pseats, comp)], axis=1)  # fmt: skip
+        for comp, k, c in (
+            ("uy", pads.k_vertical, pads.c_vertical),
+            ("ux", pads.k_longitudinal, pads.c_longitudinal),
+            ("uz", pads.k_lateral, pads.c_lateral),
+        ):
+            dofs = np.concatenate(
+                [blk.dof(rail_nodes, comp)[:, None], soil.dof(pseats, comp)], axis=1
+            )
             Kp, Cp = distributing_spring(k, c, pw)
-            parts.append(GroupMatrices(ElementGroup(dofs, f"pad_{comp}_{rail.name.lower()}"),
-                                       K=Kp, C=Cp))  # fmt: skip
+            parts.append(
+                GroupMatrices(ElementGroup(dofs, f"pad_{comp}_{rail.name.lower()}"), K=Kp, C=Cp)
+            )
             if comp == "uy":
                 pad_groups[rail] = (dofs, pw)
         # roll: theta_seat = -sum(w dz u_y) / sum(w dz^2); spring on rx - theta_seat
@@ -663,19 +711,42 @@ def build_track3d(
 
     ties = None
     if mesh.hanging.size:
-        ties = Ties(soil.dofs(mesh.hanging).ravel(),
-                    soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2),
-                    np.repeat(mesh.hanging_weights, 3, axis=0))  # fmt: skip
+        ties = Ties(
+            soil.dofs(mesh.hanging).ravel(),
+            soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2),
+            np.repeat(mesh.hanging_weights, 3, axis=0),
+        )
     timings["total_s"] = time.perf_counter() - t0
-    log.info("3D track: %d DOFs, element matrices in %.2f s", soil.size + 2 * 6 * nr,
-             timings["total_s"])  # fmt: skip
+    log.info(
+        "3D track: %d DOFs, element matrices in %.2f s", soil.size + 2 * 6 * nr, timings["total_s"]
+    )
     vert = {r: (blk.all("uy"), blk.all("rz")) for r, blk in rails.items()}
-    rail_lines = tuple(TimoshenkoRail(r.name.lower(), xr, *vert[r], section)
-                       for r in (Rail.LEFT, Rail.RIGHT))  # fmt: skip
+    rail_lines = tuple(
+        TimoshenkoRail(r.name.lower(), xr, *vert[r], section) for r in (Rail.LEFT, Rail.RIGHT)
+    )
     pad_lines = tuple(
-        Pads(r.name.lower(), sx, pad_groups[r][0],
-             np.concatenate([-np.ones((sx.size, 1)), pad_groups[r][1]], axis=1),
-             pads.k_vertical, pads.c_vertical)
-        for r in (Rail.LEFT, Rail.RIGHT))  # fmt: skip
-    return Track3D(mesh, dm, parts, ties, rail_lines, pad_lines, materials, section, xr,
-                   float(rail_height), pads, cell_D[inv], timings)  # fmt: skip
+        Pads(
+            r.name.lower(),
+            sx,
+            pad_groups[r][0],
+            np.concatenate([-np.ones((sx.size, 1)), pad_groups[r][1]], axis=1),
+            pads.k_vertical,
+            pads.c_vertical,
+        )
+        for r in (Rail.LEFT, Rail.RIGHT)
+    )
+    return Track3D(
+        mesh,
+        dm,
+        parts,
+        ties,
+        rail_lines,
+        pad_lines,
+        materials,
+        section,
+        xr,
+        float(rail_height),
+        pads,
+        cell_D[inv],
+        timings,
+    )
