@@ -57,7 +57,7 @@ def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dic
     from railvti.fem.dofs import DofMap
     from railvti.fem.hht import HHTParameters, effective_matrix
     from railvti.fem.solvers import factorize
-    from railvti.mesh.track3d import preset_mesh
+    from railvti.mesh.trackmesh import preset_mesh
 
     from railvti.model import assemble_track
     from railvti.track.track3d import build_track3d

@@ -28,7 +28,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from railvti.mesh.track3d import MeshPreset, preset_geometry
+from railvti.mesh.trackmesh import MeshPreset, preset_geometry
 
 from railvti.analysis.transient import run
 from railvti.config import ModelKind, RunConfig

@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 from railvti.fem.dofs import DofMap
-from railvti.mesh.track3d import Boundary, MeshPreset
+from railvti.mesh.trackmesh import Boundary, MeshPreset
 
 from railvti.analysis.receptance import reduced_model
 from railvti.analysis.static import LoadPoint, axle_load

@@ -31,11 +31,11 @@ import numpy as np
 
 from railvti.fem.hht import HHTState
 
-from ._signals import signals_deferred
 from .choices import CHECKPOINT_FILE
 from .config import ModelKind, RunConfig
 from .configio import RANGE, check_ranges
 from .errors import CheckpointError
+from .interrupts import signals_deferred
 from .output.tables import null_nan
 
 __all__ = [

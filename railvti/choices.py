@@ -28,13 +28,13 @@ MODEL_KINDS: tuple[str, ...] = ("2d", "3d")
 #: :data:`railvti.sweep.PAIRS` keys: vehicle/track pairs of a sweep
 MODEL_PAIRS: tuple[str, ...] = ("2d", "3d", "3d-on-2d", "2d-on-3d")
 
-#: :class:`railvti.mesh.track3d.MeshPreset` values, coarsest first
+#: :class:`railvti.mesh.trackmesh.MeshPreset` values, coarsest first
 MESH_PRESETS: tuple[str, ...] = ("coarse", "default", "fine")
 
 #: ``MeshPreset.DEFAULT.value``
 DEFAULT_MESH_PRESET = "default"
 
-#: :class:`railvti.mesh.track3d.Boundary` values (faces that can carry infinite elements)
+#: :class:`railvti.mesh.trackmesh.Boundary` values (faces that can carry infinite elements)
 BOUNDARIES: tuple[str, ...] = ("left_side", "right_side", "bottom", "start_end", "finish_end")
 
 #: :class:`railvti.analysis.static.LoadPoint` values

@@ -296,7 +296,7 @@ def plausibility_warnings(config: RunConfig) -> list[str]:
 
 def _critical_speed(config: RunConfig) -> tuple[float, str]:
     """The track's critical speed (m/s) and what it is."""
-    from railvti.mesh.track3d import MaterialId
+    from railvti.mesh.trackmesh import MaterialId
     from railvti.track.critical import rayleigh_wave_speed, winkler_critical_speed
     from railvti.track.materials import Materials
 

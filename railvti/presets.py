@@ -40,7 +40,7 @@ __all__ = [
     "Preset",
     "PRESETS",
     "get_preset",
-    "Quantity",
+    "DerivedParameter",
     "derived_quantities",
     "NGUYEN2014",
     "ABAQUS_DEFAULT_HHT_ALPHA",
@@ -163,7 +163,7 @@ def get_preset(name: str) -> Preset:
 
 
 @dataclass(frozen=True)
-class Quantity:
+class DerivedParameter:
     """A quantity given by the paper and recomputed from its formula.
 
     Attributes
@@ -204,7 +204,7 @@ def _pct(q_derived: float, q_table: float) -> str:
     return f"{100.0 * (q_derived - q_table) / q_table:+.1f} %"
 
 
-def derived_quantities(preset: Preset) -> list[Quantity]:
+def derived_quantities(preset: Preset) -> list[DerivedParameter]:
     """Formula values of the paper's derived quantities next to its published ones.
 
     Table values are those of the nguyen2014 paper (Table 1, Table 3, text);
@@ -230,7 +230,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
 
     massless = preset.ballast_mass is BallastMass.NONE
     q = [
-        Quantity(
+        DerivedParameter(
             "ballast_mass",
             "m_ba",
             paper(646.0),
@@ -250,7 +250,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
                 else "."
             ),
         ),
-        Quantity(
+        DerivedParameter(
             "subgrade_stiffness",
             "k_c",
             paper(80e6),
@@ -260,7 +260,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             f"Eq. 4 gives {k_c / 1e6:.1f} MN/m; Table 3 lists 80 MN/m "
             f"({_pct(k_c, 80e6)}); the preset keeps the table value.",
         ),
-        Quantity(
+        DerivedParameter(
             "ballast_damping",
             "c_b",
             paper(0.0253e6),
@@ -270,7 +270,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             "0.1 x 2 sqrt(k_b m_t) with the half-sleeper mass m_t (the paper prints m_l); "
             "agrees with Table 3 to its 3 digits.",
         ),
-        Quantity(
+        DerivedParameter(
             "subgrade_damping",
             "c_c",
             paper(0.0455e6),
@@ -280,7 +280,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             "0.1 x 2 sqrt(k_c m_ba) with Table 3's k_c = 80 MN/m and m_ba = 646 kg; "
             f"with the Eq. 3/4 values it would be {c_c_formula / 1e3:.1f} kN s/m.",
         ),
-        Quantity(
+        DerivedParameter(
             "ballast_modulus",
             "E_b",
             paper(68.44e6),
@@ -290,7 +290,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             f"Eq. 6 from k_b gives {E_b / 1e6:.2f} MN/m^2 vs 68.44 in Table 3 "
             "(last-digit rounding).",
         ),
-        Quantity(
+        DerivedParameter(
             "rayleigh_alpha",
             "alpha",
             paper(23.445),
@@ -300,7 +300,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             f"xi = {preset.damping_ratio:g} on [{w1:g}, {w2:g}] rad/s; the preset stores "
             f"alpha = {preset.track.rayleigh_alpha:g}.",
         ),
-        Quantity(
+        DerivedParameter(
             "rayleigh_beta",
             "beta",
             paper(9.9502e-5),
@@ -310,7 +310,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             f"xi = {preset.damping_ratio:g} on [{w1:g}, {w2:g}] rad/s; the preset stores "
             f"beta = {preset.track.rayleigh_beta:g}.",
         ),
-        Quantity(
+        DerivedParameter(
             "hertz_coefficient",
             "C_H",
             paper(9.351e10),
@@ -319,7 +319,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             "Eq. 15",
             "2E/(3(1-nu^2)) (r_r r_w)^(1/4); the paper quotes 9.351e10 N/m^1.5 in the text.",
         ),
-        Quantity(
+        DerivedParameter(
             "static_wheel_load",
             "P",
             None,
@@ -330,7 +330,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             "on the sleeper (and 85 kN in the static receptance test); neither equals the "
             f"Table 3 wheel load of {P / 1e3:.2f} kN.",
         ),
-        Quantity(
+        DerivedParameter(
             "car_body_frequency",
             "f_c",
             paper(0.79107),
@@ -340,7 +340,7 @@ def derived_quantities(preset: Preset) -> list[Quantity]:
             "2-DOF eigenproblem of the 1/8 car with the wheelset fixed: m_c = M_c/8, "
             f"m_b = M_b/4, k2v/2, k1v; {f_car:.5f} Hz vs 0.79107 Hz.",
         ),
-        Quantity(
+        DerivedParameter(
             "bogie_frequency",
             "f_b",
             paper(5.59980),

@@ -22,7 +22,7 @@ _SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle",
 #: :func:`code_version`, so that editing a report does not run a study again
 PRESENTATION_SOURCES = (
     "railvti/cli/",
-    "railvti/report.py",
+    "railvti/sweep_report.py",
     "railvti/studies.py",
     "railvti/output/plots.py",
     "railvti/irregularity_report.py",

@@ -657,7 +657,7 @@ def _completed(folder: Path, case: Case) -> dict | None:
 
 def _write_case(cases_dir: Path, case: Case, outcome: Outcome, plots: bool) -> dict:
     """Write one case's outputs atomically; returns its row of ``cases.csv``."""
-    from .compare import case_figures
+    from .paper_case import case_figures
     from .results import Quantity
 
     r = outcome.result

@@ -90,16 +90,23 @@ RULES: tuple[Rule, ...] = (
         allow=(),
     ),
     Rule(
-        "railvti._signals, railvti.provenance and railvti.heap import nothing of the "
+        "railvti.interrupts, railvti.provenance and railvti.heap import nothing of the "
         "project (the CLI, the checkpoints and the driver stand on them)",
-        scope=(R + "_signals", R + "provenance", R + "heap"),
+        scope=(R + "interrupts", R + "provenance", R + "heap"),
         allow=(),
     ),
     Rule(
         "railvti.checkpoint sits below the driver: it must not import railvti.model, "
-        "analysis, studies, sweep, report or cli",
+        "analysis, studies, sweep, sweep_report or cli",
         scope=(R + "checkpoint",),
-        deny=(R + "model", R + "analysis", R + "studies", R + "sweep", R + "report", R + "cli"),
+        deny=(
+            R + "model",
+            R + "analysis",
+            R + "studies",
+            R + "sweep",
+            R + "sweep_report",
+            R + "cli",
+        ),
     ),
     Rule(
         "railvti.signals and railvti.units import nothing of the project but railvti.errors",
@@ -108,7 +115,7 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "railvti.output formats data it is given: it must not import railvti.results, "
-        "analysis, model, studies, sweep, report or cli",
+        "analysis, model, studies, sweep, sweep_report or cli",
         scope=(R + "output",),
         deny=(
             R + "results",
@@ -116,7 +123,7 @@ RULES: tuple[Rule, ...] = (
             R + "model",
             R + "studies",
             R + "sweep",
-            R + "report",
+            R + "sweep_report",
             R + "cli",
         ),
     ),
@@ -132,20 +139,28 @@ RULES: tuple[Rule, ...] = (
         deny=(R + "results", R + "output", R + "model", R + "analysis", R + "studies", R + "cli"),
     ),
     Rule(
-        "railvti.model must not import railvti.analysis, studies, compare, sweep, report or cli",
+        "railvti.model must not import railvti.analysis, studies, paper_case, sweep, "
+        "sweep_report or cli",
         scope=(R + "model",),
-        deny=(R + "analysis", R + "studies", R + "compare", R + "sweep", R + "report", R + "cli"),
+        deny=(
+            R + "analysis",
+            R + "studies",
+            R + "paper_case",
+            R + "sweep",
+            R + "sweep_report",
+            R + "cli",
+        ),
     ),
     Rule(
-        "railvti.analysis must not import railvti.studies, compare, sweep, report or cli",
+        "railvti.analysis must not import railvti.studies, paper_case, sweep, sweep_report or cli",
         scope=(R + "analysis",),
-        deny=(R + "studies", R + "compare", R + "sweep", R + "report", R + "cli"),
+        deny=(R + "studies", R + "paper_case", R + "sweep", R + "sweep_report", R + "cli"),
     ),
     Rule(
-        "railvti.studies and railvti.compare sit below the sweep: they must not import "
-        "railvti.sweep or railvti.report",
-        scope=(R + "studies", R + "compare"),
-        deny=(R + "sweep", R + "report"),
+        "railvti.studies and railvti.paper_case sit below the sweep: they must not import "
+        "railvti.sweep or railvti.sweep_report",
+        scope=(R + "studies", R + "paper_case"),
+        deny=(R + "sweep", R + "sweep_report"),
     ),
     Rule(
         "nothing imports railvti.cli but railvti.cli (and the console entry point)",
@@ -376,7 +391,7 @@ def test_checker_reports_file_line_module_and_rule():
         ),
         ("railvti.mesh.vtkio", "from railvti.track import rail", "railvti.mesh may"),
         ("railvti.vehicle.parts", "from railvti.contact.hertz import HertzLaw", "railvti.vehicle"),
-        ("railvti.vehicle.parts", "import railvti.mesh.track3d", "railvti.vehicle"),
+        ("railvti.vehicle.parts", "import railvti.mesh.trackmesh", "railvti.vehicle"),
         ("railvti.contact.hertz", "from railvti.vehicle import params", "railvti.contact"),
         ("railvti.contact.hertz", "from ..mesh import grading", "railvti.contact"),
         ("railvti.track.rail", "from railvti.contact.hertz import HertzLaw", "railvti.track"),
@@ -386,14 +401,14 @@ def test_checker_reports_file_line_module_and_rule():
         ("railvti.choices", "from railvti.contact.irregularity import Preset", "railvti.choices"),
         ("railvti.signals", "from .results import Result", "railvti.signals and railvti.units"),
         (
-            "railvti._signals",
+            "railvti.interrupts",
             "from .errors import ConfigError",
-            "railvti._signals, railvti.provenance",
+            "railvti.interrupts, railvti.provenance",
         ),
         (
             "railvti.provenance",
             "from .config import RunConfig",
-            "railvti._signals, railvti.provenance",
+            "railvti.interrupts, railvti.provenance",
         ),
         ("railvti.checkpoint", "from .model import build_model", "railvti.checkpoint sits"),
         ("railvti.checkpoint", "from .analysis import transient", "railvti.checkpoint sits"),
@@ -432,11 +447,11 @@ def test_checker_catches_each_rule(module, source, rule):
     "module, is_package, source",
     [
         ("railvti.fem.elements", True, "from .hex8 import hex8_matrices\nfrom ..errors import E"),
-        ("railvti.mesh.track3d", False, "from railvti.fem.elements.hex8 import x"),
+        ("railvti.mesh.trackmesh", False, "from railvti.fem.elements.hex8 import x"),
         (
             "railvti.track.track3d",
             False,
-            "from railvti.mesh.track3d import TrackMesh3D\nfrom .parts import Track",
+            "from railvti.mesh.trackmesh import TrackMesh3D\nfrom .parts import Track",
         ),
         ("railvti.signals", False, "from .errors import ConfigError"),
         (

@@ -68,7 +68,7 @@ def test_console_script_help():
 
 def test_choices_equal_their_enums():
     from railvti.contact.irregularity import preset_names
-    from railvti.mesh.track3d import Boundary, MeshPreset
+    from railvti.mesh.trackmesh import Boundary, MeshPreset
 
     from railvti.analysis.static import LoadPoint
     from railvti.config import ModelKind, RunConfig

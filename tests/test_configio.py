@@ -230,7 +230,7 @@ def test_non_dataclass_arguments_are_programming_errors():
 
 
 def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
-    from railvti.mesh.track3d import Boundary, MeshPreset
+    from railvti.mesh.trackmesh import Boundary, MeshPreset
 
     from railvti.config import RunConfig, load_config
 

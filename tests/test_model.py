@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 from railvti.fem.dofs import DofMap
-from railvti.mesh.track3d import preset_mesh
+from railvti.mesh.trackmesh import preset_mesh
 
 from railvti.analysis.static import LoadPoint, static3d
 from railvti.config import ModelKind, RunConfig

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from railvti.fem.dofs import DofMap
 from railvti.fem.errors import FemError
-from railvti.mesh.track3d import Boundary, MeshPreset
+from railvti.mesh.trackmesh import Boundary, MeshPreset
 
 from examples import second_peak_sensitivity as sps
 from railvti.analysis.static import build_track3d_model

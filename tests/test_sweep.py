@@ -116,10 +116,15 @@ def test_the_code_version_covers_the_numerics_not_the_presentation():
         "railvti/results.py",
         "output/tables.py",
         "railvti/sweep.py",
-        "railvti/compare.py",
+        "railvti/paper_case.py",
     ):
         assert module in names, module
-    for module in ("railvti/report.py", "cli/envelope.py", "output/plots.py", "railvti/studies.py"):
+    for module in (
+        "railvti/sweep_report.py",
+        "cli/envelope.py",
+        "output/plots.py",
+        "railvti/studies.py",
+    ):
         assert module not in names, module
     assert code_version().startswith("0.") and len(code_version().split("+")[1]) == 12
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-from railvti.mesh.track3d import Boundary
+from railvti.mesh.trackmesh import Boundary
 
 from railvti.analysis.receptance import receptance3d
 from railvti.analysis.static import LoadPoint, axle_load

@@ -19,7 +19,7 @@ from railvti.fem.elements.hex8 import Hex8Formulation, hex8_stiffness
 from railvti.fem.errors import FemError
 from railvti.fem.materials import isotropic_D
 from railvti.fem.solvers import factorize
-from railvti.mesh.track3d import (
+from railvti.mesh.trackmesh import (
     Boundary,
     MeshResolution,
     Rail,

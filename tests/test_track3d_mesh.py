@@ -1,4 +1,4 @@
-"""Structured hexahedral mesh of the 3D ballasted track (mesh/track3d.py)."""
+"""Structured hexahedral mesh of the 3D ballasted track (mesh/trackmesh.py)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 from railvti.fem.errors import FemError
-from railvti.mesh.track3d import (
+from railvti.mesh.trackmesh import (
     REGION_MATERIAL,
     Boundary,
     MaterialId,

@@ -7,7 +7,7 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from railvti.fem.solvers import Backend, factorize
-from railvti.mesh.track3d import MeshPreset, Rail, Region
+from railvti.mesh.trackmesh import MeshPreset, Rail, Region
 
 from railvti.analysis.receptance import reduced_model
 from railvti.analysis.static import LoadPoint, axle_load, build_track3d_model, static3d

@@ -8,7 +8,7 @@ import meshio
 import numpy as np
 import pytest
 from railvti.fem.errors import FemError
-from railvti.mesh.track3d import preset_mesh
+from railvti.mesh.trackmesh import preset_mesh
 from railvti.mesh.vtkio import PVDWriter, field_name, render_mesh_png, write_vtu
 
 

@@ -36,7 +36,7 @@ import numpy as np
 
 from railvti.analysis.receptance import receptance3d
 from railvti.analysis.static import LoadPoint
-from railvti.mesh.track3d import Boundary, MeshPreset
+from railvti.mesh.trackmesh import Boundary, MeshPreset
 from railvti.output.tables import null_nan
 from railvti.signals import RESONANCE_BANDS, band_peaks
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from railvti.fem.solvers import factorize
-from railvti.mesh.track3d import Rail
+from railvti.mesh.trackmesh import Rail
 from railvti.track.track2d import Track2D
 from railvti.track.track3d import Track3D
 

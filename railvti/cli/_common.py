@@ -166,7 +166,7 @@ def frequencies_from_args(args) -> np.ndarray:
 def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunConfig:
     """The run configuration ``base`` (default: of ``--config``, or the preset) with the
     options given."""
-    from railvti.mesh.track3d import Boundary, MeshPreset
+    from railvti.mesh.trackmesh import Boundary, MeshPreset
 
     from ..config import ModelKind, RunConfig, load_config
 

@@ -30,9 +30,9 @@ import socket
 from collections.abc import Iterator
 from pathlib import Path
 
-from .._signals import signals_deferred
 from ..choices import CHECKPOINT_FILE
 from ..errors import ConfigError
+from ..interrupts import signals_deferred
 
 __all__ = [
     "add_out_option",

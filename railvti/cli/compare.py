@@ -36,7 +36,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from ..report import compare_sweep
+    from ..sweep_report import compare_sweep
 
     for path in compare_sweep(args.folder, a=args.base, b=args.against):
         print(f"  wrote {path}")

@@ -50,7 +50,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from railvti.mesh.track3d import Boundary
+    from railvti.mesh.trackmesh import Boundary
 
     from ..analysis.convergence import receptance_convergence
 

@@ -51,7 +51,7 @@ def register(subparsers) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from railvti.mesh.track3d import MaterialId, Region, preset_mesh
+    from railvti.mesh.trackmesh import MaterialId, Region, preset_mesh
     from railvti.mesh.vtkio import render_mesh_png, write_vtu
 
     # the same box options as `static`/`receptance --model 3d`: this writes the mesh they solve

@@ -34,7 +34,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from ..compare import paper_case
+    from ..paper_case import paper_case
 
     with output_folder(args.out, args.overwrite) as folder:
         case = paper_case(

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 from ..choices import DEFAULT_PARAMETER_PRESET, PARAMETER_PRESETS
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ..presets import Quantity
+    from ..presets import DerivedParameter
 
 __all__ = ["register", "run", "format_table", "as_json"]
 
@@ -45,7 +45,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def _scale(q: Quantity) -> tuple[float, str]:
+def _scale(q: DerivedParameter) -> tuple[float, str]:
     """Engineering prefix for force-based units (N..., Pa); others stay SI."""
     if not (q.unit.startswith("N") or q.unit == "Pa"):
         return 1.0, q.unit
@@ -64,7 +64,7 @@ def _num(x: float | None, factor: float) -> str:
     return f"{x / factor:.5g}"
 
 
-def format_table(quantities: list[Quantity]) -> str:
+def format_table(quantities: list[DerivedParameter]) -> str:
     """Text table of ``quantities`` with numbered notes below."""
     header = ("quantity", "symbol", "table", "formula", "unit", "equation")
     rows = []
@@ -95,7 +95,7 @@ def format_table(quantities: list[Quantity]) -> str:
     return "\n".join(lines)
 
 
-def as_json(quantities: list[Quantity]) -> dict:
+def as_json(quantities: list[DerivedParameter]) -> dict:
     """JSON-ready mapping of ``quantities`` (SI values)."""
     return {
         q.name: {

@@ -1,7 +1,7 @@
 """Materials of the 3D track: an elastic solid plus Rayleigh damping per material id.
 
-The cells of :class:`railvti.mesh.track3d.TrackMesh3D` carry a
-:class:`~railvti.mesh.track3d.MaterialId`; :class:`Materials` maps each id to a
+The cells of :class:`railvti.mesh.trackmesh.TrackMesh3D` carry a
+:class:`~railvti.mesh.trackmesh.MaterialId`; :class:`Materials` maps each id to a
 :class:`TrackMaterial`, i.e. a :class:`railvti.fem.materials.ElasticMaterial`
 (the material law) and a :class:`railvti.fem.damping.RayleighDamping`.
 
@@ -25,7 +25,7 @@ import numpy as np
 from railvti.fem.damping import RayleighDamping
 from railvti.fem.errors import FemError
 from railvti.fem.materials import ElasticMaterial
-from railvti.mesh.track3d import MaterialId
+from railvti.mesh.trackmesh import MaterialId
 
 from .params import NGUYEN2014_TRACK, TrackParams
 

@@ -2,7 +2,7 @@
 
 Components
 ----------
-* **Continuum**: hex8 bricks of :class:`railvti.mesh.track3d.TrackMesh3D`, Wilson
+* **Continuum**: hex8 bricks of :class:`railvti.mesh.trackmesh.TrackMesh3D`, Wilson
   incompatible-modes stiffness (:attr:`Hex8Formulation.INCOMPATIBLE`),
   consistent mass, materials of :meth:`Materials.from_params` (Table 3 moduli
   and densities, assumed Poisson ratios). Rayleigh damping
@@ -75,7 +75,7 @@ from railvti.fem.elements.hex8 import Hex8Formulation, hex8_mass, hex8_stiffness
 from railvti.fem.elements.infinite import infinite_stiffness, lysmer_damping
 from railvti.fem.errors import FemError
 from railvti.fem.materials import isotropic_D
-from railvti.mesh.track3d import (
+from railvti.mesh.trackmesh import (
     Boundary,
     MeshPreset,
     Rail,

@@ -2,7 +2,7 @@
 
 The paper's section "Comparison between 2D and 3D results", point by point: for
 every case the sweep ran with both models (same profile, speed and varied
-values), each compared quantity (:func:`railvti.compare.case_figures`) in 2D and
+values), each compared quantity (:func:`railvti.paper_case.case_figures`) in 2D and
 in 3D and their ratio; per speed the DAF envelopes; and the paper's findings,
 each next to what the sweep measured and whether it agrees. The verdicts are
 computed from the sweep's numbers; the paper's values are shown, never used.
@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from .choices import MODEL_PAIRS
-from .compare import CONTACT_FREQUENCY, PAPER_BOGIE_FREQUENCY_HZ
 from .errors import RailvtiError
+from .paper_case import CONTACT_FREQUENCY, PAPER_BOGIE_FREQUENCY_HZ
 
 __all__ = [
     "SweepCases",
@@ -74,7 +74,7 @@ class SweepCases:
     folder : Path
     records : list of dict
         Per case: ``model``, ``profile``, ``speed_kmh``, ``varied`` (dict) and
-        ``figures`` (:func:`railvti.compare.case_figures`).
+        ``figures`` (:func:`railvti.paper_case.case_figures`).
     """
 
     folder: Path

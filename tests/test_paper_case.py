@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from railvti.compare import _long_2d_length, paper_case
 from railvti.config import RunConfig
+from railvti.paper_case import _long_2d_length, paper_case
 from railvti.signals import dominant_frequency
 from railvti.track.track3d import Track3DOptions
 

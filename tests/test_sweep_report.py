@@ -1,4 +1,4 @@
-"""The 2D-vs-3D report of a sweep (railvti.report, ``railvti compare``)."""
+"""The 2D-vs-3D report of a sweep (railvti.sweep_report, ``railvti compare``)."""
 
 import csv
 import json
@@ -10,9 +10,9 @@ from test_sweep import read_rows
 
 from railvti.analysis.transient import run
 from railvti.cli import main
-from railvti.compare import CONTACT_FREQUENCY, case_figures
-from railvti.report import compare_sweep, load_sweep_cases, vehicle_track_split
+from railvti.paper_case import CONTACT_FREQUENCY, case_figures
 from railvti.sweep import Study, SweepOptions, run_sweep
+from railvti.sweep_report import compare_sweep, load_sweep_cases, vehicle_track_split
 
 SPEEDS = (200.0, 280.0, 360.0)
 
