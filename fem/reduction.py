@@ -387,8 +387,34 @@ def rational_krylov_model(
     """
     t0 = time.perf_counter()
     K, M, C = (sp.csc_matrix(X) for X in (K, M, C))
-    m = K.shape[0]
     fs, cs = np.asarray(f), np.asarray(c)
+    _check_reduction_inputs(K, M, C, fs, cs, fmin, fmax, n_initial, n_moments, tol, max_shifts)
+    shifts = _ShiftSolver(
+        K, M, C, fs, n_moments, fill_reducing_ordering(K) if ordering is None else ordering
+    )
+    basis = _ProjectedBasis((K, M, C))
+    nodes = list(np.linspace(np.sqrt(fmin), np.sqrt(fmax), n_initial) ** 2)
+    for fr in nodes:
+        basis.add(shifts.moments(fr))
+    errors, worst, converged = _refine(basis, shifts, nodes, fs, cs, tol, max_shifts)
+    V, (Kr, Mr, Cr) = basis.result()
+    stats = ReductionStats(
+        reduced_dofs=int(K.shape[0]),
+        shifts=len(nodes),
+        shift_hz=sorted(float(x) for x in nodes),
+        midpoint_errors=sorted(errors),
+        max_error=float(worst) if converged else None,
+        nnz_lu=shifts.nnz_lu,
+        restriction_time_s=0.0,
+        factor_time_s=shifts.factor_time_s,
+        total_time_s=time.perf_counter() - t0,
+    )
+    return ReducedModel(V, Mr, Cr, Kr, V.T @ fs, stats)
+
+
+def _check_reduction_inputs(K, M, C, fs, cs, fmin, fmax, n_initial, n_moments, tol, max_shifts):
+    """Raise :class:`FemError` on inconsistent shapes or parameters."""
+    m = K.shape[0]
     if K.shape != (m, m) or M.shape != K.shape or C.shape != K.shape:
         raise FemError(f"K, M, C must be square of one shape, got {K.shape}, {M.shape}, {C.shape}")
     if fs.shape != (m,) or cs.shape != (m,):
@@ -402,58 +428,98 @@ def rational_krylov_model(
             f"need n_initial >= 2, n_moments >= 1, max_shifts >= n_initial and "
             f"tol > 0, got {n_initial}, {n_moments}, {max_shifts}, {tol}"
         )
-    perm = fill_reducing_ordering(K) if ordering is None else ordering
-    t_fac = 0.0
-    nnz_lu = 0
 
-    def exact(fr):
-        nonlocal t_fac, nnz_lu
-        w = 2 * np.pi * fr
+
+class _ShiftSolver:
+    """The exact response at a shift: one complex factorisation, its Taylor coefficients.
+
+    Keeps the factorisations' time and largest fill for :class:`ReductionStats`.
+    """
+
+    def __init__(self, K, M, C, f: np.ndarray, n_moments: int, ordering: np.ndarray):
+        self.K, self.M, self.C, self.f = K, M, C, f
+        self.n_moments, self.ordering = n_moments, ordering
+        self.factor_time_s = 0.0
+        self.nnz_lu = 0
+
+    def moments(self, frequency: float) -> list[np.ndarray]:
+        """``u_0 .. u_{q-1}`` about ``w_j = 2 pi frequency``, each shape (m,), complex."""
+        K, M, C = self.K, self.M, self.C
+        w = 2 * np.pi * frequency
         t1 = time.perf_counter()
-        F = factorize(K - (w * w) * M + (1j * w) * C, Backend.SUPERLU, ordering=perm)
-        t_fac += time.perf_counter() - t1
-        nnz_lu = max(nnz_lu, F.nnz_factor())
-        # Taylor coefficients of u(w) about w_j: A_j u_m = (2 w_j M - i C) u_{m-1} + M u_{m-2}
-        us = [F.solve(fs)]
+        F = factorize(K - (w * w) * M + (1j * w) * C, Backend.SUPERLU, ordering=self.ordering)
+        self.factor_time_s += time.perf_counter() - t1
+        self.nnz_lu = max(self.nnz_lu, F.nnz_factor())
+        # A_j u_m = (2 w_j M - i C) u_{m-1} + M u_{m-2}
+        us = [F.solve(self.f)]
         prev = np.zeros_like(us[0])
-        for _ in range(n_moments - 1):
+        for _ in range(self.n_moments - 1):
             nxt = F.solve((2 * w) * (M @ us[-1]) - 1j * (C @ us[-1]) + M @ prev)
             prev = us[-1]
             us.append(nxt)
         return us
 
-    # the basis in one column-major buffer (grown by doubling): orthogonalised against and
-    # projected with in place, never held twice
-    basis = {"V": np.empty((m, 64), order="F"), "k": 0, "r": [np.zeros((0, 0))] * 3}
 
-    def add(us):
+class _ProjectedBasis:
+    """An orthonormal real basis ``V`` grown by blocks, with ``V^T B V`` of each matrix.
+
+    ``V`` lives in one column-major buffer grown by doubling, so that it is
+    orthogonalised against and projected with in place, never held twice; only the
+    new columns are multiplied when a block joins (incremental projection).
+    """
+
+    def __init__(self, matrices: tuple):
+        self.matrices = matrices
+        self.m = matrices[0].shape[0]
+        self._V = np.empty((self.m, 64), order="F")
+        self.k = 0
+        self._reduced = [np.zeros((0, 0)) for _ in matrices]
+
+    @property
+    def V(self) -> np.ndarray:
+        """The basis, shape (m, k): a view of the buffer."""
+        return self._V[:, : self.k]
+
+    def add(self, us: list[np.ndarray]) -> None:
+        """Add the real and imaginary parts of complex vectors ``us`` (each shape (m,))."""
         U = np.column_stack(us)
-        k = basis["k"]
-        q = _orth([basis["V"][:, :k]], np.concatenate([U.real, U.imag], axis=1))
+        q = _orth([self.V], np.concatenate([U.real, U.imag], axis=1))
         p = q.shape[1]
         if not p:
             return
-        if k + p > basis["V"].shape[1]:
-            grown = np.empty((m, max(2 * basis["V"].shape[1], k + p)), order="F")
-            grown[:, :k] = basis["V"][:, :k]
-            basis["V"] = grown
-        V0 = basis["V"][:, :k]
-        # incremental projection: only the new columns are multiplied
-        for i, B in enumerate((K, M, C)):
+        if self.k + p > self._V.shape[1]:
+            grown = np.empty((self.m, max(2 * self._V.shape[1], self.k + p)), order="F")
+            grown[:, : self.k] = self.V
+            self._V = grown
+        V0 = self.V
+        for i, B in enumerate(self.matrices):
             Bq = B @ q
-            R0, cq = basis["r"][i], V0.T @ Bq
-            basis["r"][i] = np.block([[R0, cq], [cq.T, q.T @ Bq]])
-        basis["V"][:, k : k + p] = q
-        basis["k"] = k + p
+            cq = V0.T @ Bq
+            self._reduced[i] = np.block([[self._reduced[i], cq], [cq.T, q.T @ Bq]])
+        self._V[:, self.k : self.k + p] = q
+        self.k += p
 
-    def reduced_output(freqs):
-        V = basis["V"][:, : basis["k"]]
-        Kr, Mr, Cr = (0.5 * (B + B.T) for B in basis["r"])
-        return SchurSweep(Kr, Mr, Cr, V.T @ fs).output(V.T @ cs, freqs)
+    def reduced(self) -> list[np.ndarray]:
+        """``V^T B V`` of each matrix, symmetrised, shape (k, k)."""
+        return [0.5 * (B + B.T) for B in self._reduced]
 
-    nodes = list(np.linspace(np.sqrt(fmin), np.sqrt(fmax), n_initial) ** 2)
-    for fr in nodes:
-        add(exact(fr))
+    def output(self, f: np.ndarray, c: np.ndarray, frequencies) -> np.ndarray:
+        """The reduced model's output ``c^T u`` at ``frequencies`` (Hz), complex."""
+        Kr, Mr, Cr = self.reduced()
+        return SchurSweep(Kr, Mr, Cr, self.V.T @ f).output(self.V.T @ c, frequencies)
+
+    def result(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The basis without the buffer's spare columns, and the reduced matrices."""
+        return self.V.copy(order="F"), self.reduced()
+
+
+def _refine(basis, shifts, nodes, fs, cs, tol, max_shifts):
+    """Adaptive midpoint refinement (module docstring): add shifts until every interval's
+    midpoint error is below ``tol`` or the budget is spent.
+
+    Appends the new shifts to ``nodes``; returns the midpoint errors ``[(Hz, error)]``,
+    the largest error that passed, and whether every interval passed.
+    """
     intervals = list(zip(nodes[:-1], nodes[1:], strict=True))
     errors: list[tuple[float, float]] = []
     worst = 0.0
@@ -472,10 +538,10 @@ def rational_krylov_model(
             if not intervals:
                 break
         mids = [np.sqrt(a * b) for a, b in intervals]
-        Hr = reduced_output(mids)
+        Hr = basis.output(fs, cs, mids)
         nxt = []
         for (a, b), fm, hr in zip(intervals, mids, Hr, strict=True):
-            us = exact(fm)
+            us = shifts.moments(fm)
             he = cs @ us[0]
             if he != 0:
                 err = float(abs(hr - he) / abs(he))
@@ -486,23 +552,9 @@ def rational_krylov_model(
             log.info(
                 "reduced model: %.1f Hz, output error %.2e (%d shifts)", fm, err, len(nodes) + 1
             )
-            add(us)
+            basis.add(us)
             nodes.append(fm)
             if err >= tol:
                 nxt += [(a, fm), (fm, b)]
         intervals = nxt if converged else []
-    V = basis["V"][:, : basis["k"]].copy(order="F")  # drop the buffer's spare columns
-    Kr, Mr, Cr = (0.5 * (B + B.T) for B in basis["r"])
-    basis.clear()
-    stats = ReductionStats(
-        reduced_dofs=int(m),
-        shifts=len(nodes),
-        shift_hz=sorted(float(x) for x in nodes),
-        midpoint_errors=sorted(errors),
-        max_error=float(worst) if converged else None,
-        nnz_lu=nnz_lu,
-        restriction_time_s=0.0,
-        factor_time_s=t_fac,
-        total_time_s=time.perf_counter() - t0,
-    )
-    return ReducedModel(V, Mr, Cr, Kr, V.T @ fs, stats)
+    return errors, worst, converged
