@@ -707,9 +707,65 @@ def build_track_mesh(
     o = options if options is not None else _DEFAULT_OPTIONS
     x, cell_in_sleeper = _x_planes(g, o)
     Y, Z, hc, (k_seat, k_end, k_toe, m), (j_f, j_sb) = _cross_section(g, o)
-    nx, (ny, nz) = x.size, Y.shape
+    grid = _NodeGrid(x.size, *Y.shape)
+    region, stride = _classify_cells(g, o, grid, cell_in_sleeper, hc, (k_end, k_toe), (j_f, j_sb))
+    I, J, K = np.nonzero(region)
+    S = stride[J]
+    reg = region[I, J, K].astype(np.int32)
+    cells, new_id, used = _hexahedra(grid, I, J, K, S)
+    gi, gj, gk = np.unravel_index(np.flatnonzero(used), grid.shape)
+    points = np.column_stack([x[gi], Y[gj, gk], Z[gj, gk]])
+    h, hanging_masters, hanging_weights = _hanging_nodes(grid, x, stride, gi, gj, gk, new_id, used)
+    faces, face_cells = _boundary_faces(grid, cells, I, J, K, S)
+    mesh = TrackMesh3D(
+        geometry=g,
+        options=o,
+        points=points,
+        cells=cells,
+        material=_material_of(reg),
+        region=reg,
+        x_planes=x,
+        boundary_faces=MappingProxyType(faces),
+        boundary_face_cells=MappingProxyType(face_cells),
+        hanging=h.astype(np.int64),
+        hanging_masters=hanging_masters,
+        hanging_weights=hanging_weights,
+        _rail_seats=_rail_seats(g, o, grid, new_id, k_seat, m),
+    )
+    logger.info(
+        "3D track mesh: %d nodes (%d hanging), %d cells, %d DOFs",
+        mesh.n_nodes,
+        h.size,
+        mesh.n_cells,
+        mesh.n_dofs,
+    )
+    return mesh
 
-    # ---- cell classification on the full (nx-1, ny-1, nz-1) grid
+
+@dataclass(frozen=True)
+class _NodeGrid:
+    """The full structured node grid (nx, ny, nz) before unused nodes are dropped."""
+
+    nx: int
+    ny: int
+    nz: int
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self.nx, self.ny, self.nz
+
+    def nid(self, i, j, k):
+        """Flat index of node ``(i, j, k)`` (arrays broadcast)."""
+        return (i * self.ny + j) * self.nz + k
+
+
+def _classify_cells(g, o, grid, cell_in_sleeper, hc, columns, rows):
+    """Region of every cell of the full (nx-1, ny-1, nz-1) grid, 0 where there is none
+    (outside the section, or covered by a coarse subgrade cell), and the x-stride of
+    every cell layer (subgrade layers counted from the formation down), shape (ny-1,)."""
+    nx, ny, nz = grid.shape
+    k_end, k_toe = columns
+    j_f, j_sb = rows
     jc = np.arange(ny - 1)[None, :, None]
     col = hc[None, None, :]
     under = col < k_end
@@ -729,7 +785,6 @@ def build_track_mesh(
         [Region.SUBGRADE, Region.BALLAST, Region.SHOULDER, Region.SLEEPER, crib],
         default=0,
     ).astype(np.int8)
-    # x-stride of every cell layer (subgrade layers counted from the formation down)
     stride = np.ones(ny - 1, dtype=np.int64)
     stride[:j_f] = o.layer_x_stride[::-1]
     if (nx - 1) % stride.max():
@@ -740,97 +795,83 @@ def build_track_mesh(
         )
     region = np.array(np.broadcast_to(region, (nx - 1, ny - 1, nz - 1)))
     region[np.arange(nx - 1)[:, None] % stride[None, :] != 0, :] = 0  # covered by coarse cells
-    I, J, K = np.nonzero(region)
-    S = stride[J]
-    reg = region[I, J, K].astype(np.int32)
+    return region, stride
 
-    # ---- hexahedra in VTK order on the full node grid, then compact the nodes
-    def nid(i, j, k):
-        return (i * ny + j) * nz + k
 
-    corners = (
-        (0, 0, 0),
-        (1, 0, 0),
-        (1, 1, 0),
-        (0, 1, 0),
-        (0, 0, 1),
-        (1, 0, 1),
-        (1, 1, 1),
-        (0, 1, 1),
-    )
-    full = np.stack([nid(I + di * S, J + dj, K + dk) for di, dj, dk in corners], axis=1)
-    used = np.zeros(nx * ny * nz, dtype=bool)
+#: the hexahedron's corners in VTK order, as (i, j, k) offsets on the node grid
+_HEX_CORNERS = (
+    (0, 0, 0),
+    (1, 0, 0),
+    (1, 1, 0),
+    (0, 1, 0),
+    (0, 0, 1),
+    (1, 0, 1),
+    (1, 1, 1),
+    (0, 1, 1),
+)
+
+
+def _hexahedra(grid, I, J, K, S):
+    """Cells of origin ``(I, J, K)`` and x-stride ``S`` on the full grid, compacted to the
+    used nodes: the connectivity (n_cells, 8), each grid node's new index and the mask
+    of used grid nodes."""
+    full = np.stack([grid.nid(I + di * S, J + dj, K + dk) for di, dj, dk in _HEX_CORNERS], axis=1)
+    used = np.zeros(grid.nx * grid.ny * grid.nz, dtype=bool)
     used[full] = True
     new_id = np.cumsum(used) - 1
-    cells = new_id[full].astype(np.int64)
-    gi, gj, gk = np.unravel_index(np.flatnonzero(used), (nx, ny, nz))
-    points = np.column_stack([x[gi], Y[gj, gk], Z[gj, gk]])
+    return new_id[full].astype(np.int64), new_id, used
 
-    # ---- hanging nodes: on a row whose layer below is coarser, off that layer's planes
+
+def _hanging_nodes(grid, x, stride, gi, gj, gk, new_id, used):
+    """Nodes on a row whose layer below is coarser, off that layer's planes: their
+    indices, their two masters along x (n, 2) and the linear weights (n, 2)."""
     s_below = np.where(gj > 0, stride[np.maximum(gj - 1, 0)], 1)
     h = np.flatnonzero(gi % s_below)
     i0 = gi[h] - gi[h] % s_below[h]
     i1 = i0 + s_below[h]
     t = (x[gi[h]] - x[i0]) / (x[i1] - x[i0])
-    hanging_masters = np.stack(
-        [new_id[nid(i0, gj[h], gk[h])], new_id[nid(i1, gj[h], gk[h])]], axis=1
-    ).astype(np.int64)
-    if not (used[nid(i0, gj[h], gk[h])].all() and used[nid(i1, gj[h], gk[h])].all()):
+    lo, hi = grid.nid(i0, gj[h], gk[h]), grid.nid(i1, gj[h], gk[h])
+    if not (used[lo].all() and used[hi].all()):
         raise FemError("a hanging node has no master node (internal mesh error)")
-    hanging_weights = np.stack([1.0 - t, t], axis=1)
+    masters = np.stack([new_id[lo], new_id[hi]], axis=1).astype(np.int64)
+    return h, masters, np.stack([1.0 - t, t], axis=1)
 
+
+def _material_of(reg: np.ndarray) -> np.ndarray:
+    """Material id of every cell from its region (:data:`REGION_MATERIAL`)."""
     lut = np.zeros(max(Region) + 1, dtype=np.int32)
     for r, mid in REGION_MATERIAL.items():
         lut[r] = mid
-    material = lut[reg]
+    return lut[reg]
 
-    # ---- boundary faces
+
+def _boundary_faces(grid, cells, I, J, K, S):
+    """The faces (n_faces, 4) and their cells of each :class:`Boundary`."""
     on = {
         Boundary.LEFT_SIDE: K == 0,
-        Boundary.RIGHT_SIDE: K == nz - 2,
+        Boundary.RIGHT_SIDE: K == grid.nz - 2,
         Boundary.BOTTOM: J == 0,
         Boundary.START_END: I == 0,
-        Boundary.FINISH_END: I + S == nx - 1,
+        Boundary.FINISH_END: I + S == grid.nx - 1,
     }
     faces, face_cells = {}, {}
     for b, mask in on.items():
         idx = np.flatnonzero(mask)
         face_cells[b] = idx
         faces[b] = cells[idx][:, list(HEX_FACE_LOCAL_NODES[b])]
+    return faces, face_cells
 
-    # ---- rail seats: sleeper-top nodes under each seat, table (n_sleepers, 2, n)
+
+def _rail_seats(g, o, grid, new_id, k_seat, m):
+    """Sleeper-top nodes under each rail seat, sorted, table (n_sleepers, 2, n)."""
     per_bay = o.nx_crib + o.nx_sleeper
     i0 = np.arange(g.n_sleepers) * per_bay + o.nx_crib // 2
     ii = i0[:, None] + np.arange(o.nx_sleeper + 1)[None, :]  # (ns, nxs+1)
     kr = m + k_seat + np.arange(o.nz_seat + 1)
     kl = m - k_seat - np.arange(o.nz_seat + 1)
     kk = np.stack([kl, kr])  # (2, nzs+1)
-    seats = new_id[nid(ii[:, None, :, None], ny - 1, kk[None, :, None, :])]
-    seats = np.sort(seats.reshape(g.n_sleepers, 2, -1), axis=-1)
-
-    mesh = TrackMesh3D(
-        geometry=g,
-        options=o,
-        points=points,
-        cells=cells,
-        material=material,
-        region=reg,
-        x_planes=x,
-        boundary_faces=MappingProxyType(faces),
-        boundary_face_cells=MappingProxyType(face_cells),
-        hanging=h.astype(np.int64),
-        hanging_masters=hanging_masters,
-        hanging_weights=hanging_weights,
-        _rail_seats=seats,
-    )
-    logger.info(
-        "3D track mesh: %d nodes (%d hanging), %d cells, %d DOFs",
-        mesh.n_nodes,
-        h.size,
-        mesh.n_cells,
-        mesh.n_dofs,
-    )
-    return mesh
+    seats = new_id[grid.nid(ii[:, None, :, None], grid.ny - 1, kk[None, :, None, :])]
+    return np.sort(seats.reshape(g.n_sleepers, 2, -1), axis=-1)
 
 
 def preset_mesh(
