@@ -1,15 +1,16 @@
-"""The one transient driver (railvti.analysis.transient) against the run before the re-layering.
+"""The one transient driver (railvti.analysis.transient) against a reference run of the 2D model.
 
-``tests/data/run2d_before_relayering.npz`` holds the histories of two 2D runs
-recorded at commit e58f918, before the driver, the coupled model and the
-named channels replaced ``simulate.run2d`` (issue 10). The driver must give
-the same numbers to round-off: the operations are the same, only the order of
-a few sums changed (e.g. a pad force ``k u_s - k u_r`` instead of
-``k (u_s - u_r)``) and the series contact solve starts from the last approach
-(converged to 1e-15 m either way), so agreement to 1e-9 of each signal's range
-is asked. The runs of then are reproduced with the start and margins of then:
-released at rest (``simulation.start = "rest"``), 20 m end margins; the moving
-start and the lead-in that replaced them are tested in ``test_start.py``.
+``tests/data/run2d_reference.npz`` holds the histories of two 2D runs (the paper's
+D11 case at 300 km/h, and 340 km/h on a smooth track with discrete ballast masses),
+recorded by a separate implementation of the 2D model (a driver written for the 2D
+model alone, ``simulate.run2d``, since removed; the file's ``commit`` names its
+source). The driver must give the same numbers to round-off: the
+operations are the same, only the order of a few sums differs (e.g. a pad force
+``k u_s - k u_r`` instead of ``k (u_s - u_r)``) and the series contact solve starts
+from the last approach (converged to 1e-15 m either way), so agreement to 1e-9 of
+each signal's range is asked. The reference runs start released at rest
+(``simulation.start = "rest"``) with 20 m end margins; the moving start and the
+lead-in are tested in ``test_start.py``.
 """
 
 from __future__ import annotations
@@ -24,11 +25,11 @@ from railvti.fem.hht import HHTParameters
 from railvti.config import RunConfig, StartState
 from railvti.track.track2d import BallastMass, Track2DOptions
 
-DATA = Path(__file__).parent / "data" / "run2d_before_relayering.npz"
+DATA = Path(__file__).parent / "data" / "run2d_reference.npz"
 
 
 def _then(cfg: RunConfig) -> RunConfig:
-    """``cfg`` with the start of e58f918: at rest, 20 m end margins."""
+    """``cfg`` with the reference runs' start: at rest, 20 m end margins."""
     return cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, start=StartState.REST, end_margin=20.0),
         output=dataclasses.replace(cfg.output, lead_in=0.0),
