@@ -1,9 +1,10 @@
 # Two set-up commands: `make run` and `make test`. Both install what is missing first.
+# `make docs` builds the documentation site into docs/_build/html (warnings are errors).
 VENV := .venv
 PY := $(VENV)/bin/python
 OUT ?= out
 
-.PHONY: install run test test-fast bench lint clean
+.PHONY: install run test test-fast bench lint docs clean
 
 install:
 	@bash scripts/install.sh
@@ -26,5 +27,10 @@ lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
+# the docs extra (Sphinx, numpydoc, myst-parser, furo) is installed on first use
+docs: install
+	@$(PY) -c "import sphinx, numpydoc, myst_parser, furo" 2>/dev/null || $(PY) -m pip install -q -e ".[docs]"
+	$(VENV)/bin/sphinx-build -W --keep-going -b html docs docs/_build/html
+
 clean:
-	rm -rf $(OUT) build *.egg-info
+	rm -rf $(OUT) build *.egg-info docs/_build docs/generated

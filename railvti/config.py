@@ -65,7 +65,7 @@ class StartState(enum.Enum):
     #: track and wheels in the quasi-static moving state, sprung bodies at rest
     #: (:func:`railvti.analysis.transient.moving_start`)
     MOVING = "moving"
-    #: everything at rest (ABAQUS's *STATIC step followed by *DYNAMIC): the wheels
+    #: everything at rest (ABAQUS's ``*STATIC`` step, then ``*DYNAMIC``): the wheels
     #: must follow the profile's slope at once, the first steps jump
     REST = "rest"
 

@@ -25,10 +25,10 @@ G = 9.81
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """Rigid multibody vehicle: car body, two bogies, four wheelsets.
+    """Rigid multibody vehicle: car body, two bogies, four wheelsets (SI units).
 
-    Attributes (SI)
-    ---------------
+    Attributes
+    ----------
     bogie_distance : float
         L_b, distance between bogie centres (m).
     wheelset_distance : float
