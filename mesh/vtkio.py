@@ -22,6 +22,8 @@ from pathlib import Path
 import numpy as np
 from railvti.fem.errors import FemError
 
+from railvti.atomic import atomic_file
+
 __all__ = [
     "field_name",
     "cell_blocks",
@@ -221,9 +223,10 @@ class PVDWriter:
         for t, name in self.steps:
             ET.SubElement(coll, "DataSet", timestep=repr(t), group="", part="0", file=name)
         ET.indent(root)
-        tmp = self.path.with_suffix(".pvd.tmp")
-        ET.ElementTree(root).write(tmp, encoding="utf-8", xml_declaration=True)
-        os.replace(tmp, self.path)
+        # rewritten at every frame: a reader (ParaView, a resumed run) and a kill
+        # find the previous collection or the new one, whole
+        with atomic_file(self.path, "wb") as fh:
+            ET.ElementTree(root).write(fh, encoding="utf-8", xml_declaration=True)
 
     def close(self) -> None:
         """Write the collection (also for an empty series)."""

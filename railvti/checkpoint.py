@@ -1,27 +1,26 @@
 """Checkpoints of a transient run: when to write them, what they hold, written atomically.
 
 A run with an output folder writes ``<out>/checkpoint.npz`` every
-:attr:`Checkpointing.every_steps` steps or :attr:`Checkpointing.every_seconds`
-of wall time, and when it is interrupted (Ctrl-C, SIGTERM). The file holds what
-the next step needs and what the outputs so far do not: the integrator's state
-(:class:`railvti.fem.hht.HHTState`), the wheel-rail coupling's own state, the
-static start, the Newton iterations per step, the VTK frames written, the
-resolved configuration and the :func:`~railvti.provenance.code_version`. The
-recorded channels are in ``<out>/probes.npy`` already (flushed before each
-checkpoint). :func:`railvti.analysis.transient.resume` continues from it and
-ends with the outputs of an uninterrupted run, bit for bit but for the timings
-and solve counts.
+:attr:`Checkpointing.every_steps` steps or :attr:`Checkpointing.every_seconds` of
+wall time, and when it is interrupted (Ctrl-C, SIGTERM). The file holds what the
+next step needs and what the outputs so far do not: the integrator's state
+(:class:`railvti.fem.hht.HHTState`), the wheel-rail coupling's own state, the static
+start, the Newton iterations per step, the VTK frames written, the resolved
+configuration and the :func:`~railvti.provenance.code_version`. The recorded
+channels are in ``<out>/probes.npy`` already (flushed before each checkpoint).
+:func:`railvti.analysis.transient.resume` continues from it and ends with the
+outputs of an uninterrupted run, bit for bit but for the timings and solve counts.
 
-A checkpoint is written into a temporary file in the same folder, flushed to
-disk (``fsync``) and renamed over the previous one, so that a kill at any moment
-leaves either the previous checkpoint or the new one, never half of one.
+A checkpoint is written into a temporary file in the same folder, flushed to disk
+(``fsync``) and renamed over the previous one (:func:`railvti.atomic.atomic_file`),
+so that a kill at any moment leaves either the previous checkpoint or the new one,
+never half of one.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -31,6 +30,7 @@ import numpy as np
 
 from railvti.fem.hht import HHTState
 
+from .atomic import atomic_file
 from .choices import CHECKPOINT_FILE
 from .config import ModelKind, RunConfig
 from .configio import RANGE, check_ranges
@@ -192,7 +192,6 @@ def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
     """
     folder = Path(folder)
     path = folder / CHECKPOINT_FILE
-    tmp = folder / f".{CHECKPOINT_FILE}.tmp"
     meta = {
         "format": _FORMAT,
         "step": ckpt.step,
@@ -211,26 +210,13 @@ def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
     )
     with signals_deferred():
         try:
-            with open(tmp, "wb") as fh:
+            with atomic_file(path, "wb") as fh:
                 np.savez(fh, **arrays)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-            _fsync_folder(folder)
         except OSError as exc:
-            tmp.unlink(missing_ok=True)
             raise CheckpointError(
                 f"{path}: cannot write the checkpoint ({exc.strerror or exc})"
             ) from exc
     return path
-
-
-def _fsync_folder(folder: Path) -> None:
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def read_checkpoint(folder: str | Path) -> Checkpoint:

@@ -12,6 +12,7 @@ from __future__ import annotations
 __all__ = [
     "MODEL_KINDS",
     "MODEL_PAIRS",
+    "ALL_PAIRS",
     "MESH_PRESETS",
     "DEFAULT_MESH_PRESET",
     "BOUNDARIES",
@@ -20,6 +21,7 @@ __all__ = [
     "PARAMETER_PRESETS",
     "DEFAULT_PARAMETER_PRESET",
     "CHECKPOINT_FILE",
+    "OUTPUT_MARKER",
 ]
 
 #: :class:`railvti.config.ModelKind` values
@@ -27,6 +29,9 @@ MODEL_KINDS: tuple[str, ...] = ("2d", "3d")
 
 #: :data:`railvti.sweep.PAIRS` keys: vehicle/track pairs of a sweep
 MODEL_PAIRS: tuple[str, ...] = ("2d", "3d", "3d-on-2d", "2d-on-3d")
+
+#: the value of ``--pairs`` (and of :func:`railvti.envelope`'s ``pairs``) for all four pairs
+ALL_PAIRS = "all"
 
 #: :class:`railvti.mesh.trackmesh.MeshPreset` values, coarsest first
 MESH_PRESETS: tuple[str, ...] = ("coarse", "default", "fine")
@@ -64,3 +69,7 @@ DEFAULT_PARAMETER_PRESET = "nguyen2014"
 #: a run's checkpoint in its output folder (:mod:`railvti.checkpoint`); the CLI looks
 #: for it beside ``--out`` before it imports the models
 CHECKPOINT_FILE = "checkpoint.npz"
+
+#: the file that marks a folder as a railvti command's output (a run's, a sweep's): the
+#: only folders ``--overwrite`` replaces
+OUTPUT_MARKER = ".railvti-output"

@@ -67,7 +67,11 @@ RULES: tuple[Rule, ...] = (
         scope=(R + "fem",),
         allow=(),
     ),
-    Rule("railvti.mesh may import railvti.fem only", scope=(R + "mesh",), allow=(R + "fem",)),
+    Rule(
+        "railvti.mesh may import railvti.fem and railvti.atomic only",
+        scope=(R + "mesh",),
+        allow=(R + "fem", R + "atomic"),
+    ),
     Rule(
         "railvti.vehicle may import railvti.fem only (not contact, not mesh)",
         scope=(R + "vehicle",),
@@ -90,19 +94,19 @@ RULES: tuple[Rule, ...] = (
         allow=(),
     ),
     Rule(
-        "railvti.interrupts, railvti.provenance and railvti.heap import nothing of the "
-        "project (the CLI, the checkpoints and the driver stand on them)",
-        scope=(R + "interrupts", R + "provenance", R + "heap"),
+        "railvti.interrupts, railvti.provenance, railvti.heap and railvti.atomic import "
+        "nothing of the project (the CLI, the checkpoints, the driver and the mesh's "
+        "files stand on them)",
+        scope=(R + "interrupts", R + "provenance", R + "heap", R + "atomic"),
         allow=(),
     ),
     Rule(
         "railvti.checkpoint sits below the driver: it must not import railvti.model, "
-        "analysis, studies, sweep, sweep_report or cli",
+        "analysis, sweep, sweep_report or cli",
         scope=(R + "checkpoint",),
         deny=(
             R + "model",
             R + "analysis",
-            R + "studies",
             R + "sweep",
             R + "sweep_report",
             R + "cli",
@@ -115,13 +119,12 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "railvti.output formats data it is given: it must not import railvti.results, "
-        "analysis, model, studies, sweep, sweep_report or cli",
+        "analysis, model, sweep, sweep_report or cli",
         scope=(R + "output",),
         deny=(
             R + "results",
             R + "analysis",
             R + "model",
-            R + "studies",
             R + "sweep",
             R + "sweep_report",
             R + "cli",
@@ -134,17 +137,15 @@ RULES: tuple[Rule, ...] = (
     ),
     Rule(
         "railvti.config, configio and presets sit below the model: they must not import "
-        "railvti.results, output, model, analysis, studies or cli",
+        "railvti.results, output, model, analysis, sweep or cli",
         scope=(R + "config", R + "configio", R + "presets"),
-        deny=(R + "results", R + "output", R + "model", R + "analysis", R + "studies", R + "cli"),
+        deny=(R + "results", R + "output", R + "model", R + "analysis", R + "sweep", R + "cli"),
     ),
     Rule(
-        "railvti.model must not import railvti.analysis, studies, paper_case, sweep, "
-        "sweep_report or cli",
+        "railvti.model must not import railvti.analysis, paper_case, sweep, sweep_report or cli",
         scope=(R + "model",),
         deny=(
             R + "analysis",
-            R + "studies",
             R + "paper_case",
             R + "sweep",
             R + "sweep_report",
@@ -152,14 +153,14 @@ RULES: tuple[Rule, ...] = (
         ),
     ),
     Rule(
-        "railvti.analysis must not import railvti.studies, paper_case, sweep, sweep_report or cli",
+        "railvti.analysis must not import railvti.paper_case, sweep, sweep_report or cli",
         scope=(R + "analysis",),
-        deny=(R + "studies", R + "paper_case", R + "sweep", R + "sweep_report", R + "cli"),
+        deny=(R + "paper_case", R + "sweep", R + "sweep_report", R + "cli"),
     ),
     Rule(
-        "railvti.studies and railvti.paper_case sit below the sweep: they must not import "
+        "railvti.paper_case sits below the sweep: it must not import "
         "railvti.sweep or railvti.sweep_report",
-        scope=(R + "studies", R + "paper_case"),
+        scope=(R + "paper_case",),
         deny=(R + "sweep", R + "sweep_report"),
     ),
     Rule(
@@ -418,9 +419,12 @@ def test_checker_reports_file_line_module_and_rule():
         ("railvti.results", "from .config import RunConfig", "railvti.results may"),
         ("railvti.config", "from .model import build_model", "railvti.config, configio"),
         ("railvti.model", "from .analysis.transient import simulate", "railvti.model must not"),
-        ("railvti.model", "from . import studies", "railvti.model must not"),
-        ("railvti.analysis.static", "from ..studies import daf_envelope", "railvti.analysis must"),
-        ("railvti.studies", "from railvti.cli import main", "nothing imports railvti.cli"),
+        ("railvti.model", "from . import sweep", "railvti.model must not"),
+        ("railvti.analysis.static", "from ..sweep import run_sweep", "railvti.analysis must"),
+        ("railvti.paper_case", "from .sweep import run_sweep", "railvti.paper_case sits"),
+        ("railvti.sweep.store", "from railvti.cli import main", "nothing imports railvti.cli"),
+        ("railvti.mesh.vtkio", "from railvti.errors import ConfigError", "railvti.mesh may"),
+        ("railvti.atomic", "from .errors import ConfigError", "railvti.atomic import"),
         (
             "railvti.analysis.transient",
             "import importlib\nimportlib.import_module('railvti.cli')",
@@ -436,7 +440,7 @@ def test_checker_catches_each_rule(module, source, rule):
         "railvti.vehicle.params",
         "railvti.mesh.grading",
         "railvti.analysis.static",
-        "railvti.studies",
+        "railvti.sweep",
     }
     found = _check(source, module, known=known)
     # the reason follows "<file>:<line>: <importer> imports <target>: "
@@ -462,17 +466,18 @@ def test_checker_catches_each_rule(module, source, rule):
         ("railvti.results", False, "from .output.tables import write_json"),
         ("railvti.model", False, "from .results import Channel\nfrom railvti.track.parts import T"),
         ("railvti.analysis.transient", False, "from ..model import build_model"),
-        ("railvti.studies", False, "from .analysis.transient import run"),
+        ("railvti.sweep.run", False, "from ..analysis.transient import run"),
+        ("railvti.mesh.vtkio", False, "from railvti.atomic import atomic_file"),
         (
             "railvti.cli.run",
             False,
-            "from ._common import x\nfrom railvti.cli import main\nfrom .. import studies",
+            "from ._common import x\nfrom railvti.cli import main\nfrom .. import sweep",
         ),
         ("railvti", True, "from .analysis.transient import run"),
     ],
 )
 def test_checker_accepts_allowed_imports(module, is_package, source):
-    assert _check(source, module, is_package, known={"railvti.studies"}) == []
+    assert _check(source, module, is_package, known={"railvti.sweep"}) == []
 
 
 @pytest.mark.parametrize(

@@ -1,17 +1,17 @@
 """``--out`` and ``--overwrite``: an output folder written whole or not at all.
 
 The command writes into a temporary folder beside ``--out`` and renames it into
-place when it has written everything, so an interrupted or failed run leaves no
-``summary.json`` (nor any other file) at ``--out``. ``--out`` is checked before
-any work: an existing file, a folder that holds files (unless ``--overwrite``)
-or a path that cannot be created fail at once. ``--overwrite`` replaces only a
-folder that a railvti command wrote (it holds :data:`MARKER`), never the current
-folder or one above it.
+place when it has written everything (:func:`railvti.atomic.replace_folder`), so an
+interrupted or failed run leaves no ``summary.json`` (nor any other file) at
+``--out``. ``--out`` is checked before any work: an existing file, a folder that
+holds files (unless ``--overwrite``) or a path that cannot be created fail at once.
+``--overwrite`` replaces only a folder that a railvti command wrote (it holds
+:data:`MARKER`), never the current folder or one above it.
 
-A temporary folder holds a lock (``flock``) while its run lives; the next run
-into the same ``--out`` removes the temporary folders whose lock it can take
-(killed runs), and puts back a replaced folder if a run was stopped between
-the two renames of the swap (which defers SIGINT and SIGTERM).
+A temporary folder holds a lock (``flock``) while its run lives; the next run into
+the same ``--out`` removes the temporary folders whose lock it can take (killed
+runs), and puts back a replaced folder if a run was stopped between the two renames
+of the swap (which defers SIGINT and SIGTERM).
 
 A stopped run whose temporary folder holds a checkpoint (:mod:`railvti.checkpoint`)
 is kept: ``--resume`` takes it over and finishes it into ``--out``; a new run into
@@ -30,7 +30,8 @@ import socket
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..choices import CHECKPOINT_FILE
+from ..atomic import replace_folder, restore_folder
+from ..choices import CHECKPOINT_FILE, OUTPUT_MARKER
 from ..errors import ConfigError
 from ..interrupts import signals_deferred
 
@@ -45,7 +46,7 @@ __all__ = [
 ]
 
 #: the file that marks a folder as a railvti command's output
-MARKER = ".railvti-output"
+MARKER = OUTPUT_MARKER
 _LOCK = ".lock"
 #: in a temporary folder: the run was started with --overwrite (its resumption replaces
 #: --out as the run would have)
@@ -176,10 +177,7 @@ def _cleanup(final: Path, discard: bool = False) -> None:
             continue
         shutil.rmtree(p, ignore_errors=True)
     for p in _tmp_glob(final, "old"):
-        if final.exists():
-            shutil.rmtree(p, ignore_errors=True)
-        else:
-            os.rename(p, final)
+        restore_folder(final, p)
 
 
 @contextlib.contextmanager
@@ -240,13 +238,9 @@ def output_folder(
             with signals_deferred():  # the swap, whole or not at all
                 (tmp / _LOCK).unlink()
                 try:
-                    if final.exists():
-                        os.rename(final, old)
-                    os.rename(tmp, final)
+                    replace_folder(tmp, final, old)
                     swapped = True
                 except OSError as exc:
-                    if old.exists() and not final.exists():
-                        os.rename(old, final)  # the earlier run back in its place
                     raise ConfigError(
                         f"--out: cannot move the run into {final} "
                         f"({exc.strerror or exc}); its files are in "
@@ -260,9 +254,6 @@ def output_folder(
             if swapped and not isinstance(exc, Exception):  # held during the swap: done
                 exc.railvti_completed = out
             raise
-        finally:
-            if swapped:
-                shutil.rmtree(old, ignore_errors=True)
     finally:
         lock.close()
 
