@@ -110,9 +110,7 @@ def main(argv=None, small: bool = False) -> dict:
     # the paper's sweep: every profile at these speeds (the same steps per speed)
     study = Study(
         cfgs[0],
-        SweepOptions(
-            models=("3d",), profiles=profiles, speeds_kmh=tuple(c.speed_kmh for c in cfgs)
-        ),
+        SweepOptions(pairs=("3d",), profiles=profiles, speeds_kmh=tuple(c.speed_kmh for c in cfgs)),
     )
     n_of = {c.speed_kmh: n for c, n in zip(cfgs, steps)}
     sweep = {}

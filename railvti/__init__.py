@@ -6,6 +6,7 @@ Scripting entry points::
     result = railvti.run(railvti.RunConfig(speed_kmh=340, irregularity="D13"))
     result.summary()["contact_force_daf_max"]
     result.to_dir("out")
+    sweep = railvti.envelope(out="sweep", pairs=["2d"], speeds_kmh=[250, 330])
 
 The names below are imported on first use (PEP 562), so that ``import
 railvti.fem`` or ``railvti --help`` does not load every analysis.
@@ -30,6 +31,7 @@ _EXPORTS = {
     "LoadPoint": "railvti.analysis.static",
     "Track3DOptions": "railvti.track.track3d",
     "receptance_convergence": "railvti.analysis.convergence",
+    "envelope": "railvti.sweep.run",
 }
 
 __all__ = [
@@ -38,6 +40,7 @@ __all__ = [
     "Result",
     "RunConfig",
     "Track3DOptions",
+    "envelope",
     "load_config",
     "receptance2d",
     "receptance3d",
@@ -69,4 +72,5 @@ if TYPE_CHECKING:  # pragma: no cover
     from .analysis.transient import run
     from .config import ModelKind, RunConfig, load_config
     from .results import Result
+    from .sweep.run import envelope
     from .track.track3d import Track3DOptions

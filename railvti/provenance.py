@@ -23,7 +23,7 @@ _SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle",
 PRESENTATION_SOURCES = (
     "railvti/cli/",
     "railvti/sweep_report.py",
-    "railvti/studies.py",
+    "railvti/sweep/envelope.py",
     "railvti/output/plots.py",
     "railvti/irregularity_report.py",
 )

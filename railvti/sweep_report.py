@@ -126,7 +126,7 @@ def load_sweep_cases(folder: str | Path) -> SweepCases:
             )
         out.records.append(
             {
-                "model": meta["model"],
+                "model": meta["pair"],
                 "profile": row["profile"],
                 "speed_kmh": float(row["speed_kmh"]),
                 "varied": meta["varied"],
@@ -471,7 +471,7 @@ def compare_sweep(
             raise ReportError(
                 f"{folder}: no complete case of model {m!r} (models found: "
                 f"{', '.join(cases.models) or 'none'}); run railvti envelope "
-                f"--models {a} {b} --out {folder}"
+                f"--pairs {a} {b} --out {folder}"
             )
     matched = _matched(cases, a, b)
     if not matched:

@@ -17,7 +17,6 @@ from test_studies import short_config
 from railvti.cli import main
 from railvti.config import ModelKind, RunConfig
 from railvti.errors import ConfigError
-from railvti.studies import daf_envelope
 from railvti.sweep import (
     Study,
     SweepOptions,
@@ -44,7 +43,7 @@ TIMINGS = {
 
 
 def small_study(**sweep) -> Study:
-    opts = {"models": ("2d",), "speeds_kmh": (250.0, 330.0), "profiles": ("D11", "D12"), **sweep}
+    opts = {"pairs": ("2d",), "speeds_kmh": (250.0, 330.0), "profiles": ("D11", "D12"), **sweep}
     return Study(short_config(), SweepOptions(**opts))
 
 
@@ -82,13 +81,13 @@ def assert_same_rows(rows: list[dict], ref: list[dict]) -> None:
 def test_cases_cover_pairs_varied_values_profiles_and_speeds():
     study = Study(
         short_config(),
-        SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0,), profiles=("D11", "smooth")),
+        SweepOptions(pairs=("2d", "3d-on-2d"), speeds_kmh=(250.0,), profiles=("D11", "smooth")),
         vary=(("track.pad_stiffness", (100e6, 200e6)),),
     )
     cases = study.cases()
     assert len(cases) == 2 * 2 * 2 * 1
     assert len({c.name for c in cases}) == len(cases)
-    kinds = {(c.model, c.config.vehicle_kind, c.config.track_kind) for c in cases}
+    kinds = {(c.pair, c.config.vehicle_kind, c.config.track_kind) for c in cases}
     assert kinds == {
         ("2d", ModelKind.TWO_D, ModelKind.TWO_D),
         ("3d-on-2d", ModelKind.THREE_D, ModelKind.TWO_D),
@@ -115,7 +114,12 @@ def test_the_code_version_covers_the_numerics_not_the_presentation():
         "railvti/model.py",
         "railvti/results.py",
         "output/tables.py",
-        "railvti/sweep.py",
+        "sweep/study.py",
+        "sweep/plan.py",
+        "sweep/execute.py",
+        "sweep/store.py",
+        "sweep/run.py",
+        "railvti/atomic.py",
         "railvti/paper_case.py",
     ):
         assert module in names, module
@@ -123,7 +127,7 @@ def test_the_code_version_covers_the_numerics_not_the_presentation():
         "railvti/sweep_report.py",
         "cli/envelope.py",
         "output/plots.py",
-        "railvti/studies.py",
+        "sweep/envelope.py",
     ):
         assert module not in names, module
     assert code_version().startswith("0.") and len(code_version().split("+")[1]) == 12
@@ -133,12 +137,12 @@ def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
     t3 = Track3DOptions(mesh="coarse", length=36.0)
     study = Study(
         RunConfig(track3d=t3),
-        SweepOptions(models=("3d", "2d"), speeds_kmh=tuple(range(200, 361, 20))),
+        SweepOptions(pairs=("3d", "2d"), speeds_kmh=tuple(range(200, 361, 20))),
     )
     batches = plan_batches(study.cases())
-    sizes = [(b[0].model, len(b)) for b in batches]
+    sizes = [(b[0].pair, len(b)) for b in batches]
     assert sizes == [("3d", 27)] + [("2d", 1)] * 27
-    assert [c.name for c in batches[0]] == [c.name for c in study.cases() if c.model == "3d"]
+    assert [c.name for c in batches[0]] == [c.name for c in study.cases() if c.pair == "3d"]
     # cases of one system but another dt go to batches of their own
     dt = [
         c
@@ -147,7 +151,7 @@ def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
             c, config=c.config.replace(simulation=dataclasses.replace(c.config.simulation, dt=1e-4))
         )
         for c in study.cases()
-        if c.model == "3d"
+        if c.pair == "3d"
     ]
     assert [len(b) for b in plan_batches(dt, 4)] == [3, 3, 4, 4, 4, 3, 3, 3]
     for b in plan_batches(dt, 4):
@@ -157,7 +161,7 @@ def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
 def test_batches_are_dealt_to_the_workers_by_their_steps():
     study = Study(
         RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-        SweepOptions(models=("3d",), speeds_kmh=tuple(range(200, 361, 20))),
+        SweepOptions(pairs=("3d",), speeds_kmh=tuple(range(200, 361, 20))),
     )
     cases = study.cases()
     batches = plan_batches(cases, parallel=2)
@@ -187,7 +191,7 @@ def test_groups_are_split_only_while_workers_would_idle():
         )
         for c in Study(
             RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-            SweepOptions(models=("3d",)),
+            SweepOptions(pairs=("3d",)),
         ).cases()
     ]
     assert [len(b) for b in plan_batches(cases, parallel=2)] == [18, 9]
@@ -197,60 +201,88 @@ def test_groups_are_split_only_while_workers_would_idle():
     # the 3D cases are split over both
     both = Study(
         RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-        SweepOptions(models=("2d", "3d")),
+        SweepOptions(pairs=("2d", "3d")),
     ).cases()
-    sizes = [(b[0].model, len(b)) for b in plan_batches(both, parallel=2)]
+    sizes = [(b[0].pair, len(b)) for b in plan_batches(both, parallel=2)]
     assert sizes[:27] == [("2d", 1)] * 27 and sorted(sizes[27:]) == [("3d", 13), ("3d", 14)]
     with pytest.raises(ConfigError, match="batch_size: expected a positive"):
         plan_batches(cases, 0)
 
 
 def test_default_local_workers_follow_the_cpus_and_the_memory(monkeypatch):
-    from railvti import sweep
+    from railvti.sweep import plan
 
     cases3 = Study(
         RunConfig(track3d=Track3DOptions(mesh="coarse", length=36.0)),
-        SweepOptions(models=("3d",), profiles=("D11",)),
+        SweepOptions(pairs=("3d",), profiles=("D11",)),
     ).cases()
-    cases2 = Study(RunConfig(), SweepOptions(models=("2d",), profiles=("D11",))).cases()
-    assert sweep._available_memory() > 0 and sweep._cpus() >= 1  # this machine's
-    monkeypatch.setattr(sweep, "_cpus", lambda: 8)
-    monkeypatch.setattr(sweep, "_available_memory", lambda: 25e9)
-    assert sweep._local_workers(cases2) == 8  # the 2D track: every CPU
-    assert sweep._local_workers(cases3) == 2  # two 10 GB batches fit in 25 GB
-    monkeypatch.setattr(sweep, "_available_memory", lambda: 4e9)
-    assert sweep._local_workers(cases3) == 1  # at least one, whatever the memory
+    cases2 = Study(RunConfig(), SweepOptions(pairs=("2d",), profiles=("D11",))).cases()
+    assert plan._available_memory() > 0 and plan._cpus() >= 1  # this machine's
+    monkeypatch.setattr(plan, "_cpus", lambda: 8)
+    monkeypatch.setattr(plan, "_available_memory", lambda: 25e9)
+    assert plan.local_workers(cases2) == 8  # the 2D track: every CPU
+    assert plan.local_workers(cases3) == 2  # two 10 GB batches fit in 25 GB
+    monkeypatch.setattr(plan, "_available_memory", lambda: 4e9)
+    assert plan.local_workers(cases3) == 1  # at least one, whatever the memory
 
 
-def test_batches_at_once_per_executor():
-    from railvti import sweep
+def test_every_scheduler_is_an_executor_with_its_batches_at_once(monkeypatch):
+    from concurrent.futures import Executor
 
-    class Cluster:  # what run_sweep asks of a distributed.Client
+    from railvti.sweep import execute
+
+    class Cluster:  # what open_pool asks of a distributed.Client
         def nthreads(self):
             return {"tcp://a:1": 2, "tcp://b:1": 1}
 
-    assert sweep._parallel(sweep.Executor.SERIAL, 4) == 1
-    assert sweep._parallel(sweep.Executor.PROCESSES, 3) == 3
+        def get_executor(self):
+            return execute.InProcessExecutor()
+
+    with execute.open_pool(execute.Scheduler.SERIAL) as pool:
+        assert isinstance(pool.executor, Executor) and (pool.parallel, pool.ahead) == (1, 0)
+    with execute.open_pool(execute.Scheduler.PROCESSES, 3) as pool:
+        assert isinstance(pool.executor, Executor) and pool.parallel == 3
     # worker processes, not threads: CHOLMOD holds the GIL
-    assert sweep._parallel(Cluster(), None) == 2
+    with execute.open_pool(Cluster()) as pool:
+        assert isinstance(pool.executor, Executor) and pool.parallel == 2
+    # the one submit-and-collect path: every batch once, a task's failure its cases'
+    calls = []
+
+    def run_batch(configs, progress):
+        calls.append(len(configs))
+        if len(configs) == 2:
+            raise RuntimeError("lost worker")
+        return [execute.Outcome(c, None, 0.0) for c in configs]
+
+    monkeypatch.setattr(execute, "run_batch", run_batch)
+    cases = small_study().cases()
+    batches = [cases[:1], cases[1:3], cases[3:]]
+    with execute.open_pool(execute.Scheduler.SERIAL) as pool:
+        got = dict(execute.run_batches(pool, batches))
+    assert sorted(calls) == [1, 1, 2] and sorted(got) == [0, 1, 2]
+    assert [o.result for o in got[0]] == [cases[0].config]
+    assert [o.error for o in got[1]] == ["RuntimeError: lost worker"] * 2
+    with pytest.raises(ConfigError, match="workers: a number of processes"):
+        execute.resolve_scheduler("serial", 2)
 
 
 def test_study_file_and_its_errors(tmp_path):
     f = tmp_path / "study.toml"
     f.write_text(
         "seed = 7\n[track]\nlength = 50.4\n"
-        '[sweep]\nmodels = ["2d", "3d"]\nspeeds_kmh = [200, 300]\nprofiles = ["D11"]\n'
+        '[sweep]\npairs = ["2d", "3d"]\nspeeds_kmh = [200, 300]\nprofiles = ["D11"]\n'
         '[sweep.vary]\n"track.pad_stiffness" = [1e8, 2e8]\n'
     )
     study = load_study(f)
     assert study.base.track.length == 50.4 and study.base.seed == 7
-    assert study.sweep.models == ("2d", "3d") and study.sweep.speeds_kmh == (200.0, 300.0)
+    assert study.sweep.pairs == ("2d", "3d") and study.sweep.speeds_kmh == (200.0, 300.0)
     assert study.vary == (("track.pad_stiffness", (1e8, 2e8)),)
     assert len(study.cases()) == 2 * 2 * 2
     assert SweepOptions(profiles=("d11", "SMOOTH")).profiles == ("D11", "smooth")
     bad = {
         "[sweep]\nspeds_kmh = [200]\n": "speeds_kmh",  # typo: a suggestion
-        '[sweep]\nmodels = ["4d"]\n': "sweep.models",
+        '[sweep]\npairs = ["4d"]\n': "sweep.pairs",
+        '[sweep]\nmodels = ["2d"]\n': "key 'sweep.models' is now 'sweep.pairs'",
         "[sweep]\nspeeds_kmh = [-5]\n": "sweep.speeds_kmh",
         "[sweep]\nspeeds_kmh = []\n": "sweep.speeds_kmh",
         '[sweep]\nprofiles = ["D99"]\n': "sweep.profiles",
@@ -261,7 +293,7 @@ def test_study_file_and_its_errors(tmp_path):
         '[sweep.vary]\n"track.pad_stiffness" = ["stiff"]\n': "track.pad_stiffness",
         "speed_kmh = 300\n": "sweep.speeds_kmh",  # swept, not a base key
         'irregularity = "D12"\n': "sweep.profiles",
-        'model = "3d"\n': "sweep.models",
+        'model = "3d"\n': "sweep.pairs",
         '[sweep]\nprofiles = ["d11", "D11"]\n': "distinct",
     }
     for text, key in bad.items():
@@ -270,26 +302,11 @@ def test_study_file_and_its_errors(tmp_path):
             load_study(f)
 
 
-def test_sweep_equals_the_envelope_of_separate_runs_and_writes_its_files(tmp_path, capsys):
-    """The sweep's envelope is daf_envelope's. The figures pass through JSON (exact
-    floats); the spectra through spectra.csv, 9 significant digits of frequency and
-    amplitude, and are then interpolated on the map's grid, where the steepest slopes
-    turn the frequency's rounding (5e-10 relative) into up to 1.7e-7 of the
-    spectrum's maximum (measured): 1e-6 of the maximum is asked."""
+def test_sweep_writes_its_files_and_local_processes_give_the_serial_figures(tmp_path):
+    """The envelopes against separate runs: tests/test_studies.py."""
     study = small_study()
-    ref = daf_envelope(study.base, study.sweep.speeds_kmh, study.sweep.profiles)
     res = run_sweep(study, tmp_path, scheduler="serial")
     s = res.studies["2d"]
-    for a, b in (
-        (s.contact_daf, ref.contact_daf),
-        (s.pad_daf, ref.pad_daf),
-        (s.rail_acceleration, ref.rail_acceleration),
-    ):
-        np.testing.assert_array_equal(a, b)
-    for p in study.sweep.profiles:
-        np.testing.assert_allclose(
-            s.spectra[p][1], ref.spectra[p][1], rtol=0, atol=1e-6 * ref.spectra[p][1].max()
-        )
     names = {p.name for p in res.paths}
     assert {
         "cases.csv",
@@ -306,16 +323,17 @@ def test_sweep_equals_the_envelope_of_separate_runs_and_writes_its_files(tmp_pat
     assert (tmp_path / "2d" / "envelope.csv").exists()
     rows = read_rows(tmp_path / "cases.csv")
     assert [r["case"] for r in rows] == [c.name for c in res.cases]
-    assert all(r["status"] == "ok" for r in rows)
-    assert float(rows[0]["contact_force_daf_max"]) == ref.contact_daf[0, 0]
+    assert all(r["status"] == "ok" and r["pair"] == "2d" for r in rows)
+    assert float(rows[0]["contact_force_daf_max"]) == s.contact_daf[0, 0]
     env = read_rows(tmp_path / "envelope.csv")
     assert [(r["group"], float(r["speed_kmh"])) for r in env] == [("2d", 250.0), ("2d", 330.0)]
     np.testing.assert_allclose(
-        [float(r["contact_force_daf_envelope"]) for r in env], ref.contact_envelope, rtol=1e-6
+        [float(r["contact_force_daf_envelope"]) for r in env], s.contact_envelope, rtol=1e-6
     )  # written with 6 decimals
     # local processes give the same figures (one BLAS thread per process)
     other = run_sweep(study, tmp_path / "p", scheduler="processes", workers=2, plots=False)
-    np.testing.assert_allclose(other.studies["2d"].contact_daf, ref.contact_daf, rtol=1e-12)
+    np.testing.assert_allclose(other.studies["2d"].contact_daf, s.contact_daf, rtol=1e-12)
+    assert_same_rows(other.rows, res.rows)
 
 
 def test_resume_skips_complete_cases_and_reruns_changed_or_missing_ones(tmp_path):
@@ -450,7 +468,7 @@ def test_cli_sweep_and_bad_options(tmp_path, capsys):
                 "envelope",
                 "--config",
                 str(f),
-                "--models",
+                "--pairs",
                 "2d",
                 "--out",
                 str(tmp_path / "s"),
@@ -469,7 +487,7 @@ def test_cli_sweep_and_bad_options(tmp_path, capsys):
         (["--scheduler", "nowhere"], "scheduler"),
         (["--workers", "0"], "workers"),
         (["--workers", "2", "--scheduler", "serial"], "workers"),
-        (["--batch", "0"], "batch_size"),
+        (["--batch", "0"], "argument --batch"),
         (["--speeds", "0"], "--speeds"),
     ):
         out = tmp_path / "never"

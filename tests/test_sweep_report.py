@@ -24,17 +24,17 @@ def keys() -> list[str]:
 
 
 def write_sweep(folder, records) -> None:
-    """A sweep folder as railvti.sweep writes it, from (model, speed, figures)."""
+    """A sweep folder as railvti.sweep writes it, from (pair, speed, figures)."""
     (folder / "cases").mkdir(parents=True)
     (folder / "sweep.json").write_text(json.dumps({"code_version": "synthetic"}))
     rows = []
-    for model, speed, figures in records:
-        name = f"{model}_D11_{speed:g}kmh"
+    for pair, speed, figures in records:
+        name = f"{pair}_D11_{speed:g}kmh"
         (folder / "cases" / name).mkdir()
         row = {
             "case": name,
             "status": "ok",
-            "model": model,
+            "pair": pair,
             "profile": "D11",
             "speed_kmh": speed,
             "digest": f"digest of {name}",
@@ -42,7 +42,7 @@ def write_sweep(folder, records) -> None:
         (folder / "cases" / name / "case.json").write_text(
             json.dumps(
                 {
-                    "model": model,
+                    "pair": pair,
                     "varied": {},
                     "figures": figures,
                     "digest": row["digest"],
@@ -163,14 +163,14 @@ def test_the_vehicle_and_track_parts_add_up(tmp_path, keys):
 def test_report_of_a_real_sweep_and_its_cli(tmp_path, capsys):
     study = Study(
         short_config(),
-        SweepOptions(models=("2d", "3d-on-2d"), speeds_kmh=(250.0, 330.0), profiles=("D11",)),
+        SweepOptions(pairs=("2d", "3d-on-2d"), speeds_kmh=(250.0, 330.0), profiles=("D11",)),
     )
     run_sweep(study, tmp_path, scheduler="serial")
     assert main(["compare", str(tmp_path), "--against", "3d-on-2d"]) == 0
     assert "report.html" in capsys.readouterr().out
     md = (tmp_path / "report.md").read_text()
     rows = {
-        (r["model"], float(r["speed_kmh"])): float(r["contact_force_daf_max"])
+        (r["pair"], float(r["speed_kmh"])): float(r["contact_force_daf_max"])
         for r in read_rows(tmp_path / "cases.csv")
     }
     for v in (250.0, 330.0):

@@ -23,6 +23,7 @@ __all__ = [
     "positive",
     "non_negative",
     "non_negative_int",
+    "positive_int",
     "add_config_options",
     "add_model_option",
     "add_track3d_options",
@@ -51,6 +52,11 @@ def positive(text: str) -> float:
 def non_negative(text: str) -> float:
     """argparse type: a finite number >= 0."""
     return _number(text, float, lambda v: v >= 0, "a finite number >= 0")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    return _number(text, int, lambda v: v >= 1, "a positive integer")
 
 
 def non_negative_int(text: str) -> int:

@@ -5,8 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..choices import MODEL_PAIRS
-from ._common import add_config_options, add_track3d_options, config_from_args, positive
+from ..choices import ALL_PAIRS, MODEL_PAIRS
+from ._common import (
+    add_config_options,
+    add_track3d_options,
+    config_from_args,
+    positive,
+    positive_int,
+)
+from ._outdir import add_out_option
 
 __all__ = ["register", "run"]
 
@@ -14,7 +21,7 @@ __all__ = ["register", "run"]
 def register(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "envelope",
-        help="sweep models x speeds x profiles: DAF envelopes, resumable",
+        help="sweep vehicle/track pairs x speeds x profiles: DAF envelopes, resumable",
         description="Run every case of a sweep, each into DIR/cases/<case>/ (summary.json, "
         "history.csv, spectra.csv, case.json); write cases.csv, envelope.csv, sweep.json, "
         "envelope_models.png, rail_acceleration_models.png and, per group (the pair and any "
@@ -25,20 +32,15 @@ def register(sub) -> argparse.ArgumentParser:
     add_config_options(
         p,
         help="study file (TOML): run-configuration keys and an optional "
-        "[sweep] table (models, speeds_kmh, profiles, batch_size, vary)",
+        "[sweep] table (pairs, speeds_kmh, profiles, batch_size, vary)",
     )
-    g = p.add_mutually_exclusive_group()
-    g.add_argument(
-        "--models",
-        nargs="+",
-        choices=MODEL_PAIRS,
-        metavar="PAIR",
-        help=f"vehicle/track pairs: {', '.join(MODEL_PAIRS)} (default: the study's, 2d)",
-    )
-    g.add_argument(
+    p.add_argument(
         "--pairs",
-        choices=("all",),
-        help="all four vehicle/track pairs (for the vehicle/track split of railvti compare)",
+        nargs="+",
+        choices=(*MODEL_PAIRS, ALL_PAIRS),
+        metavar="PAIR",
+        help=f"vehicle/track pairs: {', '.join(MODEL_PAIRS)}, or {ALL_PAIRS} (the four, "
+        "for the vehicle/track split of railvti compare); default: the study's, 2d",
     )
     add_track3d_options(p)
     p.add_argument(
@@ -53,7 +55,7 @@ def register(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--batch",
-        type=int,
+        type=positive_int,
         default=None,
         metavar="N",
         help="largest number of cases run together on one factor (default: 27 on "
@@ -68,7 +70,7 @@ def register(sub) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=positive_int,
         metavar="N",
         help="local processes (default: the CPUs this process may use; on the 3D "
         "track no more than fit in the available memory, 10 GB each)",
@@ -80,35 +82,29 @@ def register(sub) -> argparse.ArgumentParser:
         help="write each case's PNGs too (default: the study's, no); cases "
         "already complete are not drawn again",
     )
-    p.add_argument("--out", required=True, help="output directory")
+    add_out_option(
+        p,
+        help="the sweep's folder: a sweep started there before goes on (its complete "
+        "cases are kept); --overwrite empties it first",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
 def study_from_args(args):
     """The :class:`~railvti.sweep.Study` of ``--config`` (a run configuration with an
-    optional ``[sweep]`` table) with the options given."""
-    import dataclasses
+    optional ``[sweep]`` table, or the default preset's) with the options given."""
+    from ..sweep import Study, resolve_study
 
-    from ..config import RunConfig
-    from ..sweep import PAIRS, Study, load_study
-
-    study = load_study(args.config) if args.config else Study(RunConfig.from_preset())
-    over = {}
-    if args.pairs:
-        over["models"] = tuple(PAIRS)
-    elif args.models:
-        over["models"] = tuple(args.models)
-    if args.speeds:
-        over["speeds_kmh"] = tuple(args.speeds)
-    if args.profiles:
-        over["profiles"] = tuple(args.profiles)
-    if args.batch is not None:
-        over["batch_size"] = args.batch
-    if args.case_plots is not None:
-        over["case_plots"] = args.case_plots
-    sweep = dataclasses.replace(study.sweep, **over)
-    return Study(config_from_args(args, base=study.base), sweep, study.vary)
+    study = resolve_study(
+        args.config,
+        pairs=args.pairs,
+        speeds_kmh=args.speeds,
+        profiles=args.profiles,
+        batch_size=args.batch,
+        case_plots=args.case_plots,
+    )
+    return Study(config_from_args(args, base=study.base), study.sweep, study.vary)
 
 
 def run(args) -> int:
@@ -116,7 +112,12 @@ def run(args) -> int:
 
     study = study_from_args(args)
     result = run_sweep(
-        study, args.out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet
+        study,
+        args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        overwrite=args.overwrite,
+        progress=not args.quiet,
     )
     for group, s in result.studies.items():
         for v, c, p in zip(s.speeds_kmh, s.contact_envelope, s.pad_envelope):

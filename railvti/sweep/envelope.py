@@ -1,52 +1,34 @@
-"""Parameter studies: DAF envelopes over speeds and irregularity profiles (Fig. 13, 17, 18).
+"""A sweep's envelopes: DAFs per profile and speed and their maxima (Figs. 13, 15-18).
 
-Each case is an independent, pure run of a configuration derived from a base one,
-so a study can be distributed case by case. Here the cases run in the calling
-process, in batches that share the track and its HHT factor
-(:func:`railvti.analysis.transient.simulate_many`; equal to separate runs to
-round-off): on the 3D track a batch of nine costs under three solves per step
-instead of nine; on the 2D track a solve is too cheap for batching to matter, and the
-cases run one by one.
+Drawn from the case folders on every sweep (and left out of the code version,
+:data:`railvti.provenance.PRESENTATION_SOURCES`, so that editing them runs no
+case again): :func:`group_envelopes` collects each group's figures and spectra
+into an :class:`EnvelopeStudy` (:func:`envelope_from_cases`), which writes its
+``envelope.csv``, ``envelope.json`` and figures; :func:`write_envelope_table`
+writes the sweep's ``envelope.csv`` of every group.
 """
 
 from __future__ import annotations
 
 import csv
-import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from railvti.signals import amplitude_spectrum
-
-from .analysis.transient import simulate_many
-from .config import ModelKind, RunConfig
-from .errors import ConfigError
-from .model import build_models
-from .output.tables import write_json
+from ..atomic import atomic_file
+from ..output.tables import write_json
+from .store import CaseStatus, CaseStore, write_csv
+from .study import Case, SweepOptions
 
 __all__ = [
     "EnvelopeStudy",
-    "daf_envelope",
     "envelope_from_cases",
-    "study_cases",
-    "DEFAULT_BATCH_3D",
+    "group_envelopes",
+    "write_envelope_table",
     "SPECTRUM_GRID_HZ",
 ]
-
-log = logging.getLogger(__name__)
-
-#: largest batch on the 3D track: the paper's 27 cases of one model (9 speeds, 3 profiles)
-DEFAULT_BATCH_3D = 27
-
-
-def study_cases(
-    base: RunConfig, speeds_kmh: Sequence[float], profiles: Sequence[str]
-) -> list[RunConfig]:
-    """The independent configurations of a speed x profile study."""
-    return [base.replace(speed_kmh=float(v), irregularity=p) for p in profiles for v in speeds_kmh]
 
 
 def _nanmax(a: np.ndarray) -> np.ndarray:
@@ -103,7 +85,7 @@ class EnvelopeStudy:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / "envelope.csv", out / "envelope.json"]
-        with open(paths[0], "w", newline="") as fh:
+        with atomic_file(paths[0], newline="") as fh:
             w = csv.writer(fh)
             w.writerow(
                 [
@@ -138,72 +120,12 @@ class EnvelopeStudy:
             },
         )
         if plots:
-            from .output.plots import plot_envelope, plot_rail_acceleration, plot_spectrum_map
+            from ..output.plots import plot_envelope, plot_rail_acceleration, plot_spectrum_map
 
             paths += plot_envelope(self, out)
             paths += plot_rail_acceleration(self, out)
             paths += plot_spectrum_map(self, out)
         return paths
-
-
-def daf_envelope(
-    base: RunConfig | None = None,
-    speeds_kmh: Sequence[float] = tuple(range(200, 361, 20)),
-    profiles: Sequence[str] = ("D11", "D12", "D13"),
-    *,
-    progress: bool = False,
-    batch_size: int | None = None,
-) -> EnvelopeStudy:
-    """Run every speed x profile case and collect the DAFs (Fig. 17-18).
-
-    Parameters
-    ----------
-    base : RunConfig, optional
-        Configuration of every case but speed and profile (default: the paper's).
-    speeds_kmh : sequence of float
-        Speeds (km/h).
-    profiles : sequence of str
-        Irregularity presets.
-    progress : bool
-        Progress bar over the cases on stderr.
-    batch_size : int, optional
-        Cases run together on one factor (:func:`~railvti.analysis.transient.simulate_many`);
-        default: up to :data:`DEFAULT_BATCH_3D` on the 3D track, one on the 2D track.
-    """
-    from tqdm import tqdm
-
-    base = RunConfig() if base is None else base
-    speeds = np.asarray(speeds_kmh, dtype=float)
-    cases = study_cases(base, speeds, profiles)
-    if batch_size is None:
-        batch_size = DEFAULT_BATCH_3D if base.track_kind is ModelKind.THREE_D else 1
-    if batch_size < 1:
-        raise ConfigError(f"batch_size: expected a positive number of cases, got {batch_size}")
-    models = build_models(cases)  # one track for all the cases
-    results = []
-    with tqdm(total=len(cases), disable=not progress, unit="case", desc="envelope") as bar:
-        for b in range(0, len(models), batch_size):
-            results += simulate_many(models[b : b + batch_size])
-            bar.update(len(results) - bar.n)
-    figures, spectra = {}, {}
-    for cfg, r in zip(cases, results):
-        s = r.summary()
-        key = (cfg.irregularity, cfg.speed_kmh)
-        figures[key] = (
-            s["contact_force_daf_max"],
-            s["pad_force_daf_max"],
-            s["rail_acceleration_peak_m_s2"],
-        )
-        spectra[key] = amplitude_spectrum(r.contact_force[:, 0], r.dt)
-        log.info(
-            "%s %g km/h: contact DAF %.3f, pad DAF %.3f",
-            cfg.irregularity,
-            cfg.speed_kmh,
-            *figures[key][:2],
-        )
-    return envelope_from_cases(
-        speeds, list(profiles), figures, spectra, sleeper_spacing=base.track.sleeper_spacing
-    )
 
 
 #: frequencies (Hz) of the spectrum maps: the records of different speeds have
@@ -251,3 +173,49 @@ def envelope_from_cases(
     return EnvelopeStudy(
         speeds, list(profiles), cdaf, pdaf, acc, maps, sleeper_spacing=sleeper_spacing
     )
+
+
+def group_envelopes(
+    store: CaseStore, cases: Sequence[Case], rows: Sequence[dict], sweep: SweepOptions
+) -> dict[str, EnvelopeStudy]:
+    """``{group: EnvelopeStudy}`` of the cases (in their order) and their rows of
+    ``cases.csv``; a failed case is NaN."""
+    studies = {}
+    for group in dict.fromkeys(c.group for c in cases):
+        members = [(c, r) for c, r in zip(cases, rows) if c.group == group]
+        figures, spectra = {}, {}
+        for c, r in members:
+            if r["status"] != CaseStatus.OK.value:
+                continue
+            k = (c.config.irregularity, c.config.speed_kmh)
+            figures[k] = (
+                r.get("contact_force_daf_max"),
+                r.get("pad_force_daf_max"),
+                r.get("rail_acceleration_peak_m_s2"),
+            )
+            spectra[k] = store.leading_spectrum(c)
+        studies[group] = envelope_from_cases(
+            np.asarray(sweep.speeds_kmh, dtype=float),
+            list(sweep.profiles),
+            figures,
+            spectra,
+            sleeper_spacing=members[0][0].config.track.sleeper_spacing,
+        )
+    return studies
+
+
+def write_envelope_table(path: Path, studies: dict[str, EnvelopeStudy]) -> Path:
+    """The sweep's ``envelope.csv``: per group and speed, the envelopes over the profiles."""
+    rows = []
+    for g, s in studies.items():
+        for j, v in enumerate(s.speeds_kmh):
+            rows.append(
+                {
+                    "group": g,
+                    "speed_kmh": f"{v:g}",
+                    "contact_force_daf_envelope": f"{s.contact_envelope[j]:.6f}",
+                    "pad_force_daf_envelope": f"{s.pad_envelope[j]:.6f}",
+                    "rail_acceleration_peak_max_m_s2": f"{s.rail_acceleration_envelope[j]:.4f}",
+                }
+            )
+    return write_csv(path, rows, first=())
