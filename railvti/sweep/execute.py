@@ -151,7 +151,7 @@ class InProcessExecutor(cf.Executor):
 def _start_worker(pids, limit_threads: bool) -> None:
     """Process-pool initializer: report this worker's pid (to stop it on an interrupt)
     and, beside other workers, use one BLAS thread: the workers share the cores."""
-    pids.put(os.getpid())
+    pids.send(os.getpid())
     if limit_threads:
         from threadpoolctl import threadpool_limits
 
@@ -164,26 +164,26 @@ class LocalProcessPool(cf.ProcessPoolExecutor):
 
     ``shutdown(wait=False)`` cancels the queued tasks and stops the running ones
     (as Dask's executor does): an interrupted sweep does not wait for every running
-    batch to finish.
+    batch to finish. The workers report their pids through a pipe of the pool's own.
     """
 
     def __init__(self, workers: int):
         context = multiprocessing.get_context("spawn")
         self.workers = workers
-        self._pids = context.SimpleQueue()
+        self._pids, writer = context.Pipe(duplex=False)
         super().__init__(
             workers,
             mp_context=context,
             initializer=_start_worker,
-            initargs=(self._pids, workers > 1),
+            initargs=(writer, workers > 1),
         )
 
     def shutdown(self, wait: bool = True, *, cancel_futures: bool = False) -> None:
         super().shutdown(wait=wait, cancel_futures=cancel_futures or not wait)
         if not wait:
-            while not self._pids.empty():
+            while self._pids.poll():
                 with contextlib.suppress(ProcessLookupError):
-                    os.kill(self._pids.get(), signal.SIGTERM)
+                    os.kill(self._pids.recv(), signal.SIGTERM)
 
 
 @dataclass

@@ -65,9 +65,9 @@ class SweepResult:
 
 @dataclass
 class _Run:
-    """What the running step hands to the tables."""
+    """What the running step hands to the tables: the batches it ran and the
+    tracebacks of the cases that failed."""
 
-    rows: list[dict]
     batches: int = 0
     traces: dict[str, str] = field(default_factory=dict)
 
@@ -82,11 +82,12 @@ def _run_missing(
     progress: bool,
     on_case: Callable[[dict], None] | None,
 ) -> _Run:
-    """Run the cases whose row is None, in batches, writing each as it comes in."""
+    """Run the cases whose row is None, in batches, writing each as it comes in and
+    filling in its row."""
     from tqdm import tqdm
 
     todo = [c for c, r in zip(cases, rows) if r is None]
-    run = _Run(rows)  # type: ignore[arg-type] - filled in below
+    run = _Run()
     if not todo:  # a sweep with nothing left to run reaches no scheduler
         return run
     if scheduler is Scheduler.PROCESSES:
@@ -122,6 +123,7 @@ def _write_tables(
     store: CaseStore,
     study: Study,
     cases: Sequence[Case],
+    rows: list[dict],
     run: _Run,
     skipped: int,
     plots: bool,
@@ -129,8 +131,8 @@ def _write_tables(
 ) -> SweepResult:
     """``cases.csv``, ``envelope.csv``, the groups' envelopes, the figures, ``sweep.json``."""
     out = store.out
-    paths = [write_csv(out / "cases.csv", run.rows)]
-    studies = group_envelopes(store, cases, run.rows, study.sweep)
+    paths = [write_csv(out / "cases.csv", rows)]
+    studies = group_envelopes(store, cases, rows, study.sweep)
     paths.append(write_envelope_table(out / "envelope.csv", studies))
     for g, s in studies.items():
         s.to_dir(out / g, plots=plots)
@@ -139,7 +141,7 @@ def _write_tables(
 
         paths += plot_model_envelopes(studies, out)
     wall = time.perf_counter() - t0
-    failed = [r for r in run.rows if r["status"] != CaseStatus.OK.value]
+    failed = [r for r in rows if r["status"] != CaseStatus.OK.value]
     paths.append(
         write_json(
             out / "sweep.json",
@@ -162,7 +164,7 @@ def _write_tables(
             },
         )
     )
-    return SweepResult(out, list(cases), run.rows, studies, skipped, wall, paths)
+    return SweepResult(out, list(cases), rows, studies, skipped, wall, paths)
 
 
 def run_sweep(
@@ -222,7 +224,8 @@ def run_sweep(
         rows = [store.completed(c) for c in cases]
         skipped = sum(r is not None for r in rows)
         run = _run_missing(store, study, cases, rows, scheduler, workers, progress, on_case)
-        return _write_tables(store, study, cases, run, skipped, plots, t0)
+        done = [r for r in rows if r is not None]  # every case has its row now
+        return _write_tables(store, study, cases, done, run, skipped, plots, t0)
 
 
 def envelope(
