@@ -556,3 +556,106 @@ def test_a_sweep_killed_and_started_again_ends_as_an_uninterrupted_one(tmp_path)
     assert_same_rows(read_rows(killed / "cases.csv"), read_rows(ref / "cases.csv"))
     assert (killed / "envelope.csv").read_bytes() == (ref / "envelope.csv").read_bytes()
     assert not list((killed / "cases").glob(".*"))
+
+
+def test_envelope_out_resumes_a_sweep_and_replaces_only_with_overwrite(
+    tmp_path, capsys, monkeypatch
+):
+    """railvti envelope's --out: a sweep folder goes on (its cases kept) or, with
+    --overwrite, starts afresh; another command's folder is replaced only with
+    --overwrite; a folder of other files, a file and the current folder never."""
+    from railvti.cli._outdir import MARKER
+
+    f = tmp_path / "study.toml"
+    f.write_text(
+        "[track]\nlength = 50.4\n[simulation]\nend_margin = 4.0\n"
+        "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
+        '[sweep]\nspeeds_kmh = [300]\nprofiles = ["smooth"]\n'
+    )
+
+    def envelope(out, *extra):
+        rc = main(
+            ["envelope", "--config", str(f), "--scheduler", "serial", "--quiet", "--out", str(out)]
+            + list(extra)
+        )
+        return rc, capsys.readouterr()
+
+    out = tmp_path / "sweep"
+    assert envelope(out)[0] == 0
+    (out / "left-over.txt").write_text("from an earlier sweep")
+    rc, std = envelope(out)
+    assert rc == 0 and "1 cases: 0 run, 1 complete before" in std.out
+    assert (out / "left-over.txt").exists()
+    rc, std = envelope(out, "--overwrite")
+    assert rc == 0 and "1 cases: 1 run, 0 complete before" in std.out
+    assert not (out / "left-over.txt").exists() and (out / MARKER).exists()
+    # another command's folder
+    irr = tmp_path / "irr"
+    assert main(["irregularity", "--profile", "D12", "--out", str(irr)]) == 0
+    capsys.readouterr()
+    rc, std = envelope(irr)
+    assert rc == 2 and "another railvti command's output; give --overwrite" in std.err
+    assert (irr / "irregularity.csv").exists()
+    rc, std = envelope(irr, "--overwrite")
+    assert rc == 0 and not (irr / "irregularity.csv").exists() and (irr / "cases.csv").exists()
+    # never: other programs' files, a file, the current folder
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    for extra in ((), ("--overwrite",)):
+        rc, std = envelope(foreign, *extra)
+        assert rc == 2 and "holds files that no railvti command wrote" in std.err
+        assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+    rc, std = envelope(f)
+    assert rc == 2 and "expected a folder for the sweep, got a file" in std.err
+    monkeypatch.chdir(out)
+    rc, std = envelope(out, "--overwrite")
+    assert rc == 2 and "is the current folder or holds it" in std.err
+    assert (out / "cases.csv").exists()
+
+
+def test_the_api_envelope_resolves_the_clis_study(tmp_path, monkeypatch):
+    """railvti.envelope and railvti envelope hand run_sweep the same study and
+    options: with their defaults, and with a study file and options."""
+    import railvti
+    import railvti.sweep
+    import railvti.sweep.run
+    from railvti.sweep.execute import resolve_scheduler
+
+    class Stop(Exception):
+        pass
+
+    seen = []
+
+    def run_sweep(study, out, **options):
+        seen.append((study, options))
+        raise Stop
+
+    monkeypatch.setattr(railvti.sweep.run, "run_sweep", run_sweep)
+    monkeypatch.setattr(railvti.sweep, "run_sweep", run_sweep)
+    f = tmp_path / "study.toml"
+    f.write_text('seed = 3\n[sweep]\npairs = ["3d"]\nprofiles = ["D12"]\n')
+    calls = [
+        ({}, []),
+        (
+            {"study": f, "pairs": ["all"], "speeds_kmh": [250, 300], "batch_size": 4},
+            ["--config", str(f), "--pairs", "all", "--speeds", "250", "300", "--batch", "4"],
+        ),
+    ]
+    for api, cli in calls:
+        seen.clear()
+        with pytest.raises(Stop):
+            railvti.envelope(out=tmp_path / "api", **api)
+        with pytest.raises(Stop):
+            main(["envelope", "--out", str(tmp_path / "cli"), *cli])
+        (a, a_opts), (c, c_opts) = seen
+        assert a == c
+        assert [x.name for x in a.cases()] == [x.name for x in c.cases()]
+        assert [x.digest for x in a.cases()] == [x.digest for x in c.cases()]
+        for key in ("scheduler", "workers", "overwrite"):
+            if key == "scheduler":
+                assert resolve_scheduler(a_opts[key]) is resolve_scheduler(c_opts[key])
+            else:
+                assert a_opts[key] == c_opts[key], key
+    assert a.sweep.pairs == ("2d", "3d", "3d-on-2d", "2d-on-3d") and a.base.seed == 3
+    assert a.sweep.speeds_kmh == (250.0, 300.0) and a.sweep.profiles == ("D12",)

@@ -5,11 +5,13 @@ import os
 import signal
 
 import pytest
+from dask.base import tokenize
+from dask.utils import funcname
 from distributed import Client, LocalCluster
 from test_sweep import assert_same_rows, read_rows, small_study
 
 from railvti.cli import main
-from railvti.sweep import batch_key, plan_batches, run_sweep
+from railvti.sweep import plan_batches, run_batch, run_sweep
 
 pytestmark = pytest.mark.slow
 
@@ -80,6 +82,13 @@ def _study_file(tmp_path):
     return f
 
 
+def _dask_key(batch) -> str:
+    """The key Dask gives the task of a batch: the sweep submits ``run_batch(configs,
+    False)`` to ``Client.get_executor()``, whose tasks are pure (keyed by a hash of
+    the function and its arguments), so a batch is one key on any client."""
+    return f"{funcname(run_batch)}-{tokenize(run_batch, {}, [c.config for c in batch], False)}"
+
+
 def test_a_worker_killed_mid_sweep_costs_only_a_rerun(serial, cluster, tmp_path):
     """SIGKILL of a worker process that is running a batch, once the first case is
     in: the scheduler gives its batch to the other (or the restarted) worker, the
@@ -106,7 +115,7 @@ def test_a_worker_killed_mid_sweep_costs_only_a_rerun(serial, cluster, tmp_path)
         os.kill(pid, 0)
     assert not res.failed
     # the batches the killed worker held were run again, by another process
-    lost = {c.name for b in plan_batches(study.cases()) if batch_key(b) in keys for c in b}
+    lost = {c.name for b in plan_batches(study.cases()) if _dask_key(b) in keys for c in b}
     assert lost
     workers = {r["case"]: r["worker"] for r in res.rows}
     assert all(not workers[n].endswith(f":{pid}") for n in lost), (pid, workers)
