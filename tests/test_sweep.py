@@ -658,4 +658,6 @@ def test_the_api_envelope_resolves_the_clis_study(tmp_path, monkeypatch):
             else:
                 assert a_opts[key] == c_opts[key], key
     assert a.sweep.pairs == ("2d", "3d", "3d-on-2d", "2d-on-3d") and a.base.seed == 3
+    with pytest.raises(ConfigError, match="'all' stands for the four pairs, alone"):
+        railvti.envelope(out=tmp_path / "api", pairs=["all", "2d"])
     assert a.sweep.speeds_kmh == (250.0, 300.0) and a.sweep.profiles == ("D12",)

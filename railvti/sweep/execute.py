@@ -263,11 +263,14 @@ def _dask_client(scheduler: Any) -> Iterator[Any]:
 def open_pool(
     scheduler: Scheduler | str | Any, workers: int | None = None, progress: bool = False
 ) -> Iterator[Pool]:
-    """The :class:`Pool` of a :func:`resolve_scheduler`'d scheduler (``workers``: the
-    local processes of ``"processes"``, required there; ``progress``: a progress bar
-    over the steps of the tasks run in this process). On an exception (an interrupt) the executor
-    is shut down at once, its queued tasks cancelled and its running ones stopped;
-    otherwise it is shut down once its tasks are done."""
+    """The :class:`Pool` of a :func:`resolve_scheduler`'d scheduler.
+
+    ``workers`` is the number of local processes of ``"processes"`` (required
+    there); ``progress`` draws a progress bar over the steps of the tasks run in
+    this process. On an exception (an interrupt) the executor is shut down at once,
+    its queued tasks cancelled and its running ones stopped; otherwise it is shut
+    down once its tasks are done.
+    """
     with contextlib.ExitStack() as stack:
         if scheduler is Scheduler.SERIAL:
             pool = Pool(InProcessExecutor(), 1, steps_progress=progress)

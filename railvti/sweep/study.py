@@ -369,7 +369,11 @@ def resolve_study(
         study = load_study(study)
     over: dict[str, Any] = {}
     if pairs is not None:
-        over["pairs"] = tuple(PAIRS) if tuple(pairs) == (ALL_PAIRS,) else tuple(pairs)
+        if ALL_PAIRS in pairs and len(pairs) > 1:
+            raise ConfigError(
+                f"pairs: {ALL_PAIRS!r} stands for the four pairs, alone; got {list(pairs)}"
+            )
+        over["pairs"] = tuple(PAIRS) if ALL_PAIRS in pairs else tuple(pairs)
     if speeds_kmh is not None:
         over["speeds_kmh"] = tuple(float(v) for v in speeds_kmh)
     if profiles is not None:
