@@ -3,7 +3,9 @@
 :func:`write_irregularity` writes ``irregularity.csv`` (the profile on its
 sampling grid) and ``irregularity.png`` (vertical profile, cross-level and
 rail profiles along the track, and the Welch PSD estimates of the generated
-profile overlaid on Eq. 8 and on the cross-level PSD from Eq. 9).
+profile overlaid on Eq. 8 and on the cross-level PSD from Eq. 9);
+:func:`generate_irregularity` generates a named profile and writes them
+(``railvti irregularity``).
 """
 
 from __future__ import annotations
@@ -14,13 +16,17 @@ from pathlib import Path
 import numpy as np
 
 from railvti.contact.irregularity import (
+    IrregularityError,
     Profile,
     cross_level_psd,
     estimate_psd,
+    profile_from_name,
     vertical_psd,
 )
 
-__all__ = ["write_irregularity", "CSV_NAME", "PNG_NAME", "CSV_COLUMNS"]
+from .errors import ConfigError
+
+__all__ = ["write_irregularity", "generate_irregularity", "CSV_NAME", "PNG_NAME", "CSV_COLUMNS"]
 
 log = logging.getLogger(__name__)
 
@@ -136,3 +142,41 @@ def write_irregularity(profile: Profile, out_dir: str | Path) -> list[Path]:
     _write_png(profile, png_path)
     log.info("wrote %s and %s", csv_path, png_path)
     return [csv_path, png_path]
+
+
+def generate_irregularity(
+    out_dir: str | Path,
+    profile: str = "D11",
+    *,
+    length: float = 120.0,
+    seed: int | None = None,
+) -> list[Path]:
+    """Generate the preset profile ``profile`` and write its report (:func:`write_irregularity`).
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        Output directory, created if missing.
+    profile : str
+        A preset of :func:`railvti.contact.irregularity.preset_names` (spectral
+        representation of Eqs. 8-9, 3-25 m, N = 901), or ``"smooth"``.
+    length : float
+        Track length covered, m.
+    seed : int, optional
+        Override of the preset's fixed random seed.
+
+    Returns
+    -------
+    list of Path
+        ``[irregularity.csv, irregularity.png]``.
+
+    Raises
+    ------
+    ConfigError
+        Unknown preset (the message lists the valid names) or invalid values.
+    """
+    try:
+        generated = profile_from_name(profile, length=length, seed=seed)
+    except IrregularityError as exc:
+        raise ConfigError(str(exc)) from exc
+    return write_irregularity(generated, out_dir)

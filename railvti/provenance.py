@@ -1,5 +1,7 @@
 """Which code wrote a result: the package version and a hash of the numerical sources.
 
+:func:`package_version` is the installed distribution's version (``railvti.__version__``).
+
 A sweep reuses a case, and a run resumes from a checkpoint, only when they were
 written by the same :func:`code_version`; editing a figure or a report changes
 nothing that version covers (:data:`PRESENTATION_SOURCES`).
@@ -12,7 +14,16 @@ import hashlib
 import importlib
 from pathlib import Path
 
-__all__ = ["code_version", "source_files", "PRESENTATION_SOURCES"]
+__all__ = [
+    "code_version",
+    "package_version",
+    "source_files",
+    "PRESENTATION_SOURCES",
+    "UNKNOWN_VERSION",
+]
+
+#: the version of a source tree that was never installed (no package metadata)
+UNKNOWN_VERSION = "0+unknown"
 
 #: the packages whose sources make up :func:`code_version`
 _SOURCE_PACKAGES = ("railvti", "railvti.fem", "railvti.mesh", "railvti.vehicle", "railvti.contact")
@@ -46,17 +57,23 @@ def source_files() -> list[Path]:
 
 
 @functools.cache
-def code_version() -> str:
-    """The package version and a hash of the sources a case's outputs depend on
-    (:func:`source_files`): a case's results are reused only from the same code."""
+def package_version() -> str:
+    """The installed distribution's version (PEP 440), from its metadata; or
+    :data:`UNKNOWN_VERSION` when railvti runs from a source tree never installed."""
     from importlib.metadata import PackageNotFoundError, version
 
     try:
-        v = version("railvti")
-    except PackageNotFoundError:  # pragma: no cover - run from a source tree
-        v = "0+unknown"
+        return version("railvti")
+    except PackageNotFoundError:
+        return UNKNOWN_VERSION
+
+
+@functools.cache
+def code_version() -> str:
+    """The package version and a hash of the sources a case's outputs depend on
+    (:func:`source_files`): a case's results are reused only from the same code."""
     h = hashlib.sha256()
     for f in source_files():
         h.update(f.name.encode())
         h.update(f.read_bytes())
-    return f"{v}+{h.hexdigest()[:12]}"
+    return f"{package_version()}+{h.hexdigest()[:12]}"

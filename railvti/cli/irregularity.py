@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 
 from ..choices import IRREGULARITY_PRESETS
-from ..errors import ConfigError
 from ._common import non_negative_int, positive
 from ._outdir import add_out_option, check_out, output_folder
 
@@ -47,16 +46,13 @@ def register(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Generate the profile and write the report; prints the files written."""
     check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from railvti.contact.irregularity import IrregularityError, profile_from_name
+    from ..irregularity_report import generate_irregularity
 
-    from ..irregularity_report import write_irregularity
-
-    try:
-        profile = profile_from_name(args.profile, length=args.length, seed=args.seed)
-    except IrregularityError as exc:
-        raise ConfigError(str(exc)) from exc
     with output_folder(args.out, args.overwrite) as folder:
-        paths = [folder.shown(p) for p in write_irregularity(profile, folder.path)]
+        written = generate_irregularity(
+            folder.path, args.profile, length=args.length, seed=args.seed
+        )
+        paths = [folder.shown(p) for p in written]
     for path in paths:
         print(path)
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from ..choices import MODEL_KINDS
 from ._common import add_config_options, config_from_args
 
 __all__ = ["register", "run"]
@@ -20,8 +21,8 @@ def register(sub) -> argparse.ArgumentParser:
     add_config_options(p)
     p.add_argument(
         "--vehicle",
-        choices=["2d", "3d"],
-        default="2d",
+        choices=MODEL_KINDS,
+        default=MODEL_KINDS[0],
         help="vehicle model: 2d is the 1/8 car of Eq. 1, 3d the 27-DOF rigid "
         "vehicle (wheelsets held by the rails, compared with Table 2)",
     )
@@ -30,32 +31,29 @@ def register(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    if args.vehicle == "3d":
-        return _run3d(args)
-    from railvti.vehicle.eighth_car import EighthCar
+    from ..config import ModelKind
+    from ..vehicle_modes import vehicle_modes
 
-    cfg = config_from_args(args)
-    f = EighthCar(cfg.vehicle).fixed_wheel_frequencies()
-    names = ["vertical movement of 1/8 car body", "vertical movement of 1/4 bogie"]
-    if args.json:
-        print(json.dumps({n: float(v) for n, v in zip(names, f)}, indent=2))
+    modes = vehicle_modes(config_from_args(args), vehicle=args.vehicle)
+    if ModelKind(args.vehicle) is ModelKind.TWO_D:
+        _print2d(modes, args.json)
     else:
-        print("1/8-car vehicle, wheelset fixed (Table 1: 0.79107 Hz, 5.59980 Hz)")
-        for n, v in zip(names, f):
-            print(f"  {v:10.5f} Hz  {n}")
+        _print3d(modes, args.json)
     return 0
 
 
-def _run3d(args) -> int:
-    from railvti.presets import TABLE2_MODES, table2_counterparts
-    from railvti.vehicle.rigid27 import RigidVehicle
+def _print2d(modes, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps({m.description: m.frequency_hz for m in modes}, indent=2))
+        return
+    table1 = ", ".join(f"{m.paper.frequency_hz:.5f} Hz" for m in modes)
+    print(f"1/8-car vehicle, wheelset fixed (Table 1: {table1})")
+    for m in modes:
+        print(f"  {m.frequency_hz:10.5f} Hz  {m.description}")
 
-    cfg = config_from_args(args)
-    modes = RigidVehicle(cfg.vehicle).modes()
-    paper = {
-        i: row for row, i in zip(TABLE2_MODES, table2_counterparts(modes).values(), strict=True)
-    }
-    if args.json:
+
+def _print3d(modes, as_json: bool) -> None:
+    if as_json:
         print(
             json.dumps(
                 [
@@ -64,25 +62,24 @@ def _run3d(args) -> int:
                         "dominant": m.dominant,
                         "description": m.description,
                         "table2": None
-                        if i not in paper
+                        if m.paper is None
                         else {
-                            "mode": paper[i][0],
-                            "frequency_hz": paper[i][1],
-                            "description": paper[i][2],
+                            "mode": m.paper.number,
+                            "frequency_hz": m.paper.frequency_hz,
+                            "description": m.paper.description,
                         },
                     }
-                    for i, m in enumerate(modes)
+                    for m in modes
                 ],
                 indent=2,
             )
         )
-        return 0
+        return
     print("27-DOF vehicle, wheelsets held by the rails (no Hertz spring), against Table 2")
     print(f"  {'mode':>4} {'Hz':>10}  {'dominant DOF':<18} {'description':<44} Table 2")
     for i, m in enumerate(modes):
         ref = ""
-        if i in paper:
-            n, f, d, _ = paper[i]
+        if m.paper is not None:
+            n, f, d = m.paper.number, m.paper.frequency_hz, m.paper.description
             ref = f"#{n} {f:.5f} Hz ({100 * (m.frequency_hz / f - 1):+.1f} %) {d}"
         print(f"  {i + 1:>4} {m.frequency_hz:10.5f}  {m.dominant:<18} {m.description:<44} {ref}")
-    return 0
