@@ -52,8 +52,11 @@ TARGETS = {
 }
 
 
-def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dict:
-    """Benchmark one mesh preset in this process; returns the figures (SI units)."""
+def run_preset(
+    preset: str, length: float | None = None, repeat: int = 3, backend: str = "auto"
+) -> dict:
+    """Benchmark one mesh preset in this process with the solver ``backend``
+    (:class:`railvti.fem.solvers.Backend`); returns the figures (SI units)."""
     from railvti.fem.dofs import DofMap
     from railvti.fem.hht import HHTParameters, effective_matrix
     from railvti.fem.solvers import factorize
@@ -74,7 +77,7 @@ def run_preset(preset: str, length: float | None = None, repeat: int = 3) -> dic
     # one factorisation is timed (the 90 m meshes take seconds each; repeats
     # would only trim the noise of a shared machine)
     t0 = time.perf_counter()
-    fac = factorize(A)
+    fac = factorize(A, backend)
     t_fac = time.perf_counter() - t0
     rng = np.random.default_rng(0)
     b1 = rng.standard_normal(A.shape[0])

@@ -1,9 +1,11 @@
 """Sparse direct solvers behind one interface: factorise once, solve many.
 
-CHOLMOD (scikit-sparse) is the default for real symmetric positive definite
-matrices, with its fill-reducing ordering. SciPy's SuperLU is the fallback
-(with a logged warning when scikit-sparse is missing) and the solver for
-complex or indefinite systems such as the dynamic stiffness K - w^2 M + i w C.
+CHOLMOD (scikit-sparse, the ``cholmod`` extra) is the default for real symmetric
+positive definite matrices, with its fill-reducing ordering. SciPy's SuperLU is the
+fallback when scikit-sparse is missing (logged once per process as a warning that
+names the cost, :data:`SUPERLU_COST`, and the cure, :data:`CHOLMOD_INSTALL`) and
+the solver for complex or indefinite systems such as the dynamic stiffness
+K - w^2 M + i w C.
 A sweep over many frequencies orders the sparsity pattern once
 (:func:`fill_reducing_ordering`) and hands that permutation to every SuperLU
 factorisation.
@@ -12,6 +14,7 @@ factorisation.
 from __future__ import annotations
 
 import enum
+import functools
 import logging
 import time
 from dataclasses import dataclass
@@ -23,7 +26,16 @@ import scipy.sparse.linalg as spla
 from .errors import FemError, SolverError
 from .kernels import check_output
 
-__all__ = ["Backend", "Factor", "InversePart", "factorize", "fill_reducing_ordering"]
+__all__ = [
+    "Backend",
+    "Factor",
+    "InversePart",
+    "factorize",
+    "fill_reducing_ordering",
+    "cholmod_available",
+    "CHOLMOD_INSTALL",
+    "SUPERLU_COST",
+]
 
 log = logging.getLogger(__name__)
 
@@ -31,6 +43,37 @@ try:  # pragma: no cover - depends on the machine
     from sksparse import cholmod as _cholmod
 except ImportError:  # pragma: no cover
     _cholmod = None
+
+#: how to install CHOLMOD: the ``cholmod`` extra, whose scikit-sparse builds against
+#: SuiteSparse >= 7; SuiteSparse 5.x and 6.x need the last release that builds on them
+CHOLMOD_INSTALL = (
+    "pip install 'railvti[cholmod]' (SuiteSparse 7 or later; with SuiteSparse 5.x or "
+    "6.x: pip install 'railvti[cholmod]' scikit-sparse==0.4.16, as scripts/install.sh does)"
+)
+
+#: what the SuperLU fallback costs against CHOLMOD, measured on the HHT effective matrix
+#: of the 3D ``coarse`` mesh (18 468 DOFs, 2 cores; docs/benchmarks.md, "Sparse solvers")
+SUPERLU_COST = (
+    "on the 3D coarse mesh it fills 2.9x as much memory, factorises 1.4-2.0x and solves "
+    "2.0-2.1x (9 right-hand sides: 2.8-4.3x) as slowly as CHOLMOD"
+)
+
+
+def cholmod_available() -> bool:
+    """Whether scikit-sparse's CHOLMOD can be used (``Backend.AUTO`` picks it for real
+    symmetric positive definite matrices)."""
+    return _cholmod is not None
+
+
+@functools.cache
+def _log_fallback() -> None:
+    """Say once per process that SuperLU stands in for CHOLMOD, what it costs and the cure."""
+    log.warning(
+        "scikit-sparse (CHOLMOD) is not installed: factorising with SuperLU, which is "
+        "slower: %s. Install CHOLMOD: %s",
+        SUPERLU_COST,
+        CHOLMOD_INSTALL,
+    )
 
 
 class Backend(enum.Enum):
@@ -341,7 +384,7 @@ def factorize(
         if is_complex or not symmetric:
             backend = Backend.SUPERLU
         elif _cholmod is None:
-            log.warning("scikit-sparse is not installed: using SuperLU (slower, more memory)")
+            _log_fallback()
             backend = Backend.SUPERLU
         else:
             backend = Backend.CHOLMOD

@@ -38,8 +38,9 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e ".[dev,viz]"
 
-# scikit-sparse 0.5 needs SuiteSparse >= 7 (cholmod_common.nsbounds_hit);
-# 0.4.16 is the last release that builds against SuiteSparse 5.x/6.x.
+# The cholmod extra (pyproject.toml), with the scikit-sparse release this SuiteSparse
+# builds: 0.5 needs SuiteSparse >= 7 (cholmod_common.nsbounds_hit); 0.4.16 is the last
+# release that builds against SuiteSparse 5.x/6.x.
 ss_major=0
 for cfg in /usr/include/suitesparse/SuiteSparse_config.h \
            /usr/local/include/suitesparse/SuiteSparse_config.h \
@@ -53,7 +54,7 @@ if [[ $ss_major -ge 7 ]]; then spec="scikit-sparse>=0.5"; else spec="scikit-spar
 if [[ $ss_major -gt 0 ]]; then
     if ! .venv/bin/python -c "import sksparse.cholmod" 2>/dev/null; then
         echo "building $spec against SuiteSparse $ss_major.x" >&2
-        .venv/bin/python -m pip install -q "$spec" || \
+        .venv/bin/python -m pip install -q -e ".[cholmod]" "$spec" || \
             echo "warning: $spec did not build; railvti will use SuperLU" >&2
     fi
 fi

@@ -222,7 +222,8 @@ def static3d(
     """Static deflection of the 3D track under ``load`` (N) on *each* rail (an axle).
 
     ``extra`` holds ``deflection_2d_m`` (2D model, ``load`` on its single rail),
-    ``ratio_3d_2d``, ``dofs``, ``factor_time_s`` and the build time.
+    ``ratio_3d_2d``, ``dofs``, ``solver`` (the back-end, ``"cholmod"`` or ``"superlu"``),
+    ``factor_time_s`` and the build time.
     With ``out_fields`` the displacement vector is kept for ``static.vtu``.
     """
     config = RunConfig() if config is None else config
@@ -244,6 +245,7 @@ def static3d(
         "deflection_2d_m": float(d2),
         "ratio_3d_2d": wmax / float(d2),
         "dofs": model.n_dofs,
+        "solver": F.backend.value,
         "factor_time_s": F.factor_time,
         "build_time_s": track.timings.get("mesh_and_build_s"),
     }

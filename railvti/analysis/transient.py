@@ -426,6 +426,8 @@ def _integrate(
     runtime = time.perf_counter() - t_start
     work = _work(integ, runtime, stepping, restart, setup)
     batch = {
+        # CHOLMOD, or SuperLU where scikit-sparse is missing (fem.solvers)
+        "solver": integ.factor.backend.value,
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": work["solve_time_s"],
         # a mirror factor counts a half's column as half a solve
