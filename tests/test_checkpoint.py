@@ -1,7 +1,11 @@
 """Checkpoints: a stopped run (SIGKILL at a random step, SIGINT, SIGTERM) goes on with
 ``railvti run --resume`` and ends with the outputs of an uninterrupted run, byte for
 byte but for timings and solve counts; a corrupt checkpoint, another configuration or
-another code version is refused with one line."""
+another code version is refused with one line.
+
+The kill tests draw their steps from a seeded generator (:func:`kill_rng`): the seed
+is logged, attached to the test's report and named in their assertion messages;
+``RAILVTI_TEST_SEED=<seed>`` repeats a failed draw."""
 
 from __future__ import annotations
 
@@ -44,6 +48,11 @@ CMD = [
     "import signal, sys; signal.signal(signal.SIGINT, "
     "signal.default_int_handler); from railvti.cli import main; sys.exit(main())",
 ]
+
+#: environment variable that fixes the kill tests' random seed (to repeat a failure)
+SEED_ENV = "RAILVTI_TEST_SEED"
+
+log = logging.getLogger(__name__)
 
 #: what describes the computation rather than its answer: wall times, and the solve
 #: counts (a resumed run solves the columns of A^-1 its checkpoint does not hold again)
@@ -283,14 +292,34 @@ def _checkpointed(out: Path) -> tuple[Path, int, int] | None:
     return None
 
 
-def _kill_at_a_random_step(
-    proc: subprocess.Popen, out: Path, after: int, rng: random.Random
-) -> int:
+class SeededRandom(random.Random):
+    """A random generator that knows its seed and how to draw the same numbers again."""
+
+    def __init__(self, seed: int):
+        super().__init__(seed)
+        self.seed_value = seed
+
+    def __str__(self) -> str:
+        return f"random seed {self.seed_value}; repeat with {SEED_ENV}={self.seed_value}"
+
+
+@pytest.fixture
+def kill_rng(request) -> SeededRandom:
+    """The kill tests' generator: seeded from ``$RAILVTI_TEST_SEED`` if set, else afresh;
+    the seed is logged and shown in the report of a failed test."""
+    given = os.environ.get(SEED_ENV)
+    rng = SeededRandom(int(given) if given else random.SystemRandom().randrange(2**63))
+    log.warning("%s: %s", request.node.name, rng)
+    request.node.add_report_section("setup", "random seed", str(rng))
+    return rng
+
+
+def _kill_at_a_random_step(proc: subprocess.Popen, out: Path, after: int, rng: SeededRandom) -> int:
     """SIGKILL the run once it has checkpointed a random step beyond ``after`` (before
     the last fifth of its steps); returns that step."""
     target = None
     while True:
-        assert proc.poll() is None, f"the run ended before the kill: {proc.communicate()}"
+        assert proc.poll() is None, f"the run ended before the kill ({rng}): {proc.communicate()}"
         found = _checkpointed(out)
         if found is not None and target is None:
             target = rng.randint(after + 1, max(after + 1, int(0.8 * found[2])))
@@ -300,23 +329,22 @@ def _kill_at_a_random_step(
     time.sleep(rng.uniform(0.0, 0.1))  # anywhere before the next checkpoint, or in it
     proc.kill()
     proc.communicate()
-    assert proc.returncode == -signal.SIGKILL, "the run ended before the kill"
-    assert _checkpointed(out) is not None and not out.exists()
+    assert proc.returncode == -signal.SIGKILL, f"the run ended before the kill ({rng})"
+    assert _checkpointed(out) is not None and not out.exists(), str(rng)
     return found[1]
 
 
-def _kill_and_resume(tmp_path: Path, args: list[str], every: int, kills: int) -> Path:
+def _kill_and_resume(
+    tmp_path: Path, args: list[str], every: int, kills: int, rng: SeededRandom
+) -> Path:
     """Run ``railvti run`` with a checkpoint every ``every`` steps, SIGKILL it at a
     random step, resume it (``kills - 1`` times killing the resumed run again at a later
     random step) to its end; returns its --out."""
-    seed = time.time_ns()
-    print(f"random seed {seed}")  # shown with a failure, to repeat it
-    rng = random.Random(seed)
     out = tmp_path / "killed"
     proc = _start([*args, "--checkpoint-every", str(every), "--out", str(out)])
     step = _kill_at_a_random_step(proc, out, 0, rng)
     # a new run into the same --out is refused: the stopped one would be lost
-    assert main(["run", "--out", str(out), "--quiet"]) == 2
+    assert main(["run", "--out", str(out), "--quiet"]) == 2, str(rng)
     for _ in range(kills - 1):
         proc = _start(["--resume", str(out)])  # the stopped run's policy: every `every`
         step = _kill_at_a_random_step(proc, out, step, rng)
@@ -326,34 +354,35 @@ def _kill_and_resume(tmp_path: Path, args: list[str], every: int, kills: int) ->
         text=True,
         timeout=600,
     )
-    assert resumed.returncode == 0, resumed.stderr
-    assert not list(tmp_path.glob(".*"))  # the temporary folder became --out
-    assert not (out / CHECKPOINT_FILE).exists()
+    assert resumed.returncode == 0, f"{rng}: {resumed.stderr}"
+    assert not list(tmp_path.glob(".*")), str(rng)  # the temporary folder became --out
+    assert not (out / CHECKPOINT_FILE).exists(), str(rng)
     return out
 
 
-def _assert_same_files(ref: Path, out: Path) -> None:
+def _assert_same_files(ref: Path, out: Path, why: object = "") -> None:
     """Every file equal byte for byte (the VTK series, the channels, the tables), and
-    summary.json but for :data:`WORK`."""
+    summary.json but for :data:`WORK`; ``why`` ends each assertion's message."""
     names = sorted(p.name for p in ref.iterdir())
-    assert sorted(p.name for p in out.iterdir()) == names
+    assert sorted(p.name for p in out.iterdir()) == names, str(why)
     for name in names:
         if name != "summary.json":
-            assert (ref / name).read_bytes() == (out / name).read_bytes(), name
-    assert _summary(ref) == _summary(out)
+            assert (ref / name).read_bytes() == (out / name).read_bytes(), f"{name} ({why})"
+    assert _summary(ref) == _summary(out), str(why)
 
 
-def test_a_2d_run_killed_twice_at_random_steps_resumes_to_the_same_files(tmp_path):
+@pytest.mark.slow  # three runs as subprocesses, two killed: ~40 s
+def test_a_2d_run_killed_twice_at_random_steps_resumes_to_the_same_files(tmp_path, kill_rng):
     args = ["--speed", "200", "--profile", "D12", "--vtk-every", "100"]
     ref = tmp_path / "ref"
     assert main(["run", *args, "--out", str(ref), "--quiet", "--no-plots"]) == 0
-    out = _kill_and_resume(tmp_path, args, every=250, kills=2)
-    _assert_same_files(ref, out)
+    out = _kill_and_resume(tmp_path, args, every=250, kills=2, rng=kill_rng)
+    _assert_same_files(ref, out, kill_rng)
     assert len(list(out.glob("track_*.vtu"))) == 4152 // 100 + 1
 
 
 @pytest.mark.slow
-def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_files(tmp_path):
+def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_files(tmp_path, kill_rng):
     config = tmp_path / "coarse.toml"
     config.write_text(
         'model = "3d"\nspeed_kmh = 300.0\n[track3d]\nmesh = "coarse"\n'
@@ -363,10 +392,11 @@ def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_files(tmp_p
     args = ["--config", str(config)]
     ref = tmp_path / "ref"
     assert main(["run", *args, "--out", str(ref), "--quiet", "--no-plots"]) == 0
-    out = _kill_and_resume(tmp_path, args, every=40, kills=1)
-    _assert_same_files(ref, out)
+    out = _kill_and_resume(tmp_path, args, every=40, kills=1, rng=kill_rng)
+    _assert_same_files(ref, out, kill_rng)
 
 
+@pytest.mark.slow  # a run as a subprocess, interrupted, and a run to the end: 10-13 s each
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_an_interrupt_writes_a_checkpoint_and_says_how_to_resume(tmp_path, sig, code):
     out = tmp_path / "run"

@@ -9,6 +9,7 @@ import pytest
 import railvti.fem.hht as hht
 from test_studies import short_config
 
+from railvti.analysis import transient
 from railvti.analysis.transient import MAX_DISPLACEMENT_M, run
 from railvti.config import CHOPRA_DT_OVER_T, RunConfig, plausibility_warnings
 from railvti.errors import SimulationError
@@ -47,14 +48,26 @@ def test_a_pad_of_one_newton_per_metre_stops_at_the_static_start():
         run(cfg)
 
 
-def test_a_soft_vehicle_sagging_far_is_no_divergence():
+def test_a_soft_vehicle_sagging_far_is_no_divergence(monkeypatch):
     """The vehicle's DOFs count from unloaded springs: a secondary suspension a
-    sixteenth as stiff sags the car body by 16 x 0.40 m; the run goes through."""
+    sixteenth as stiff sags the car body by over 5 m (0.41 m with the preset's), far
+    beyond :data:`MAX_DISPLACEMENT_M`; the guard measures from the static start, and
+    the run goes through."""
+    guard = transient._guard
+    vehicle_peaks = []  # the largest |u| of the vehicle's DOFs, step by step
+
+    def recording_guard(model, i, st, u0):
+        vehicle_peaks.append(float(np.max(np.abs(st.u[model.n_track :]))))
+        return guard(model, i, st, u0)
+
+    monkeypatch.setattr(transient, "_guard", recording_guard)
     cfg = short_config()
     cfg = cfg.replace(vehicle=dataclasses.replace(cfg.vehicle, k2v=cfg.vehicle.k2v / 16))
     r = run(cfg)
     assert np.all(np.isfinite(r.contact_force))
-    assert MAX_DISPLACEMENT_M < 16 * 0.40
+    assert len(vehicle_peaks) == r.steps + 1  # the static start (step 0) and every step
+    # every step's state lies beyond the limit as counted from unloaded springs
+    assert min(vehicle_peaks) > 5 * MAX_DISPLACEMENT_M
 
 
 def test_a_non_finite_state_stops_the_run_where_it_happens(monkeypatch):

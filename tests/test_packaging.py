@@ -74,6 +74,7 @@ def _can_build_wheels() -> bool:
     return (major, minor) >= (70, 1) or importlib.util.find_spec("wheel") is not None
 
 
+@pytest.mark.slow  # builds a wheel and a virtual environment: ~7 s
 def test_wheel_installs_and_runs_in_a_clean_venv(tmp_path):
     if not _can_build_wheels():
         pytest.fail(
