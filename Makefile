@@ -25,6 +25,7 @@ bench: install
 lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(PY) scripts/typecheck.py
 
 clean:
 	rm -rf $(OUT) build *.egg-info

@@ -46,6 +46,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -582,7 +583,7 @@ def profile_from_name(
     if isinstance(name, str) and name.strip().lower() == "smooth":
         return smooth(length)
     preset = _lookup(name)
-    changes: dict[str, object] = {"length": float(length)}
+    changes: dict[str, Any] = {"length": float(length)}
     if seed is not None:
         changes["seed"] = int(seed)
     if dx is not None:

@@ -139,6 +139,7 @@ class WheelRailCoupling:
         coeffs = np.empty((nw, k))
         offset = np.empty(nw)
         dofs[:, 4:] = self.wheel_dofs
+        assert self.wheel_coeffs is not None  # __post_init__ sets it
         coeffs[:, 4:] = -self.wheel_coeffs
         for idx, rail in self._rail_groups:
             d, N, f = rail.under(x[idx])

@@ -221,12 +221,12 @@ class InverseColumns:
             # a new DOF before it (its image) in this call
             ok = np.ones(new.size, dtype=bool)
             for h, part in enumerate(self.parts):
-                c, w = part.entries(new)
+                col, w = part.entries(new)
                 on = np.flatnonzero(w != 0.0)
                 first = np.zeros(new.size, dtype=bool)
-                first[on[np.unique(c[on], return_index=True)[1]]] = True
+                first[on[np.unique(col[on], return_index=True)[1]]] = True
                 cached = np.zeros(new.size, dtype=bool)
-                cached[on] = [(h, x) in self._cols for x in c[on].tolist()]
+                cached[on] = [(h, x) in self._cols for x in col[on].tolist()]
                 ok &= ~first | cached
             self.mirrored += int(np.count_nonzero(ok))
         for h, (part, cs) in enumerate(zip(self.parts, keys)):
@@ -304,13 +304,14 @@ class InverseColumns:
             for j, c in fill:
                 sl.Z[h][:, j] = self._cols[(h, c)]
             pos = {c: j for j, c in enumerate(cs)}
-            c, w = part.entries(d)
-            j = np.array([pos.get(x, 0) for x in c.tolist()], dtype=np.int64)
-            sl.cols.append(j)
+            col, w = part.entries(d)
+            # the column of Z_h that holds each DOF's part column
+            z = np.array([pos.get(x, 0) for x in col.tolist()], dtype=np.int64)
+            sl.cols.append(z)
             sl.w.append(w)
             # A^{-1}[d_i, d_j] = sum_h w_h[d_i] w_h[d_j] y_h[c_h[d_j]][c_h[d_i]]
             if len(cs):
-                B += np.outer(w, w) * sl.Z[h][c][:, j]
+                B += np.outer(w, w) * sl.Z[h][col][:, z]
         sl.B, sl.key, sl.keys = B, key, keys
         return sl
 

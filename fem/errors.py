@@ -8,7 +8,16 @@ class FemError(ValueError):
 
 
 class ConvergenceError(RuntimeError):
-    """An iterative procedure (Newton, eigen-solver) failed to converge."""
+    """An iterative procedure (Newton, eigen-solver) failed to converge.
+
+    Attributes
+    ----------
+    system : int or None
+        Which of the systems stepped together failed (:meth:`HHT.step_many
+        <railvti.fem.hht.HHT.step_many>`), or None.
+    """
+
+    system: int | None = None
 
 
 class SolverError(RuntimeError):

@@ -78,6 +78,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -275,7 +276,7 @@ class HHTState:
 
     @classmethod
     def from_dict(cls, d) -> HHTState:
-        kw = {f.name: np.array(d[f.name]) for f in fields(cls) if f.name in d}
+        kw: dict[str, Any] = {f.name: np.array(d[f.name]) for f in fields(cls) if f.name in d}
         kw["t"] = float(kw["t"])
         kw["step"] = int(kw["step"])
         kw["newton_iterations"] = int(kw["newton_iterations"])
@@ -283,7 +284,8 @@ class HHTState:
 
     def save(self, path: str | Path) -> None:
         """Write the state to a ``.npz`` file (checkpoint)."""
-        np.savez(path, **self.to_dict())
+        arrays: dict[str, Any] = self.to_dict()
+        np.savez(path, **arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> HHTState:
@@ -497,14 +499,12 @@ class HHT:
         # the products of a step, row-wise: CSR is ~1.6x faster than CSC in scipy
         rows = [_rowwise(X, name) for X, name in zip((self.M, self.C, self.K), "MCK")]
         A = effective_matrix(self.M, self.C, self.K, self.dt, params)
-        what = dict(
-            name="the HHT effective matrix c0 M + (1 + alpha) (c1 C + K)",
-            hint="a DOF with neither mass nor stiffness, or a negative mass, damping or stiffness",
-        )
+        name = "the HHT effective matrix c0 M + (1 + alpha) (c1 C + K)"
+        hint = "a DOF with neither mass nor stiffness, or a negative mass, damping or stiffness"
         self.factor: Factor = (
-            factorize(A, backend, **what)
+            factorize(A, backend, name=name, hint=hint)
             if mirror is None
-            else factorize_mirrored(A, mirror, backend, **what)
+            else factorize_mirrored(A, mirror, backend, name=name, hint=hint)
         )
         self.M, self.C, self.K = rows
         self._row_cuts: dict[int, tuple] = {}  # id(X) -> (X, r, X[:r], X[r:])
@@ -840,7 +840,8 @@ class HHT:
             DOFs warmed: 0 if no coupling has an extent, or its columns do not fit in
             the cache's budget together (then the steps compute them as they go).
         """
-        spans = [c.extent_dofs(t) for c in couplings if isinstance(c, Extent)]
+        # cast: mypy does not narrow one protocol (PointCoupling) to another by isinstance
+        spans = [cast(Extent, c).extent_dofs(t) for c in couplings if isinstance(c, Extent)]
         if not spans:
             return 0
         cache = self._columns()
@@ -875,11 +876,12 @@ class HHT:
             weakref.finalize(coupling, _forget_slot, weakref.ref(self), slot)
         geom = self._geometry(coupling, t1)
         nc, k = geom.dofs.shape
-        if isinstance(coupling, LookAhead) and not self.cache.has(geom.dofs, slot):
+        cache = self._columns()
+        if isinstance(coupling, LookAhead) and not cache.has(geom.dofs, slot):
             # one batch of columns for the next stretch, not a few at every step
-            self.cache.prefetch(np.concatenate([geom.dofs.ravel(), coupling.upcoming_dofs(t1)]))
+            cache.prefetch(np.concatenate([geom.dofs.ravel(), coupling.upcoming_dofs(t1)]))
         # W = G A^{-1} G^T from the (nc k)^2 entries of A^{-1} the gaps touch
-        Bk = self.cache.block(geom.dofs, slot).reshape(nc, k, nc, k)
+        Bk = cache.block(geom.dofs, slot).reshape(nc, k, nc, k)
         W = np.einsum("ia,iajb,jb->ij", geom.coeffs, Bk, geom.coeffs)
         g0 = geom.gaps(u)
         g_start = s.gaps if s.gaps.shape == g0.shape else g0
@@ -895,7 +897,7 @@ class HHT:
             )
         except ConvergenceError as exc:
             raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
-        self.cache.subtract(u, geom.dofs, geom.coeffs * F[:, None], 1 + al, slot)
+        cache.subtract(u, geom.dofs, geom.coeffs * F[:, None], 1 + al, slot)
         return F, g, iters, scatter_coupling_force(self.n, geom, F)
 
     def run(

@@ -408,7 +408,7 @@ def _tuple(arrays, dtype=np.float64) -> tuple[np.ndarray, ...]:
     aligned, C-contiguous and of ``dtype`` already)."""
     out = []
     for x in arrays:
-        v = np.require(x, dtype, "CA").view()
+        v = np.require(x, dtype, ["C", "A"]).view()
         v.flags.writeable = False
         out.append(v)
     return tuple(out)

@@ -205,7 +205,7 @@ class MirrorFactor(Factor):
         self._bases_t = tuple(sp.csr_matrix(T.T) for T in bases)
         # each basis as (column, value) of its rows' one nonzero (column 0, value 0 for
         # an empty row)
-        parts = []
+        maps = []
         for F, T in zip(halves, bases):
             counts = np.diff(T.indptr)
             if np.any(counts > 1):
@@ -215,8 +215,10 @@ class MirrorFactor(Factor):
             col[has], w[has] = T.indices[T.indptr[:-1][has]], T.data[T.indptr[:-1][has]]
             if col.size and (col.min() < 0 or col.max() >= F.n):  # the kernels trust them
                 raise FemError(f"a mirror basis has columns outside its half of {F.n}")
-            parts.append(InversePart(F.n, col, w))
-        self._parts = tuple(parts)
+            maps.append((col, w))
+        #: each half's (column, weight) of its basis's rows, as its InversePart holds them
+        self._maps = maps
+        self._parts = (InversePart(halves[0].n, *maps[0]), InversePart(halves[1].n, *maps[1]))
         super().__init__(halves[0].backend, bases[0].shape[0], None, halves[0].dtype, factor_time)
 
     #: :meth:`solve` writes ``out`` directly (the map back from the halves fills it)
@@ -262,7 +264,7 @@ class MirrorFactor(Factor):
             bh = gather_rows(Tt, b2, np.empty((F.n, k), order="F"))
             # one column: CHOLMOD's vector solve, its fastest path
             ys.append(F.solve(bh[:, 0] if k == 1 else bh).reshape(F.n, k))
-        expand_parts(ys, [(p.col, p.weight) for p in self._parts], x)
+        expand_parts(ys, self._maps, x)
         self.solve_time += time.perf_counter() - t0
         self.n_solves += k
         return x.reshape(b.shape) if out is None else out
@@ -280,16 +282,16 @@ class MirrorFactor(Factor):
         d, width = _unit_dofs(self.n, dofs, width)
         t0 = time.perf_counter()
         j = np.arange(d.size)
-        xt = None  # x transposed, (width, n): each column of x is a contiguous row
-        for F, part in zip(self.halves, self._parts):
-            col, w = part.col, part.weight
+        xt: np.ndarray | None = None  # x transposed, (width, n): a column of x is a row
+        for F, (col, w) in zip(self.halves, self._maps):
             rhs = np.zeros((F.n, width), order="F")
             on = w[d] != 0.0
             rhs[col[d[on]], j[on]] = w[d[on]]
             yt = np.asfortranarray(F.solve(rhs).reshape(rhs.shape)).T  # (width, nh), rows
-            part = yt[:, col]
-            part *= w
-            xt = part if xt is None else np.add(xt, part, out=xt)
+            y = yt[:, col]
+            y *= w
+            xt = y if xt is None else np.add(xt, y, out=xt)
+        assert xt is not None  # two halves
         self.solve_time += time.perf_counter() - t0
         self.n_solves += width
         return xt.T
@@ -347,8 +349,9 @@ def factorize_mirrored(
     check_mirror_symmetric(A, mirror, name)
     t0 = time.perf_counter()
     bases = mirror_bases(mirror, A.shape[0])
-    halves = tuple(
+    sym, anti = (
         factorize((T.T @ A @ T).tocsc(), backend, name=f"the {half} half of {name}", hint=hint)
-        for T, half in zip(bases, ("symmetric", "antisymmetric"))
+        for T, half in zip(bases, ("symmetric", "antisymmetric"), strict=True)
     )
+    halves = (sym, anti)
     return MirrorFactor(halves, bases, time.perf_counter() - t0)

@@ -80,6 +80,7 @@ import logging
 import time
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -424,7 +425,7 @@ def rational_krylov_model(
 
     # the basis in one column-major buffer (grown by doubling): orthogonalised against and
     # projected with in place, never held twice
-    basis = {"V": np.empty((m, 64), order="F"), "k": 0, "r": [np.zeros((0, 0))] * 3}
+    basis: dict[str, Any] = {"V": np.empty((m, 64), order="F"), "k": 0, "r": [np.zeros((0, 0))] * 3}
 
     def add(us):
         U = np.column_stack(us)

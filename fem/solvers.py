@@ -109,7 +109,7 @@ class InversePart:
     def entries(self, dofs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(col[d], weight[d])`` of the DOFs ``d``, shapes (k,): ``T^T e_d`` is
         ``weight[d] e_{col[d]}``."""
-        if self.col is None:
+        if self.col is None or self.weight is None:  # both or neither: T = I
             return dofs, np.ones(dofs.shape)
         return self.col[dofs], self.weight[dofs]
 

@@ -144,7 +144,8 @@ class StaticSolver:
     def _same_points(self, geom) -> bool:
         g0 = self._geom0
         return (
-            g0.dofs.shape == geom.dofs.shape
+            g0 is not None
+            and g0.dofs.shape == geom.dofs.shape
             and np.array_equal(g0.dofs, geom.dofs)
             and np.array_equal(g0.coeffs, geom.coeffs)
         )

@@ -85,6 +85,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 import numpy as np
 from railvti.fem.elements.hex8 import HEX8_FACES
@@ -495,7 +496,7 @@ def preset_options(preset: MeshPreset | str) -> MeshResolution:
 
 def preset_geometry(preset: MeshPreset | str, **overrides) -> Track3DGeometry:
     """Default geometry with the preset's length (coarse: 12 m, else 90 m)."""
-    kw = {"length": _PRESET_LENGTH[_as_preset(preset)]}
+    kw: dict[str, Any] = {"length": _PRESET_LENGTH[_as_preset(preset)]}
     kw.update({k: v for k, v in overrides.items() if v is not None})
     return Track3DGeometry(**kw)
 

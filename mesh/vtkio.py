@@ -80,7 +80,8 @@ def cell_blocks(cells: CellsLike) -> list[tuple[str, np.ndarray]]:
 
 
 def _cell_data_lists(
-    cell_data: Mapping[str, object] | None, blocks: list[tuple[str, np.ndarray]]
+    cell_data: Mapping[str, np.ndarray | Sequence[np.ndarray]] | None,
+    blocks: list[tuple[str, np.ndarray]],
 ) -> dict[str, list[np.ndarray]]:
     out: dict[str, list[np.ndarray]] = {}
     for name, value in (cell_data or {}).items():
@@ -126,7 +127,7 @@ def write_vtu(
     path: str | os.PathLike,
     points: np.ndarray,
     cells: CellsLike,
-    cell_data: Mapping[str, object] | None = None,
+    cell_data: Mapping[str, np.ndarray | Sequence[np.ndarray]] | None = None,
     point_data: Mapping[str, np.ndarray] | None = None,
 ) -> Path:
     """Write an unstructured grid to a binary, zlib-compressed ``.vtu`` file.
@@ -184,7 +185,7 @@ class PVDWriter:
         path: str | os.PathLike,
         points: np.ndarray,
         cells: CellsLike,
-        cell_data: Mapping[str, object] | None = None,
+        cell_data: Mapping[str, np.ndarray | Sequence[np.ndarray]] | None = None,
     ) -> None:
         self.path = Path(path)
         if self.path.suffix != ".pvd":
@@ -199,7 +200,7 @@ class PVDWriter:
         self,
         time: float,
         point_data: Mapping[str, np.ndarray] | None = None,
-        cell_data: Mapping[str, object] | None = None,
+        cell_data: Mapping[str, np.ndarray | Sequence[np.ndarray]] | None = None,
     ) -> Path:
         """Write one step at ``time`` (s); returns the ``.vtu`` path."""
         time = float(time)

@@ -26,6 +26,7 @@ import zipfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -204,7 +205,7 @@ def write_checkpoint(folder: str | Path, ckpt: Checkpoint) -> Path:
         "policy": dataclasses.asdict(ckpt.policy),
         "platform": ckpt.platform,
     }
-    arrays = {f"state.{k}": v for k, v in ckpt.state.to_dict().items()}
+    arrays: dict[str, Any] = {f"state.{k}": v for k, v in ckpt.state.to_dict().items()}
     arrays.update({f"coupling.{k}": np.asarray(v) for k, v in ckpt.coupling.items()})
     arrays.update(
         u0=ckpt.u0, iterations=ckpt.iterations, meta=np.array(json.dumps(meta, allow_nan=False))

@@ -314,7 +314,7 @@ class CoupledModel(_Assembled):
             signs = [_MIRROR_Z_SIGN.get(c) for c in block.components]
             if None in signs:  # a vehicle part with no mirror of its own (1/8 cars)
                 return None
-            sg[block.slice] = np.tile(signs, block.n)
+            sg[block.slice] = np.tile(np.asarray(signs, dtype=float), block.n)
         validate_mirror((p, sg), self.n_dofs)  # a wrong map is a bug, not an asymmetry
         try:
             for X, name in ((self.M, "M"), (self.C, "C"), (self.K, "K")):
@@ -695,6 +695,7 @@ def _couple(
     x0, travel = vehicle_travel(config, vehicle.wheel_x)
     F0 = float(vehicle.static_wheel_loads.mean())
     C_H = hertz_coefficient(config.hertz)
+    law: HertzLaw | LinearHertzLaw
     if config.simulation.contact is ContactModel.HERTZ:
         law = HertzLaw(C_H, nominal_load=F0)
     else:

@@ -384,7 +384,9 @@ def paper_case(
             True,
         ),
     )
-    runs, freq, files = {}, {}, []
+    runs: dict[str, Result] = {}
+    freq: dict[str, Result] = {}
+    files: list[Path] = []
     for label, cfg, folder, long_record in cases:
         log.info("paper case: %s", label)
         r = run(cfg, out=folder, progress=progress)

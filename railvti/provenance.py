@@ -43,7 +43,7 @@ PRESENTATION_SOURCES = (
 def source_files() -> list[Path]:
     """The source files :func:`code_version` hashes: every ``.py`` file of railvti's
     packages but the :data:`PRESENTATION_SOURCES`."""
-    roots = sorted({Path(importlib.import_module(p).__file__).parent for p in _SOURCE_PACKAGES})
+    roots = sorted({Path(importlib.import_module(p).__path__[0]) for p in _SOURCE_PACKAGES})
     files = sorted({f for r in roots for f in r.rglob("*.py")})
     top = Path(__file__).resolve().parents[1]  # the folder that holds railvti/
     return [

@@ -207,7 +207,9 @@ class Result:
     @property
     def rail_x(self) -> float:
         """The monitored rail point (m)."""
-        return float(self.channels[self.indices(Quantity.RAIL_ACCELERATION)[0]].x)
+        x = self.channels[self.indices(Quantity.RAIL_ACCELERATION)[0]].x
+        assert x is not None  # a rail channel has its position
+        return float(x)
 
     @functools.cached_property
     def rail_acceleration_bands(self) -> np.ndarray:
@@ -235,7 +237,7 @@ class Result:
     def static_wheel_load(self) -> float:
         """Mean static contact force of the wheels (N)."""
         s = [self.channels[i].static for i in self.indices(Quantity.CONTACT_FORCE)]
-        return float(np.mean(s)) if s else float("nan")
+        return float(np.mean(np.asarray(s, dtype=float))) if s else float("nan")
 
     @property
     def static_pad_force(self) -> float:

@@ -174,7 +174,7 @@ def daf_envelope(
 
     base = RunConfig() if base is None else base
     speeds = np.asarray(speeds_kmh, dtype=float)
-    cases = study_cases(base, speeds, profiles)
+    cases = study_cases(base, speeds.tolist(), profiles)
     if batch_size is None:
         batch_size = DEFAULT_BATCH_3D if base.track_kind is ModelKind.THREE_D else 1
     if batch_size < 1:

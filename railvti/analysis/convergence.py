@@ -31,6 +31,7 @@ import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -163,7 +164,10 @@ class ConvergenceStudy:
         return paths
 
 
-def _member(tp: type[enum.Enum], value, name: str) -> enum.Enum:
+_E = TypeVar("_E", bound=enum.Enum)
+
+
+def _member(tp: type[_E], value, name: str) -> _E:
     """``tp(value)``, or a ConfigError naming the argument and the accepted values."""
     try:
         return value if isinstance(value, tp) else tp(value)

@@ -61,7 +61,7 @@ from ..config import ModelKind, RunConfig
 from ..model import TrackModel, build_track_model
 from ..output.tables import null_nan, write_json
 from ..signals import band_peaks, detect_peaks
-from .static import LoadPoint, _load_node, axle_load, build_track3d_model
+from .static import LoadPoint, _load_node, _track2d, _track3d, axle_load, build_track3d_model
 
 __all__ = [
     "Receptance",
@@ -160,7 +160,7 @@ def receptance2d(
     config = RunConfig() if config is None else config
     freqs = np.arange(1.0, 2001.0) if frequencies is None else np.asarray(frequencies, float)
     model = build_track_model(config.as_model(ModelKind.TWO_D))
-    track, M, C, K = model.track, model.M, model.C, model.K
+    track, M, C, K = _track2d(model), model.M, model.C, model.K
     node, x = _load_node(track, point)
     d = track.rail.dof(node, "v")
     f = np.zeros(K.shape[0])
@@ -227,7 +227,7 @@ def reduced_model(
     d = int(np.argmax(np.abs(f))) if output_dof is None else int(output_dof)
     T = None
     if symmetric:
-        T = model.track.symmetric_basis()
+        T = _track3d(model).symmetric_basis()
         if np.linalg.norm(f - T @ (T.T @ f)) > 1e-12 * np.linalg.norm(f):
             log.info("reduced model: load not symmetric, full system used")
             T = None
@@ -271,9 +271,12 @@ class Receptance3D(Receptance):
         from railvti.mesh.vtkio import write_vtu
 
         paths = []
+        red, track_model = self.reduced, self.track_model
+        if red is None or track_model is None:
+            raise ValueError("no reduced model kept to draw the deflection shapes from")
+        track = _track3d(track_model)
         for fp in self.peaks_hz:
-            u = self.reduced.field(self.reduced.solve(float(fp)))
-            track = self.track_model.track
+            u = red.field(red.solve(float(fp)))
             ud = track.soil_displacement(u)
             paths.append(
                 write_vtu(
@@ -318,7 +321,7 @@ def receptance3d(
     else:
         freqs = np.asarray(frequencies, float)
     model = build_track3d_model(config)
-    track = model.track
+    track = _track3d(model)
     f, x, d = axle_load(model, point, -1.0)  # upward unit force: H = u/F directly
     red = reduced_model(
         model, f, fmin=float(freqs.min()), fmax=float(freqs.max()), tol=tol, output_dof=d

@@ -43,6 +43,20 @@ __all__ = [
 log = logging.getLogger(__name__)
 
 
+def _track2d(model: TrackModel) -> Track2D:
+    """The track of a model built with ``ModelKind.TWO_D``, as its class."""
+    if not isinstance(model.track, Track2D):
+        raise TypeError(f"expected the 2D track, got a {type(model.track).__name__}")
+    return model.track
+
+
+def _track3d(model: TrackModel) -> Track3D:
+    """The track of a model built with ``ModelKind.THREE_D``, as its class."""
+    if not isinstance(model.track, Track3D):
+        raise TypeError(f"expected the 3D track, got a {type(model.track).__name__}")
+    return model.track
+
+
 class LoadPoint(enum.Enum):
     """Where the rail is loaded."""
 
@@ -130,7 +144,7 @@ def static2d(
     """Static deflection of the 2D track under ``load`` (N) at the centre of the track."""
     config = RunConfig() if config is None else config
     model = build_track_model(config.as_model(ModelKind.TWO_D))
-    track, K = model.track, model.K
+    track, K = _track2d(model), model.K
     node, x = _load_node(track, point)
     f = np.zeros(K.shape[0])
     f[track.rail.dof(node, "v")] = -load
@@ -153,7 +167,7 @@ def build_track3d_model(config: RunConfig) -> TrackModel:
     ``mesh_and_build_s``."""
     t0 = time.perf_counter()
     model = build_track_model(config.as_model(ModelKind.THREE_D))
-    model.track.timings["mesh_and_build_s"] = time.perf_counter() - t0
+    _track3d(model).timings["mesh_and_build_s"] = time.perf_counter() - t0
     return model
 
 
@@ -170,7 +184,7 @@ def axle_load(
     dof : int
         The left-rail ``uy`` DOF under the load.
     """
-    track = model.track
+    track = _track3d(model)
     g = track.mesh.geometry
     centre = 0.5 * g.length
     xs = track.mesh.mid_span_x if point is LoadPoint.MIDSPAN else track.mesh.sleeper_x
@@ -195,15 +209,17 @@ class StaticResponse3D(StaticResponse):
         """Mesh with ``displacement_m`` (point) and ``stress_Pa`` (cell, Voigt) data."""
         from railvti.mesh.vtkio import field_name, write_vtu
 
-        tr = self.track
+        tr, u = self.track, self.u
+        if tr is None or u is None:
+            raise ValueError("no 3D field kept: static3d(out_fields=False)")
         data = tr.mesh.cell_data()
-        data[field_name("stress", "Pa")] = tr.cell_stress(self.u)
+        data[field_name("stress", "Pa")] = tr.cell_stress(u)
         return write_vtu(
             path,
             tr.mesh.points,
             tr.mesh.cells,
             cell_data=data,
-            point_data={field_name("displacement", "m"): tr.soil_displacement(self.u)},
+            point_data={field_name("displacement", "m"): tr.soil_displacement(u)},
         )
 
     def to_dir(self, out: str | Path, *, plots: bool = True) -> list[Path]:
@@ -228,7 +244,7 @@ def static3d(
     """
     config = RunConfig() if config is None else config
     model = build_track3d_model(config)
-    track = model.track
+    track = _track3d(model)
     f, x, d = axle_load(model, point, load)
     F = factorize(model.K)
     u = F.solve(f)

@@ -387,8 +387,8 @@ def _integrate(
         try:
             for i in range(first_step, n_max + 1):
                 for j in [j for j in active if models[j].n_steps < i]:
-                    if models[j].coupling is not None:
-                        integ.release(models[j].coupling)
+                    if (ended := models[j].coupling) is not None:
+                        integ.release(ended)
                     active.remove(j)
                 try:
                     new = integ.step_many(
@@ -400,9 +400,9 @@ def _integrate(
                 except ConvergenceError as exc:
                     if len(active) == 1:
                         raise
-                    c = models[active[getattr(exc, "system", 0)]].config
+                    failed = models[active[exc.system or 0]].config
                     raise ConvergenceError(
-                        f"case {c.speed_kmh:g} km/h, {c.irregularity}: {exc}"
+                        f"case {failed.speed_kmh:g} km/h, {failed.irregularity}: {exc}"
                     ) from exc
                 for j, st in zip(active, new):
                     _guard(models[j], i, st, cases[j].u0)
@@ -480,6 +480,9 @@ class _Checkpointer:
         setup: dict[str, float],
     ):
         self.policy, self.case, self.integ = policy, case, integ
+        if case.out is None:  # _integrate refuses checkpoints without an out
+            raise ValueError("checkpoints need an output folder")
+        self.out = Path(case.out)
         self.restart, self.t_start, self.version = restart, t_start, version
         self.setup = setup  # filled in before the steps
         self.last: tuple[int, HHTState, dict] | None = None
@@ -507,7 +510,7 @@ class _Checkpointer:
         if self.policy.keep_final:
             self.write(t_steps)
         else:
-            (Path(self.case.out) / CHECKPOINT_FILE).unlink(missing_ok=True)
+            (self.out / CHECKPOINT_FILE).unlink(missing_ok=True)
             self.saved = None
 
     def write(self, t_steps: float) -> None:
@@ -522,7 +525,7 @@ class _Checkpointer:
         try:
             case.flush()  # the channels up to step i are on disk before the checkpoint
             write_checkpoint(
-                case.out,
+                self.out,
                 Checkpoint(
                     step=i,
                     n_steps=case.model.n_steps,
@@ -597,7 +600,7 @@ class _Case:
             self.iters[: restart.step + 1] = restart.iterations
         self.frames = (
             _FrameWriter(model, Path(out), None if restart is None else restart.frames)
-            if self.every
+            if self.every and out is not None  # frames need an out: simulate_many says so
             else None
         )
 
@@ -624,7 +627,7 @@ class _Case:
         sim, opts = config.simulation, config.output
         files = self.frames.close() if self.frames is not None else []
         if out is not None:
-            data.flush()
+            self.flush()
             files.append(Path(out) / "probes.npy")
         n = model.n_steps + 1
         t = sim.dt * np.arange(n)
@@ -755,8 +758,9 @@ class _FrameWriter:
         ]
         self.boxes = None if model.vehicle is None else model.vehicle.boxes
         if self.boxes is not None:
-            c = model.coupling
-            centre0 = float(np.mean(c.x0 - model.vehicle.wheel_x))  # the car centre at t = 0
+            c, vehicle = model.coupling, model.vehicle
+            assert c is not None and vehicle is not None  # boxes come with a vehicle
+            centre0 = float(np.mean(c.x0 - vehicle.wheel_x))  # the car centre at t = 0
             points = self.boxes.points + np.array([centre0, 0.0, 0.0])
             self.speed = c.speed
             self.paths.append(out / "vehicle.pvd")

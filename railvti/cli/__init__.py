@@ -93,8 +93,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         signum = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
         if args.command == "envelope":
             after = "; the cases written so far are kept, run the same command to go on"
-        elif getattr(exc, "railvti_completed", None):
-            after = f" as the run ended: it is complete in {exc.railvti_completed}"
+        elif completed := getattr(exc, "railvti_completed", None):
+            after = f" as the run ended: it is complete in {completed}"
         elif resume_hint(exc):
             after = resume_hint(exc)
         elif getattr(args, "out", None) or getattr(args, "resume", None):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..choices import BOUNDARIES, IRREGULARITY_PRESETS, MESH_PRESETS, MODEL_KINDS
 
@@ -178,7 +178,7 @@ def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunCon
         cfg = RunConfig.from_preset()
     if getattr(args, "model", None):
         overrides["model"] = ModelKind(args.model)
-    t3 = {}
+    t3: dict[str, Any] = {}
     if getattr(args, "mesh", None):
         t3["mesh"] = MeshPreset(args.mesh)
     if getattr(args, "length", None) is not None:

@@ -226,7 +226,8 @@ def output_folder(
             yield OutputFolder(final, tmp)
         except BaseException as exc:
             if (tmp / CHECKPOINT_FILE).is_file():
-                exc.railvti_stopped = out  # kept for --resume (resume_hint says so)
+                # kept for --resume (resume_hint says so); any exception may carry it
+                exc.railvti_stopped = out  # type: ignore[attr-defined]
             else:
                 shutil.rmtree(tmp, ignore_errors=True)
             raise
@@ -258,7 +259,7 @@ def output_folder(
                     (final / name).unlink(missing_ok=True)
         except BaseException as exc:
             if swapped and not isinstance(exc, Exception):  # held during the swap: done
-                exc.railvti_completed = out
+                exc.railvti_completed = out  # type: ignore[attr-defined]
             raise
         finally:
             if swapped:

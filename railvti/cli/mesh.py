@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from typing import Any
 
 from ..choices import DEFAULT_MESH_PRESET, MESH_PRESETS
 from ._common import add_box_options, positive
@@ -65,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
         vtu = write_vtu(folder.path / "mesh.vtu", mesh.points, mesh.cells, mesh.cell_data())
         png = render_mesh_png(mesh, folder.path / "mesh.png") if args.png else None
         vtu, png = folder.shown(vtu), png and folder.shown(png)
-    summary = dict(mesh.summary())
+    summary: dict[str, Any] = dict(mesh.summary())
     summary.update(
         preset=args.preset,
         length_m=mesh.geometry.length,

@@ -36,7 +36,7 @@ def register(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from railvti.analysis.receptance import receptance2d, receptance3d
+    from railvti.analysis.receptance import Receptance, receptance2d, receptance3d
     from railvti.analysis.static import LoadPoint
 
     from ..config import ModelKind
@@ -44,6 +44,7 @@ def run(args) -> int:
     cfg = config_from_args(args)
     freqs = frequencies_from_args(args)
     point = LoadPoint(args.point)
+    res: Receptance
     with output_folder(args.out, args.overwrite) as folder:
         if cfg.model is ModelKind.THREE_D:
             res = receptance3d(cfg, point=point, frequencies=freqs)

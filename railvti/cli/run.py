@@ -122,11 +122,11 @@ def run(args) -> int:
         RunConfig.from_mapping(header["config"]) if header is not None and not args.config else None
     )
     cfg = _config(args, base) if args.resume is None or given else None
-    if args.resume is None:
+    if cfg is not None and args.resume is None:
         before = default_checkpointing(cfg)
     else:  # an unreadable header: resume() says what is wrong with the checkpoint
         try:
-            before = Checkpointing(**header["policy"])
+            before = Checkpointing(**header["policy"]) if header else Checkpointing()
         except (TypeError, KeyError, ValueError):
             before = Checkpointing()
     # the last step's checkpoint is kept until the outputs are written and in place
@@ -146,7 +146,7 @@ def run(args) -> int:
             every_seconds=before.every_seconds if seconds is None else seconds,
         )
     with output_folder(out, args.overwrite, resume=args.resume is not None) as folder:
-        if args.resume is None:
+        if cfg is not None and args.resume is None:
             result = simulate(
                 build_model(cfg), out=folder.path, progress=not args.quiet, checkpointing=policy
             )

@@ -38,13 +38,14 @@ def register(sub) -> argparse.ArgumentParser:
 
 def run(args) -> int:
     check_out(args.out, args.overwrite)  # before the imports: a bad --out fails at once
-    from railvti.analysis.static import LoadPoint, static2d, static3d
+    from railvti.analysis.static import LoadPoint, StaticResponse, static2d, static3d
 
     from ..config import ModelKind
 
     cfg = config_from_args(args)
     point = LoadPoint(args.point)
     paths = []
+    res: StaticResponse
     with (
         output_folder(args.out, args.overwrite) if args.out else contextlib.nullcontext() as folder
     ):

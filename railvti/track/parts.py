@@ -76,13 +76,33 @@ class Frames:
 
 
 class Track(Protocol):
-    """What a coupled model needs from a track model."""
+    """What a coupled model needs from a track model (read-only: frozen dataclasses
+    and properties implement it)."""
 
-    length: float
-    parts: list[GroupMatrices]
-    ties: Ties | None
-    rails: tuple[TimoshenkoRail, ...]
-    pads: tuple[Pads, ...]
+    @property
+    def length(self) -> float:
+        """Track length (m)."""
+        ...
+
+    @property
+    def parts(self) -> list[GroupMatrices]:
+        """The unassembled element groups."""
+        ...
+
+    @property
+    def ties(self) -> Ties | None:
+        """Tied DOFs, or None."""
+        ...
+
+    @property
+    def rails(self) -> tuple[TimoshenkoRail, ...]:
+        """The rails, one or two."""
+        ...
+
+    @property
+    def pads(self) -> tuple[Pads, ...]:
+        """The railpads of each rail."""
+        ...
 
     def frames(self) -> Frames:
         """Geometry and fields of the track's VTK frames."""

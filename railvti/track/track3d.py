@@ -248,8 +248,8 @@ class Track3D:
     dofmap: DofMap
     parts: list = field(repr=False)
     ties: Ties | None
-    rails: tuple[TimoshenkoRail, TimoshenkoRail]
-    pads: tuple[Pads, Pads]
+    rails: tuple[TimoshenkoRail, ...]  # left, right
+    pads: tuple[Pads, ...]  # under the left rail, the right rail
     materials: Materials
     section: RailSection
     rail_x: np.ndarray
@@ -275,7 +275,7 @@ class Track3D:
         """The running rail ``rail`` (its interpolation and local flexibility)."""
         return self.rails[0 if Rail(rail) is Rail.LEFT else 1]
 
-    def rail_node(self, rail: Rail, x) -> np.ndarray:
+    def rail_node(self, rail: Rail, x) -> int | np.ndarray:
         """Index of the rail node nearest to ``x`` (m) (int or int array; ``rail`` unused
         apart from validation: both rails share the node positions)."""
         Rail(rail)
