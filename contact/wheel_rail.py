@@ -28,9 +28,9 @@ the HHT integrator solves the contact forces by Newton inside each step.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 from railvti.fem.coupling import CouplingGeometry
@@ -39,6 +39,8 @@ from railvti.fem.errors import FemError
 from .hertz import ContactLaw
 
 __all__ = ["WheelRailCoupling", "RunningRail", "series_force"]
+
+_T = TypeVar("_T")
 
 
 class RunningRail(Protocol):
@@ -99,7 +101,7 @@ class WheelRailCoupling:
     local_flexibility: bool = True
     look_ahead: float = 2.4
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         d = np.asarray(self.wheel_dofs, dtype=np.int64)
         self.wheel_dofs = d[:, None] if d.ndim == 1 else d
         c = np.ones(self.wheel_dofs.shape) if self.wheel_coeffs is None else self.wheel_coeffs
@@ -188,7 +190,7 @@ class WheelRailCoupling:
         return np.unique(np.concatenate(out))
 
     @staticmethod
-    def _groups(funcs):
+    def _groups(funcs: Sequence[_T]) -> list[tuple[np.ndarray, _T]]:
         groups: dict[int, list[int]] = {}
         for j, fn in enumerate(funcs):
             groups.setdefault(id(fn), []).append(j)
