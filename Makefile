@@ -26,6 +26,7 @@ bench: install
 lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(PY) scripts/typecheck.py
 
 # the docs extra (Sphinx, numpydoc, myst-parser, furo) is installed on first use
 docs: install
