@@ -80,7 +80,6 @@ import logging
 import time
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -514,7 +513,15 @@ class _ProjectedBasis:
         return self.V.copy(order="F"), self.reduced()
 
 
-def _refine(basis, shifts, nodes, fs, cs, tol, max_shifts):
+def _refine(
+    basis: _ProjectedBasis,
+    shifts: _ShiftSolver,
+    nodes: list[float],
+    fs: np.ndarray,
+    cs: np.ndarray,
+    tol: float,
+    max_shifts: int,
+) -> tuple[list[tuple[float, float]], float, bool]:
     """Adaptive midpoint refinement (module docstring): add shifts until every interval's
     midpoint error is below ``tol`` or the budget is spent.
 

@@ -275,6 +275,8 @@ def open_pool(
         if scheduler is Scheduler.SERIAL:
             pool = Pool(InProcessExecutor(), 1, steps_progress=progress)
         elif scheduler is Scheduler.PROCESSES:
+            if workers is None:
+                raise ConfigError("workers: the 'processes' scheduler needs a number of processes")
             pool = Pool(LocalProcessPool(workers), workers, ahead=workers)
         else:
             client = stack.enter_context(_dask_client(scheduler))
