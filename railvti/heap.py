@@ -13,6 +13,11 @@ thresholds below (24 s, 1.7 M). A sweep's batches set them
 (:func:`railvti.sweep.run_batch`, in the processes it runs them in, Dask's workers
 among them); a run in a process whose environment sets neither keeps glibc's own
 rising thresholds.
+
+Dask's ``distributed.nanny.pre-spawn-environ`` sets a worker's environment only
+where its nanny runs, in that machine's configuration; a sweep connects to workers
+that already run, and the local pool's forked workers inherit an initialised heap,
+so neither can take the thresholds from the environment: the batch sets them.
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ def retain_freed_memory() -> bool:
     (``MALLOC_TRIM_THRESHOLD_``) and glibc's own adjustment of both. The process's
     resident memory then stays near its peak rather than fall back between steps
     (Dask pauses a worker at 80 % of its memory limit: size the limit to the peak,
-    README). Elsewhere than glibc (macOS, musl) it does nothing.
+    ``docs/guide/sweep.md``). Elsewhere than glibc (macOS, musl) it does nothing.
 
     Returns
     -------
