@@ -15,9 +15,9 @@ among them); a run in a process whose environment sets neither keeps glibc's own
 rising thresholds.
 
 Dask's ``distributed.nanny.pre-spawn-environ`` sets a worker's environment only
-where its nanny runs, in that machine's configuration; a sweep connects to workers
-that already run, and the local pool's forked workers inherit an initialised heap,
-so neither can take the thresholds from the environment: the batch sets them.
+where its nanny runs, in that machine's configuration, and a sweep connects to
+workers that already run: the batch sets the thresholds itself, one way for every
+executor (Dask's workers, the local pool's processes, the serial one).
 """
 
 from __future__ import annotations
