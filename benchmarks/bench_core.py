@@ -55,7 +55,8 @@ def main(argv=None, small: bool = False) -> dict:
     integ = HHT(m.M, m.C, m.K, sim.dt, p, m.coupling, newton_tol=sim.newton_tol)
     s = integ.initial_state(static.u, a0=np.zeros(m.n_dofs), load=m.gravity)
     t0 = time.perf_counter()
-    s = integ.run(s, n_steps, load=m.gravity)
+    for _ in range(n_steps):
+        s = integ.step(s, m.gravity)
     t_steps = time.perf_counter() - t0
     step = t_steps / n_steps
     out = {

@@ -63,11 +63,9 @@ class Pattern:
         Matrix size.
     groups : sequence of ElementGroup
         Element groups whose local matrices will be scattered.
-    extra : array_like, shape (2, m), optional
-        Additional ``(row, col)`` entries to include (e.g. coupling terms).
     """
 
-    def __init__(self, ndofs: int, groups: Sequence[ElementGroup], extra=None):
+    def __init__(self, ndofs: int, groups: Sequence[ElementGroup]):
         self.ndofs = n = int(ndofs)
         self.groups = list(groups)
         for g in self.groups:
@@ -81,10 +79,6 @@ class Pattern:
         keys = [p.keys for p in plans]
         diag = np.arange(n, dtype=np.int64)
         keys.append(diag * (n + 1))
-        if extra is not None:
-            extra = np.asarray(extra, dtype=np.int64)
-            ok = (extra[0] >= 0) & (extra[1] >= 0)
-            keys.append(extra[1][ok] * n + extra[0][ok])
         allk = np.concatenate(keys)
         uniq = _sorted_unique(allk[allk >= 0])
         self.nnz = uniq.size
@@ -92,7 +86,6 @@ class Pattern:
         self.indptr = np.searchsorted(uniq // n, np.arange(n + 1)).astype(np.int32)
         self._maps = [p.positions(uniq) for p in plans]
         self._all_valid = [bool(np.all(m >= 0)) for m in self._maps]
-        self._diag_pos = np.searchsorted(uniq, diag * (n + 1))
 
     def group_index(self, group: ElementGroup | str) -> int:
         for i, g in enumerate(self.groups):
@@ -144,11 +137,6 @@ class Pattern:
         return sp.csc_matrix(
             (data, self.indices.copy(), self.indptr.copy()), shape=(self.ndofs, self.ndofs)
         )
-
-    def add_diagonal(self, values, out: np.ndarray) -> np.ndarray:
-        """Add a vector of length ``ndofs`` onto the diagonal of ``out``."""
-        np.add.at(out, self._diag_pos, np.broadcast_to(values, (self.ndofs,)))
-        return out
 
 
 class _DofPlan:

@@ -67,11 +67,6 @@ class RayleighDamping:
     alpha: float = 0.0
     beta: float = 0.0
 
-    @classmethod
-    def from_ratio(cls, xi: float, omega1: float, omega2: float) -> RayleighDamping:
-        """Coefficients of :func:`rayleigh_coefficients`."""
-        return cls(*rayleigh_coefficients(xi, omega1, omega2))
-
     def ratio(self, omega: ArrayLike) -> np.ndarray:
         """Modal damping ratio at ``omega`` (rad/s), see :func:`rayleigh_ratio`."""
         return rayleigh_ratio(self.alpha, self.beta, omega)

@@ -64,8 +64,9 @@ Systems that share ``M, C, K`` and ``dt`` but not their loads, couplings or stat
 :meth:`HHT.step_many`: one multi-RHS solve and one pass of the step's products per
 step for all of them, and one cache of columns.
 
-The state (:class:`HHTState`) is a plain set of arrays, so a run can be
-check-pointed with :meth:`HHTState.save` and resumed with :meth:`HHTState.load`.
+The state (:class:`HHTState`) is a plain set of arrays (:meth:`HHTState.to_dict`,
+:meth:`HHTState.from_dict`): :mod:`railvti.checkpoint` writes it with the rest of a
+run's checkpoint, from which :func:`railvti.analysis.transient.resume` continues.
 """
 
 from __future__ import annotations
@@ -77,7 +78,6 @@ import weakref
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, fields
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
@@ -280,15 +280,6 @@ class HHTState:
         kw["step"] = int(kw["step"])
         kw["newton_iterations"] = int(kw["newton_iterations"])
         return cls(**kw)
-
-    def save(self, path: str | Path) -> None:
-        """Write the state to a ``.npz`` file (checkpoint)."""
-        np.savez(path, **self.to_dict())
-
-    @classmethod
-    def load(cls, path: str | Path) -> HHTState:
-        with np.load(path) as d:
-            return cls.from_dict(d)
 
 
 @dataclass(frozen=True, eq=False)
@@ -897,17 +888,3 @@ class HHT:
             raise ConvergenceError(f"step {s.step + 1} (t = {t1:.6f} s): {exc}") from exc
         self.cache.subtract(u, geom.dofs, geom.coeffs * F[:, None], 1 + al, slot)
         return F, g, iters, scatter_coupling_force(self.n, geom, F)
-
-    def run(
-        self,
-        state: HHTState,
-        n_steps: int,
-        load: LoadFunction | np.ndarray | None = None,
-        observer: Callable[[HHTState], None] | None = None,
-    ) -> HHTState:
-        """Take ``n_steps`` steps, calling ``observer(state)`` after each."""
-        for _ in range(n_steps):
-            state = self.step(state, load)
-            if observer is not None:
-                observer(state)
-        return state

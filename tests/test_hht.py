@@ -5,6 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hht_loop import advance
 from railvti.fem.coupling import CouplingGeometry
 from railvti.fem.errors import ConvergenceError, FemError
 from railvti.fem.hht import (
@@ -112,7 +113,7 @@ def test_second_order_convergence(alpha):
     for dt in dts:
         integ = HHT(one, c * one, w**2 * one, dt, HHTParameters(alpha))
         s = integ.initial_state(np.array([1.0]))
-        s = integ.run(s, round(t_end / dt))
+        s = advance(integ, s, round(t_end / dt))
         errs.append(abs(s.u[0] - exact(t_end)))
     rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     # second order: the observed rate tends to 2 as dt -> 0 (the O(dt^3) terms
@@ -397,7 +398,7 @@ def test_a_rayleigh_split_steps_as_the_full_damping_matrix():
     runs = []
     for r in (None, split):
         integ = HHT(M, C, K, 1e-3, HHTParameters(-0.05), rayleigh=r)
-        runs.append(integ.run(integ.initial_state(np.zeros(M.shape[0]), load=f), 150, load=f))
+        runs.append(advance(integ, integ.initial_state(np.zeros(M.shape[0]), load=f), 150, f))
     exact = HHT(M, C, K, 1e-3).products(runs[1].u, runs[1].v, runs[1].a)
     for x in ("u", "v", "a"):
         ref = getattr(runs[0], x)

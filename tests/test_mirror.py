@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from hht_loop import advance
 from railvti.fem.errors import FemError
 from railvti.fem.hht import HHT, HHTParameters
 from railvti.fem.mirror import (
@@ -122,7 +123,7 @@ def test_hht_on_the_halves_steps_as_on_the_full_factor():
     for mirror in (None, (p, s)):
         integ = HHT(M, C, K, 1e-3, HHTParameters(-0.1), mirror=mirror)
         st = integ.initial_state(np.zeros(p.size), load=f)
-        runs.append(integ.run(st, 100, load=f))
+        runs.append(advance(integ, st, 100, f))
         factors.append(type(integ.factor).__name__)
     assert factors == ["Factor", "MirrorFactor"]
     scale = np.max(np.abs(runs[0].u))

@@ -16,6 +16,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hht_loop import advance
 from railvti.contact.hertz import ContactModel
 from railvti.fem.assembly import assemble_system
 from railvti.fem.dofs import DofMap
@@ -275,7 +276,7 @@ def test_moving_load_steady_state_on_winkler_track(dense_track, ratio):
 
     integ = HHT(M, C, K, dt, HHTParameters(-0.05))
     s = integ.initial_state(u0, v0, a0, load=f0)
-    s = integ.run(s, n_steps, load=lambda t: _point_load(n, tr, x0 + v * t, P))
+    s = advance(integ, s, n_steps, lambda t: _point_load(n, tr, x0 + v * t, P))
     x_end = x0 + v * s.t
     w_ref, _ = timoshenko_winkler_moving(tr.x - x_end, P, v, K_WINKLER, UIC60)
     win = np.abs(tr.x - x_end) < 8.0  # 1.5 wavelengths around the load

@@ -70,11 +70,6 @@ class RailSection:
         """Shear modulus E / (2 (1 + nu)) (Pa)."""
         return self.E / (2 * (1 + self.nu))
 
-    @property
-    def mass_per_length(self) -> float:
-        """rho A (kg/m)."""
-        return self.density * self.area
-
 
 UIC60 = RailSection()
 
