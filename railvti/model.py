@@ -39,7 +39,7 @@ from railvti.fem.dofs import DofMap
 from railvti.fem.errors import FemError
 from railvti.fem.hht import RayleighSplit
 from railvti.fem.mirror import check_mirror_symmetric, validate_mirror
-from railvti.fem.solvers import factorize
+from railvti.fem.solvers import Factor, factorize
 from railvti.fem.static import StaticSolver, solve_static
 from railvti.track.parts import Track
 from railvti.vehicle.eighth_car import EighthCarVehicle
@@ -52,6 +52,7 @@ from .results import Channel, Quantity
 
 __all__ = [
     "AssembledSystem",
+    "StaticCache",
     "assemble",
     "TrackModel",
     "assemble_track",
@@ -89,9 +90,6 @@ class AssembledSystem:
     #: C as Rayleigh damping plus a rest (:class:`~railvti.fem.hht.RayleighSplit`), when
     #: the Rayleigh-damped parts share one (alpha, beta); the step's products use it
     rayleigh: RayleighSplit | None = None
-    #: what models built on this system derive from it once (a factor of the track's
-    #: stiffness, static pad forces), shared by every model of a batch (:func:`build_models`)
-    derived: dict = field(default_factory=dict, repr=False)
 
     @property
     def n_dofs(self) -> int:
@@ -131,6 +129,32 @@ def assemble(ndofs: int, parts, ties=None) -> AssembledSystem:
         (alpha, beta), (M0, C0, K0) = pairs.pop(), rest
         split = RayleighSplit(alpha, beta, M0=M0, K0=K0, C0=C0)
     return AssembledSystem(M, C, K, split)
+
+
+@dataclass(eq=False)
+class StaticCache:
+    """The static solves of the models on one system, computed on first need and shared
+    by every model built on it (a batch of :func:`build_models`).
+
+    Attributes
+    ----------
+    track_factor : Factor or None
+        Factor of the track's stiffness alone (:meth:`CoupledModel.track_factor`).
+    static_solver : StaticSolver or None
+        The static solver with the contacts (:meth:`CoupledModel.static`).
+    pad_forces : dict
+        Static pad forces (N) by ``(rail, sleeper, load, loaded rails)``
+        (:meth:`CoupledModel.static_pad_force`); kept when the factors are released.
+    """
+
+    track_factor: Factor | None = None
+    static_solver: StaticSolver | None = None
+    pad_forces: dict[tuple[int, int, float, tuple[int, ...]], float] = field(default_factory=dict)
+
+    def release(self) -> None:
+        """Drop the two factors (a later solve factorises again)."""
+        self.track_factor = None
+        self.static_solver = None
 
 
 class _Assembled:
@@ -279,6 +303,8 @@ class CoupledModel(_Assembled):
         Speed of the vehicle or of the loads (m/s).
     n_steps : int
         Steps of ``config.simulation.dt`` from start to end position.
+    statics : StaticCache
+        The static solves, shared with every model on ``system``.
     """
 
     config: RunConfig
@@ -293,6 +319,7 @@ class CoupledModel(_Assembled):
     loads: tuple[MovingLoad, ...] = ()
     speed: float = 0.0
     n_steps: int = 0
+    statics: StaticCache = field(default_factory=StaticCache, repr=False)
 
     def mirror(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The mirror ``z -> -z`` of the whole system, or None if it has none.
@@ -355,8 +382,8 @@ class CoupledModel(_Assembled):
         """Pad force (N) under ``sleeper`` of ``rail`` when ``load`` (N) stands above that
         sleeper on every rail the vehicle (or the loads) runs on, as a wheelset stands:
         the reference of the railpad DAF, on the track alone."""
-        key = ("static_pad", rail, sleeper, load, tuple(self.loaded_rails.tolist()))
-        cache = self.system.derived
+        key = (rail, sleeper, load, tuple(self.loaded_rails.tolist()))
+        cache = self.statics.pad_forces
         if key not in cache:
             pads = self.track.pads[rail]
             x = pads.x[sleeper]
@@ -375,25 +402,24 @@ class CoupledModel(_Assembled):
             return np.unique(self.vehicle.wheel_rail)
         return np.unique([ld.rail for ld in self.loads]).astype(int)
 
-    def track_factor(self):
+    def track_factor(self) -> Factor:
         """Factor of the track's stiffness alone (its DOFs come first), computed once."""
-        cache = self.system.derived
-        if "track_factor" not in cache:
+        cache = self.statics
+        if cache.track_factor is None:
             nt = self.n_track
-            cache["track_factor"] = factorize(
+            cache.track_factor = factorize(
                 self.K if nt == self.n_dofs else self.K[:nt, :nt],
                 name="the track's stiffness matrix",
                 hint="check the stiffnesses of the rail, pads, ballast and subgrade",
             )
-        return cache["track_factor"]
+        return cache.track_factor
 
     def release_factors(self) -> None:
-        """Drop the factors :meth:`track_factor` and :meth:`static` keep (the static pad
-        forces stay; a later call factorises again). A run calls it once its static
-        start and references are computed: on the 3D ``fine`` mesh each factor holds
-        ~6 GB that the HHT factor needs."""
-        for key in ("track_factor", "static_solver"):
-            self.system.derived.pop(key, None)
+        """Drop the factors :meth:`track_factor` and :meth:`static` keep, for every model
+        on the same system (the static pad forces stay; a later call factorises again).
+        A run calls it once its static start and references are computed: on the 3D
+        ``fine`` mesh each factor holds ~6 GB that the HHT factor needs."""
+        self.statics.release()
 
     def static(self, t: float) -> np.ndarray:
         """Static equilibrium under the load at time ``t`` (s), shape (n,): with the
@@ -404,10 +430,10 @@ class CoupledModel(_Assembled):
             return solve_static(self.K, self.load(t)).u
         # one factor for the instants of a moving start and every model of a batch: the
         # wheels' positions at t = 0 regularise it, other positions are a low-rank update
-        cache = self.system.derived
-        if "static_solver" not in cache:
-            cache["static_solver"] = StaticSolver(self.K, self.coupling, 0.0)
-        return cache["static_solver"].solve(self.load(t), self.coupling, t).u
+        cache = self.statics
+        if cache.static_solver is None:
+            cache.static_solver = StaticSolver(self.K, self.coupling, 0.0)
+        return cache.static_solver.solve(self.load(t), self.coupling, t).u
 
     def monitored_sleepers(self, rail: int = 0) -> np.ndarray:
         """The ``output.n_pads`` sleepers nearest ``output.monitor_x`` (default mid-track)."""
@@ -600,6 +626,7 @@ class _Structure:
     n_track: int
     vehicle: VehicleParts | None
     system: AssembledSystem
+    statics: StaticCache = field(default_factory=StaticCache)
 
 
 def _structure(config: RunConfig, with_vehicle: bool) -> _Structure:
@@ -621,7 +648,7 @@ def build_models(configs: Sequence[RunConfig]) -> list[CoupledModel]:
     """The coupled models of several configurations, one system per :func:`system_key`.
 
     Models with one key share their DOF map, track, vehicle parts and assembled
-    ``M, C, K`` (and what is derived from them once), so that a batch
+    ``M, C, K`` (and their static solves, :class:`StaticCache`), so that a batch
     (:func:`railvti.analysis.transient.simulate_many`) builds and factorises its
     track once; each has its own coupling, profile, speed and steps.
 
@@ -689,6 +716,7 @@ def _couple(
             loads=tuple(loads),
             speed=config.speed,
             n_steps=n_steps,
+            statics=st.statics,
         )
     gravity = vehicle.gravity(dm.ndofs)
     profile = _profile(config) if profile is None else profile
@@ -732,6 +760,7 @@ def _couple(
         profile,
         speed=config.speed,
         n_steps=n_steps,
+        statics=st.statics,
     )
     model.check_monitored()
     return model

@@ -306,7 +306,7 @@ def _integrate(
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
     cases = [_Case(m, o, ws) for m, o, ws in zip(models, outs, warnings)]
-    first.system.derived.pop("track_factor", None)
+    first.release_factors()
     for c in cases:
         c.start(restart)
     for m in models:
