@@ -81,12 +81,12 @@ class WheelRailCoupling:
         (default); False neglects it.
     look_ahead : float
         Distance (m) ahead of the wheels whose rail DOFs :meth:`upcoming_dofs`
-        names (:class:`railvti.fem.coupling.LookAhead`): the integrator computes
+        names (:class:`railvti.fem.coupling.Extent`): the integrator computes
         their columns of ``A^{-1}`` in one batch. Four sleeper bays (2.4 m) by
         default: on the 3D ``default`` track that is a batch of about 64 columns, and
         a column costs 31 ms in a batch of 64 against 43 ms in one of 18 (one bay) and
         136 ms alone (the full factor, OpenBLAS on one thread). :meth:`extent_dofs`
-        (:class:`railvti.fem.coupling.Extent`) reaches as far beyond the leading wheel.
+        reaches as far beyond the leading wheel.
     """
 
     rails: tuple
@@ -153,7 +153,7 @@ class WheelRailCoupling:
 
     def upcoming_dofs(self, t: float) -> np.ndarray:
         """Rail DOFs under the wheels from ``x(t)`` to ``look_ahead`` further on, and the
-        wheels' DOFs (:class:`railvti.fem.coupling.LookAhead`)."""
+        wheels' DOFs (:class:`railvti.fem.coupling.Extent`)."""
         x = self.positions(t)
         return self._rail_dofs(
             [(rail, x[idx], x[idx] + self.look_ahead) for idx, rail in self._rail_groups]
@@ -204,7 +204,8 @@ class WheelRailCoupling:
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """The approach of the last force evaluation (where the next series solve
-        starts; :class:`railvti.fem.coupling.Stateful`); empty before the first."""
+        starts), which a checkpoint keeps (:mod:`railvti.checkpoint`); empty before the
+        first."""
         return {"delta": np.zeros(0) if self._delta is None else self._delta.copy()}
 
     def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:

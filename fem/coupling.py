@@ -20,7 +20,6 @@ solve per step.
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -34,9 +33,7 @@ __all__ = [
     "CouplingGeometry",
     "PointCoupling",
     "InverseColumns",
-    "LookAhead",
     "Extent",
-    "Stateful",
     "scatter_coupling_force",
     "solve_gaps",
     "check_geometry",
@@ -84,19 +81,11 @@ class PointCoupling(Protocol):
 
 
 @runtime_checkable
-class LookAhead(Protocol):
-    """Optional for a :class:`PointCoupling`: the DOFs it will touch soon, so that an
-    integrator computes their columns of ``A^{-1}`` in one batch ahead of need."""
-
-    def upcoming_dofs(self, t: float) -> np.ndarray:
-        """DOFs the coupling will involve from time ``t`` (s) on, shortly; shape (m,)."""
-        ...
-
-
-@runtime_checkable
 class Extent(Protocol):
-    """Optional for a :class:`PointCoupling`: the DOFs it spans, so that an integrator
-    computes their columns of ``A^{-1}`` once, before the first step."""
+    """Optional for a :class:`PointCoupling` whose DOFs are known ahead (wheels moving
+    along a rail; fixed points): an integrator computes their columns of ``A^{-1}``
+    in batches, all it can before the first step and the next stretch's ahead of need.
+    """
 
     def extent_dofs(self, t: float) -> np.ndarray:
         """DOFs the coupling will involve from time ``t`` (s) on before it reaches DOFs
@@ -104,19 +93,8 @@ class Extent(Protocol):
         wheel); shape (m,)."""
         ...
 
-
-@runtime_checkable
-class Stateful(Protocol):
-    """Optional for a :class:`PointCoupling` that keeps state between calls (e.g. the
-    starting point of an inner solve): a checkpoint saves it and a resumed run puts it
-    back, so that the resumed steps repeat the uninterrupted ones bit for bit."""
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        """The state, as arrays (copies)."""
-        ...
-
-    def load_state_dict(self, state: Mapping[str, np.ndarray]) -> None:
-        """Put back a state of :meth:`state_dict`."""
+    def upcoming_dofs(self, t: float) -> np.ndarray:
+        """DOFs the coupling will involve from time ``t`` (s) on, shortly; shape (m,)."""
         ...
 
 

@@ -86,7 +86,6 @@ from .coupling import (
     CouplingGeometry,
     Extent,
     InverseColumns,
-    LookAhead,
     PointCoupling,
     check_geometry,
     scatter_coupling_force,
@@ -866,7 +865,7 @@ class HHT:
             weakref.finalize(coupling, _forget_slot, weakref.ref(self), slot)
         geom = self._geometry(coupling, t1)
         nc, k = geom.dofs.shape
-        if isinstance(coupling, LookAhead) and not self.cache.has(geom.dofs, slot):
+        if isinstance(coupling, Extent) and not self.cache.has(geom.dofs, slot):
             # one batch of columns for the next stretch, not a few at every step
             self.cache.prefetch(np.concatenate([geom.dofs.ravel(), coupling.upcoming_dofs(t1)]))
         # W = G A^{-1} G^T from the (nc k)^2 entries of A^{-1} the gaps touch

@@ -120,7 +120,8 @@ class Checkpoint:
     state : HHTState
         The integrator's state after :attr:`step`.
     coupling : dict of str to ndarray
-        The coupling's own state (:class:`railvti.fem.coupling.Stateful`).
+        The coupling's own state
+        (:meth:`railvti.contact.wheel_rail.WheelRailCoupling.state_dict`).
     u0 : ndarray, shape (n,)
         The static start (m, rad), the reference of the run's guards.
     iterations : ndarray of int, shape (step + 1,)

@@ -199,9 +199,7 @@ def assemble_track(track: Track, dofmap: DofMap) -> TrackModel:
     """Assemble a track built on ``dofmap`` alone (its ties applied)."""
     t0 = time.perf_counter()
     system = assemble(dofmap.ndofs, track.parts, track.ties)
-    timings = getattr(track, "timings", None)
-    if timings is not None:
-        timings["assembly_s"] = time.perf_counter() - t0
+    track.timings["assembly_s"] = time.perf_counter() - t0
     return TrackModel(track, dofmap, system)
 
 
@@ -326,15 +324,16 @@ class CoupledModel(_Assembled):
 
         Returns ``(p, s)``: DOF ``i`` maps to ``p[i]`` with sign ``s[i]``
         (:mod:`railvti.fem.mirror`). The track gives its map
-        (``mirror_map``; the 3D track), the vehicle's DOFs keep their place and
+        (:meth:`~railvti.track.parts.Track.mirror_map`; None for the 2D tracks), the
+        vehicle's DOFs keep their place and
         change sign by component (lateral and the rotations about the vertical and
         along the track). Returned only if ``M``, ``C`` and ``K`` share it, checked
         row by row (:func:`railvti.fem.mirror.check_mirror_symmetric`).
         """
-        mirror_map = getattr(self.track, "mirror_map", None)
-        if mirror_map is None:
+        track_mirror = self.track.mirror_map(z=True)
+        if track_mirror is None:
             return None
-        p, sg = mirror_map(z=True)
+        p, sg = track_mirror
         for block in self.dofmap.blocks.values():
             if block.offset < self.n_track:
                 continue

@@ -33,7 +33,6 @@ from pathlib import Path
 
 import numpy as np
 
-from railvti.fem.coupling import Stateful
 from railvti.fem.errors import ConvergenceError
 from railvti.fem.hht import HHT, HHTParameters, HHTState
 from railvti.fem.kernels import max_abs_difference
@@ -334,7 +333,7 @@ def _integrate(
             c.record(0, st)
     else:
         states = [restart.state]
-        if isinstance(first.coupling, Stateful):
+        if first.coupling is not None:
             first.coupling.load_state_dict(restart.coupling)
     # set-up before the steps, as the factorisation is, and left out of their mean: the
     # cache's warm-up and the yardstick's solves (carried over a restart)
@@ -491,7 +490,7 @@ class _Checkpointer:
         """Step ``i`` is recorded: it is the one to go on from; write it if due."""
         c = self.case.model.coupling
         # one assignment: an interrupt sees the previous step whole, or this one
-        self.last = (i, state, c.state_dict() if isinstance(c, Stateful) else {})
+        self.last = (i, state, {} if c is None else c.state_dict())
         step, at = self.written
         if self.policy.due(i - step, time.perf_counter() - at):
             self.write(t_steps)

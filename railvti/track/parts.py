@@ -8,7 +8,9 @@ A track builder adds its DOF blocks to the caller's
 * ``ties``: linear ties of hanging DOFs (:class:`Ties`) or ``None``;
 * ``rails``: the running rails (:class:`~railvti.track.rail.TimoshenkoRail`);
 * ``pads``: the railpads under each rail (:class:`~railvti.track.rail.Pads`);
-* ``length`` (m) and :meth:`frames`, what a VTK frame of the track shows (:class:`Frames`).
+* ``length`` (m) and :meth:`frames`, what a VTK frame of the track shows (:class:`Frames`);
+* :meth:`mirror_map`, its mirror ``z -> -z`` for a factor by halves, or None;
+* ``timings``: wall times of its build and assembly (s).
 
 :class:`Track` states this as a protocol; :mod:`railvti.track.track2d` and
 :mod:`railvti.track.track3d` implement it.
@@ -83,7 +85,23 @@ class Track(Protocol):
     ties: Ties | None
     rails: tuple[TimoshenkoRail, ...]
     pads: tuple[Pads, ...]
+    #: wall times (s) by step: the builder's, and ``assembly_s``
+    #: (:func:`railvti.model.assemble_track`)
+    timings: dict[str, float]
 
     def frames(self) -> Frames:
         """Geometry and fields of the track's VTK frames."""
+        ...
+
+    def mirror_map(self, z: bool = True, x: bool = False) -> tuple[np.ndarray, np.ndarray] | None:
+        """The track's DOFs under the mirror ``z -> -z`` (``z``) and/or ``x -> L - x`` (``x``).
+
+        Returns
+        -------
+        (image, sign) or None
+            DOF ``i`` maps to ``image[i]`` with sign ``sign[i]``, shape (n,) over the
+            caller's DOF map at call time (DOFs of other blocks map to themselves with
+            sign 0; :mod:`railvti.fem.mirror`); None for a track that is factorised
+            whole (the 2D tracks).
+        """
         ...

@@ -15,7 +15,7 @@ positive, and rotation, counter-clockwise), ``sleeper`` (``v``) and ``ballast``
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -95,6 +95,8 @@ class Track2D:
         The railpads under it (compression ``u_sleeper - u_rail``).
     ties : None
         The 2D track has no tied DOFs (:class:`railvti.track.parts.Track` protocol).
+    timings : dict
+        Wall times of the build steps (s); the 2D track records only its assembly.
     """
 
     params: TrackParams
@@ -110,11 +112,16 @@ class Track2D:
     rails: tuple[TimoshenkoRail, ...]
     pads: tuple[Pads, ...]
     ties: None = None
+    timings: dict[str, float] = field(default_factory=dict)
 
     @property
     def length(self) -> float:
         """Track length (m)."""
         return float(self.x[-1] - self.x[0])
+
+    def mirror_map(self, z: bool = True, x: bool = False) -> None:
+        """None: a 2D track is factorised whole (:meth:`railvti.track.parts.Track.mirror_map`)."""
+        return None
 
     def frames(self) -> Frames:
         """The rail, pads and ballast drawn as lines in the x-y plane (rail at y = 0,
@@ -253,15 +260,23 @@ class Track2DPair:
     Attributes
     ----------
     left, right : Track2D
+    timings : dict
+        Wall times of the build steps (s): the assembly.
     """
 
     left: Track2D
     right: Track2D
     ties: None = None
+    timings: dict[str, float] = field(default_factory=dict)
 
     @property
     def length(self) -> float:
         return self.left.length
+
+    def mirror_map(self, z: bool = True, x: bool = False) -> None:
+        """None: the two independent tracks are factorised whole, as one 2D track is
+        (:meth:`railvti.track.parts.Track.mirror_map`)."""
+        return None
 
     @property
     def parts(self) -> list:
