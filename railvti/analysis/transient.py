@@ -29,6 +29,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -264,6 +265,40 @@ def _integrate(
     (``policy``) and its continuation from ``restart``."""
     if not models:
         return []
+    outs = _check_batch(models, outs, policy, restart)
+    # the code that runs is the code at the start (a source edited meanwhile is not it)
+    version = code_version() if policy is not None else ""
+    cases = _start(models, outs, restart)
+    t_start = time.perf_counter()
+    integ = _integrator(models)
+    states = _initial_states(integ, cases, restart)
+    setup = _SetUp()
+    saver = (
+        None
+        if policy is None
+        else _Checkpointer(policy, cases[0], integ, restart, t_start, version, setup)
+    )
+    # the last completed step's arrays become the next step's, unless an interrupt
+    # may write them as a checkpoint midway (periodic and final checkpoints are
+    # written between steps)
+    steps = _Lockstep(integ, cases, states, saver, setup, policy is None or not policy.on_interrupt)
+    steps.run(1 if restart is None else restart.step + 1, progress)
+    work = _work(integ, time.perf_counter() - t_start, steps.stepping_s, restart, setup)
+    batch = _batch_statistics(integ, work, setup, steps.n_max, len(models))
+    runtime = work["runtime_s"]
+    log.info("%s: %d DOFs, %d steps in %.2f s", steps.desc, models[0].n_dofs, steps.n_max, runtime)
+    return [c.result(batch, runtime) for c in cases]
+
+
+def _check_batch(
+    models: list[CoupledModel],
+    outs: Sequence[str | Path | None] | None,
+    policy: Checkpointing | None,
+    restart: Checkpoint | None,
+) -> list[str | Path | None]:
+    """Each model's output folder (None without one), after checking that the models
+    can run as one batch: one system and integration key, a folder per model where
+    frames are asked for, no folder twice, checkpoints only for one run with a folder."""
     outs = [None] * len(models) if outs is None else list(outs)
     if len(outs) != len(models):
         raise ConfigError(
@@ -297,23 +332,35 @@ def _integrate(
         raise ConfigError(
             "checkpoints are written and read for one run with an output folder, not for a batch"
         )
-    # the code that runs is the code at the start (a source edited meanwhile is not it)
-    version = code_version() if policy is not None else ""
+    return outs
+
+
+def _start(
+    models: list[CoupledModel], outs: list[str | Path | None], restart: Checkpoint | None
+) -> list[_Case]:
+    """The models' cases with their static starts (or ``restart``'s), their warnings
+    logged once each; the models' static factors are freed for the HHT factor."""
     warnings = [m.warnings() for m in models]
     for w in dict.fromkeys(w for ws in warnings for w in ws):
         log.warning(w)
     # the probes' static references use the track's factor, the starts the static
     # solver's: one after the other, so that no two large factors live at once
     cases = [_Case(m, o, ws) for m, o, ws in zip(models, outs, warnings)]
-    first.release_factors()
+    models[0].release_factors()
     for c in cases:
         c.start(restart)
     for m in models:
         m.release_factors()
+    return cases
+
+
+def _integrator(models: list[CoupledModel]) -> HHT:
+    """The HHT integrator of the batch's one system, by mirror halves when the coupled
+    system has a mirror (:meth:`~railvti.model.CoupledModel.mirror`)."""
+    first = models[0]
     sim = first.config.simulation
-    t_start = time.perf_counter()
     coupled = any(m.coupling is not None for m in models)
-    integ = HHT(
+    return HHT(
         first.M,
         first.C,
         first.K,
@@ -323,108 +370,164 @@ def _integrate(
         rayleigh=first.system.rayleigh,
         mirror=first.mirror() if coupled else None,
     )
-    if restart is None:
-        states = [
-            integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load, coupling=c.model.coupling)
-            for c in cases
-        ]
-        for m, c, st in zip(models, cases, states):
-            _guard(m, 0, st, c.u0)  # the static start: step 0
-            c.record(0, st)
-    else:
-        states = [restart.state]
-        if first.coupling is not None:
-            first.coupling.load_state_dict(restart.coupling)
-    # set-up before the steps, as the factorisation is, and left out of their mean: the
-    # cache's warm-up and the yardstick's solves (carried over a restart)
-    setup = {"cache_fill_s": 0.0, "setup_solves": 0.0}
-    saver = (
-        None
-        if policy is None
-        else _Checkpointer(policy, cases[0], integ, restart, t_start, version, setup)
-    )
-    from threadpoolctl import threadpool_limits
-    from tqdm import tqdm
 
-    n_max = max(m.n_steps for m in models)
-    desc = (
-        f"{first.config.model.value} {first.config.speed_kmh:g} km/h"
-        if len(models) == 1
-        else f"{len(models)} cases"
-    )
-    # One BLAS thread while stepping: measured on the 3D coarse track, two threads
-    # made the step's single-RHS solve 5x slower (the BLAS threads of the other
-    # dense products spin against the triangular solve) and no column batch faster.
-    first_step = 1 if restart is None else restart.step + 1
-    # the last completed step's arrays become the next step's, unless an interrupt
-    # may write them as a checkpoint midway (periodic and final checkpoints are
-    # written between steps)
-    overwrite = policy is None or not policy.on_interrupt
-    with (
-        threadpool_limits(limits=1, user_api="blas"),
-        tqdm(
-            total=n_max,
-            initial=first_step - 1,
-            disable=not progress,
-            delay=1.0,
-            unit="step",
-            desc=desc,
-        ) as bar,
+
+def _initial_states(integ: HHT, cases: list[_Case], restart: Checkpoint | None) -> list[HHTState]:
+    """Each case's state at step 0, checked and recorded; or ``restart``'s state, its
+    coupling's own state put back."""
+    if restart is not None:
+        coupling = cases[0].model.coupling
+        if coupling is not None:
+            coupling.load_state_dict(restart.coupling)
+        return [restart.state]
+    states = [
+        integ.initial_state(c.u0, c.v0, c.a0, load=c.model.load, coupling=c.model.coupling)
+        for c in cases
+    ]
+    for c, st in zip(cases, states):
+        _guard(c.model, 0, st, c.u0)  # the static start: step 0
+        c.record(0, st)
+    return states
+
+
+@dataclass
+class _SetUp:
+    """Work before (and after) the steps, left out of their mean as the factorisation is.
+
+    ``cache_fill_s`` and ``setup_solves`` (the cache's warm-up time and the solves
+    outside the steps) are carried over a restart (:meth:`counters`);
+    ``one_solve_s`` is this process's yardstick of a step's cost."""
+
+    cache_fill_s: float = 0.0
+    setup_solves: float = 0.0
+    one_solve_s: float = np.inf
+
+    def counters(self) -> dict[str, float]:
+        """What a checkpoint carries of the set-up."""
+        return {"cache_fill_s": self.cache_fill_s, "setup_solves": self.setup_solves}
+
+    def warm_cache(self, integ: HHT, couplings: list, t: float) -> None:
+        """The columns of the rail the train already covers, solved before the steps
+        (:meth:`~railvti.fem.hht.HHT.warm_cache`), timed and counted."""
+        t0, n0 = time.perf_counter(), integ.factor.n_solves
+        integ.warm_cache(couplings, t)
+        self.cache_fill_s = time.perf_counter() - t0
+        self.setup_solves += integ.factor.n_solves - n0
+
+    def yardstick(self, integ: HHT, b: np.ndarray) -> None:
+        """The yardstick of a step's cost: one triangular solve of the same factor, with
+        the same threads as the steps, the best of three, taken before and after the
+        steps (the first after a factorisation also sets up workspace, and a shared
+        machine's noise only ever slows a solve down)."""
+        n0 = integ.factor.n_solves
+        self.one_solve_s = min(self.one_solve_s, _best_solve_time(integ.factor, b))
+        self.setup_solves += integ.factor.n_solves - n0
+
+
+class _Lockstep:
+    """The steps of a batch: every model's step in one :meth:`~railvti.fem.hht.HHT.step_many`
+    (a model leaves the batch when it ends), each state checked, recorded and, for one
+    run, check-pointed; the set-up's warm-up and yardstick around them."""
+
+    def __init__(
+        self,
+        integ: HHT,
+        cases: list[_Case],
+        states: list[HHTState],
+        saver: _Checkpointer | None,
+        setup: _SetUp,
+        overwrite: bool,
     ):
-        # the columns of the rail the train already covers, solved before the steps
-        t_fill, n_setup = time.perf_counter(), integ.factor.n_solves
-        integ.warm_cache([m.coupling for m in models], states[0].t)
-        setup["cache_fill_s"] = time.perf_counter() - t_fill
-        # the yardstick of a step's cost: one triangular solve of the same factor, with
-        # the same threads as the steps; the best of three before and three after the
-        # steps (the first after a factorisation also sets up workspace, and a shared
-        # machine's noise only ever slows a solve down)
-        one_solve = _best_solve_time(integ.factor, cases[0].u0)
-        setup["setup_solves"] = integ.factor.n_solves - n_setup
-        t_steps = time.perf_counter()
-        active = list(range(len(cases)))
-        try:
-            for i in range(first_step, n_max + 1):
-                for j in [j for j in active if models[j].n_steps < i]:
-                    if models[j].coupling is not None:
-                        integ.release(models[j].coupling)
-                    active.remove(j)
-                try:
-                    new = integ.step_many(
-                        [states[j] for j in active],
-                        [models[j].load for j in active],
-                        [models[j].coupling for j in active],
-                        overwrite=overwrite,
-                    )
-                except ConvergenceError as exc:
-                    if len(active) == 1:
-                        raise
-                    c = models[active[getattr(exc, "system", 0)]].config
-                    raise ConvergenceError(
-                        f"case {c.speed_kmh:g} km/h, {c.irregularity}: {exc}"
-                    ) from exc
-                for j, st in zip(active, new):
-                    _guard(models[j], i, st, cases[j].u0)
-                    states[j] = st
-                    cases[j].record(i, st)
+        self.integ, self.cases, self.states = integ, cases, states
+        self.saver, self.setup, self.overwrite = saver, setup, overwrite
+        self.models = [c.model for c in cases]
+        self.n_max = max(m.n_steps for m in self.models)
+        config = self.models[0].config
+        self.desc = (
+            f"{config.model.value} {config.speed_kmh:g} km/h"
+            if len(cases) == 1
+            else f"{len(cases)} cases"
+        )
+        self.active = list(range(len(cases)))
+        self.stepping_s = 0.0
+
+    def run(self, first_step: int, progress: bool) -> None:
+        """Steps ``first_step`` to the last; the wall time of the steps in
+        :attr:`stepping_s`. An interrupt (Ctrl-C, SIGTERM) writes the last completed
+        step's checkpoint (when the policy says so) before it goes on up."""
+        from threadpoolctl import threadpool_limits
+        from tqdm import tqdm
+
+        saver, setup, integ = self.saver, self.setup, self.integ
+        # One BLAS thread while stepping: measured on the 3D coarse track, two threads
+        # made the step's single-RHS solve 5x slower (the BLAS threads of the other
+        # dense products spin against the triangular solve) and no column batch faster.
+        with (
+            threadpool_limits(limits=1, user_api="blas"),
+            tqdm(
+                total=self.n_max,
+                initial=first_step - 1,
+                disable=not progress,
+                delay=1.0,
+                unit="step",
+                desc=self.desc,
+            ) as bar,
+        ):
+            setup.warm_cache(integ, [m.coupling for m in self.models], self.states[0].t)
+            setup.yardstick(integ, self.cases[0].u0)
+            t_steps = time.perf_counter()
+            try:
+                for i in range(first_step, self.n_max + 1):
+                    self._leave(i)
+                    self._step(i)
+                    if saver is not None:
+                        saver.completed(i, self.states[0], t_steps)
+                    bar.update()
+                self.stepping_s = time.perf_counter() - t_steps
                 if saver is not None:
-                    saver.completed(i, states[0], t_steps)
-                bar.update()
-            stepping = time.perf_counter() - t_steps
-            if saver is not None:
-                saver.finished(t_steps)
-            n_setup = integ.factor.n_solves
-            one_solve = min(one_solve, _best_solve_time(integ.factor, cases[0].u0))
-            setup["setup_solves"] += integ.factor.n_solves - n_setup
-        except BaseException as exc:
-            # an interrupt (Ctrl-C, SIGTERM), not an error: the last completed step is
-            # a state to go on from; after an error the last periodic checkpoint stays
-            if saver is not None and not isinstance(exc, Exception):
-                saver.interrupted(t_steps)
-            raise
-    runtime = time.perf_counter() - t_start
-    work = _work(integ, runtime, stepping, restart, setup)
-    batch = {
+                    saver.finished(t_steps)
+                setup.yardstick(integ, self.cases[0].u0)
+            except BaseException as exc:
+                # an interrupt, not an error: the last completed step is a state to go
+                # on from; after an error the last periodic checkpoint stays
+                if saver is not None and not isinstance(exc, Exception):
+                    saver.interrupted(t_steps)
+                raise
+
+    def _leave(self, i: int) -> None:
+        """The models whose last step is before ``i`` leave the batch."""
+        for j in [j for j in self.active if self.models[j].n_steps < i]:
+            if self.models[j].coupling is not None:
+                self.integ.release(self.models[j].coupling)
+            self.active.remove(j)
+
+    def _step(self, i: int) -> None:
+        """Step ``i`` of the active models, checked and recorded; a Newton failure of a
+        batch names its case."""
+        active, models = self.active, self.models
+        try:
+            new = self.integ.step_many(
+                [self.states[j] for j in active],
+                [models[j].load for j in active],
+                [models[j].coupling for j in active],
+                overwrite=self.overwrite,
+            )
+        except ConvergenceError as exc:
+            if len(active) == 1:
+                raise
+            c = models[active[getattr(exc, "system", 0)]].config
+            raise ConvergenceError(f"case {c.speed_kmh:g} km/h, {c.irregularity}: {exc}") from exc
+        for j, st in zip(active, new):
+            _guard(models[j], i, st, self.cases[j].u0)
+            self.states[j] = st
+            self.cases[j].record(i, st)
+
+
+def _batch_statistics(
+    integ: HHT, work: dict[str, float], setup: _SetUp, n_max: int, batch_size: int
+) -> dict:
+    """The timings and solve counts every result of the batch reports (:func:`simulate_many`)."""
+    return {
         "factor_time_s": integ.factor.factor_time,
         "solve_time_s": work["solve_time_s"],
         # a mirror factor counts a half's column as half a solve
@@ -432,25 +535,23 @@ def _integrate(
         "mirrored_columns": int(work["mirrored_columns"]),
         # the steps' solves (their own and their new columns), the set-up's left out
         "solves_per_step": (work["n_solves"] - work["setup_solves"]) / max(n_max, 1),
-        "one_solve_s": one_solve,
+        "one_solve_s": setup.one_solve_s,
         "cache_fill_s": work["cache_fill_s"],
         "stepping_s": work["stepping_s"],
         # mean wall time of a whole step of the batch (the factorisation and the
         # cache's warm-up before them left out) over that of one solve (1 is the
         # floor for one case)
-        "solve_ratio": work["stepping_s"] / max(n_max, 1) / one_solve,
-        "batch_size": len(models),
+        "solve_ratio": work["stepping_s"] / max(n_max, 1) / setup.one_solve_s,
+        "batch_size": batch_size,
     }
-    runtime = work["runtime_s"]
-    log.info("%s: %d DOFs, %d steps in %.2f s", desc, first.n_dofs, n_max, runtime)
-    return [c.result(batch, runtime) for c in cases]
 
 
 def _work(
-    integ: HHT, runtime: float, stepping: float, restart: Checkpoint | None, setup: dict[str, float]
+    integ: HHT, runtime: float, stepping: float, restart: Checkpoint | None, setup: _SetUp
 ) -> dict[str, float]:
     """Wall times and solve counts of the run so far, the part before ``restart`` included
-    (``setup``: the cache's warm-up time and the solves outside the steps)."""
+    (with :meth:`_SetUp.counters`: the cache's warm-up time and the solves outside the
+    steps)."""
     prior = {} if restart is None else restart.counters
     now = {
         "runtime_s": runtime,
@@ -458,7 +559,7 @@ def _work(
         "n_solves": integ.factor.n_solves,
         "solve_time_s": integ.factor.solve_time,
         "mirrored_columns": integ.cache.mirrored if integ.cache is not None else 0,
-        **setup,
+        **setup.counters(),
     }
     return {k: float(v) + prior.get(k, 0.0) for k, v in now.items()}
 
@@ -474,7 +575,7 @@ class _Checkpointer:
         restart: Checkpoint | None,
         t_start: float,
         version: str,
-        setup: dict[str, float],
+        setup: _SetUp,
     ):
         self.policy, self.case, self.integ = policy, case, integ
         self.restart, self.t_start, self.version = restart, t_start, version
