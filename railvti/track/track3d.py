@@ -573,16 +573,55 @@ def build_track3d(
     params = NGUYEN2014_TRACK if params is None else params
     t0 = time.perf_counter()
     materials = Materials.from_params(params) if materials is None else materials
-    dm = dofmap
-    soil = dm.add("soil", mesh.n_nodes, ("ux", "uy", "uz"))
-    comps = ("ux", "uy", "uz", "rx", "ry", "rz")
+    soil = dofmap.add("soil", mesh.n_nodes, ("ux", "uy", "uz"))
     xr = np.asarray(mesh.x_planes, dtype=float)
-    nr = xr.size
-    rails = {Rail.LEFT: dm.add("rail_left", nr, comps), Rail.RIGHT: dm.add("rail_right", nr, comps)}
-    parts: list[GroupMatrices] = []
-    timings = {}
+    rails = {
+        rail: dofmap.add(name, xr.size, ("ux", "uy", "uz", "rx", "ry", "rz"))
+        for rail, name in ((Rail.LEFT, "rail_left"), (Rail.RIGHT, "rail_right"))
+    }
+    parts, cell_D, kmax = _continuum(mesh, materials, soil)
+    timings = {"hex8_s": time.perf_counter() - t0}
+    parts += _far_field(mesh, materials, soil, boundaries, infinite, kmax)
+    rail_z = dict(zip(rails, np.asarray(mesh.rail_z, dtype=float), strict=True))
+    parts += _rail_beams(rails, xr, rail_z, section, rail_height)
+    pads = PadProperties.from_params(params, mesh.geometry.rail_seat_width)
+    pad_parts, pad_lines = _railpads(mesh, soil, rails, xr, rail_z, pads, pad_footprint)
+    parts += pad_parts
+    ties = _hanging_ties(mesh, soil)
+    timings["total_s"] = time.perf_counter() - t0
+    log.info(
+        "3D track: %d DOFs, element matrices in %.2f s",
+        soil.size + 2 * 6 * xr.size,
+        timings["total_s"],
+    )
+    rail_lines = tuple(
+        TimoshenkoRail(r.name.lower(), xr, blk.all("uy"), blk.all("rz"), section)
+        for r, blk in rails.items()
+    )
+    return Track3D(
+        mesh,
+        dofmap,
+        parts,
+        ties,
+        rail_lines,
+        pad_lines,
+        materials,
+        section,
+        xr,
+        float(rail_height),
+        pads,
+        cell_D,
+        timings,
+    )
 
-    # ---- continuum
+
+def _continuum(
+    mesh: TrackMesh3D, materials: Materials, soil: Block
+) -> tuple[list[GroupMatrices], np.ndarray, float]:
+    """The hex8 cells: one group per Rayleigh pair (tagged, so that the step can take
+    their share of ``C u`` from ``M u`` and ``K u``, :class:`~railvti.fem.hht.RayleighSplit`)
+    and one undamped (the sleepers), each cell's elasticity matrix (Pa, shape (E, 6, 6))
+    and the largest diagonal entry of the cells' stiffness (the penalty's scale)."""
     X = mesh.points[mesh.cells]
     # the mesh is extruded along x: compute each distinct (shape, material) once
     rep, inv = unique_elements(X, mesh.material)
@@ -596,11 +635,9 @@ def build_track3d(
     # index, so the E x 24 x 24 arrays exist only one at a time, during assembly
     log.debug("3D track: %d distinct hex8 matrices for %d cells", rep.size, inv.size)
     hex_dofs = soil.dofs(mesh.cells).reshape(-1, 24)
-    # the cells of each Rayleigh pair (alpha, beta) in a group of their own, tagged, so
-    # that the step can take their share of C u from M u and K u (RayleighSplit);
-    # undamped cells (the sleepers) carry no C
     pairs = np.stack([props["rayleigh_alpha"], props["rayleigh_beta"]], axis=1)[inv]
     Cu = a * Mu + b * Ku
+    parts = []
     for ab in np.unique(pairs, axis=0):
         cells = np.flatnonzero(np.all(pairs == ab, axis=1))
         damped = bool(np.any(ab > 0))
@@ -615,12 +652,21 @@ def build_track3d(
                 rayleigh=(float(ab[0]), float(ab[1])) if damped else None,
             )
         )
-    del Cu
-    timings["hex8_s"] = time.perf_counter() - t0
-    kmax = float(np.max(np.einsum("eii->ei", Ku)))
+    return parts, cell_D[inv], float(np.max(np.einsum("eii->ei", Ku)))
 
-    # ---- far field
+
+def _far_field(
+    mesh: TrackMesh3D,
+    materials: Materials,
+    soil: Block,
+    boundaries: tuple[Boundary, ...],
+    infinite: bool,
+    kmax: float,
+) -> list[GroupMatrices]:
+    """Infinite elements (or LK dashpots alone, ``infinite=False``, with the BOTTOM
+    nodes held by a penalty spring of ``1e6 kmax``) on ``boundaries``."""
     g = mesh.geometry
+    parts = []
     for bnd in boundaries:
         bnd = Boundary(bnd)
         faces = np.asarray(mesh.boundary_faces[bnd])
@@ -650,12 +696,22 @@ def build_track3d(
         d = soil.dofs(nodes).reshape(-1, 1)
         kpen = np.full((d.shape[0], 1, 1), 1e6 * kmax)
         parts.append(GroupMatrices(ElementGroup(d, "bottom_penalty"), K=kpen))
+    return parts
 
-    # ---- rails
-    zr = dict(zip((Rail.LEFT, Rail.RIGHT), np.asarray(mesh.rail_z, dtype=float), strict=True))
+
+def _rail_beams(
+    rails: dict[Rail, Block],
+    xr: np.ndarray,
+    rail_z: dict[Rail, float],
+    section: RailSection,
+    rail_height: float,
+) -> list[GroupMatrices]:
+    """The two rails as 3D Timoshenko beams, one node at every mesh x-plane ``xr``."""
     s = section
+    nr = xr.size
+    parts = []
     for rail, blk in rails.items():
-        P = np.column_stack([xr, np.full(nr, rail_height), np.full(nr, zr[rail])])
+        P = np.column_stack([xr, np.full(nr, rail_height), np.full(nr, rail_z[rail])])
         Kb, Mb = timoshenko3d(
             P[:-1],
             P[1:],
@@ -672,21 +728,33 @@ def build_track3d(
         )
         bd = np.concatenate([blk.dofs(np.arange(nr - 1)), blk.dofs(np.arange(1, nr))], axis=1)
         parts.append(GroupMatrices(ElementGroup(bd, f"beam_{rail.name.lower()}"), K=Kb, M=Mb))
+    return parts
 
-    # ---- railpads
-    pads = PadProperties.from_params(params, g.rail_seat_width)
+
+def _railpads(
+    mesh: TrackMesh3D,
+    soil: Block,
+    rails: dict[Rail, Block],
+    xr: np.ndarray,
+    rail_z: dict[Rail, float],
+    pads: PadProperties,
+    pad_footprint: tuple[float, float] | None,
+) -> tuple[list[GroupMatrices], tuple[Pads, ...]]:
+    """The railpad springs at every sleeper and rail (vertical, longitudinal, lateral on
+    the pad's seat nodes, roll on the whole seat) and each rail's :class:`Pads`."""
     sx = np.asarray(mesh.sleeper_x, dtype=float)
     rail_nodes = np.abs(xr[None, :] - sx[:, None]).argmin(axis=1)
     if np.any(np.abs(xr[rail_nodes] - sx) > 1e-9):
         raise FemError("every sleeper centre must be a mesh x-plane")
-    pad_groups = {}
+    parts = []
+    lines = []
     for rail, blk in rails.items():
         seats = mesh.rail_seats(rail)
         w = _seat_weights(mesh.points, seats)
-        dz = mesh.points[seats][:, :, 2] - zr[rail]
+        dz = mesh.points[seats][:, :, 2] - rail_z[rail]
         pseats, pw = seats, w
         if pad_footprint is not None:
-            pseats = _footprint_nodes(mesh.points, seats, sx, zr[rail], pad_footprint)
+            pseats = _footprint_nodes(mesh.points, seats, sx, rail_z[rail], pad_footprint)
             pw = _seat_weights(mesh.points, pseats)
         for comp, k, c in (
             ("uy", pads.k_vertical, pads.c_vertical),
@@ -701,52 +769,26 @@ def build_track3d(
                 GroupMatrices(ElementGroup(dofs, f"pad_{comp}_{rail.name.lower()}"), K=Kp, C=Cp)
             )
             if comp == "uy":
-                pad_groups[rail] = (dofs, pw)
+                weights = np.concatenate([-np.ones((sx.size, 1)), pw], axis=1)
+                lines.append(
+                    Pads(rail.name.lower(), sx, dofs, weights, pads.k_vertical, pads.c_vertical)
+                )
         # roll: theta_seat = -sum(w dz u_y) / sum(w dz^2); spring on rx - theta_seat
         S = np.sum(w * dz**2, axis=1, keepdims=True)
         B = np.concatenate([np.ones((sx.size, 1)), w * dz / S], axis=1)
         Kr = pads.k_roll * B[:, :, None] * B[:, None, :]
         dofs = np.concatenate([blk.dof(rail_nodes, "rx")[:, None], soil.dof(seats, "uy")], axis=1)
         parts.append(GroupMatrices(ElementGroup(dofs, f"pad_rx_{rail.name.lower()}"), K=Kr))
+    return parts, tuple(lines)
 
-    ties = None
-    if mesh.hanging.size:
-        ties = Ties(
-            soil.dofs(mesh.hanging).ravel(),
-            soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2),
-            np.repeat(mesh.hanging_weights, 3, axis=0),
-        )
-    timings["total_s"] = time.perf_counter() - t0
-    log.info(
-        "3D track: %d DOFs, element matrices in %.2f s", soil.size + 2 * 6 * nr, timings["total_s"]
-    )
-    vert = {r: (blk.all("uy"), blk.all("rz")) for r, blk in rails.items()}
-    rail_lines = tuple(
-        TimoshenkoRail(r.name.lower(), xr, *vert[r], section) for r in (Rail.LEFT, Rail.RIGHT)
-    )
-    pad_lines = tuple(
-        Pads(
-            r.name.lower(),
-            sx,
-            pad_groups[r][0],
-            np.concatenate([-np.ones((sx.size, 1)), pad_groups[r][1]], axis=1),
-            pads.k_vertical,
-            pads.c_vertical,
-        )
-        for r in (Rail.LEFT, Rail.RIGHT)
-    )
-    return Track3D(
-        mesh,
-        dm,
-        parts,
-        ties,
-        rail_lines,
-        pad_lines,
-        materials,
-        section,
-        xr,
-        float(rail_height),
-        pads,
-        cell_D[inv],
-        timings,
+
+def _hanging_ties(mesh: TrackMesh3D, soil: Block) -> Ties | None:
+    """The mesh's hanging nodes tied to their masters (:attr:`TrackMesh3D.hanging`), or
+    None without any."""
+    if not mesh.hanging.size:
+        return None
+    return Ties(
+        soil.dofs(mesh.hanging).ravel(),
+        soil.dofs(mesh.hanging_masters).transpose(0, 2, 1).reshape(-1, 2),
+        np.repeat(mesh.hanging_weights, 3, axis=0),
     )
