@@ -110,6 +110,10 @@ RAIL_HEIGHT = 0.01 + 0.081
 #: Faces that carry infinite elements by default.
 DEFAULT_INFINITE_BOUNDARIES = (Boundary.LEFT_SIDE, Boundary.RIGHT_SIDE, Boundary.BOTTOM)
 
+#: the rails in the order of :attr:`Track3D.rails` and :attr:`Track3D.pads`, with the
+#: name of each one's DOF block
+_RAIL_BLOCKS = {Rail.LEFT: "rail_left", Rail.RIGHT: "rail_right"}
+
 
 @dataclass(frozen=True)
 class Track3DOptions:
@@ -269,11 +273,11 @@ class Track3D:
 
     def rail_block(self, rail: Rail) -> Block:
         """DOF block of a rail."""
-        return self.dofmap["rail_left" if Rail(rail) is Rail.LEFT else "rail_right"]
+        return self.dofmap[_RAIL_BLOCKS[Rail(rail)]]
 
     def rail(self, rail: Rail) -> TimoshenkoRail:
         """The running rail ``rail`` (its interpolation and local flexibility)."""
-        return self.rails[0 if Rail(rail) is Rail.LEFT else 1]
+        return self.rails[_side(rail)]
 
     def rail_node(self, rail: Rail, x) -> np.ndarray:
         """Index of the rail node nearest to ``x`` (m) (int or int array; ``rail`` unused
@@ -305,7 +309,7 @@ class Track3D:
     def pad_forces(self, u: np.ndarray, rail: Rail, v: np.ndarray | None = None) -> np.ndarray:
         """Vertical railpad compression forces (N, positive in compression), per sleeper;
         elastic part only unless the velocity ``v`` is given."""
-        pads = self.pads[0 if Rail(rail) is Rail.LEFT else 1]
+        pads = self.pads[_side(rail)]
         return pads.forces(u, np.zeros_like(u) if v is None else v)
 
     def frames(self) -> Frames:
@@ -326,7 +330,7 @@ class Track3D:
             for k, v in cd.items()
         }
         rail_dofs = np.concatenate(
-            [self.rail_block(r).dofs(np.arange(nr))[:, :3] for r in (Rail.LEFT, Rail.RIGHT)]
+            [self.rail_block(r).dofs(np.arange(nr))[:, :3] for r in _RAIL_BLOCKS]
         )
 
         def point_field(x):
@@ -459,6 +463,11 @@ class Track3D:
         return T
 
 
+def _side(rail: Rail) -> int:
+    """Index of ``rail`` in :attr:`Track3D.rails` and :attr:`Track3D.pads`."""
+    return list(_RAIL_BLOCKS).index(Rail(rail))
+
+
 def _tributary(v: np.ndarray) -> np.ndarray:
     """Tributary lengths of points on a line, row-wise: ``v`` shape (S, n) (m).
 
@@ -577,7 +586,7 @@ def build_track3d(
     xr = np.asarray(mesh.x_planes, dtype=float)
     rails = {
         rail: dofmap.add(name, xr.size, ("ux", "uy", "uz", "rx", "ry", "rz"))
-        for rail, name in ((Rail.LEFT, "rail_left"), (Rail.RIGHT, "rail_right"))
+        for rail, name in _RAIL_BLOCKS.items()
     }
     parts, cell_D, kmax = _continuum(mesh, materials, soil)
     timings = {"hex8_s": time.perf_counter() - t0}
