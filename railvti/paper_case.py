@@ -18,13 +18,15 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from .config import ModelKind, RunConfig
+from .output.tables import figure_text
 from .results import Quantity, Result
 from .signals import amplitude_spectrum, dominant_frequency
 
@@ -152,31 +154,133 @@ def comparison_rows(runs: Mapping[str, Result]) -> list[tuple[str, list[float]]]
     return [(name, [f[name] for f in figs]) for name in figs[0]]
 
 
-def _fmt(v: float) -> str:
-    return "–" if not np.isfinite(v) else f"{v:.4g}"
+class _Overlay(NamedTuple):
+    """One overlay figure of :func:`compare_runs`: the signal of a run and its axes."""
+
+    name: str
+    signal: Callable[[Result], np.ndarray | None]
+    ylabel: str
+    title: str
+    scale: float
+    fmax: float
 
 
-def _overlay(
-    runs: Mapping[str, Result],
-    signal,
-    ylabel: str,
-    title: str,
-    path: Path,
-    *,
-    scale: float = 1.0,
-    fmax: float = 500.0,
-) -> Path:
-    """Each run's ``signal(r)`` after the lead-in, overlaid (:func:`plot_overlay`)."""
+def _overlays(band_hz: float) -> tuple[_Overlay, ...]:
+    """The overlay figures of :func:`compare_runs`; ``band_hz`` is the rail
+    acceleration's band (Hz), the upper limit of its spectrum."""
+    return (
+        _Overlay(
+            "bogie_displacement",
+            lambda r: r.bogie_displacement,
+            "bogie displacement (mm)",
+            "Vertical displacement of the leading bogie",
+            1e3,
+            50.0,
+        ),
+        _Overlay(
+            "bogie_acceleration",
+            lambda r: r.bogie_acceleration,
+            "bogie acceleration (m/s²)",
+            "Vertical acceleration of the leading bogie",
+            1.0,
+            100.0,
+        ),
+        _Overlay(
+            "contact_force",
+            _leading_wheelset,
+            "contact force (kN)",
+            "Contact force of the leading wheelset (mean of its wheels)",
+            1e-3,
+            500.0,
+        ),
+        _Overlay(
+            "pad_force",
+            _middle_pad,
+            "railpad force (kN)",
+            "Force of the middle monitored railpad (mean over the rails)",
+            1e-3,
+            500.0,
+        ),
+        _Overlay(
+            "rail_acceleration",
+            lambda r: r.rail_acceleration_band,
+            "rail acceleration (m/s²)",
+            f"Rail acceleration at mid-track, 0-{band_hz:g} Hz",
+            1.0,
+            band_hz,
+        ),
+    )
+
+
+def _overlay(runs: Mapping[str, Result], fig: _Overlay, tag: str, out: Path) -> Path:
+    """Each run's signal after the lead-in, overlaid (:func:`plot_overlay`), written
+    to ``out/compare_<name>.png``."""
     from .output.plots import plot_overlay
 
     series = []
     for label, r in runs.items():
-        y = signal(r)
+        y = fig.signal(r)
         if y is not None:
             series.append(
-                (label, r.time[r.stats_start :], np.asarray(y[r.stats_start :]) * scale, r.dt)
+                (label, r.time[r.stats_start :], np.asarray(y[r.stats_start :]) * fig.scale, r.dt)
             )
-    return plot_overlay(series, ylabel, title, path, fmax=fmax)
+    return plot_overlay(
+        series, fig.ylabel, f"{fig.title} ({tag})", out / f"compare_{fig.name}.png", fmax=fig.fmax
+    )
+
+
+def _figures_table(runs: Mapping[str, Result], title: str, tag: str) -> list[str]:
+    """The heading of ``compare.md`` and its table of :func:`comparison_rows`, with the
+    last run's value over the first's (none for the rows in ``_NO_RATIO``)."""
+    labels = list(runs)
+    lines = [
+        f"# {title}: {tag}",
+        "",
+        "Statistics after the lead-in; the ratio is "
+        f"{labels[-1]} / {labels[0]}. On two rails the wheelset's force and the "
+        "pad force are the means over the rails (the rails run on the vertical "
+        "profile plus and minus half the cross-level, the 2D track on the vertical "
+        "profile alone).",
+        "",
+        "| quantity | " + " | ".join(labels) + " | ratio |",
+        "|---" * (len(labels) + 2) + "|",
+    ]
+    for name, vals in comparison_rows(runs):
+        ratio = vals[-1] / vals[0] if vals[0] and name not in _NO_RATIO else float("nan")
+        lines.append(
+            f"| {name} | " + " | ".join(figure_text(v) for v in vals) + f" | {figure_text(ratio)} |"
+        )
+    return lines
+
+
+def _bogie_frequency_table(runs: Mapping[str, Result]) -> list[str]:
+    """The section of ``compare.md`` on the bogie's dominant frequency: per run its
+    record, resolution and estimate beside the paper's value for its vehicle model."""
+    lines = [
+        "",
+        "## The bogie's dominant frequency",
+        "",
+        "Maximum of the amplitude spectrum of the leading bogie's displacement in "
+        f"{BOGIE_BAND_HZ[0]:g}-{BOGIE_BAND_HZ[1]:g} Hz after the lead-in, between bins "
+        "by a parabola (`railvti.signals.dominant_frequency`); two components "
+        "closer than the resolution 1/T are not told apart. The long-track runs "
+        "put each vehicle on the 2D track: their paper column is the paper's "
+        "value for that vehicle's model, on the assumption (the paper's) that "
+        "the bogie's frequency is the vehicle's.",
+        "",
+        "| run | record (s) | resolution (Hz) | dominant (Hz) | paper (Hz) |",
+        "|---|---|---|---|---|",
+    ]
+    for label, r in runs.items():
+        f, res = bogie_frequency(r)
+        T = r.time[-1] - r.time[r.stats_start]
+        kind = str(r.config.get("vehicle_model") or r.config.get("model", ""))
+        paper = PAPER_BOGIE_FREQUENCY_HZ.get(kind.lower())
+        lines.append(
+            f"| {label} | {T:.2f} | {res:.2f} | {figure_text(f)} | "
+            f"{'–' if paper is None else paper} |"
+        )
+    return lines
 
 
 def compare_runs(
@@ -207,96 +311,17 @@ def compare_runs(
     """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    labels = list(runs)
     first = next(iter(runs.values()))
     tag = f"{first.config.get('speed_kmh', '')} km/h, {first.config.get('irregularity', '')}"
-    figs = [
-        (
-            "bogie_displacement",
-            lambda r: r.bogie_displacement,
-            "bogie displacement (mm)",
-            "Vertical displacement of the leading bogie",
-            1e3,
-            50.0,
-        ),
-        (
-            "bogie_acceleration",
-            lambda r: r.bogie_acceleration,
-            "bogie acceleration (m/s²)",
-            "Vertical acceleration of the leading bogie",
-            1.0,
-            100.0,
-        ),
-        (
-            "contact_force",
-            _leading_wheelset,
-            "contact force (kN)",
-            "Contact force of the leading wheelset (mean of its wheels)",
-            1e-3,
-            500.0,
-        ),
-        (
-            "pad_force",
-            _middle_pad,
-            "railpad force (kN)",
-            "Force of the middle monitored railpad (mean over the rails)",
-            1e-3,
-            500.0,
-        ),
-        (
-            "rail_acceleration",
-            lambda r: r.rail_acceleration_band,
-            "rail acceleration (m/s²)",
-            f"Rail acceleration at mid-track, 0-{first.acceleration_band_hz:g} Hz",
-            1.0,
-            first.acceleration_band_hz,
-        ),
-    ]
-    paths = [
-        _overlay(runs, sig, yl, f"{tt} ({tag})", out / f"compare_{name}.png", scale=sc, fmax=fm)
-        for name, sig, yl, tt, sc, fm in figs
-    ]
+    paths = [_overlay(runs, fig, tag, out) for fig in _overlays(first.acceleration_band_hz)]
     lines = [
-        f"# {title}: {tag}",
+        *_figures_table(runs, title, tag),
+        *_bogie_frequency_table(dict(runs) | dict(frequency_runs or {})),
         "",
-        "Statistics after the lead-in; the ratio is "
-        f"{labels[-1]} / {labels[0]}. On two rails the wheelset's force and the "
-        "pad force are the means over the rails (the rails run on the vertical "
-        "profile plus and minus half the cross-level, the 2D track on the vertical "
-        "profile alone).",
+        "## Figures",
         "",
-        "| quantity | " + " | ".join(labels) + " | ratio |",
-        "|---" * (len(labels) + 2) + "|",
+        *(f"![{p.stem}]({p.name})" for p in paths),
     ]
-    for name, vals in comparison_rows(runs):
-        ratio = vals[-1] / vals[0] if vals[0] and name not in _NO_RATIO else float("nan")
-        lines.append(f"| {name} | " + " | ".join(_fmt(v) for v in vals) + f" | {_fmt(ratio)} |")
-    lines += [
-        "",
-        "## The bogie's dominant frequency",
-        "",
-        "Maximum of the amplitude spectrum of the leading bogie's displacement in "
-        f"{BOGIE_BAND_HZ[0]:g}-{BOGIE_BAND_HZ[1]:g} Hz after the lead-in, between bins "
-        "by a parabola (`railvti.signals.dominant_frequency`); two components "
-        "closer than the resolution 1/T are not told apart. The long-track runs "
-        "put each vehicle on the 2D track: their paper column is the paper's "
-        "value for that vehicle's model, on the assumption (the paper's) that "
-        "the bogie's frequency is the vehicle's.",
-        "",
-        "| run | record (s) | resolution (Hz) | dominant (Hz) | paper (Hz) |",
-        "|---|---|---|---|---|",
-    ]
-    every = dict(runs) | dict(frequency_runs or {})
-    for label, r in every.items():
-        f, res = bogie_frequency(r)
-        T = r.time[-1] - r.time[r.stats_start]
-        kind = str(r.config.get("vehicle_model") or r.config.get("model", ""))
-        paper = PAPER_BOGIE_FREQUENCY_HZ.get(kind.lower())
-        lines.append(
-            f"| {label} | {T:.2f} | {res:.2f} | {_fmt(f)} | {'–' if paper is None else paper} |"
-        )
-    lines += ["", "## Figures", ""]
-    lines += [f"![{p.stem}]({p.name})" for p in paths]
     md = out / "compare.md"
     md.write_text("\n".join(lines) + "\n")
     return [md, *paths]

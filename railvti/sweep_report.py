@@ -30,6 +30,7 @@ import numpy as np
 
 from .choices import MODEL_PAIRS
 from .errors import RailvtiError
+from .output.tables import figure_text
 from .paper_case import CONTACT_FREQUENCY, PAPER_BOGIE_FREQUENCY_HZ
 
 __all__ = [
@@ -143,16 +144,8 @@ def _ratio(a: float, b: float) -> float:
     return b / a if a and np.isfinite(a) and np.isfinite(b) else np.nan
 
 
-def _fmt(v: float, digits: int = 4) -> str:
-    return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}g}"
-
-
 def _abs_pct(v: float) -> str:
     return "–" if not np.isfinite(v) else f"{100 * v:.1f} %"
-
-
-def _pct(v: float) -> str:
-    return "–" if not np.isfinite(v) else f"{100 * v:+.1f} %"
 
 
 def _matched(cases: SweepCases, a: str, b: str) -> list[tuple[tuple, dict, dict]]:
@@ -186,56 +179,74 @@ def _verdict(ok: bool | None) -> str:
     return "–" if ok is None else ("agrees" if ok else "differs")
 
 
-def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
+def _amplitudes_and_frequencies(matched, a: str, b: str) -> str:
+    """The finding that amplitudes differ more than frequencies: the median deviation
+    of each kind over the matched cases (the bogie's frequency only where the records
+    resolve it, the issue's 0.5 Hz)."""
     amplitude_keys = [k for k in matched[0][1] if k not in _FREQUENCIES and k != _RESOLUTION]
     dev = {k: [abs(_ratio(fa[k], fb[k]) - 1) for _, fa, fb in matched] for k in matched[0][1]}
-
-    def median(keys):
-        vals = [x for k in keys for x in dev[k] if np.isfinite(x)]
-        return float(np.median(vals)) if vals else np.nan
-
-    items = []
-    # the bogie's frequency only where the records resolve it (the issue's 0.5 Hz)
     dev[_BOGIE_F] = [
         d
         for d, (_, fa, fb) in zip(dev[_BOGIE_F], matched)
         if max(fa[_RESOLUTION], fb[_RESOLUTION]) <= FREQUENCY_RESOLVED_HZ
     ]
+
+    def median(keys):
+        vals = [x for k in keys for x in dev[k] if np.isfinite(x)]
+        return float(np.median(vals)) if vals else np.nan
+
     m_amp, m_freq = median(amplitude_keys), median(_FREQUENCIES)
     verdict = _verdict(bool(m_freq < m_amp) if np.isfinite(m_amp + m_freq) else None)
-    n_bogie = len(dev[_BOGIE_F])
-    items.append(
+    return (
         f"**Amplitudes differ more than frequencies** (paper). Median |{b}/{a} − 1| "
         f"over the matched cases: amplitudes {_abs_pct(m_amp)}, frequencies "
         f"{_abs_pct(m_freq)} (the contact force's dominant frequency in 40–500 Hz, "
-        f"and the bogie's in the {n_bogie} cases whose records resolve it within "
+        f"and the bogie's in the {len(dev[_BOGIE_F])} cases whose records resolve it within "
         f"{FREQUENCY_RESOLVED_HZ:g} Hz). Verdict: **{verdict}**."
     )
+
+
+def _sleeper_passing(matched, a: str, b: str) -> str | None:
+    """The finding that the sleeper-passing peak is stronger in 2D, on the cases where
+    both runs have it; None where none has."""
     sp = [
         (fa[_SLEEPER], fb[_SLEEPER])
         for _, fa, fb in matched
         if np.isfinite(fa[_SLEEPER]) and np.isfinite(fb[_SLEEPER])
     ]
-    if sp:
-        stronger = sum(x > y for x, y in sp)
-        r = float(np.mean([y / x for x, y in sp]))
-        items.append(
-            f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
-            f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
-            f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict (on "
-            f"the mean): **{_verdict(bool(r < 1))}**."
-        )
+    if not sp:
+        return None
+    stronger = sum(x > y for x, y in sp)
+    r = float(np.mean([y / x for x, y in sp]))
+    return (
+        f"**The sleeper-passing peak is stronger in 2D** (paper). The leading "
+        f"wheelset's contact-force amplitude at V/spacing is larger in {a} in "
+        f"{stronger} of {len(sp)} cases; mean {b}/{a} ratio {r:.3f}. Verdict (on "
+        f"the mean): **{_verdict(bool(r < 1))}**."
+    )
+
+
+def _bogie_at_300(matched, a: str, b: str) -> str | None:
+    """The bogie's dominant frequency at the paper's 300 km/h (on D11 if run) beside
+    the paper's; None without a case at 300 km/h."""
     at300 = [(p, fa, fb) for p, fa, fb in matched if p[1] == 300.0]
-    if at300:
-        p, fa, fb = next((m for m in at300 if m[0][0] == "D11"), at300[0])
-        res = max(fa[_RESOLUTION], fb[_RESOLUTION])
-        items.append(
-            f"**Bogie dominant frequency at 300 km/h**: paper {PAPER_BOGIE_FREQUENCY_HZ['2d']} "
-            f"Hz (2D) and {PAPER_BOGIE_FREQUENCY_HZ['3d']} Hz (3D). This sweep ({p[0]}): "
-            f"{_fmt(fa[_BOGIE_F], 3)} Hz ({a}) and {_fmt(fb[_BOGIE_F], 3)} Hz ({b}), read "
-            f"from records with a resolution 1/T = {_fmt(res, 2)} Hz: differences below it "
-            "are not resolved (`railvti paper` runs a long 2D track for this figure)."
-        )
+    if not at300:
+        return None
+    p, fa, fb = next((m for m in at300 if m[0][0] == "D11"), at300[0])
+    res = max(fa[_RESOLUTION], fb[_RESOLUTION])
+    return (
+        f"**Bogie dominant frequency at 300 km/h**: paper {PAPER_BOGIE_FREQUENCY_HZ['2d']} "
+        f"Hz (2D) and {PAPER_BOGIE_FREQUENCY_HZ['3d']} Hz (3D). This sweep ({p[0]}): "
+        f"{figure_text(fa[_BOGIE_F], 3)} Hz ({a}) and {figure_text(fb[_BOGIE_F], 3)} Hz "
+        f"({b}), read from records with a resolution 1/T = {figure_text(res, 2)} Hz: "
+        "differences below it are not resolved (`railvti paper` runs a long 2D track for "
+        "this figure)."
+    )
+
+
+def _daf_accuracy(matched) -> str:
+    """The finding that the 2D model predicts the dynamic increments well enough: the
+    largest difference of the DAF envelopes against :data:`DAF_AGREEMENT`."""
     ta, tb = _tables(matched)
     worst = {}
     for key in (_CONTACT_DAF, _PAD_DAF):
@@ -244,13 +255,19 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         worst[key] = max(d) if d else np.nan
     w = list(worst.values())
     ok = None if not all(np.isfinite(w)) else max(w) <= DAF_AGREEMENT
-    items.append(
+    return (
         f"**The 2D model predicts the dynamic increments with sufficient accuracy** "
         f"(paper). Largest difference of the DAF envelopes over the speeds: contact "
         f"force {_abs_pct(worst[_CONTACT_DAF])}, railpad force "
         f"{_abs_pct(worst[_PAD_DAF])}. Taking 'sufficient' as within "
         f"{100 * DAF_AGREEMENT:.0f} % (our reading): **{_verdict(ok)}**."
     )
+
+
+def _rail_acceleration_peaks(matched, a: str, b: str) -> str:
+    """Each model's peak rail acceleration at its lowest and highest speed beside the
+    paper's (Figs. 15-16)."""
+    ta, tb = _tables(matched)
     key = _rail_key(matched[0][1])
     parts = []
     for m in (a, b):
@@ -261,12 +278,25 @@ def _findings(cases: SweepCases, matched, a: str, b: str) -> list[str]:
         paper = PAPER_RAIL_ACCELERATION.get(m)
         ref = f"; paper {paper[0]:g} → {paper[1]:g} m/s² (200 → 360 km/h)" if paper else ""
         parts.append(
-            f"{m}: {_fmt(lo)} → {_fmt(hi)} m/s² ({speeds[0]:g} → {speeds[-1]:g} km/h){ref}"
+            f"{m}: {figure_text(lo)} → {figure_text(hi)} m/s² "
+            f"({speeds[0]:g} → {speeds[-1]:g} km/h){ref}"
         )
-    items.append(
+    return (
         "**Peak rail acceleration** (Figs. 15–16), max over the profiles: " + "; ".join(parts) + "."
     )
-    return items
+
+
+def _findings(matched, a: str, b: str) -> list[str]:
+    """The paper's findings, each beside what the matched cases measured and whether
+    it agrees; a finding the sweep has no case for is left out."""
+    items = (
+        _amplitudes_and_frequencies(matched, a, b),
+        _sleeper_passing(matched, a, b),
+        _bogie_at_300(matched, a, b),
+        _daf_accuracy(matched),
+        _rail_acceleration_peaks(matched, a, b),
+    )
+    return [x for x in items if x is not None]
 
 
 def _envelope_rows(matched, a: str, b: str) -> tuple[list, list]:
@@ -282,18 +312,22 @@ def _envelope_rows(matched, a: str, b: str) -> tuple[list, list]:
     )
     rows = []
     for s in points:
-        row = [f"{s[0]:g}" + (f" {_varied_text(s[1])}" if s[1] != "{}" else "")]
+        row = [_with_varied(f"{s[0]:g}", s[1])]
         for k, _ in cols:
             x, y = envs[k][0].get(s, np.nan), envs[k][1].get(s, np.nan)
-            row += [_fmt(x), _fmt(y), _fmt(_ratio(x, y))]
+            row += [figure_text(x), figure_text(y), figure_text(_ratio(x, y))]
         rows.append(row)
     return header, rows
 
 
-def _varied_text(varied_json: str) -> str:
+def _with_varied(head: str, varied_json: str) -> str:
+    """``head`` followed by the point's varied values (``name=value, ...``), if any."""
     from .sweep import varied_label
 
-    return ", ".join(varied_label(k, v) for k, v in json.loads(varied_json).items())
+    varied = json.loads(varied_json)
+    if not varied:
+        return head
+    return f"{head} " + ", ".join(varied_label(k, v) for k, v in varied.items())
 
 
 def vehicle_track_split(cases: SweepCases) -> dict[str, dict[str, float]]:
@@ -347,11 +381,11 @@ def _split_rows(cases: SweepCases) -> tuple[list, list]:
         rows.append(
             [
                 k,
-                _fmt(d["2d"]),
-                _fmt(d["3d"]),
-                _fmt(d["total"]),
-                _fmt(d["vehicle"]),
-                _fmt(d["track"]),
+                figure_text(d["2d"]),
+                figure_text(d["3d"]),
+                figure_text(d["total"]),
+                figure_text(d["vehicle"]),
+                figure_text(d["track"]),
                 "–" if not np.isfinite(share) else f"{100 * share:.0f} %",
             ]
         )
@@ -370,7 +404,7 @@ def _ratio_figure(matched, a: str, b: str, out: Path) -> Path:
     ):
         lines: dict[str, list] = {}
         for p, fa, fb in matched:
-            label = p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else "")
+            label = _with_varied(p[0], p[2])
             lines.setdefault(label, []).append((p[1], _ratio(fa[k], fb[k])))
         panels.append((title, {lab: tuple(zip(*sorted(pts))) for lab, pts in lines.items()}))
     return plot_ratios(panels, f"{b} / {a}", out / "report_ratios.png")
@@ -437,6 +471,105 @@ def _html(blocks: Sequence[tuple], title: str) -> str:
     )
 
 
+def _matched_pairs(cases: SweepCases, a: str, b: str) -> list[tuple[tuple, dict, dict]]:
+    """The points run with both pairs (:func:`_matched`); refused where a pair has no
+    complete case or the two have no point in common."""
+    for m in (a, b):
+        if m not in cases.models:
+            raise ReportError(
+                f"{cases.folder}: no complete case of model {m!r} (models found: "
+                f"{', '.join(cases.models) or 'none'}); run railvti envelope "
+                f"--pairs {a} {b} --out {cases.folder}"
+            )
+    matched = _matched(cases, a, b)
+    if not matched:
+        raise ReportError(f"{cases.folder}: no profile and speed was run with both {a} and {b}")
+    return matched
+
+
+def _summary_blocks(cases: SweepCases, matched, a: str, b: str, title: str) -> list[tuple]:
+    """The report's heading, what the sweep holds, the paper's findings and the DAF
+    envelopes per speed."""
+    sweep = json.loads((cases.folder / "sweep.json").read_text())
+    stand_in = (
+        []
+        if (a, b) == ("2d", "3d")
+        else [
+            (
+                "p",
+                f"The paper compares its 2D model with its 3D model; here {a} takes the "
+                f"place of 2D and {b} that of 3D.",
+            )
+        ]
+    )
+    return [
+        ("h", 1, title),
+        (
+            "p",
+            f"Sweep `{cases.folder}` (code {sweep.get('code_version', '?')}): models "
+            f"{', '.join(cases.models)}; {len(cases.records)} complete cases. Ratios are "
+            f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
+            "force and the pad force are the means over the rails.",
+        ),
+        ("h", 2, "The paper's findings against this sweep"),
+        *stand_in,
+        ("ul", _findings(matched, a, b)),
+        ("h", 2, "DAF envelopes and rail acceleration per speed (max over the profiles)"),
+        ("table", *_envelope_rows(matched, a, b)),
+    ]
+
+
+def _figure_blocks(cases: SweepCases, matched, a: str, b: str) -> tuple[list[Path], list[tuple]]:
+    """Draw ``report_ratios.png``; returns it and the blocks that show it and the
+    sweep's own figures (those it wrote)."""
+    folder = cases.folder
+    ratios = _ratio_figure(matched, a, b, folder)
+    blocks: list[tuple] = [("img", ratios, f"{b}/{a} ratios against speed")]
+    for name in ("envelope_models.png", "rail_acceleration_models.png"):
+        if (folder / name).exists():
+            blocks.append(("img", folder / name, name))
+    return [ratios], blocks
+
+
+def _split_blocks(cases: SweepCases) -> list[tuple]:
+    """The vehicle and track parts of each difference (:func:`vehicle_track_split`), if
+    the sweep ran all four pairs."""
+    if not {"2d", "3d", "3d-on-2d", "2d-on-3d"} <= set(cases.models):
+        return []
+    return [
+        ("h", 2, "What comes from the vehicle and what from the track"),
+        (
+            "p",
+            "Means over the cases run with all four pairs. Each part is the "
+            "mean of its two paths (vehicle: 2d → 3d-on-2d and 2d-on-3d → 3d; "
+            "track: 2d → 2d-on-3d and 3d-on-2d → 3d), so the parts add up to "
+            "3d − 2d. Vehicle share = |vehicle| / (|vehicle| + |track|).",
+        ),
+        ("table", *_split_rows(cases)),
+    ]
+
+
+def _point_blocks(matched, a: str, b: str) -> list[tuple]:
+    """One table per compared quantity: its value with both pairs and their ratio at
+    every matched point."""
+    blocks: list[tuple] = [("h", 2, "Point by point")]
+    for k in matched[0][1]:
+        if k == _RESOLUTION:
+            continue
+        rows = [
+            [
+                _with_varied(p[0], p[2]),
+                f"{p[1]:g}",
+                figure_text(fa[k]),
+                figure_text(fb[k]),
+                figure_text(_ratio(fa[k], fb[k])),
+            ]
+            for p, fa, fb in matched
+        ]
+        blocks += [("h", 3, k), ("table", ["profile", "speed (km/h)", a, b, f"{b}/{a}"], rows)]
+    return blocks
+
+
 def compare_sweep(
     folder: str | Path, *, a: str = "2d", b: str = "3d", plots: bool = True
 ) -> list[Path]:
@@ -465,79 +598,15 @@ def compare_sweep(
     if a == b:
         raise ReportError(f"compare: the two pairs must differ, got {a!r} twice")
     cases = load_sweep_cases(folder)
-    folder = cases.folder
-    for m in (a, b):
-        if m not in cases.models:
-            raise ReportError(
-                f"{folder}: no complete case of model {m!r} (models found: "
-                f"{', '.join(cases.models) or 'none'}); run railvti envelope "
-                f"--pairs {a} {b} --out {folder}"
-            )
-    matched = _matched(cases, a, b)
-    if not matched:
-        raise ReportError(f"{folder}: no profile and speed was run with both {a} and {b}")
+    matched = _matched_pairs(cases, a, b)
     title = f"{b.upper()} against {a.upper()}: {len(matched)} matched cases"
-    sweep = json.loads((folder / "sweep.json").read_text())
-    blocks: list[tuple] = [
-        ("h", 1, title),
-        (
-            "p",
-            f"Sweep `{folder}` (code {sweep.get('code_version', '?')}): models "
-            f"{', '.join(cases.models)}; {len(cases.records)} complete cases. Ratios are "
-            f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
-            "force and the pad force are the means over the rails.",
-        ),
-        ("h", 2, "The paper's findings against this sweep"),
-        *(
-            []
-            if (a, b) == ("2d", "3d")
-            else [
-                (
-                    "p",
-                    f"The paper compares its 2D model with its 3D model; here {a} takes the "
-                    f"place of 2D and {b} that of 3D.",
-                )
-            ]
-        ),
-        ("ul", _findings(cases, matched, a, b)),
-        ("h", 2, "DAF envelopes and rail acceleration per speed (max over the profiles)"),
-        ("table", *_envelope_rows(matched, a, b)),
-    ]
-    paths = []
+    blocks = _summary_blocks(cases, matched, a, b, title)
+    paths: list[Path] = []
     if plots:
-        paths.append(_ratio_figure(matched, a, b, folder))
-        blocks.append(("img", paths[-1], f"{b}/{a} ratios against speed"))
-        for name in ("envelope_models.png", "rail_acceleration_models.png"):
-            if (folder / name).exists():
-                blocks.append(("img", folder / name, name))
-    if {"2d", "3d", "3d-on-2d", "2d-on-3d"} <= set(cases.models):
-        blocks += [
-            ("h", 2, "What comes from the vehicle and what from the track"),
-            (
-                "p",
-                "Means over the cases run with all four pairs. Each part is the "
-                "mean of its two paths (vehicle: 2d → 3d-on-2d and 2d-on-3d → 3d; "
-                "track: 2d → 2d-on-3d and 3d-on-2d → 3d), so the parts add up to "
-                "3d − 2d. Vehicle share = |vehicle| / (|vehicle| + |track|).",
-            ),
-            ("table", *_split_rows(cases)),
-        ]
-    blocks.append(("h", 2, "Point by point"))
-    for k in matched[0][1]:
-        if k == _RESOLUTION:
-            continue
-        rows = [
-            [
-                p[0] + (f" {_varied_text(p[2])}" if p[2] != "{}" else ""),
-                f"{p[1]:g}",
-                _fmt(fa[k]),
-                _fmt(fb[k]),
-                _fmt(_ratio(fa[k], fb[k])),
-            ]
-            for p, fa, fb in matched
-        ]
-        blocks += [("h", 3, k), ("table", ["profile", "speed (km/h)", a, b, f"{b}/{a}"], rows)]
-    md, page = folder / "report.md", folder / "report.html"
+        paths, figures = _figure_blocks(cases, matched, a, b)
+        blocks += figures
+    blocks += _split_blocks(cases) + _point_blocks(matched, a, b)
+    md, page = cases.folder / "report.md", cases.folder / "report.html"
     md.write_text(_md(blocks))
     page.write_text(_html(blocks, title))
     return [md, page, *paths]

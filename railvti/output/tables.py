@@ -1,4 +1,5 @@
-"""Writers of tables and JSON: CSV columns and strict JSON (no NaN or Infinity)."""
+"""Writers of tables and JSON: CSV columns, strict JSON (no NaN or Infinity) and the
+cells of the Markdown reports."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["null_nan", "write_json", "write_columns"]
+__all__ = ["null_nan", "write_json", "write_columns", "figure_text"]
 
 
 def null_nan(obj):
@@ -40,3 +41,9 @@ def write_columns(path: str | Path, cols: dict[str, np.ndarray]) -> Path:
         w.writerow(names)
         w.writerows(np.char.mod("%.9g", data).tolist())
     return path
+
+
+def figure_text(v: float | None, digits: int = 4) -> str:
+    """A figure as a report's table cell: ``digits`` significant digits, or an en
+    dash where there is none (None, NaN or an infinity)."""
+    return "–" if v is None or not np.isfinite(v) else f"{v:.{digits}g}"
