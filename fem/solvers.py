@@ -335,6 +335,79 @@ def fill_reducing_ordering(A) -> np.ndarray:
     return np.asarray(reverse_cuthill_mckee(A.tocsr(), symmetric_mode=True), dtype=np.int64)
 
 
+def _resolve_backend(backend: Backend, is_complex: bool, symmetric: bool) -> Backend:
+    """The back-end that factorises: ``AUTO`` picks CHOLMOD for a real symmetric matrix
+    when it is installed (else SuperLU, saying once what that costs)."""
+    if backend is Backend.AUTO:
+        if is_complex or not symmetric:
+            backend = Backend.SUPERLU
+        elif _cholmod is None:
+            _log_fallback()
+            backend = Backend.SUPERLU
+        else:
+            backend = Backend.CHOLMOD
+    if backend is Backend.CHOLMOD and _cholmod is None:
+        raise SolverError("CHOLMOD requested but scikit-sparse is not installed")
+    return backend
+
+
+def _permutation(ordering, n: int) -> np.ndarray:
+    """``ordering`` as an int64 array, refused unless it is a permutation of ``range(n)``."""
+    perm = np.asarray(ordering, dtype=np.int64)
+    if perm.shape != (n,) or np.any(np.sort(perm) != np.arange(n)):
+        raise FemError(f"ordering must be a permutation of range({n}), got shape {perm.shape}")
+    return perm
+
+
+def _with_hint(message: str, hint: str) -> str:
+    """``message``, then ``; hint`` if there is a hint."""
+    return message + (f"; {hint}" if hint else "")
+
+
+def _cholesky(A: sp.csc_matrix, name: str, hint: str):
+    """CHOLMOD's factor of the real matrix ``A``; :class:`SolverError` if it is not
+    positive definite."""
+    if np.iscomplexobj(A.data):
+        raise FemError("CHOLMOD back-end needs a real matrix; use SuperLU for complex ones")
+    try:
+        return _cholmod.cholesky(A)
+    except _cholmod.CholmodNotPositiveDefiniteError as exc:
+        raise SolverError(
+            _with_hint(
+                f"{name} ({A.shape[0]} DOFs) is not positive definite (CHOLMOD: {exc})", hint
+            )
+        ) from exc
+
+
+def _superlu(A: sp.csc_matrix, perm: np.ndarray | None, symmetric: bool, name: str, hint: str):
+    """SuperLU's factor of ``A``: in the order ``perm`` with diagonal pivots if given,
+    else with its own ordering (symmetric mode for a structurally symmetric ``A``);
+    :class:`SolverError` if it fails."""
+    try:
+        if perm is not None:
+            return spla.splu(
+                A[perm][:, perm].tocsc(),
+                permc_spec="NATURAL",
+                diag_pivot_thresh=0.0,
+                options={"SymmetricMode": True},
+            )
+        if symmetric:
+            # structurally symmetric (real SPD or complex symmetric, e.g. the
+            # dynamic stiffness): symmetric mode keeps the minimum-degree
+            # ordering of A^T + A by preferring diagonal pivots
+            return spla.splu(
+                A,
+                permc_spec="MMD_AT_PLUS_A",
+                diag_pivot_thresh=0.1,
+                options={"SymmetricMode": True},
+            )
+        return spla.splu(A, permc_spec="COLAMD")
+    except RuntimeError as exc:
+        raise SolverError(
+            _with_hint(f"{name} ({A.shape[0]} DOFs): SuperLU failed ({exc})", hint)
+        ) from exc
+
+
 def factorize(
     A,
     backend: Backend | str = Backend.AUTO,
@@ -379,61 +452,15 @@ def factorize(
     A = sp.csc_matrix(A)
     if A.shape[0] != A.shape[1]:
         raise FemError(f"matrix must be square, got shape {A.shape}")
-    is_complex = np.iscomplexobj(A.data)
-    if backend is Backend.AUTO:
-        if is_complex or not symmetric:
-            backend = Backend.SUPERLU
-        elif _cholmod is None:
-            _log_fallback()
-            backend = Backend.SUPERLU
-        else:
-            backend = Backend.CHOLMOD
-    if backend is Backend.CHOLMOD and _cholmod is None:
-        raise SolverError("CHOLMOD requested but scikit-sparse is not installed")
+    backend = _resolve_backend(backend, np.iscomplexobj(A.data), symmetric)
     perm = None
     if ordering is not None and backend is Backend.SUPERLU:
-        perm = np.asarray(ordering, dtype=np.int64)
-        if perm.shape != (A.shape[0],) or np.any(np.sort(perm) != np.arange(A.shape[0])):
-            raise FemError(
-                f"ordering must be a permutation of range({A.shape[0]}), got shape {perm.shape}"
-            )
+        perm = _permutation(ordering, A.shape[0])
     t0 = time.perf_counter()
     if backend is Backend.CHOLMOD:
-        if is_complex:
-            raise FemError("CHOLMOD back-end needs a real matrix; use SuperLU for complex ones")
-        try:
-            impl = _cholmod.cholesky(A)
-        except _cholmod.CholmodNotPositiveDefiniteError as exc:
-            raise SolverError(
-                f"{name} ({A.shape[0]} DOFs) is not positive definite "
-                f"(CHOLMOD: {exc})" + (f"; {hint}" if hint else "")
-            ) from exc
+        impl = _cholesky(A, name, hint)
     else:
-        try:
-            if perm is not None:
-                impl = spla.splu(
-                    A[perm][:, perm].tocsc(),
-                    permc_spec="NATURAL",
-                    diag_pivot_thresh=0.0,
-                    options={"SymmetricMode": True},
-                )
-            elif symmetric:
-                # structurally symmetric (real SPD or complex symmetric, e.g. the
-                # dynamic stiffness): symmetric mode keeps the minimum-degree
-                # ordering of A^T + A by preferring diagonal pivots
-                impl = spla.splu(
-                    A,
-                    permc_spec="MMD_AT_PLUS_A",
-                    diag_pivot_thresh=0.1,
-                    options={"SymmetricMode": True},
-                )
-            else:
-                impl = spla.splu(A, permc_spec="COLAMD")
-        except RuntimeError as exc:
-            raise SolverError(
-                f"{name} ({A.shape[0]} DOFs): SuperLU failed ({exc})"
-                + (f"; {hint}" if hint else "")
-            ) from exc
+        impl = _superlu(A, perm, symmetric, name, hint)
     dt = time.perf_counter() - t0
     log.debug("factorised %d x %d (nnz %d) with %s in %.3f s", *A.shape, A.nnz, backend.value, dt)
     return Factor(backend, A.shape[0], impl, A.dtype, dt, perm)
