@@ -264,12 +264,24 @@ def _hex_grid(pv, points, cells):
     return pv.UnstructuredGrid(conn, ctype, points)
 
 
-def _shoot(plotter, path) -> None:
-    # y is up in the track frame; look from the start end, above the right side
-    plotter.view_vector((-1.0, 0.9, 1.4), viewup=(0.0, 1.0, 0.0))
-    plotter.reset_camera()
-    plotter.camera.zoom(1.2)
-    plotter.screenshot(str(path))
+def _render(path: str | os.PathLike, window_size: tuple[int, int], meshes: Sequence) -> Path:
+    """Draw ``meshes``, each ``(grid, arguments of add_mesh)``, off screen and write the
+    PNG ``path`` (its folder created); the plotter is closed whatever happens."""
+    pv = _pyvista()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
+    try:
+        for grid, kw in meshes:
+            plotter.add_mesh(grid, **kw)
+        # y is up in the track frame; look from the start end, above the right side
+        plotter.view_vector((-1.0, 0.9, 1.4), viewup=(0.0, 1.0, 0.0))
+        plotter.reset_camera()
+        plotter.camera.zoom(1.2)
+        plotter.screenshot(str(path))
+    finally:
+        plotter.close()
+    return path
 
 
 def render_mesh_png(
@@ -306,26 +318,48 @@ def render_mesh_png(
     attempt. With an older, X-only VTK start an X server first, e.g.
     ``pyvista.start_xvfb()``.
     """
-    pv = _pyvista()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    grid = _hex_grid(pv, mesh.points, mesh.cells)
+    grid = _hex_grid(_pyvista(), mesh.points, mesh.cells)
     for name, arr in mesh.cell_data().items():
         grid.cell_data[name] = np.asarray(arr)
-    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
-    try:
-        plotter.add_mesh(
-            grid,
-            scalars=scalars,
-            show_edges=show_edges,
-            cmap="viridis",
-            categories=True,
-            show_scalar_bar=True,
-        )
-        _shoot(plotter, path)
-    finally:
-        plotter.close()
-    return path
+    style = dict(
+        scalars=scalars,
+        show_edges=show_edges,
+        cmap="viridis",
+        categories=True,
+        show_scalar_bar=True,
+    )
+    return _render(path, window_size, [(grid, style)])
+
+
+def _displacement_fields(
+    points: np.ndarray, displacement
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The real part of ``displacement`` (N, 3) and its point arrays (magnitude and
+    components, m); refused unless finite and shaped as ``points``."""
+    u = np.real(np.asarray(displacement))
+    if u.shape != points.shape:
+        raise FemError(f"displacement must have the shape of points {points.shape}, got {u.shape}")
+    if not np.all(np.isfinite(u)):
+        raise FemError("displacement must be finite")
+    return u, {
+        "displacement_magnitude_m": np.linalg.norm(u, axis=1),
+        "displacement_x_m": u[:, 0],
+        "displacement_y_m": u[:, 1],
+        "displacement_z_m": u[:, 2],
+    }
+
+
+def _magnification(points: np.ndarray, magnitude: np.ndarray, scale: float | None) -> float:
+    """``scale``, or by default the factor that draws the largest displacement as 10 %
+    of the bounding box's diagonal (1 for a zero field); refused unless finite."""
+    if scale is None:
+        umax = float(magnitude.max(initial=0.0))
+        diag = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+        scale = 0.1 * diag / umax if umax > 0 else 1.0
+    scale = float(scale)
+    if not math.isfinite(scale):
+        raise FemError(f"scale must be finite, got {scale}")
+    return scale
 
 
 def render_deformed_png(
@@ -377,49 +411,23 @@ def render_deformed_png(
     Needs pyvista (extra ``viz``); off-screen context as for :func:`render_mesh_png`.
     """
     points = np.asarray(points, dtype=float)
-    u = np.real(np.asarray(displacement))
-    if u.shape != points.shape:
-        raise FemError(f"displacement must have the shape of points {points.shape}, got {u.shape}")
-    if not np.all(np.isfinite(u)):
-        raise FemError("displacement must be finite")
-    fields = {
-        "displacement_magnitude_m": np.linalg.norm(u, axis=1),
-        "displacement_x_m": u[:, 0],
-        "displacement_y_m": u[:, 1],
-        "displacement_z_m": u[:, 2],
-    }
+    u, fields = _displacement_fields(points, displacement)
     if scalars not in fields:
         raise FemError(f"unknown scalars {scalars!r}; use one of {sorted(fields)}")
-    umax = float(fields["displacement_magnitude_m"].max(initial=0.0))
-    if scale is None:
-        diag = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-        scale = 0.1 * diag / umax if umax > 0 else 1.0
-    scale = float(scale)
-    if not math.isfinite(scale):
-        raise FemError(f"scale must be finite, got {scale}")
-
+    scale = _magnification(points, fields["displacement_magnitude_m"], scale)
     pv = _pyvista()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     grid = _hex_grid(pv, points + scale * u, cells)
     for name, arr in fields.items():
         grid.point_data[name] = arr
-    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
-    try:
-        if show_undeformed:
-            plotter.add_mesh(
-                _hex_grid(pv, points, cells), style="wireframe", color="grey", opacity=0.4
-            )
-        plotter.add_mesh(
-            grid,
-            scalars=scalars,
-            cmap="viridis",
-            show_edges=True,
-            scalar_bar_args={"title": f"{scalars} (x{scale:.3g})"},
-        )
-        _shoot(plotter, path)
-    finally:
-        plotter.close()
+    meshes = []
+    if show_undeformed:
+        wireframe = dict(style="wireframe", color="grey", opacity=0.4)
+        meshes.append((_hex_grid(pv, points, cells), wireframe))
+    bar = {"title": f"{scalars} (x{scale:.3g})"}
+    meshes.append(
+        (grid, dict(scalars=scalars, cmap="viridis", show_edges=True, scalar_bar_args=bar))
+    )
+    path = _render(path, window_size, meshes)
     logger.debug("rendered %s (scale %.3g)", path, scale)
     return path, scale
 
@@ -449,18 +457,12 @@ def render_frames_png(
         Image size in pixels.
     """
     pv = _pyvista()
-    path = Path(path)
-    plotter = pv.Plotter(off_screen=True, window_size=list(window_size))
-    try:
-        for vtu in vtus:
-            grid = pv.read(str(vtu))
-            d = np.asarray(grid.point_data[field])
-            grid.points = np.asarray(grid.points) + d
-            grid.point_data["vertical_m"] = d[:, 1]
-            plotter.add_mesh(
-                grid, scalars="vertical_m", cmap="viridis", show_edges=False, show_scalar_bar=False
-            )
-        _shoot(plotter, path)
-    finally:
-        plotter.close()
-    return path
+    style = dict(scalars="vertical_m", cmap="viridis", show_edges=False, show_scalar_bar=False)
+    meshes = []
+    for vtu in vtus:
+        grid = pv.read(str(vtu))
+        d = np.asarray(grid.point_data[field])
+        grid.points = np.asarray(grid.points) + d
+        grid.point_data["vertical_m"] = d[:, 1]
+        meshes.append((grid, style))
+    return _render(path, window_size, meshes)
