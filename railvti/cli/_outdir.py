@@ -29,6 +29,7 @@ import shutil
 import socket
 from collections.abc import Iterator
 from pathlib import Path
+from typing import IO
 
 from ..atomic import replace_folder, restore_folder
 from ..choices import CHECKPOINT_FILE, OUTPUT_MARKER
@@ -201,62 +202,89 @@ def output_folder(
     final = _final(out)
     tag = f"{socket.gethostname()}-{os.getpid()}"
     tmp = final.parent / f".{final.name}.tmp-{tag}"
+    lock, overwrite = _open_tmp(final, tmp, overwrite, resume)
+    try:
+        try:
+            yield OutputFolder(final, tmp)
+        except BaseException as exc:
+            _drop_unless_checkpointed(tmp, exc, out)
+            raise
+        _put_in_place(final, tmp, tag, overwrite, out)
+    finally:
+        lock.close()
+
+
+def _open_tmp(final: Path, tmp: Path, overwrite: bool, resume: bool) -> tuple[IO, bool]:
+    """Clean up beside ``final``, then create and lock the temporary folder ``tmp`` (with
+    ``resume``: take over the latest stopped run's); returns the lock's file (held for
+    the run) and whether the run replaces ``final`` (a resumed run as it was started)."""
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         _cleanup(final, discard=overwrite and not resume)
         if resume:
             lock = _take_over(final, tmp)
-            overwrite = overwrite or (tmp / _REPLACES).exists()
-        else:
-            shutil.rmtree(tmp, ignore_errors=True)
-            tmp.mkdir()
-            lock = open(tmp / _LOCK, "w")  # noqa: SIM115 - held for the whole run
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            (tmp / MARKER).write_text("written by railvti\n")
-            if overwrite:
-                (tmp / _REPLACES).touch()
+            return lock, overwrite or (tmp / _REPLACES).exists()
+        return _new_tmp(tmp, overwrite), overwrite
     except OSError as exc:
         raise ConfigError(
             f"--out: cannot create a folder beside {final}: {exc.strerror or exc}"
         ) from exc
+
+
+def _new_tmp(tmp: Path, overwrite: bool) -> IO:
+    """Create the temporary folder ``tmp`` afresh, locked and marked as a railvti run's
+    (and as replacing ``--out`` if ``overwrite``, for its resumption); returns the lock's
+    file."""
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    lock = open(tmp / _LOCK, "w")  # noqa: SIM115 - held for the whole run
+    fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    (tmp / MARKER).write_text("written by railvti\n")
+    if overwrite:
+        (tmp / _REPLACES).touch()
+    return lock
+
+
+def _drop_unless_checkpointed(tmp: Path, exc: BaseException, out: str | Path) -> None:
+    """After a failed or stopped run: keep ``tmp`` for ``--resume`` if it holds a
+    checkpoint (``exc`` then carries ``railvti_stopped``), else remove it."""
+    if (tmp / CHECKPOINT_FILE).is_file():
+        # kept for --resume (resume_hint says so); any exception may carry it
+        exc.railvti_stopped = out  # type: ignore[attr-defined]
+    else:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _put_in_place(final: Path, tmp: Path, tag: str, overwrite: bool, out: str | Path) -> None:
+    """Swap the finished run ``tmp`` into ``final`` (signals deferred) and drop what a
+    resumption needed. Refused, the files kept aside, if ``final`` can no longer take
+    it; an interrupt held during a completed swap carries ``railvti_completed``."""
     try:
-        try:
-            yield OutputFolder(final, tmp)
-        except BaseException as exc:
-            if (tmp / CHECKPOINT_FILE).is_file():
-                # kept for --resume (resume_hint says so); any exception may carry it
-                exc.railvti_stopped = out  # type: ignore[attr-defined]
-            else:
-                shutil.rmtree(tmp, ignore_errors=True)
-            raise
-        try:
-            _check(final, overwrite)  # another process may have written there meanwhile
-        except ConfigError as exc:
-            raise ConfigError(f"{exc}; this run's files are in {_keep(tmp, final, tag)}") from None
-        old = final.parent / f".{final.name}.old-{tag}"
-        swapped = False
-        try:
-            with signals_deferred():  # the swap, whole or not at all
-                (tmp / _LOCK).unlink()
-                try:
-                    replace_folder(tmp, final, old)
-                    swapped = True
-                except OSError as exc:
-                    raise ConfigError(
-                        f"--out: cannot move the run into {final} "
-                        f"({exc.strerror or exc}); its files are in "
-                        f"{_keep(tmp, final, tag)}"
-                    ) from exc
-                # in place and complete: nothing to resume (kept until now, so that a
-                # kill before the swap left a stopped run to go on from)
-                for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
-                    (final / name).unlink(missing_ok=True)
-        except BaseException as exc:
-            if swapped and not isinstance(exc, Exception):  # held during the swap: done
-                exc.railvti_completed = out  # type: ignore[attr-defined]
-            raise
-    finally:
-        lock.close()
+        _check(final, overwrite)  # another process may have written there meanwhile
+    except ConfigError as exc:
+        raise ConfigError(f"{exc}; this run's files are in {_keep(tmp, final, tag)}") from None
+    old = final.parent / f".{final.name}.old-{tag}"
+    swapped = False
+    try:
+        with signals_deferred():  # the swap, whole or not at all
+            (tmp / _LOCK).unlink()
+            try:
+                replace_folder(tmp, final, old)
+                swapped = True
+            except OSError as exc:
+                raise ConfigError(
+                    f"--out: cannot move the run into {final} "
+                    f"({exc.strerror or exc}); its files are in "
+                    f"{_keep(tmp, final, tag)}"
+                ) from exc
+            # in place and complete: nothing to resume (kept until now, so that a
+            # kill before the swap left a stopped run to go on from)
+            for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
+                (final / name).unlink(missing_ok=True)
+    except BaseException as exc:
+        if swapped and not isinstance(exc, Exception):  # held during the swap: done
+            exc.railvti_completed = out  # type: ignore[attr-defined]
+        raise
 
 
 def _keep(tmp: Path, final: Path, tag: str) -> Path:
