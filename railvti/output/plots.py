@@ -259,49 +259,53 @@ def plot_overlay(
     return Path(path)
 
 
-def _history_figures(r) -> list[tuple[str, dict]]:
-    """The five figures of a run: ``(file name, arguments of _HistoryFigure.draw)``."""
-    v = r.config.get("speed_kmh", "")
-    irr = r.config.get("irregularity", "")
-    tag = f"{v} km/h, {irr}"
-    nw = r.contact_force.shape[1]
+def _history(r, signals: Sequence, labels: Sequence[str], ylabel: str, title: str, **kw) -> dict:
+    """Arguments of :meth:`_HistoryFigure.draw` for ``signals`` of the run ``r``."""
+    return dict(t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel, title=title, **kw)
 
-    def fig(signals: Sequence, labels: Sequence[str], ylabel: str, title: str, **kw) -> dict:
-        return dict(
-            t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel, title=title, **kw
-        )
 
+def _bogie_figures(r, tag: str) -> list[tuple[str, dict]]:
+    """The leading bogie's displacement and acceleration; none without a vehicle."""
+    if r.bogie_displacement is None:
+        return []
+    return [
+        (
+            "bogie_displacement.png",
+            _history(
+                r,
+                [r.bogie_displacement],
+                ["bogie"],
+                "bogie displacement (mm)",
+                f"Vertical displacement of the leading bogie ({tag})",
+                fmax=50.0,
+                scale=1e3,
+            ),
+        ),
+        (
+            "bogie_acceleration.png",
+            _history(
+                r,
+                [r.bogie_acceleration],
+                ["bogie"],
+                "bogie acceleration (m/s²)",
+                f"Vertical acceleration of the leading bogie ({tag})",
+                fmax=100.0,
+            ),
+        ),
+    ]
+
+
+def _force_figures(r, tag: str) -> list[tuple[str, dict]]:
+    """The contact force of every wheel and the monitored railpads' forces, each figure
+    only where the run has such channels."""
     figs = []
-    if r.bogie_displacement is not None:
-        figs += [
-            (
-                "bogie_displacement.png",
-                fig(
-                    [r.bogie_displacement],
-                    ["bogie"],
-                    "bogie displacement (mm)",
-                    f"Vertical displacement of the leading bogie ({tag})",
-                    fmax=50.0,
-                    scale=1e3,
-                ),
-            ),
-            (
-                "bogie_acceleration.png",
-                fig(
-                    [r.bogie_acceleration],
-                    ["bogie"],
-                    "bogie acceleration (m/s²)",
-                    f"Vertical acceleration of the leading bogie ({tag})",
-                    fmax=100.0,
-                ),
-            ),
-        ]
-    if nw:
+    if r.contact_force.shape[1]:
         figs.append(
             (
                 "contact_force.png",
-                fig(
-                    [r.contact_force[:, j] for j in range(nw)],
+                _history(
+                    r,
+                    list(r.contact_force.T),
                     r.contact_force_labels,
                     "contact force (kN)",
                     f"Wheel-rail contact force ({tag})",
@@ -313,8 +317,9 @@ def _history_figures(r) -> list[tuple[str, dict]]:
         figs.append(
             (
                 "pad_force.png",
-                fig(
-                    [r.pad_force[:, i] for i in range(r.pad_force.shape[1])],
+                _history(
+                    r,
+                    list(r.pad_force.T),
                     r.pad_force_labels,
                     "railpad force (kN)",
                     f"Force transmitted by railpads ({tag})",
@@ -322,18 +327,27 @@ def _history_figures(r) -> list[tuple[str, dict]]:
                 ),
             )
         )
-    figs.append(
-        (
-            "rail_acceleration.png",
-            fig(
-                [r.rail_acceleration, r.rail_acceleration_band],
-                ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"],
-                "rail acceleration (m/s²)",
-                f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})",
-            ),
-        )
-    )
     return figs
+
+
+def _rail_figure(r, tag: str) -> tuple[str, dict]:
+    """The rail's acceleration at the monitored point, unfiltered and band-limited."""
+    return (
+        "rail_acceleration.png",
+        _history(
+            r,
+            [r.rail_acceleration, r.rail_acceleration_band],
+            ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"],
+            "rail acceleration (m/s²)",
+            f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})",
+        ),
+    )
+
+
+def _history_figures(r) -> list[tuple[str, dict]]:
+    """The five figures of a run: ``(file name, arguments of _HistoryFigure.draw)``."""
+    tag = f"{r.config.get('speed_kmh', '')} km/h, {r.config.get('irregularity', '')}"
+    return [*_bogie_figures(r, tag), *_force_figures(r, tag), _rail_figure(r, tag)]
 
 
 def plot_result(r, out: Path) -> list[Path]:
