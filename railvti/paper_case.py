@@ -26,6 +26,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .config import ModelKind, RunConfig
+from .output.plots import case_tag
 from .output.tables import figure_text
 from .results import Quantity, Result
 from .signals import amplitude_spectrum, dominant_frequency
@@ -312,7 +313,7 @@ def compare_runs(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     first = next(iter(runs.values()))
-    tag = f"{first.config.get('speed_kmh', '')} km/h, {first.config.get('irregularity', '')}"
+    tag = case_tag(first.config)
     paths = [_overlay(runs, fig, tag, out) for fig in _overlays(first.acceleration_band_hz)]
     lines = [
         *_figures_table(runs, title, tag),

@@ -21,7 +21,7 @@ Cost of the five figures of ``railvti run`` (see :func:`plot_result`):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -46,6 +46,7 @@ __all__ = [
     "plot_convergence",
     "plot_overlay",
     "decimate_minmax",
+    "case_tag",
     "HISTORY_FIGSIZE",
     "HISTORY_LAYOUT",
     "MAX_TICK_LABEL_CHARS",
@@ -259,6 +260,12 @@ def plot_overlay(
     return Path(path)
 
 
+def case_tag(config: Mapping) -> str:
+    """``<speed> km/h, <profile>`` of a run's configuration (``speed_kmh`` and
+    ``irregularity``), the tag of its figures' titles; blank where a key is missing."""
+    return f"{config.get('speed_kmh', '')} km/h, {config.get('irregularity', '')}"
+
+
 def _history(r, signals: Sequence, labels: Sequence[str], ylabel: str, title: str, **kw) -> dict:
     """Arguments of :meth:`_HistoryFigure.draw` for ``signals`` of the run ``r``."""
     return dict(t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel, title=title, **kw)
@@ -298,36 +305,27 @@ def _bogie_figures(r, tag: str) -> list[tuple[str, dict]]:
 def _force_figures(r, tag: str) -> list[tuple[str, dict]]:
     """The contact force of every wheel and the monitored railpads' forces, each figure
     only where the run has such channels."""
-    figs = []
-    if r.contact_force.shape[1]:
-        figs.append(
-            (
-                "contact_force.png",
-                _history(
-                    r,
-                    list(r.contact_force.T),
-                    r.contact_force_labels,
-                    "contact force (kN)",
-                    f"Wheel-rail contact force ({tag})",
-                    scale=1e-3,
-                ),
-            )
-        )
-    if r.pad_force.shape[1]:
-        figs.append(
-            (
-                "pad_force.png",
-                _history(
-                    r,
-                    list(r.pad_force.T),
-                    r.pad_force_labels,
-                    "railpad force (kN)",
-                    f"Force transmitted by railpads ({tag})",
-                    scale=1e-3,
-                ),
-            )
-        )
-    return figs
+    forces = (
+        (
+            "contact_force.png",
+            r.contact_force,
+            r.contact_force_labels,
+            "contact force (kN)",
+            "Wheel-rail contact force",
+        ),
+        (
+            "pad_force.png",
+            r.pad_force,
+            r.pad_force_labels,
+            "railpad force (kN)",
+            "Force transmitted by railpads",
+        ),
+    )
+    return [
+        (name, _history(r, list(F.T), labels, ylabel, f"{title} ({tag})", scale=1e-3))
+        for name, F, labels, ylabel, title in forces
+        if F.shape[1]
+    ]
 
 
 def _rail_figure(r, tag: str) -> tuple[str, dict]:
@@ -346,7 +344,7 @@ def _rail_figure(r, tag: str) -> tuple[str, dict]:
 
 def _history_figures(r) -> list[tuple[str, dict]]:
     """The five figures of a run: ``(file name, arguments of _HistoryFigure.draw)``."""
-    tag = f"{r.config.get('speed_kmh', '')} km/h, {r.config.get('irregularity', '')}"
+    tag = case_tag(r.config)
     return [*_bogie_figures(r, tag), *_force_figures(r, tag), _rail_figure(r, tag)]
 
 
