@@ -1,4 +1,4 @@
-"""Outputs: CSV tables and strict JSON (``tables``), figures (``plots``).
+"""Outputs: CSV tables, strict JSON and report table cells (``tables``), figures (``plots``).
 
 They format the data they are given; the VTK writers are mesh I/O
 (:mod:`railvti.mesh.vtkio`).
