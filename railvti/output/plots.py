@@ -21,7 +21,7 @@ Cost of the five figures of ``railvti run`` (see :func:`plot_result`):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -46,6 +46,7 @@ __all__ = [
     "plot_convergence",
     "plot_overlay",
     "decimate_minmax",
+    "case_tag",
     "HISTORY_FIGSIZE",
     "HISTORY_LAYOUT",
     "MAX_TICK_LABEL_CHARS",
@@ -259,81 +260,92 @@ def plot_overlay(
     return Path(path)
 
 
+def case_tag(config: Mapping) -> str:
+    """``<speed> km/h, <profile>`` of a run's configuration (``speed_kmh`` and
+    ``irregularity``), the tag of its figures' titles; blank where a key is missing."""
+    return f"{config.get('speed_kmh', '')} km/h, {config.get('irregularity', '')}"
+
+
+def _history(r, signals: Sequence, labels: Sequence[str], ylabel: str, title: str, **kw) -> dict:
+    """Arguments of :meth:`_HistoryFigure.draw` for ``signals`` of the run ``r``."""
+    return dict(t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel, title=title, **kw)
+
+
+def _bogie_figures(r, tag: str) -> list[tuple[str, dict]]:
+    """The leading bogie's displacement and acceleration; none without a vehicle."""
+    if r.bogie_displacement is None:
+        return []
+    return [
+        (
+            "bogie_displacement.png",
+            _history(
+                r,
+                [r.bogie_displacement],
+                ["bogie"],
+                "bogie displacement (mm)",
+                f"Vertical displacement of the leading bogie ({tag})",
+                fmax=50.0,
+                scale=1e3,
+            ),
+        ),
+        (
+            "bogie_acceleration.png",
+            _history(
+                r,
+                [r.bogie_acceleration],
+                ["bogie"],
+                "bogie acceleration (m/s²)",
+                f"Vertical acceleration of the leading bogie ({tag})",
+                fmax=100.0,
+            ),
+        ),
+    ]
+
+
+def _force_figures(r, tag: str) -> list[tuple[str, dict]]:
+    """The contact force of every wheel and the monitored railpads' forces, each figure
+    only where the run has such channels."""
+    forces = (
+        (
+            "contact_force.png",
+            r.contact_force,
+            r.contact_force_labels,
+            "contact force (kN)",
+            "Wheel-rail contact force",
+        ),
+        (
+            "pad_force.png",
+            r.pad_force,
+            r.pad_force_labels,
+            "railpad force (kN)",
+            "Force transmitted by railpads",
+        ),
+    )
+    return [
+        (name, _history(r, list(F.T), labels, ylabel, f"{title} ({tag})", scale=1e-3))
+        for name, F, labels, ylabel, title in forces
+        if F.shape[1]
+    ]
+
+
+def _rail_figure(r, tag: str) -> tuple[str, dict]:
+    """The rail's acceleration at the monitored point, unfiltered and band-limited."""
+    return (
+        "rail_acceleration.png",
+        _history(
+            r,
+            [r.rail_acceleration, r.rail_acceleration_band],
+            ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"],
+            "rail acceleration (m/s²)",
+            f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})",
+        ),
+    )
+
+
 def _history_figures(r) -> list[tuple[str, dict]]:
     """The five figures of a run: ``(file name, arguments of _HistoryFigure.draw)``."""
-    v = r.config.get("speed_kmh", "")
-    irr = r.config.get("irregularity", "")
-    tag = f"{v} km/h, {irr}"
-    nw = r.contact_force.shape[1]
-
-    def fig(signals: Sequence, labels: Sequence[str], ylabel: str, title: str, **kw) -> dict:
-        return dict(
-            t=r.time, signals=signals, labels=labels, dt=r.dt, ylabel=ylabel, title=title, **kw
-        )
-
-    figs = []
-    if r.bogie_displacement is not None:
-        figs += [
-            (
-                "bogie_displacement.png",
-                fig(
-                    [r.bogie_displacement],
-                    ["bogie"],
-                    "bogie displacement (mm)",
-                    f"Vertical displacement of the leading bogie ({tag})",
-                    fmax=50.0,
-                    scale=1e3,
-                ),
-            ),
-            (
-                "bogie_acceleration.png",
-                fig(
-                    [r.bogie_acceleration],
-                    ["bogie"],
-                    "bogie acceleration (m/s²)",
-                    f"Vertical acceleration of the leading bogie ({tag})",
-                    fmax=100.0,
-                ),
-            ),
-        ]
-    if nw:
-        figs.append(
-            (
-                "contact_force.png",
-                fig(
-                    [r.contact_force[:, j] for j in range(nw)],
-                    r.contact_force_labels,
-                    "contact force (kN)",
-                    f"Wheel-rail contact force ({tag})",
-                    scale=1e-3,
-                ),
-            )
-        )
-    if r.pad_force.shape[1]:
-        figs.append(
-            (
-                "pad_force.png",
-                fig(
-                    [r.pad_force[:, i] for i in range(r.pad_force.shape[1])],
-                    r.pad_force_labels,
-                    "railpad force (kN)",
-                    f"Force transmitted by railpads ({tag})",
-                    scale=1e-3,
-                ),
-            )
-        )
-    figs.append(
-        (
-            "rail_acceleration.png",
-            fig(
-                [r.rail_acceleration, r.rail_acceleration_band],
-                ["unfiltered", f"0-{r.acceleration_band_hz:g} Hz"],
-                "rail acceleration (m/s²)",
-                f"Vertical rail acceleration at x = {r.rail_x:.2f} m ({tag})",
-            ),
-        )
-    )
-    return figs
+    tag = case_tag(r.config)
+    return [*_bogie_figures(r, tag), *_force_figures(r, tag), _rail_figure(r, tag)]
 
 
 def plot_result(r, out: Path) -> list[Path]:
