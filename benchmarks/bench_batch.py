@@ -43,14 +43,15 @@ TARGET_SPEEDUP = 3.0
 
 def configs(small: bool, speeds=None) -> list:
     """The cases: one per speed (km/h), D11, 3D ``default`` (``coarse`` if small)."""
-    from railvti.config import ModelKind, RunConfig
-    from railvti.track.track3d import Track3DOptions
+    from railvti.mesh.trackmesh import MeshPreset
+
+    from railvti.config import ModelKind, RunConfig, Track3DOptions
 
     if small:
         base = RunConfig(
             model=ModelKind.THREE_D,
             irregularity="D11",
-            track3d=Track3DOptions(mesh="coarse", length=36.0),
+            track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0),
         )
         base = base.replace(
             simulation=dataclasses.replace(base.simulation, dt=1e-3, end_margin=4.0),

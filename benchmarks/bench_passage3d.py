@@ -129,10 +129,11 @@ def compare_factors(small: bool) -> dict:
 
 
 def _config(small: bool):
-    from railvti.config import ModelKind, RunConfig
-    from railvti.track.track3d import Track3DOptions
+    from railvti.mesh.trackmesh import MeshPreset
 
-    t3 = Track3DOptions(mesh="coarse", length=30.0) if small else Track3DOptions()
+    from railvti.config import ModelKind, RunConfig, Track3DOptions
+
+    t3 = Track3DOptions(mesh=MeshPreset.COARSE, length=30.0) if small else Track3DOptions()
     cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11", track3d=t3)
     if small:
         cfg = cfg.replace(

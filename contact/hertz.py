@@ -39,9 +39,9 @@ __all__ = [
     "LinearHertzLaw",
 ]
 
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
+#: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
 
 
 class ContactModel(enum.Enum):
@@ -68,15 +68,9 @@ class HertzParams:
     """
 
     E: float = field(default=2.1e11, metadata=_POSITIVE)
-    nu: float = field(default=0.3, metadata={"range": "(-1, 0.5)"})
+    nu: float = field(default=0.3, metadata={"gt": -1.0, "lt": 0.5})
     rail_radius: float = field(default=0.3, metadata=_POSITIVE)
     wheel_radius: float = field(default=0.455, metadata=_POSITIVE)
-
-    def __post_init__(self):
-        if not (self.E > 0 and self.rail_radius > 0 and self.wheel_radius > 0):
-            raise FemError("HertzParams: E, rail_radius and wheel_radius must be > 0")
-        if not (-1.0 < self.nu < 0.5):
-            raise FemError(f"HertzParams: nu must lie in (-1, 0.5), got {self.nu}")
 
 
 def hertz_coefficient(p: HertzParams) -> float:

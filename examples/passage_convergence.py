@@ -31,9 +31,8 @@ from pathlib import Path
 from railvti.mesh.trackmesh import MeshPreset, preset_geometry
 
 from railvti.analysis.transient import run
-from railvti.config import ModelKind, RunConfig
+from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.output.tables import write_json
-from railvti.track.track3d import Track3DOptions
 
 __all__ = ["main", "base_case", "VARIANTS", "QUANTITIES", "passage_figures"]
 
@@ -56,7 +55,7 @@ def base_case(mesh: str = "default", dt: float = 2e-4) -> RunConfig:
         model=ModelKind.THREE_D,
         speed_kmh=300.0,
         irregularity="D11",
-        track3d=Track3DOptions(mesh=mesh, length=60.0),
+        track3d=Track3DOptions(mesh=MeshPreset(mesh), length=60.0),
     )
     return cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, dt=dt, end_margin=4.0),

@@ -47,13 +47,13 @@ from railvti.mesh.trackmesh import Boundary, MeshPreset
 
 from railvti.analysis.receptance import reduced_model
 from railvti.analysis.static import LoadPoint, axle_load
-from railvti.config import RunConfig
+from railvti.config import RunConfig, Track3DOptions
 from railvti.model import TrackModel, assemble_track
 from railvti.output.tables import null_nan, write_json
 from railvti.signals import RESONANCE_BANDS, band_peaks
 from railvti.track.materials import Materials
 from railvti.track.params import NGUYEN2014_TRACK, TrackParams
-from railvti.track.track3d import Track3DOptions, build_track3d
+from railvti.track.track3d import build_track3d
 
 __all__ = [
     "Variant",
@@ -227,7 +227,9 @@ def build_variant_model(
     (default all five faces, for a short track)."""
     config = RunConfig() if config is None else config
     params = variant.params(config.track)
-    opts = Track3DOptions(mesh=mesh, length=length, infinite_boundaries=tuple(boundaries))
+    opts = Track3DOptions(
+        mesh=MeshPreset(mesh), length=length, infinite_boundaries=tuple(boundaries)
+    )
     dm = DofMap()
     track = build_track3d(
         dm,

@@ -44,7 +44,7 @@ Cells carry a :class:`MaterialId` (sleeper, ballast, subgrade) and a finer
 to the track model (:mod:`railvti.track.materials`), not to the mesh.
 Geometry defaults are Table 3's (90 m, l_s = 0.6 m, l_b = 0.3 m, h_b = 0.4 m,
 2 m_t = 320 kg at rho_s = 2400 kg/m^3); a run's mesh takes them from its track
-parameters (:meth:`railvti.track.track3d.Track3DOptions.build_mesh`).
+parameters (:meth:`railvti.config.Track3DOptions.build_mesh`).
 
 Mesh
 ----

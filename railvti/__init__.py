@@ -28,7 +28,7 @@ _EXPORTS = {
     "static2d": "railvti.analysis.static",
     "static3d": "railvti.analysis.static",
     "LoadPoint": "railvti.analysis.static",
-    "Track3DOptions": "railvti.track.track3d",
+    "Track3DOptions": "railvti.config",
     "receptance_convergence": "railvti.analysis.convergence",
 }
 
@@ -67,6 +67,5 @@ if TYPE_CHECKING:  # pragma: no cover
     from .analysis.receptance import receptance2d, receptance3d
     from .analysis.static import LoadPoint, static2d, static3d
     from .analysis.transient import run
-    from .config import ModelKind, RunConfig, load_config
+    from .config import ModelKind, RunConfig, Track3DOptions, load_config
     from .results import Result
-    from .track.track3d import Track3DOptions

@@ -33,7 +33,7 @@ from railvti.fem.hht import HHTState
 
 from .choices import CHECKPOINT_FILE
 from .config import ModelKind, RunConfig
-from .configio import RANGE, check_ranges
+from .configio import check_fields
 from .errors import CheckpointError
 from .interrupts import signals_deferred
 from .output.tables import null_nan
@@ -78,13 +78,13 @@ class Checkpointing:
         removes its checkpoint.
     """
 
-    every_steps: int = field(default=0, metadata={RANGE: ">= 0"})
-    every_seconds: float = field(default=0.0, metadata={RANGE: ">= 0"})
+    every_steps: int = field(default=0, metadata={"ge": 0.0})
+    every_seconds: float = field(default=0.0, metadata={"ge": 0.0})
     on_interrupt: bool = True
     keep_final: bool = False
 
     def __post_init__(self):
-        check_ranges(self, "checkpoint.")
+        check_fields(self, "checkpoint.")
 
     @classmethod
     def off(cls) -> Checkpointing:

@@ -26,12 +26,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railvti.contact.hertz import ContactModel, HertzParams
-from railvti.track.params import RailSection, TrackParams
+from railvti.mesh.trackmesh import Boundary, MeshPreset, TrackMesh3D, preset_geometry, preset_mesh
+from railvti.track.params import NGUYEN2014_TRACK, RailSection, TrackParams
 from railvti.track.track2d import Track2DOptions
-from railvti.track.track3d import Track3DOptions
+from railvti.track.track3d import DEFAULT_INFINITE_BOUNDARIES
 from railvti.vehicle.params import VehicleParams
 
-from .configio import check_ranges, from_mapping, load_toml, to_mapping
+from .configio import check_fields, from_mapping, load_toml, to_mapping
 from .errors import ConfigError
 from .presets import check_integration, get_preset
 from .units import KMH
@@ -41,15 +42,16 @@ __all__ = [
     "SimulationOptions",
     "StartState",
     "OutputOptions",
+    "Track3DOptions",
     "RunConfig",
     "load_config",
     "plausibility_warnings",
     "CHOPRA_DT_OVER_T",
 ]
 
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
+#: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
 
 
 class ModelKind(enum.Enum):
@@ -106,8 +108,6 @@ class SimulationOptions:
         check_integration(
             self.dt, self.hht_alpha, "key 'simulation.dt'", "key 'simulation.hht_alpha'"
         )
-        if self.end_margin < 0:
-            raise ConfigError(f"key 'simulation.end_margin': expected >= 0, got {self.end_margin}")
 
 
 @dataclass(frozen=True)
@@ -146,17 +146,62 @@ class OutputOptions:
     acceleration_band_hz: float = field(default=500.0, metadata=_POSITIVE)
     vtk_every: int = field(default=0, metadata=_NON_NEGATIVE)
 
+
+@dataclass(frozen=True)
+class Track3DOptions:
+    """Discretisation of the 3D track (the ``[track3d]`` section).
+
+    Attributes
+    ----------
+    mesh : MeshPreset
+        Mesh density preset (``coarse``, ``default``, ``fine``).
+    length : float or None
+        Track length (m), a whole number of sleeper spacings; ``None`` takes the
+        preset's (``coarse`` 12 m, the others 90 m as in the paper).
+    infinite_boundaries : tuple of Boundary
+        Faces that carry infinite elements, each once; default the sides and the
+        bottom. Add ``start_end`` and ``finish_end`` for short models.
+    subgrade_depth : float or None
+        Depth of the subgrade box below the formation (m); ``None``: 3 m. The
+        preset's number of subgrade layers is kept, so their cells stretch. The
+        first 3D resonance depends on it (``docs/receptance3d.md``).
+    half_width : float or None
+        Half-width of the subgrade box, track centre to a side face (m); ``None``: 5 m.
+    """
+
+    mesh: MeshPreset = MeshPreset.DEFAULT
+    length: float | None = field(default=None, metadata=_POSITIVE)
+    infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
+    subgrade_depth: float | None = field(default=None, metadata=_POSITIVE)
+    half_width: float | None = field(default=None, metadata=_POSITIVE)
+
     def __post_init__(self):
-        if self.n_pads < 0:
-            raise ConfigError(f"key 'output.n_pads': expected >= 0, got {self.n_pads}")
-        if not 0 <= self.lead_in < float("inf"):
-            raise ConfigError(f"key 'output.lead_in': expected a time >= 0 s, got {self.lead_in}")
-        if self.vtk_every < 0:
-            raise ConfigError(f"key 'output.vtk_every': expected >= 0, got {self.vtk_every}")
-        if not self.acceleration_band_hz > 0:
+        # checked here too, not only by RunConfig: the options build a mesh on their own
+        check_fields(self, "track3d.")
+        faces = [b.value for b in self.infinite_boundaries]
+        if len(set(faces)) != len(faces):
             raise ConfigError(
-                f"key 'output.acceleration_band_hz': expected > 0, got {self.acceleration_band_hz}"
+                f"key 'track3d.infinite_boundaries': expected each face once, got {faces}"
             )
+
+    def resolved_length(self) -> float:
+        """Track length (m): :attr:`length`, or the preset's when it is None."""
+        return self.length if self.length is not None else preset_geometry(self.mesh).length
+
+    def build_mesh(self, params: TrackParams = NGUYEN2014_TRACK) -> TrackMesh3D:
+        """The mesh these options describe, with the sleeper spacing, sleeper width and
+        mass, sleeper density and ballast depth of ``params``."""
+        return preset_mesh(
+            self.mesh,
+            length=self.length,
+            subgrade_depth=self.subgrade_depth,
+            half_width=self.half_width,
+            sleeper_spacing=params.sleeper_spacing,
+            sleeper_width=params.sleeper_width,
+            sleeper_mass=2.0 * params.half_sleeper_mass,
+            sleeper_density=params.sleeper_density,
+            ballast_depth=params.ballast_depth,
+        )
 
 
 @dataclass(frozen=True)
@@ -204,10 +249,8 @@ class RunConfig:
     output: OutputOptions = field(default_factory=OutputOptions)
 
     def __post_init__(self):
-        if not self.speed_kmh > 0:
-            raise ConfigError(f"key 'speed_kmh': expected a positive speed, got {self.speed_kmh}")
         # every number of every section: finite and within its field's declared range
-        check_ranges(self)
+        check_fields(self)
 
     @property
     def speed(self) -> float:

@@ -23,16 +23,17 @@ import dataclasses
 import difflib
 import enum
 import math
+import operator
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from os import PathLike
 from pathlib import Path
 from typing import Any, TypeVar
 
 from .errors import ConfigError
 
-__all__ = ["from_mapping", "load_toml", "to_mapping", "check_ranges", "RANGE"]
+__all__ = ["from_mapping", "load_toml", "to_mapping", "check_fields", "BOUNDS", "accepted"]
 
 T = TypeVar("T")
 
@@ -171,18 +172,13 @@ class _Loader:
                 raise ConfigError(
                     f"{self._prefix()}missing key {sub!r} ({_type_name(hints[name])})"
                 )
-        # the declared ranges first, so that the message names the key, before the
-        # class's own checks (which know only their field's name)
-        for key, value in kwargs.items():
-            sub = f"{path}.{key}" if path else str(key)
-            try:
-                _check_value(sub, value, fields[key].metadata.get(RANGE))
-            except ConfigError as exc:
-                raise ConfigError(f"{self._prefix()}{exc}") from None
         try:
             return cls(**kwargs)
-        except ConfigError:
-            raise
+        except ConfigError as exc:
+            # the classes' own checks (check_fields among them) name no file
+            if str(exc).startswith(self._prefix()):
+                raise
+            raise ConfigError(f"{self._prefix()}{exc}") from exc.__cause__
         except (ValueError, TypeError) as exc:
             where = f"key {path!r}" if path else "top level"
             raise ConfigError(f"{self._prefix()}{where}: invalid {cls.__name__}: {exc}") from exc
@@ -242,13 +238,7 @@ def load_toml(cls: type[T], path: str | PathLike[str]) -> T:
         raise ConfigError(f"{p}: not UTF-8 text: {exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: invalid TOML: {exc}") from exc
-    try:
-        return from_mapping(cls, data, where=str(p))
-    except ConfigError as exc:
-        if str(exc).startswith(f"{p}: "):
-            raise
-        # the checks of the built objects name no file; the cause stays the check's
-        raise ConfigError(f"{p}: {exc}") from exc.__cause__
+    return from_mapping(cls, data, where=str(p))
 
 
 def _plain(value: Any) -> Any:
@@ -275,45 +265,64 @@ def to_mapping(obj: Any) -> dict[str, Any]:
     return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
 
 
-#: ``metadata`` key of a dataclass field holding its accepted range, e.g.
-#: ``field(default=1.0, metadata={"range": "> 0"})``: one of ``"> a"``, ``">= a"``,
-#: ``"< a"``, ``"<= a"`` or an interval ``"[a, b]"``, ``"(a, b)"``, ``"[a, b)"``,
-#: ``"(a, b]"``. Plain data, so that the library folders declare ranges without
-#: importing the application.
-RANGE = "range"
+#: ``metadata`` keys of a dataclass field that bound its numbers, with their comparison:
+#: ``field(default=1.0, metadata={"gt": 0.0})`` is a number > 0, ``{"gt": -1.0, "lt": 0.5}``
+#: one in (-1, 0.5). Plain data, so that the library folders declare their ranges without
+#: importing the application; :func:`check_fields` checks them.
+BOUNDS: dict[str, Callable[[float, float], bool]] = {
+    "gt": operator.gt,
+    "ge": operator.ge,
+    "lt": operator.lt,
+    "le": operator.le,
+}
+_SYMBOLS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
 
 
-def _in_range(value: float, spec: str) -> bool:
-    spec = spec.strip()
-    if spec[0] in "[(":
-        lo, hi = (float(x) for x in spec[1:-1].split(","))
-        above = value >= lo if spec[0] == "[" else value > lo
-        below = value <= hi if spec[-1] == "]" else value < hi
-        return above and below
-    op, bound = spec.split()
-    return {
-        ">": value > float(bound),
-        ">=": value >= float(bound),
-        "<": value < float(bound),
-        "<=": value <= float(bound),
-    }[op]
+def accepted(bounds: Mapping[str, float]) -> str:
+    """``> 0``, ``>= 0`` or ``in (0, 90)``: what the :data:`BOUNDS` of a field accept."""
+    lower = [k for k in ("gt", "ge") if k in bounds]
+    upper = [k for k in ("lt", "le") if k in bounds]
+    if lower and upper:
+        lo, hi = lower[0], upper[0]
+        left, right = "(" if lo == "gt" else "[", ")" if hi == "lt" else "]"
+        return f"in {left}{bounds[lo]:g}, {bounds[hi]:g}{right}"
+    (k,) = lower or upper
+    return f"{_SYMBOLS[k]} {bounds[k]:g}"
 
 
-def _check_value(key: str, value: Any, spec: str | None) -> None:
-    """A number (or each number of a tuple) of option ``key``: finite and in ``spec``."""
+def _check_value(key: str, value: Any, metadata: Mapping[str, Any]) -> None:
+    """A number (or each number of a tuple) of option ``key``: finite and within its
+    field's :data:`BOUNDS`."""
+    bounds = {k: b for k, b in metadata.items() if k in BOUNDS}
     for v in value if isinstance(value, tuple) else (value,):
         if isinstance(v, bool) or not isinstance(v, int | float):
             continue
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(f"key {key!r}: expected a finite number, got {v}")
-        if spec is not None and not _in_range(v, spec):
-            what = f"in {spec}" if spec.strip()[0] in "[(" else spec
-            raise ConfigError(f"key {key!r}: expected a value {what}, got {v}")
+        if not all(BOUNDS[k](v, b) for k, b in bounds.items()):
+            raise ConfigError(f"key {key!r}: expected a value {accepted(bounds)}, got {v}")
 
 
-def check_ranges(obj: Any, prefix: str = "") -> None:
-    """Check every number of a dataclass tree: finite, and within its field's
-    declared :data:`RANGE` (each element of a tuple of numbers alike).
+def _check_member(key: str, value: Any, default: Any) -> None:
+    """A field whose default is an enumeration member (or a tuple of them) holds members:
+    a TOML file gives their values, which the loader converts; Python gives the members."""
+    defaults = default if isinstance(default, tuple) else (default,)
+    for kind in {type(d) for d in defaults if isinstance(d, enum.Enum)}:
+        for v in value if isinstance(value, tuple) else (value,):
+            if not isinstance(v, kind):
+                raise ConfigError(
+                    f"key {key!r}: expected a {kind.__name__} member, got {_describe(v)} "
+                    f"(e.g. {kind.__name__}({v!r}))"
+                )
+
+
+def check_fields(obj: Any, prefix: str = "") -> None:
+    """Check every field of a dataclass tree: a number is finite and within its field's
+    :data:`BOUNDS` (each element of a tuple of numbers alike), an enumeration field
+    holds members.
+
+    The one check of the declared ranges: the configuration types call it when they are
+    built, from a file or from Python alike.
 
     Raises
     ------
@@ -324,6 +333,7 @@ def check_ranges(obj: Any, prefix: str = "") -> None:
         value = getattr(obj, f.name)
         key = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
-            check_ranges(value, key + ".")
+            check_fields(value, key + ".")
         else:
-            _check_value(key, value, f.metadata.get(RANGE))
+            _check_value(key, value, f.metadata)
+            _check_member(key, value, f.default)

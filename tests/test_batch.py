@@ -12,12 +12,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from railvti.mesh.trackmesh import MeshPreset
 
 from railvti.analysis.transient import simulate, simulate_many
-from railvti.config import ModelKind, RunConfig
+from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.errors import ConfigError
 from railvti.model import build_model, build_models, system_key
-from railvti.track.track3d import Track3DOptions
 
 
 def _assert_same_runs(batched, alone):
@@ -57,7 +57,9 @@ def test_2d_cases_at_several_speeds_and_profiles_batched_equal_separate_runs():
 
 @pytest.mark.slow
 def test_3d_coarse_cases_batched_equal_separate_runs():
-    base = RunConfig(model=ModelKind.THREE_D, track3d=Track3DOptions(mesh="coarse", length=36.0))
+    base = RunConfig(
+        model=ModelKind.THREE_D, track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)
+    )
     base = base.replace(
         simulation=dataclasses.replace(base.simulation, dt=5e-4, end_margin=4.0),
         output=dataclasses.replace(base.output, n_pads=0, lead_in=0.01),

@@ -222,6 +222,45 @@ def test_physical_ranges_are_checked_before_any_work(tmp_path, toml, message):
         load_config(p)
 
 
+def test_python_api_gets_the_ranges_and_messages_of_a_file(tmp_path):
+    """One check of the declared ranges: a configuration built in Python is refused
+    with the message a TOML file gets (less the file name)."""
+    from railvti.config import OutputOptions, RunConfig, load_config
+
+    p = tmp_path / "run.toml"
+    p.write_text("[output]\nlead_in = -0.5\n")
+    with pytest.raises(ConfigError) as from_file:
+        load_config(p)
+    with pytest.raises(ConfigError) as from_python:
+        RunConfig(output=OutputOptions(lead_in=-0.5))
+    assert str(from_file.value) == f"{p}: {from_python.value}"
+    assert str(from_python.value) == "key 'output.lead_in': expected a value >= 0, got -0.5"
+    with pytest.raises(ConfigError, match=r"key 'speed_kmh': expected a value > 0, got 0"):
+        RunConfig(speed_kmh=0)
+
+
+def test_track3d_options_are_checked_as_configuration():
+    """The [track3d] section raises ConfigError naming its key, as every section does;
+    Python gives enumeration members (a value is refused with the member to use)."""
+    from railvti.mesh.trackmesh import Boundary, MeshPreset
+
+    from railvti.config import RunConfig, Track3DOptions
+
+    with pytest.raises(ConfigError, match=r"key 'track3d\.infinite_boundaries': .*each face once"):
+        Track3DOptions(infinite_boundaries=(Boundary.BOTTOM, Boundary.BOTTOM))
+    with pytest.raises(ConfigError, match=r"key 'track3d\.half_width': expected a value > 0"):
+        RunConfig(track3d=Track3DOptions(half_width=-1.0))
+    with pytest.raises(
+        ConfigError,
+        match=r"key 'track3d\.mesh': expected a MeshPreset member, got str 'coarse' "
+        r"\(e\.g\. MeshPreset\('coarse'\)\)",
+    ):
+        RunConfig(track3d=Track3DOptions(mesh="coarse"))
+    with pytest.raises(ConfigError, match=r"key 'track3d\.infinite_boundaries': .*Boundary"):
+        RunConfig(track3d=Track3DOptions(infinite_boundaries=(Boundary.BOTTOM, "left_side")))
+    assert RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE)).track3d.mesh.value == "coarse"
+
+
 def test_non_dataclass_arguments_are_programming_errors():
     with pytest.raises(TypeError):
         from_mapping(dict, {})

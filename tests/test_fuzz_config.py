@@ -11,49 +11,38 @@ from hypothesis import strategies as st
 
 from railvti.cli import main
 from railvti.config import RunConfig
-from railvti.configio import RANGE
+from railvti.configio import BOUNDS
 
 #: sections of RunConfig whose numbers are fuzzed
 SECTIONS = ("vehicle", "track", "rail", "hertz", "simulation", "output", "track3d")
 
 
-def numeric_fields() -> list[tuple[str, str, str | None, object]]:
-    """(section, key, declared range, default) of every number of the sections."""
+def numeric_fields() -> list[tuple[str, str, dict[str, float], object]]:
+    """(section, key, declared bounds, default) of every number of the sections."""
     base = RunConfig()
     out = []
     for section in SECTIONS:
         obj = getattr(base, section)
         for f in dataclasses.fields(obj):
             v = getattr(obj, f.name)
-            if v is None and f.metadata.get(RANGE):  # optional numbers (track3d.length)
+            bounds = {k: b for k, b in f.metadata.items() if k in BOUNDS}
+            if v is None and bounds:  # optional numbers (track3d.length)
                 v = 1.0
             is_number = isinstance(v, int | float) and not isinstance(v, bool)
             is_vector = isinstance(v, tuple) and v and all(isinstance(x, float) for x in v)
             if (is_number or is_vector) and f.init:
-                out.append((section, f.name, f.metadata.get(RANGE), v))
+                out.append((section, f.name, bounds, v))
     return out
 
 
 FIELDS = numeric_fields()
 
 
-def outside(spec: str | None) -> list[float]:
-    """Values outside a declared range, and the non-finite ones."""
+def outside(bounds: dict[str, float]) -> list[float]:
+    """Values outside declared bounds, and the non-finite ones."""
     bad = [math.nan, math.inf, -math.inf]
-    if spec is None:
-        return bad
-    spec = spec.strip()
-    if spec[0] in "[(":
-        lo, hi = (float(x) for x in spec[1:-1].split(","))
-        bad += (
-            [lo - 1.0, hi + 1.0]
-            + ([lo] if spec[0] == "(" else [])
-            + ([hi] if spec[-1] == ")" else [])
-        )
-    else:
-        op, bound = spec.split()
-        b = float(bound)
-        bad += {">": [b, b - 1.0], ">=": [b - 1.0], "<": [b, b + 1.0], "<=": [b + 1.0]}[op]
+    for kind, b in bounds.items():
+        bad += {"gt": [b, b - 1.0], "ge": [b - 1.0], "lt": [b, b + 1.0], "le": [b + 1.0]}[kind]
     return bad
 
 
@@ -75,7 +64,7 @@ def toml_value(v) -> str:
 
 @st.composite
 def invalid_entry(draw):
-    section, key, spec, default = draw(st.sampled_from(FIELDS))
+    section, key, bounds, default = draw(st.sampled_from(FIELDS))
     kind = draw(st.sampled_from(["number", "type"]))
     if kind == "type":
         value = draw(
@@ -84,7 +73,7 @@ def invalid_entry(draw):
             )
         )
     else:
-        bad = draw(st.sampled_from(outside(spec)))
+        bad = draw(st.sampled_from(outside(bounds)))
         if isinstance(default, int) and math.isfinite(bad):
             bad = int(bad) if float(int(bad)) == bad else bad
         if isinstance(default, tuple):

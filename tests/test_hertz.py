@@ -98,5 +98,14 @@ def test_invalid_inputs():
         _ = HertzLaw(C_H).reference_stiffness
     with pytest.raises(FemError):
         LinearHertzLaw.about(C_H, 0.0)
-    with pytest.raises(FemError):
-        HertzParams(nu=0.5)
+
+
+def test_hertz_params_bounds_are_checked_by_the_configuration():
+    """The fields declare their bounds; a run configuration checks them, naming the key."""
+    from railvti.config import RunConfig
+    from railvti.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"key 'hertz\.nu': expected a value in \(-1, 0\.5\)"):
+        RunConfig(hertz=HertzParams(nu=0.5))
+    with pytest.raises(ConfigError, match=r"key 'hertz\.wheel_radius': expected a value > 0"):
+        RunConfig(hertz=HertzParams(wheel_radius=0.0))

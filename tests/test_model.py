@@ -7,15 +7,15 @@ import dataclasses
 import numpy as np
 import pytest
 from railvti.fem.dofs import DofMap
-from railvti.mesh.trackmesh import preset_mesh
+from railvti.mesh.trackmesh import Boundary, MeshPreset, preset_mesh
 
 from railvti.analysis.static import LoadPoint, static3d
-from railvti.config import ModelKind, RunConfig
+from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.errors import ConfigError
 from railvti.model import MovingLoad, build_model
-from railvti.track.track3d import Track3DOptions, build_track3d
+from railvti.track.track3d import build_track3d
 
-FACES = ("left_side", "right_side", "bottom", "start_end", "finish_end")
+FACES = tuple(Boundary)
 
 
 def test_pad_daf_reference_on_the_3d_track_is_the_axle_standing_on_the_sleeper():
@@ -23,7 +23,7 @@ def test_pad_daf_reference_on_the_3d_track_is_the_axle_standing_on_the_sleeper()
         model=ModelKind.THREE_D,
         speed_kmh=5.0,
         irregularity="smooth",
-        track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, infinite_boundaries=FACES),
     )
     cfg = cfg.replace(simulation=dataclasses.replace(cfg.simulation, dt=1e-2, end_margin=3.0))
     m = build_model(cfg, loads=(MovingLoad(85e3, 3.0, 0), MovingLoad(85e3, 3.0, 1)))
@@ -68,7 +68,7 @@ def test_the_27_dof_vehicle_on_the_3d_track_is_mirror_symmetric_and_eighth_cars_
         model=ModelKind.THREE_D,
         speed_kmh=20.0,
         irregularity="D11",
-        track3d=Track3DOptions(mesh="coarse", length=30.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=30.0),
     )
     cfg = cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),

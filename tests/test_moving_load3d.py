@@ -17,15 +17,15 @@ import dataclasses
 import meshio
 import numpy as np
 import pytest
+from railvti.mesh.trackmesh import Boundary, MeshPreset
 
 from railvti.analysis.static import static3d
 from railvti.analysis.transient import simulate
-from railvti.config import ModelKind, RunConfig
+from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.model import MovingLoad, build_model
 from railvti.results import Quantity
-from railvti.track.track3d import Track3DOptions
 
-FACES = ("left_side", "right_side", "bottom", "start_end", "finish_end")
+FACES = tuple(Boundary)
 
 
 def test_slow_moving_axle_load_gives_the_static_3d_deflection(tmp_path):
@@ -33,7 +33,7 @@ def test_slow_moving_axle_load_gives_the_static_3d_deflection(tmp_path):
         model=ModelKind.THREE_D,
         speed_kmh=5.0,
         irregularity="smooth",
-        track3d=Track3DOptions(mesh="coarse", infinite_boundaries=FACES),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, infinite_boundaries=FACES),
     )
     # dt = 10 ms: the load moves 14 mm per step, 3 to 9 m in 432 steps (quasi-static:
     # HHT is unconditionally stable and damps the unresolved track modes)

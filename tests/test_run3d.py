@@ -13,13 +13,13 @@ import dataclasses
 import numpy as np
 import pytest
 from railvti.contact.irregularity import profile_from_name
+from railvti.mesh.trackmesh import MeshPreset
 
 from railvti.analysis.transient import simulate
-from railvti.config import ModelKind, RunConfig
+from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.model import build_model
 from railvti.results import Quantity
 from railvti.signals import amplitude_spectrum
-from railvti.track.track3d import Track3DOptions
 
 
 def _config(irregularity: str) -> RunConfig:
@@ -27,7 +27,7 @@ def _config(irregularity: str) -> RunConfig:
         model=ModelKind.THREE_D,
         speed_kmh=20.0,
         irregularity=irregularity,
-        track3d=Track3DOptions(mesh="coarse", length=30.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=30.0),
     )
     return cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, dt=2e-3, end_margin=4.0),
@@ -96,14 +96,14 @@ def test_track_ends_12_m_further_out_change_the_peak_contact_force_below_half_a_
         model=ModelKind.THREE_D,
         speed_kmh=300.0,
         irregularity="D11",
-        track3d=Track3DOptions(mesh="coarse", length=54.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=54.0),
     )
     base = base.replace(
         simulation=dataclasses.replace(base.simulation, end_margin=4.0),
         output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05, monitor_x=29.1),
     )
     longer = base.replace(
-        track3d=Track3DOptions(mesh="coarse", length=78.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=78.0),
         simulation=dataclasses.replace(base.simulation, end_margin=16.0),
         output=dataclasses.replace(base.output, monitor_x=41.1),
     )
@@ -130,7 +130,7 @@ def test_local_rail_flexibility_removes_the_element_passing_ripple_in_3d():
         model=ModelKind.THREE_D,
         speed_kmh=300.0,
         irregularity="smooth",
-        track3d=Track3DOptions(mesh="coarse", length=36.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0),
     )
     cfg = cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),

@@ -13,9 +13,9 @@ from railvti.mesh.trackmesh import Boundary, MeshPreset
 
 from examples import second_peak_sensitivity as sps
 from railvti.analysis.static import build_track3d_model
-from railvti.config import RunConfig
+from railvti.config import RunConfig, Track3DOptions
 from railvti.track.materials import Materials
-from railvti.track.track3d import Track3DOptions, build_track3d
+from railvti.track.track3d import build_track3d
 
 _T3 = Track3DOptions(mesh=MeshPreset.COARSE, length=3.0, infinite_boundaries=tuple(Boundary))
 

@@ -7,12 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-from railvti.mesh.trackmesh import Boundary
+from railvti.mesh.trackmesh import Boundary, MeshPreset
 
 from railvti.analysis.receptance import receptance3d
 from railvti.analysis.static import LoadPoint, axle_load
-from railvti.config import RunConfig
-from railvti.track.track3d import Track3DOptions
+from railvti.config import RunConfig, Track3DOptions
 
 pytestmark = pytest.mark.slow
 
@@ -64,7 +63,7 @@ def test_static_deflection_converges_from_default_to_fine():
     from railvti.analysis.static import static3d
 
     out = []
-    for mesh in ("default", "fine"):
+    for mesh in (MeshPreset.DEFAULT, MeshPreset.FINE):
         cfg = RunConfig(
             track3d=Track3DOptions(mesh=mesh, length=6.0, infinite_boundaries=tuple(Boundary))
         )

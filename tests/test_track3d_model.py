@@ -11,9 +11,8 @@ from railvti.mesh.trackmesh import MeshPreset, Rail, Region
 
 from railvti.analysis.receptance import reduced_model
 from railvti.analysis.static import LoadPoint, axle_load, build_track3d_model, static3d
-from railvti.config import RunConfig
+from railvti.config import RunConfig, Track3DOptions
 from railvti.signals import detect_peaks
-from railvti.track.track3d import Track3DOptions
 
 COARSE = RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE))
 

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 
 __all__ = ["VehicleParams", "NGUYEN2014_VEHICLE", "G", "Vehicle3DGeometry"]
 
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
+#: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
 
 #: standard gravity (m/s^2)
 G = 9.81

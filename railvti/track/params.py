@@ -27,9 +27,9 @@ __all__ = [
     "ballast_modulus",
 ]
 
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
+#: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
 
 
 @dataclass(frozen=True)
@@ -57,13 +57,13 @@ class RailSection:
 
     name: str = "UIC60"
     E: float = field(default=2.1e11, metadata=_POSITIVE)
-    nu: float = field(default=0.3, metadata={"range": "(-1, 0.5)"})
+    nu: float = field(default=0.3, metadata={"gt": -1.0, "lt": 0.5})
     density: float = field(default=7850.0, metadata=_POSITIVE)
     area: float = field(default=76.70e-4, metadata=_POSITIVE)
     I_vertical: float = field(default=3055e-8, metadata=_POSITIVE)
     I_lateral: float = field(default=513e-8, metadata=_POSITIVE)
     J: float = field(default=2.13e-6, metadata=_POSITIVE)
-    shear_coefficient: float = field(default=0.4, metadata={"range": "(0, 1]"})
+    shear_coefficient: float = field(default=0.4, metadata={"gt": 0.0, "le": 1.0})
 
     @property
     def G(self) -> float:
@@ -129,7 +129,7 @@ class TrackParams:
     ballast_depth: float = field(default=0.40, metadata=_POSITIVE)
     sleeper_width: float = field(default=0.3, metadata=_POSITIVE)
     effective_half_sleeper_length: float = field(default=0.95, metadata=_POSITIVE)
-    stress_angle_deg: float = field(default=35.0, metadata={"range": "(0, 90)"})
+    stress_angle_deg: float = field(default=35.0, metadata={"gt": 0.0, "lt": 90.0})
     ballast_density: float = field(default=1800.0, metadata=_POSITIVE)
     subgrade_density: float = field(default=1800.0, metadata=_POSITIVE)
     sleeper_density: float = field(default=2400.0, metadata=_POSITIVE)

@@ -77,11 +77,8 @@ from railvti.fem.errors import FemError
 from railvti.fem.materials import isotropic_D
 from railvti.mesh.trackmesh import (
     Boundary,
-    MeshPreset,
     Rail,
     TrackMesh3D,
-    preset_geometry,
-    preset_mesh,
 )
 
 from .materials import Materials
@@ -95,12 +92,7 @@ __all__ = [
     "Track3D",
     "build_track3d",
     "DEFAULT_INFINITE_BOUNDARIES",
-    "Track3DOptions",
 ]
-
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
 
 log = logging.getLogger(__name__)
 
@@ -109,77 +101,6 @@ RAIL_HEIGHT = 0.01 + 0.081
 
 #: Faces that carry infinite elements by default.
 DEFAULT_INFINITE_BOUNDARIES = (Boundary.LEFT_SIDE, Boundary.RIGHT_SIDE, Boundary.BOTTOM)
-
-
-@dataclass(frozen=True)
-class Track3DOptions:
-    """Discretisation of the 3D track (the ``[track3d]`` section of a run configuration).
-
-    Attributes
-    ----------
-    mesh : MeshPreset
-        Mesh density preset (``coarse``, ``default``, ``fine``).
-    length : float or None
-        Track length (m), a whole number of sleeper spacings; ``None`` takes the
-        preset's (``coarse`` 12 m, the others 90 m as in the paper).
-    infinite_boundaries : tuple of Boundary
-        Faces that carry infinite elements; default the sides and the bottom.
-        Add ``start_end`` and ``finish_end`` for short models.
-    subgrade_depth : float or None
-        Depth of the subgrade box below the formation (m); ``None``: 3 m. The
-        preset's number of subgrade layers is kept, so their cells stretch. The
-        first 3D resonance depends on it (``docs/receptance3d.md``).
-    half_width : float or None
-        Half-width of the subgrade box, track centre to a side face (m); ``None``: 5 m.
-    """
-
-    mesh: MeshPreset = MeshPreset.DEFAULT
-    length: float | None = field(default=None, metadata=_POSITIVE)
-    infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
-    subgrade_depth: float | None = field(default=None, metadata=_POSITIVE)
-    half_width: float | None = field(default=None, metadata=_POSITIVE)
-
-    def __post_init__(self):
-        # accept the values' names too (``mesh="fine"``), as the TOML loader does
-        try:
-            object.__setattr__(self, "mesh", MeshPreset(self.mesh))
-            object.__setattr__(
-                self, "infinite_boundaries", tuple(Boundary(b) for b in self.infinite_boundaries)
-            )
-        except ValueError as exc:
-            raise FemError(
-                f"Track3DOptions: {exc}; expected mesh in "
-                f"{[m.value for m in MeshPreset]} and faces in "
-                f"{[b.value for b in Boundary]}"
-            ) from None
-        for name in ("length", "subgrade_depth", "half_width"):
-            v = getattr(self, name)
-            if v is not None and not v > 0:
-                raise FemError(f"Track3DOptions.{name} must be positive (m), got {v!r}")
-        if len(set(self.infinite_boundaries)) != len(self.infinite_boundaries):
-            raise FemError(
-                "Track3DOptions.infinite_boundaries lists a face twice: "
-                f"{[b.value for b in self.infinite_boundaries]}"
-            )
-
-    def resolved_length(self) -> float:
-        """Track length (m): :attr:`length`, or the preset's when it is None."""
-        return self.length if self.length is not None else preset_geometry(self.mesh).length
-
-    def build_mesh(self, params: TrackParams = NGUYEN2014_TRACK) -> TrackMesh3D:
-        """The mesh these options describe, with the sleeper spacing, sleeper width and
-        mass, sleeper density and ballast depth of ``params``."""
-        return preset_mesh(
-            self.mesh,
-            length=self.length,
-            subgrade_depth=self.subgrade_depth,
-            half_width=self.half_width,
-            sleeper_spacing=params.sleeper_spacing,
-            sleeper_width=params.sleeper_width,
-            sleeper_mass=2.0 * params.half_sleeper_mass,
-            sleeper_density=params.sleeper_density,
-            ballast_depth=params.ballast_depth,
-        )
 
 
 _OUTWARD = {
