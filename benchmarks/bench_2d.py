@@ -24,6 +24,7 @@ from pathlib import Path
 
 from railvti.analysis.transient import run
 from railvti.config import RunConfig
+from railvti.model import track_length
 
 from . import RESULTS_DIR, baseline_seconds, machine_info, write_json
 
@@ -50,7 +51,7 @@ def main(argv=None, small: bool = False) -> dict:
         "benchmark": NAME,
         "small": small,
         "case": {
-            "length_m": config.track.length,
+            "length_m": track_length(config),
             "speed_kmh": config.speed_kmh,
             "dt_s": config.simulation.dt,
             "irregularity": config.irregularity,

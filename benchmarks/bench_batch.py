@@ -46,12 +46,14 @@ def configs(small: bool, speeds=None) -> list:
     from railvti.mesh.trackmesh import MeshPreset
 
     from railvti.config import ModelKind, RunConfig, Track3DOptions
+    from railvti.track.params import TrackParams
 
     if small:
         base = RunConfig(
             model=ModelKind.THREE_D,
             irregularity="D11",
-            track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0),
+            track=TrackParams(length=36.0),
+            track3d=Track3DOptions(mesh=MeshPreset.COARSE),
         )
         base = base.replace(
             simulation=dataclasses.replace(base.simulation, dt=1e-3, end_margin=4.0),

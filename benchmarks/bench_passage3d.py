@@ -50,7 +50,7 @@ TARGETS = {"solve_ratio": (1.5, ""), "wall_s": (600.0, "s"), "peak_rss_gb": (12.
 def run_case(small: bool) -> dict:
     """Run the passage in this process; returns its figures (SI units)."""
     from railvti.analysis.transient import simulate
-    from railvti.model import build_model
+    from railvti.model import build_model, track_length
 
     cfg = _config(small)
     t3 = cfg.track3d
@@ -63,7 +63,7 @@ def run_case(small: bool) -> dict:
     rss_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux
     return {
         "mesh": t3.mesh.value,
-        "length_m": t3.resolved_length(),
+        "length_m": track_length(cfg),
         "dofs": int(model.n_dofs),
         "steps": int(model.n_steps),
         "build_s": t_build,
@@ -132,11 +132,13 @@ def _config(small: bool):
     from railvti.mesh.trackmesh import MeshPreset
 
     from railvti.config import ModelKind, RunConfig, Track3DOptions
+    from railvti.track.params import TrackParams
 
-    t3 = Track3DOptions(mesh=MeshPreset.COARSE, length=30.0) if small else Track3DOptions()
-    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11", track3d=t3)
+    cfg = RunConfig(model=ModelKind.THREE_D, speed_kmh=300.0, irregularity="D11")
     if small:
         cfg = cfg.replace(
+            track=TrackParams(length=30.0),
+            track3d=Track3DOptions(mesh=MeshPreset.COARSE),
             simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),
             output=dataclasses.replace(cfg.output, n_pads=0, lead_in=0.01),
         )

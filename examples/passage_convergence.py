@@ -33,6 +33,7 @@ from railvti.mesh.trackmesh import MeshPreset, preset_geometry
 from railvti.analysis.transient import run
 from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.output.tables import write_json
+from railvti.track.params import TrackParams
 
 __all__ = ["main", "base_case", "VARIANTS", "QUANTITIES", "passage_figures"]
 
@@ -55,7 +56,8 @@ def base_case(mesh: str = "default", dt: float = 2e-4) -> RunConfig:
         model=ModelKind.THREE_D,
         speed_kmh=300.0,
         irregularity="D11",
-        track3d=Track3DOptions(mesh=MeshPreset(mesh), length=60.0),
+        track=TrackParams(length=60.0),
+        track3d=Track3DOptions(mesh=MeshPreset(mesh)),
     )
     return cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, dt=dt, end_margin=4.0),

@@ -226,10 +226,9 @@ def build_variant_model(
     assembled; mesh preset ``mesh``, ``length`` (m) and infinite elements on ``boundaries``
     (default all five faces, for a short track)."""
     config = RunConfig() if config is None else config
-    params = variant.params(config.track)
-    opts = Track3DOptions(
-        mesh=MeshPreset(mesh), length=length, infinite_boundaries=tuple(boundaries)
-    )
+    track = config.track if length is None else dataclasses.replace(config.track, length=length)
+    params = variant.params(track)
+    opts = Track3DOptions(mesh=MeshPreset(mesh), infinite_boundaries=tuple(boundaries))
     dm = DofMap()
     track = build_track3d(
         dm,

@@ -155,9 +155,6 @@ class Track3DOptions:
     ----------
     mesh : MeshPreset
         Mesh density preset (``coarse``, ``default``, ``fine``).
-    length : float or None
-        Track length (m), a whole number of sleeper spacings; ``None`` takes the
-        preset's (``coarse`` 12 m, the others 90 m as in the paper).
     infinite_boundaries : tuple of Boundary
         Faces that carry infinite elements, each once; default the sides and the
         bottom. Add ``start_end`` and ``finish_end`` for short models.
@@ -170,7 +167,6 @@ class Track3DOptions:
     """
 
     mesh: MeshPreset = MeshPreset.DEFAULT
-    length: float | None = field(default=None, metadata=_POSITIVE)
     infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
     subgrade_depth: float | None = field(default=None, metadata=_POSITIVE)
     half_width: float | None = field(default=None, metadata=_POSITIVE)
@@ -184,16 +180,16 @@ class Track3DOptions:
                 f"key 'track3d.infinite_boundaries': expected each face once, got {faces}"
             )
 
-    def resolved_length(self) -> float:
-        """Track length (m): :attr:`length`, or the preset's when it is None."""
-        return self.length if self.length is not None else preset_geometry(self.mesh).length
+    def track_length(self, params: TrackParams = NGUYEN2014_TRACK) -> float:
+        """The 3D track's length (m): ``params.length``, or the mesh preset's."""
+        return preset_geometry(self.mesh).length if params.length is None else params.length
 
     def build_mesh(self, params: TrackParams = NGUYEN2014_TRACK) -> TrackMesh3D:
-        """The mesh these options describe, with the sleeper spacing, sleeper width and
-        mass, sleeper density and ballast depth of ``params``."""
+        """The mesh these options describe, with the length, sleeper spacing, sleeper
+        width and mass, sleeper density and ballast depth of ``params``."""
         return preset_mesh(
             self.mesh,
-            length=self.length,
+            length=params.length,
             subgrade_depth=self.subgrade_depth,
             half_width=self.half_width,
             sleeper_spacing=params.sleeper_spacing,
@@ -228,7 +224,8 @@ class RunConfig:
     track2d : Track2DOptions
         2D discretisation (elements per bay, ballast mass model).
     track3d : Track3DOptions
-        3D discretisation (mesh preset, length, faces with infinite elements).
+        3D discretisation (mesh preset, faces with infinite elements, box size); the
+        track's length is ``track.length`` in both models.
     simulation : SimulationOptions
     output : OutputOptions
     """

@@ -33,9 +33,18 @@ from typing import Any, TypeVar
 
 from .errors import ConfigError
 
-__all__ = ["from_mapping", "load_toml", "to_mapping", "check_fields", "BOUNDS", "accepted"]
+__all__ = [
+    "from_mapping",
+    "load_toml",
+    "to_mapping",
+    "member",
+    "check_fields",
+    "BOUNDS",
+    "accepted",
+]
 
 T = TypeVar("T")
+E = TypeVar("E", bound=enum.Enum)
 
 _NoneType = type(None)
 
@@ -55,10 +64,12 @@ def _type_name(tp: Any) -> str:
 
 
 class _Loader:
-    """Carries the message prefix (``where``) through the recursion."""
+    """Carries the message prefix (``where``) and the type loaded (``root``, whose keys
+    the suggestions for an unknown key search) through the recursion."""
 
-    def __init__(self, where: str):
+    def __init__(self, where: str, root: type):
         self.where = where
+        self.root = root
 
     # -- messages ---------------------------------------------------------
     def _prefix(self) -> str:
@@ -119,19 +130,8 @@ class _Loader:
         names = " or ".join(_type_name(a) for a in args)
         raise self.error(path, f"one of {names}", value)
 
-    def _enum(self, tp: type[enum.Enum], value: Any, path: str) -> enum.Enum:
-        if isinstance(value, tp):
-            return value
-        for member in tp:
-            if type(value) is type(member.value) and value == member.value:
-                return member
-        valid = [m.value for m in tp]
-        err = self.error(path, f"one of {', '.join(repr(v) for v in valid)} ({tp.__name__})", value)
-        if isinstance(value, str):
-            close = difflib.get_close_matches(value, [str(v) for v in valid], n=1)
-            if close:
-                err = ConfigError(f"{err} (did you mean {close[0]!r}?)")
-        raise err
+    def _enum(self, tp: type[E], value: Any, path: str) -> E:
+        return member(tp, value, f"{self._prefix()}key {path!r}")
 
     def _tuple(self, args: tuple, value: Any, path: str) -> tuple:
         if not isinstance(value, (list, tuple)):
@@ -157,8 +157,12 @@ class _Loader:
             sub = f"{path}.{key}" if path else str(key)
             if key not in fields:
                 msg = f"{self._prefix()}unknown key {sub!r}"
+                # the key of another section first: one quantity has one key
+                elsewhere = [repr(k) for k in _keys_named(self.root, str(key))]
                 close = difflib.get_close_matches(str(key), list(fields), n=1)
-                if close:
+                if elsewhere:
+                    msg += f" (did you mean {' or '.join(elsewhere)}?)"
+                elif close:
                     msg += f" (did you mean {close[0]!r}?)"
                 else:
                     msg += f" ({cls.__name__} has keys: {', '.join(fields)})"
@@ -182,6 +186,47 @@ class _Loader:
         except (ValueError, TypeError) as exc:
             where = f"key {path!r}" if path else "top level"
             raise ConfigError(f"{self._prefix()}{where}: invalid {cls.__name__}: {exc}") from exc
+
+
+def member(tp: type[E], value: Any, subject: str) -> E:
+    """The member of the enumeration ``tp`` that ``value`` is or names (by its value).
+
+    The one conversion of enumerations: the loader's, and that of the functions taking
+    a value or a member (``meshes=("default", "fine")``).
+
+    Raises
+    ------
+    ConfigError
+        ``{subject}: expected one of 'a', 'b' (Tp), got str 'x'``, with the closest
+        value as a suggestion.
+    """
+    if isinstance(value, tp):
+        return value
+    for m in tp:
+        if type(value) is type(m.value) and value == m.value:
+            return m
+    valid = [m.value for m in tp]
+    msg = (
+        f"{subject}: expected one of {', '.join(repr(v) for v in valid)} ({tp.__name__}), "
+        f"got {_describe(value)}"
+    )
+    if isinstance(value, str):
+        close = difflib.get_close_matches(value, [str(v) for v in valid], n=1)
+        if close:
+            msg += f" (did you mean {close[0]!r}?)"
+    raise ConfigError(msg)
+
+
+def _keys_named(cls: type, name: str, prefix: str = "") -> list[str]:
+    """The dotted keys of the dataclass tree ``cls`` whose last part is ``name``."""
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if f.name == name:
+            out.append(prefix + name)
+        if dataclasses.is_dataclass(hints[f.name]):
+            out += _keys_named(hints[f.name], name, f"{prefix}{f.name}.")
+    return out
 
 
 def _tuple_name(args: tuple) -> str:
@@ -216,7 +261,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, where: str = "") -> T
     """
     if not (dataclasses.is_dataclass(cls) and isinstance(cls, type)):
         raise TypeError(f"from_mapping needs a dataclass type, got {cls!r}")
-    return _Loader(where).dataclass(cls, data, "")
+    return _Loader(where, cls).dataclass(cls, data, "")
 
 
 def load_toml(cls: type[T], path: str | PathLike[str]) -> T:

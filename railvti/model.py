@@ -42,6 +42,7 @@ from railvti.fem.mirror import check_mirror_symmetric, validate_mirror
 from railvti.fem.solvers import factorize
 from railvti.fem.static import StaticSolver, solve_static
 from railvti.track.parts import Track
+from railvti.track.track2d import track2d_length
 from railvti.vehicle.eighth_car import EighthCarVehicle
 from railvti.vehicle.parts import Vehicle, VehicleParts
 from railvti.vehicle.rigid27 import RigidVehicle
@@ -437,7 +438,7 @@ class CoupledModel(_Assembled):
                     f"the wheels travel {seen:.3g} m after output.lead_in, less than the "
                     f"longest wavelength of profile {c.irregularity} ({longest:g} m): "
                     f"the statistics see part of one wave of it; lengthen "
-                    f"{_track_length_key(c)}"
+                    "track.length"
                 )
         return out
 
@@ -535,7 +536,7 @@ def vehicle_travel(config: RunConfig, wheel_x: np.ndarray) -> tuple[np.ndarray, 
     travel = length - 2 * margin - span
     if travel <= 0:
         raise ConfigError(
-            f"key '{_track_length_key(config)}': {length} m leaves no travel for a "
+            f"key 'track.length': {length} m leaves no travel for a "
             f"{span:.3f} m wheel base with end_margin {margin} m on both sides"
         )
     return margin + (rel - rel.min()), travel
@@ -555,15 +556,11 @@ def _check_step_back(config: RunConfig, x_rear: float) -> None:
 
 
 def track_length(config: RunConfig) -> float:
-    """Length (m) of ``config``'s track: ``track.length`` in 2D, ``track3d.length`` in 3D."""
+    """Length (m) of ``config``'s track: ``track.length``, or the model's own (90 m on
+    the 2D track, the mesh preset's on the 3D one)."""
     if config.track_kind is ModelKind.TWO_D:
-        return config.track.length
-    return config.track3d.resolved_length()
-
-
-def _track_length_key(config: RunConfig) -> str:
-    """The configuration key of :func:`track_length`."""
-    return "track.length" if config.track_kind is ModelKind.TWO_D else "track3d.length"
+        return track2d_length(config.track)
+    return config.track3d.track_length(config.track)
 
 
 def _profile(config: RunConfig) -> Profile:

@@ -18,6 +18,7 @@ from railvti.analysis.transient import simulate, simulate_many
 from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.errors import ConfigError
 from railvti.model import build_model, build_models, system_key
+from railvti.track.params import TrackParams
 
 
 def _assert_same_runs(batched, alone):
@@ -58,7 +59,9 @@ def test_2d_cases_at_several_speeds_and_profiles_batched_equal_separate_runs():
 @pytest.mark.slow
 def test_3d_coarse_cases_batched_equal_separate_runs():
     base = RunConfig(
-        model=ModelKind.THREE_D, track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)
+        model=ModelKind.THREE_D,
+        track=TrackParams(length=36.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
     )
     base = base.replace(
         simulation=dataclasses.replace(base.simulation, dt=5e-4, end_margin=4.0),

@@ -16,6 +16,7 @@ import benchmarks
 from benchmarks import __main__ as bench_cli
 from benchmarks import bench_3d, bench_core
 from railvti.config import RunConfig
+from railvti.model import track_length
 
 COMMON = {"benchmark", "small", "dofs", "baseline_s", "machine"}
 
@@ -155,7 +156,7 @@ def test_small_run_of_every_benchmark_writes_json_and_summary(tmp_path, small_3d
 
     # the small modes are small
     assert res["bench_core"]["hht_steps"] < 100
-    assert res["bench_2d"]["case"]["length_m"] < RunConfig().track.length
+    assert res["bench_2d"]["case"]["length_m"] < track_length(RunConfig())
     r3 = res["bench_3d"]
     assert set(r3["presets"]) == {"coarse"} and r3["targets_preset"] == "coarse"
     r = r3["presets"]["coarse"]

@@ -275,21 +275,45 @@ def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
 
     p = tmp_path / "run.toml"
     p.write_text(
-        'model = "3d"\n[track3d]\nmesh = "coarse"\nlength = 30.0\n'
+        'model = "3d"\n[track]\nlength = 30.0\n[track3d]\nmesh = "coarse"\n'
         'infinite_boundaries = ["left_side", "right_side", "bottom", "start_end"]\n'
     )
     cfg = load_config(p)
-    assert cfg.track3d.mesh is MeshPreset.COARSE and cfg.track3d.length == 30.0
+    assert cfg.track3d.mesh is MeshPreset.COARSE and cfg.track.length == 30.0
     assert cfg.track3d.infinite_boundaries[-1] is Boundary.START_END
     assert RunConfig.from_mapping(cfg.to_mapping()) == cfg
     p.write_text('[track3d]\ninfinite_boundaries = ["left_side", "top"]\n')
     with pytest.raises(ConfigError, match=r"track3d\.infinite_boundaries\[1\].*top"):
         load_config(p)
-    p.write_text("[track3d]\nlength = -6.0\n")
-    with pytest.raises(ConfigError, match=r"key 'track3d\.length': expected a value > 0"):
+    p.write_text("[track]\nlength = -6.0\n")
+    with pytest.raises(ConfigError, match=r"key 'track\.length': expected a value > 0"):
         load_config(p)
     p.write_text("[track3d]\nsubgrade_depth = 0.0\n")
     with pytest.raises(ConfigError, match=r"key 'track3d\.subgrade_depth': expected a value > 0"):
+        load_config(p)
+
+
+def test_track_length_is_one_key_for_both_models(tmp_path):
+    """[track] length is the track's length on the 2D and the 3D track; unset, each model
+    takes its own (the paper's 90 m in 2D, the mesh preset's in 3D); the 3D-only key of
+    before is refused, naming the key to use."""
+    from railvti.config import ModelKind, load_config
+    from railvti.model import track_length
+
+    p = tmp_path / "run.toml"
+    p.write_text('[track]\nlength = 48.0\n[track3d]\nmesh = "coarse"\n')
+    cfg = load_config(p)
+    for kind in ModelKind:
+        assert track_length(cfg.as_model(kind)) == 48.0
+    assert cfg.track3d.build_mesh(cfg.track).geometry.length == 48.0
+    p.write_text('[track3d]\nmesh = "coarse"\n')
+    cfg = load_config(p)
+    assert track_length(cfg.as_model(ModelKind.TWO_D)) == 90.0
+    assert track_length(cfg.as_model(ModelKind.THREE_D)) == 12.0  # the coarse preset's
+    p.write_text("[track3d]\nlength = 48.0\n")
+    with pytest.raises(
+        ConfigError, match=r"unknown key 'track3d\.length' \(did you mean 'track\.length'\?\)"
+    ):
         load_config(p)
 
 

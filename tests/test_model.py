@@ -13,6 +13,7 @@ from railvti.analysis.static import LoadPoint, static3d
 from railvti.config import ModelKind, RunConfig, Track3DOptions
 from railvti.errors import ConfigError
 from railvti.model import MovingLoad, build_model
+from railvti.track.params import TrackParams
 from railvti.track.track3d import build_track3d
 
 FACES = tuple(Boundary)
@@ -68,7 +69,8 @@ def test_the_27_dof_vehicle_on_the_3d_track_is_mirror_symmetric_and_eighth_cars_
         model=ModelKind.THREE_D,
         speed_kmh=20.0,
         irregularity="D11",
-        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=30.0),
+        track=TrackParams(length=30.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
     )
     cfg = cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),

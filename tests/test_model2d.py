@@ -27,7 +27,7 @@ from railvti.vehicle.params import VehicleParams
 from railvti.analysis.receptance import receptance2d
 from railvti.analysis.transient import run, simulate
 from railvti.config import RunConfig, SimulationOptions
-from railvti.model import build_model
+from railvti.model import build_model, track_length
 from railvti.signals import amplitude_spectrum
 from railvti.track.params import UIC60, RailSection, TrackParams
 from railvti.track.track2d import Track2DOptions, build_track2d
@@ -443,7 +443,7 @@ class ShiftedProfile:
 def _end_pair(irregularity: str):
     base = RunConfig(speed_kmh=300, irregularity=irregularity)
     far = base.replace(
-        track=dataclasses.replace(base.track, length=base.track.length + 2 * END_SHIFT),
+        track=dataclasses.replace(base.track, length=track_length(base) + 2 * END_SHIFT),
         simulation=dataclasses.replace(
             base.simulation, end_margin=base.simulation.end_margin + END_SHIFT
         ),

@@ -11,6 +11,7 @@ from railvti.mesh.trackmesh import MeshPreset
 from railvti.config import RunConfig, Track3DOptions
 from railvti.paper_case import _long_2d_length, paper_case
 from railvti.signals import dominant_frequency
+from railvti.track.params import TrackParams
 
 
 def test_dominant_frequency_of_a_damped_oscillation_within_half_a_bin():
@@ -43,7 +44,11 @@ def test_long_track_gives_the_record_asked_for():
 
 @pytest.mark.slow
 def test_paper_case_writes_both_runs_and_the_comparison(tmp_path):
-    cfg = RunConfig(speed_kmh=100.0, track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=54.0))
+    cfg = RunConfig(
+        speed_kmh=100.0,
+        track=TrackParams(length=54.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
+    )
     cfg = cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, dt=1e-3, end_margin=4.0),
         output=dataclasses.replace(cfg.output, lead_in=0.05),

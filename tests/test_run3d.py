@@ -17,9 +17,10 @@ from railvti.mesh.trackmesh import MeshPreset
 
 from railvti.analysis.transient import simulate
 from railvti.config import ModelKind, RunConfig, Track3DOptions
-from railvti.model import build_model
+from railvti.model import build_model, track_length
 from railvti.results import Quantity
 from railvti.signals import amplitude_spectrum
+from railvti.track.params import TrackParams
 
 
 def _config(irregularity: str) -> RunConfig:
@@ -27,7 +28,8 @@ def _config(irregularity: str) -> RunConfig:
         model=ModelKind.THREE_D,
         speed_kmh=20.0,
         irregularity=irregularity,
-        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=30.0),
+        track=TrackParams(length=30.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
     )
     return cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, dt=2e-3, end_margin=4.0),
@@ -58,7 +60,7 @@ def test_smooth_low_speed_mean_contact_force_is_the_static_load_and_nothing_roll
 @pytest.mark.slow
 def test_same_profile_under_both_rails_gives_equal_forces_and_no_roll():
     cfg = _config("D11")
-    p = profile_from_name("D11", length=cfg.track3d.resolved_length())
+    p = profile_from_name("D11", length=track_length(cfg))
     level = dataclasses.replace(p, cross_level_samples=np.zeros_like(p.cross_level_samples))
     r = simulate(build_model(cfg, profile=level))
     left, right = _left_right(r)
@@ -96,14 +98,16 @@ def test_track_ends_12_m_further_out_change_the_peak_contact_force_below_half_a_
         model=ModelKind.THREE_D,
         speed_kmh=300.0,
         irregularity="D11",
-        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=54.0),
+        track=TrackParams(length=54.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
     )
     base = base.replace(
         simulation=dataclasses.replace(base.simulation, end_margin=4.0),
         output=dataclasses.replace(base.output, n_pads=3, lead_in=0.05, monitor_x=29.1),
     )
     longer = base.replace(
-        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=78.0),
+        track=TrackParams(length=78.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
         simulation=dataclasses.replace(base.simulation, end_margin=16.0),
         output=dataclasses.replace(base.output, monitor_x=41.1),
     )
@@ -130,7 +134,8 @@ def test_local_rail_flexibility_removes_the_element_passing_ripple_in_3d():
         model=ModelKind.THREE_D,
         speed_kmh=300.0,
         irregularity="smooth",
-        track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0),
+        track=TrackParams(length=36.0),
+        track3d=Track3DOptions(mesh=MeshPreset.COARSE),
     )
     cfg = cfg.replace(
         simulation=dataclasses.replace(cfg.simulation, end_margin=4.0),

@@ -15,9 +15,11 @@ from examples import second_peak_sensitivity as sps
 from railvti.analysis.static import build_track3d_model
 from railvti.config import RunConfig, Track3DOptions
 from railvti.track.materials import Materials
+from railvti.track.params import TrackParams
 from railvti.track.track3d import build_track3d
 
-_T3 = Track3DOptions(mesh=MeshPreset.COARSE, length=3.0, infinite_boundaries=tuple(Boundary))
+_T3 = Track3DOptions(mesh=MeshPreset.COARSE, infinite_boundaries=tuple(Boundary))
+_CONFIG = RunConfig(track=TrackParams(length=3.0), track3d=_T3)
 
 
 def _pad_uy_group(track):
@@ -26,15 +28,14 @@ def _pad_uy_group(track):
 
 def test_baseline_variant_is_the_run_config_track():
     # the example builds its own model; its baseline must be the RunConfig() track exactly
-    cfg = RunConfig().replace(track3d=_T3)
-    ref = build_track3d_model(cfg)
-    got = sps.build_variant_model(sps.BASELINE, _T3.mesh, _T3.length, cfg)
+    ref = build_track3d_model(_CONFIG)
+    got = sps.build_variant_model(sps.BASELINE, _T3.mesh, 3.0, _CONFIG)
     for a, b in ((ref.K, got.K), (ref.M, got.M), (ref.C, got.C)):
         assert abs(a - b).max() == 0.0
 
 
 def test_pad_footprint_defaults_and_point():
-    p = RunConfig().track
+    p = _CONFIG.track
     mesh = _T3.build_mesh(p)
     seat = (mesh.geometry.sleeper_width, mesh.geometry.rail_seat_width)
     tracks = {}

@@ -27,6 +27,7 @@ from railvti.sweep import (
     plan_batches,
     run_sweep,
 )
+from railvti.track.params import TrackParams
 
 #: columns that differ run to run: wall times, ratios of wall times, and the process
 #: that ran the case
@@ -130,9 +131,8 @@ def test_the_code_version_covers_the_numerics_not_the_presentation():
 
 
 def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
-    t3 = Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)
     study = Study(
-        RunConfig(track3d=t3),
+        RunConfig(track=TrackParams(length=36.0), track3d=Track3DOptions(mesh=MeshPreset.COARSE)),
         SweepOptions(models=("3d", "2d"), speeds_kmh=tuple(range(200, 361, 20))),
     )
     batches = plan_batches(study.cases())
@@ -156,7 +156,7 @@ def test_batches_share_a_system_all_on_the_3d_track_one_on_the_2d_track():
 
 def test_batches_are_dealt_to_the_workers_by_their_steps():
     study = Study(
-        RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)),
+        RunConfig(track=TrackParams(length=36.0), track3d=Track3DOptions(mesh=MeshPreset.COARSE)),
         SweepOptions(models=("3d",), speeds_kmh=tuple(range(200, 361, 20))),
     )
     cases = study.cases()
@@ -186,7 +186,9 @@ def test_groups_are_split_only_while_workers_would_idle():
             c, config=c.config.replace(simulation=dataclasses.replace(c.config.simulation, dt=1e-4))
         )
         for c in Study(
-            RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)),
+            RunConfig(
+                track=TrackParams(length=36.0), track3d=Track3DOptions(mesh=MeshPreset.COARSE)
+            ),
             SweepOptions(models=("3d",)),
         ).cases()
     ]
@@ -196,7 +198,7 @@ def test_groups_are_split_only_while_workers_would_idle():
     # the paper's sweep, 2D and 3D: 27 quick 2D cases do not keep two workers busy,
     # the 3D cases are split over both
     both = Study(
-        RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)),
+        RunConfig(track=TrackParams(length=36.0), track3d=Track3DOptions(mesh=MeshPreset.COARSE)),
         SweepOptions(models=("2d", "3d")),
     ).cases()
     sizes = [(b[0].model, len(b)) for b in plan_batches(both, parallel=2)]
@@ -209,7 +211,7 @@ def test_default_local_workers_follow_the_cpus_and_the_memory(monkeypatch):
     from railvti import sweep
 
     cases3 = Study(
-        RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE, length=36.0)),
+        RunConfig(track=TrackParams(length=36.0), track3d=Track3DOptions(mesh=MeshPreset.COARSE)),
         SweepOptions(models=("3d",), profiles=("D11",)),
     ).cases()
     cases2 = Study(RunConfig(), SweepOptions(models=("2d",), profiles=("D11",))).cases()

@@ -206,7 +206,7 @@ def test_all_four_pairs_through_the_cli_on_the_coarse_3d_track(tmp_path, capsys)
     f = tmp_path / "study.toml"
     f.write_text(
         f"[track]\nlength = {base.track.length}\n"
-        f'[track3d]\nmesh = "coarse"\nlength = {base.track.length}\n'
+        '[track3d]\nmesh = "coarse"\n'
         "[simulation]\ndt = 1e-3\nend_margin = 4.0\n"
         "[output]\nmonitor_x = 24.3\nn_pads = 1\nlead_in = 0.0\n"
         '[sweep]\nspeeds_kmh = [330]\nprofiles = ["D11"]\n'

@@ -12,6 +12,7 @@ from railvti.mesh.trackmesh import Boundary, MeshPreset
 from railvti.analysis.receptance import receptance3d
 from railvti.analysis.static import LoadPoint, axle_load
 from railvti.config import RunConfig, Track3DOptions
+from railvti.track.params import TrackParams
 
 pytestmark = pytest.mark.slow
 
@@ -20,7 +21,9 @@ pytestmark = pytest.mark.slow
 def short_default():
     # 12 m of the default cross-section and density, infinite elements on all five faces
     freqs = np.concatenate([np.arange(1.0, 501.0, 1.0), np.arange(502.0, 2001.0, 2.0)])
-    cfg = RunConfig(track3d=Track3DOptions(length=12.0, infinite_boundaries=tuple(Boundary)))
+    cfg = RunConfig(
+        track=TrackParams(length=12.0), track3d=Track3DOptions(infinite_boundaries=tuple(Boundary))
+    )
     return receptance3d(cfg, frequencies=freqs, tol=2e-3)
 
 
@@ -65,7 +68,8 @@ def test_static_deflection_converges_from_default_to_fine():
     out = []
     for mesh in (MeshPreset.DEFAULT, MeshPreset.FINE):
         cfg = RunConfig(
-            track3d=Track3DOptions(mesh=mesh, length=6.0, infinite_boundaries=tuple(Boundary))
+            track=TrackParams(length=6.0),
+            track3d=Track3DOptions(mesh=mesh, infinite_boundaries=tuple(Boundary)),
         )
         out.append(static3d(cfg).max_deflection)
     assert out[0] < out[1] < 1.02 * out[0]

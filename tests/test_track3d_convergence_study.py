@@ -133,5 +133,43 @@ def test_unknown_mesh_or_face_is_a_config_error_naming_the_argument(kw, key):
     from railvti.analysis.convergence import receptance_convergence
     from railvti.errors import ConfigError
 
-    with pytest.raises(ConfigError, match=rf"^{key}: expected one of .*got '(finest|top)'"):
+    with pytest.raises(
+        ConfigError, match=rf"^argument '{key}': expected one of .*got str '(finest|top)'"
+    ):
         receptance_convergence(**kw)
+
+
+def test_study_warns_where_it_replaces_the_configurations_length_and_faces(caplog):
+    """The study sets the track's length and the faces with infinite elements itself; a
+    configuration that set others is told so (a logged warning), the default one is not."""
+    import logging
+
+    from railvti.mesh.trackmesh import Boundary
+
+    from railvti.analysis.convergence import receptance_convergence
+    from railvti.config import RunConfig, Track3DOptions
+    from railvti.errors import ConfigError
+    from railvti.track.params import TrackParams
+
+    cfg = RunConfig(
+        track=TrackParams(length=48.0),
+        track3d=Track3DOptions(infinite_boundaries=(Boundary.BOTTOM,)),
+    )
+    # one mesh: refused after the warning, before any model is built
+    with caplog.at_level(logging.WARNING, logger="railvti.analysis.convergence"):
+        with pytest.raises(ConfigError, match="at least two meshes"):
+            receptance_convergence(cfg, meshes=("coarse",), length=6.0)
+        (record,) = caplog.records
+        assert "track.length = 48 m by 6 m" in record.message
+        assert "track3d.infinite_boundaries = ['bottom'] by ['left_side'" in record.message
+        caplog.clear()
+        with pytest.raises(ConfigError, match="at least two meshes"):
+            receptance_convergence(RunConfig(), meshes=("coarse",), length=6.0)
+        assert not caplog.records
+
+
+def test_convergence_help_says_what_it_replaces(capsys):
+    with pytest.raises(SystemExit):
+        cli_main(["convergence", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "[track] length and [track3d] infinite_boundaries are replaced" in text

@@ -28,7 +28,7 @@ from railvti.contact.irregularity import profile_from_name
 
 from railvti.analysis.transient import simulate
 from railvti.config import ModelKind, RunConfig
-from railvti.model import build_model
+from railvti.model import build_model, track_length
 
 
 def _pitch_index_one(v):
@@ -53,7 +53,7 @@ def _pitch_index_one(v):
 )
 def test_rigid_vehicle_on_two_2d_tracks_is_close_to_the_eighth_cars(pitch, rtol):
     base = RunConfig()
-    p = profile_from_name("D11", length=base.track.length)
+    p = profile_from_name("D11", length=track_length(base))
     level = dataclasses.replace(p, cross_level_samples=np.zeros_like(p.cross_level_samples))
     r8 = simulate(build_model(base, profile=level))
     cfg = base.replace(vehicle_model=ModelKind.THREE_D)

@@ -26,7 +26,6 @@ resonances of the 90 m model by more than 0.8 % (measured, ``docs/receptance3d.m
 from __future__ import annotations
 
 import dataclasses
-import enum
 import logging
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -39,8 +38,10 @@ from railvti.analysis.static import LoadPoint
 from railvti.mesh.trackmesh import Boundary, MeshPreset
 from railvti.output.tables import null_nan
 from railvti.signals import RESONANCE_BANDS, band_peaks
+from railvti.track.track3d import DEFAULT_INFINITE_BOUNDARIES
 
 from ..config import RunConfig
+from ..configio import member
 from ..errors import ConfigError
 from ..output.tables import write_json
 
@@ -163,15 +164,20 @@ class ConvergenceStudy:
         return paths
 
 
-def _member(tp: type[enum.Enum], value, name: str) -> enum.Enum:
-    """``tp(value)``, or a ConfigError naming the argument and the accepted values."""
-    try:
-        return value if isinstance(value, tp) else tp(value)
-    except ValueError:
-        valid = ", ".join(repr(m.value) for m in tp)
-        raise ConfigError(
-            f"{name}: expected one of {valid} ({tp.__name__}), got {value!r}"
-        ) from None
+def _warn_replaced(config: RunConfig, length: float, faces: tuple[Boundary, ...]) -> None:
+    """Log what ``config`` sets that the study replaces: a length, or faces other than
+    the default ones."""
+    replaced = []
+    if config.track.length is not None and config.track.length != length:
+        replaced.append(f"track.length = {config.track.length:g} m by {length:g} m")
+    given = config.track3d.infinite_boundaries
+    if given != DEFAULT_INFINITE_BOUNDARIES and set(given) != set(faces):
+        replaced.append(
+            f"track3d.infinite_boundaries = {[b.value for b in given]} by "
+            f"{[b.value for b in faces]}"
+        )
+    if replaced:
+        log.warning("convergence study: replaces the configuration's %s", "; ".join(replaced))
 
 
 def receptance_convergence(
@@ -187,8 +193,9 @@ def receptance_convergence(
     Parameters
     ----------
     config : RunConfig, optional
-        Track parameters; its ``track3d`` section is replaced by ``meshes``,
-        ``length`` and ``boundaries``.
+        Track parameters; its ``track.length``, ``track3d.mesh`` and
+        ``track3d.infinite_boundaries`` are replaced by ``length``, ``meshes`` and
+        ``boundaries`` (a warning is logged where it set other ones).
     meshes : sequence of MeshPreset or str
         Mesh presets, coarsest first (at least two).
     length : float
@@ -205,8 +212,9 @@ def receptance_convergence(
     ConvergenceStudy
     """
     config = RunConfig() if config is None else config
-    presets = tuple(_member(MeshPreset, m, "meshes") for m in meshes)
-    faces = tuple(_member(Boundary, b, "boundaries") for b in boundaries)
+    presets = tuple(member(MeshPreset, m, "argument 'meshes'") for m in meshes)
+    faces = tuple(member(Boundary, b, "argument 'boundaries'") for b in boundaries)
+    _warn_replaced(config, float(length), faces)
     if len(presets) < 2:
         raise ConfigError(f"a convergence study needs at least two meshes, got {len(presets)}")
     freqs = (
@@ -216,12 +224,11 @@ def receptance_convergence(
     )
     amps, peaks, info = [], [], []
     for p in presets:
-        t3 = dataclasses.replace(
-            config.track3d, mesh=p, length=float(length), infinite_boundaries=faces
+        case = config.replace(
+            track=dataclasses.replace(config.track, length=float(length)),
+            track3d=dataclasses.replace(config.track3d, mesh=p, infinite_boundaries=faces),
         )
-        res = receptance3d(
-            config.replace(track3d=t3), point=LoadPoint.MIDSPAN, frequencies=freqs, tol=tol
-        )
+        res = receptance3d(case, point=LoadPoint.MIDSPAN, frequencies=freqs, tol=tol)
         amps.append(res.amplitude)
         peaks.append(band_peaks(freqs, res.amplitude))
         info.append(res.extra)

@@ -71,8 +71,8 @@ def add_model_option(p: argparse.ArgumentParser) -> None:
 
 
 def add_track3d_options(p: argparse.ArgumentParser) -> None:
-    """``--mesh``, ``--length``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``:
-    overrides of the ``[track3d]`` section."""
+    """``--length`` (``[track] length``, both models) and the overrides of the ``[track3d]``
+    section: ``--mesh``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``."""
     p.add_argument(
         "--mesh",
         choices=MESH_PRESETS,
@@ -82,7 +82,8 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
         "--length",
         type=positive,
         metavar="M",
-        help="3D track length in m, whole sleeper bays (default: the preset's)",
+        help="track length in m, whole sleeper bays, in both models (default: 90 on the 2D "
+        "track, the mesh preset's on the 3D one)",
     )
     p.add_argument(
         "--infinite",
@@ -181,8 +182,6 @@ def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunCon
     t3 = {}
     if getattr(args, "mesh", None):
         t3["mesh"] = MeshPreset(args.mesh)
-    if getattr(args, "length", None) is not None:
-        t3["length"] = args.length
     if getattr(args, "infinite", None):
         t3["infinite_boundaries"] = tuple(Boundary(b) for b in args.infinite)
     for name in ("subgrade_depth", "half_width"):
@@ -190,4 +189,6 @@ def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunCon
             t3[name] = getattr(args, name)
     if t3:
         overrides["track3d"] = dataclasses.replace(cfg.track3d, **t3)
+    if getattr(args, "length", None) is not None:
+        overrides["track"] = dataclasses.replace(cfg.track, length=args.length)
     return cfg.replace(**overrides) if overrides else cfg

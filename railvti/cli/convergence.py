@@ -25,9 +25,16 @@ def register(sub) -> argparse.ArgumentParser:
         description="3D receptance of one track on several mesh presets; the most prominent "
         "peak in each resonance band (40-150, 150-600, 800-1400 Hz) and its change to the "
         "finest mesh. Writes convergence.json, convergence.csv, convergence.md and "
-        "convergence.png.",
+        "convergence.png. The study sets the track's length (--length) and puts infinite "
+        "elements on all five faces: a --config's [track] length and [track3d] "
+        "infinite_boundaries are replaced, with a warning.",
     )
-    add_config_options(p)
+    add_config_options(
+        p,
+        help="run configuration file (TOML) of the track; its [track] length and "
+        "[track3d] infinite_boundaries are replaced (with a warning) by --length and all "
+        "five faces",
+    )
     p.add_argument(
         "--meshes",
         nargs="+",
@@ -40,7 +47,8 @@ def register(sub) -> argparse.ArgumentParser:
         type=positive,
         default=30.0,
         metavar="M",
-        help="track length in m (default 30; infinite elements on all faces)",
+        help="track length in m (default 30, whatever --config says; infinite elements "
+        "on all faces)",
     )
     add_box_options(p)
     add_frequency_options(p, fmin=20.0, fmax=1400.0, df=0.5)

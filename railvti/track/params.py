@@ -85,8 +85,11 @@ class TrackParams:
 
     Attributes
     ----------
-    length : float
-        Model length (m).
+    length : float or None
+        Track length (m), a whole number of sleeper spacings, in both models;
+        ``None``: the model's own, 90 m on the 2D track (the paper's,
+        :data:`railvti.track.track2d.DEFAULT_LENGTH`) and the mesh preset's on the 3D
+        track (``coarse`` 12 m, ``default`` and ``fine`` 90 m, as in the paper).
     sleeper_spacing : float
         l_s (m).
     pad_stiffness, pad_damping : float
@@ -116,7 +119,7 @@ class TrackParams:
         paper's published, rounded values of Eq. 7 (xi = 0.1 on [125, 1885] rad/s).
     """
 
-    length: float = field(default=90.0, metadata=_POSITIVE)
+    length: float | None = field(default=None, metadata=_POSITIVE)
     sleeper_spacing: float = field(default=0.6, metadata=_POSITIVE)
     pad_stiffness: float = field(default=100e6, metadata=_POSITIVE)
     pad_damping: float = field(default=0.015e6, metadata=_NON_NEGATIVE)

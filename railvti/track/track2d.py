@@ -35,6 +35,8 @@ from .rail import Pads, TimoshenkoRail
 
 __all__ = [
     "BallastMass",
+    "DEFAULT_LENGTH",
+    "track2d_length",
     "Track2DOptions",
     "Track2D",
     "build_track2d",
@@ -50,6 +52,15 @@ class BallastMass(enum.Enum):
     DISCRETE = "discrete"
     #: no ballast mass: k_b and k_c act in series through a massless node
     NONE = "none"
+
+
+#: length (m) of the 2D track where ``TrackParams.length`` is None: the paper's
+DEFAULT_LENGTH = 90.0
+
+
+def track2d_length(params: TrackParams) -> float:
+    """The 2D track's length (m): ``params.length``, or :data:`DEFAULT_LENGTH`."""
+    return DEFAULT_LENGTH if params.length is None else params.length
 
 
 @dataclass(frozen=True)
@@ -168,16 +179,15 @@ def build_track2d(
         Name of the rail (``"left"``, ``"right"`` for one track under each rail of
         a 3D vehicle, :func:`build_track2d_pair`).
     """
-    ls = params.sleeper_spacing
-    n_bays = int(round(params.length / ls))
-    if n_bays < 3 or abs(n_bays * ls - params.length) > 1e-9 * params.length:
+    ls, length = params.sleeper_spacing, track2d_length(params)
+    n_bays = int(round(length / ls))
+    if n_bays < 3 or abs(n_bays * ls - length) > 1e-9 * length:
         raise FemError(
-            f"track length {params.length} m must be a whole number (>= 3) of sleeper "
-            f"spacings {ls} m"
+            f"track length {length} m must be a whole number (>= 3) of sleeper spacings {ls} m"
         )
     nb = options.elements_per_bay
     # sleepers at (i + 1/2) ls; rail nodes every ls/nb from 0 to L
-    x = np.linspace(0.0, params.length, n_bays * nb + 1)
+    x = np.linspace(0.0, length, n_bays * nb + 1)
     sleeper_x = (np.arange(n_bays) + 0.5) * ls
     sleeper_node = np.arange(n_bays) * nb + nb // 2
     pre = "" if name == "rail" else f"{name}_"
