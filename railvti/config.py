@@ -34,7 +34,7 @@ from railvti.vehicle.params import VehicleParams
 
 from .configio import check_fields, from_mapping, load_toml, to_mapping
 from .errors import ConfigError
-from .presets import check_integration, get_preset
+from .presets import DEFAULT_PRESET, check_integration, get_preset
 from .units import KMH
 
 __all__ = [
@@ -48,6 +48,10 @@ __all__ = [
     "plausibility_warnings",
     "CHOPRA_DT_OVER_T",
 ]
+
+#: the preset whose parameter sets and time integration are the defaults: the one source
+#: of the defaults of the Python API, a TOML file and the CLI (all start from RunConfig())
+_DEFAULTS = get_preset(DEFAULT_PRESET)
 
 #: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
 _POSITIVE = {"gt": 0.0}
@@ -97,8 +101,8 @@ class SimulationOptions:
         Leave the static equilibrium moving (default) or at rest.
     """
 
-    dt: float = 0.2e-3
-    hht_alpha: float = -0.05
+    dt: float = _DEFAULTS.dt
+    hht_alpha: float = _DEFAULTS.hht_alpha
     newton_tol: float = field(default=1e-12, metadata=_POSITIVE)
     end_margin: float = field(default=12.0, metadata=_NON_NEGATIVE)
     contact: ContactModel = ContactModel.HERTZ
@@ -236,11 +240,11 @@ class RunConfig:
     speed_kmh: float = field(default=300.0, metadata=_POSITIVE)
     irregularity: str = "D11"
     seed: int | None = field(default=None, metadata=_NON_NEGATIVE)
-    vehicle: VehicleParams = field(default_factory=VehicleParams)
-    track: TrackParams = field(default_factory=TrackParams)
-    rail: RailSection = field(default_factory=RailSection)
-    hertz: HertzParams = field(default_factory=HertzParams)
-    track2d: Track2DOptions = field(default_factory=Track2DOptions)
+    vehicle: VehicleParams = _DEFAULTS.vehicle
+    track: TrackParams = _DEFAULTS.track
+    rail: RailSection = _DEFAULTS.rail
+    hertz: HertzParams = _DEFAULTS.hertz
+    track2d: Track2DOptions = Track2DOptions(ballast_mass=_DEFAULTS.ballast_mass)
     track3d: Track3DOptions = field(default_factory=Track3DOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     output: OutputOptions = field(default_factory=OutputOptions)
@@ -269,8 +273,9 @@ class RunConfig:
         return self.model if self.track_model is None else self.track_model
 
     @classmethod
-    def from_preset(cls, name: str = "nguyen2014", **overrides) -> RunConfig:
-        """A configuration with a preset's parameter sets and ``overrides``."""
+    def from_preset(cls, name: str = DEFAULT_PRESET, **overrides) -> RunConfig:
+        """A configuration with a preset's parameter sets and ``overrides``
+        (``RunConfig.from_preset()`` is ``RunConfig()``)."""
         p = get_preset(name)
         base = cls(
             vehicle=p.vehicle,

@@ -39,6 +39,7 @@ __all__ = [
     "BallastMass",
     "Preset",
     "PRESETS",
+    "DEFAULT_PRESET",
     "get_preset",
     "DerivedParameter",
     "derived_quantities",
@@ -145,6 +146,9 @@ NGUYEN2014 = Preset(
 
 #: presets by name
 PRESETS: dict[str, Preset] = {NGUYEN2014.name: NGUYEN2014}
+
+#: the preset of :class:`railvti.config.RunConfig`'s defaults
+DEFAULT_PRESET = NGUYEN2014.name
 
 
 def get_preset(name: str) -> Preset:

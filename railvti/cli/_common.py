@@ -165,7 +165,7 @@ def frequencies_from_args(args) -> np.ndarray:
 
 
 def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunConfig:
-    """The run configuration ``base`` (default: of ``--config``, or the preset) with the
+    """The run configuration ``base`` (default: of ``--config``, or ``RunConfig()``) with the
     options given."""
     from railvti.mesh.trackmesh import Boundary, MeshPreset
 
@@ -176,7 +176,7 @@ def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunCon
     elif getattr(args, "config", None):
         cfg = load_config(args.config)
     else:
-        cfg = RunConfig.from_preset()
+        cfg = RunConfig()
     if getattr(args, "model", None):
         overrides["model"] = ModelKind(args.model)
     t3 = {}
