@@ -136,3 +136,50 @@ def test_static_3d_mesh_options_reach_the_model(tmp_path, capsys):
     assert main(["static", "--model", "3d", "--mesh", "coarse", "--length", "6.1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "6.1" in err[0] and "sleeper spacings" in err[0]
+
+
+@pytest.mark.parametrize("command", ["run", "paper"])
+def test_smooth_means_no_irregularity_in_run_and_paper(command, capsys):
+    from railvti.cli import build_parser
+    from railvti.cli._common import case_overrides
+
+    parser = build_parser()
+    args = parser.parse_args([command, "--smooth", "--out", "x"])
+    assert case_overrides(args) == {"irregularity": "smooth"}
+    with pytest.raises(SystemExit):
+        parser.parse_args([command, "--smooth", "--profile", "D11", "--out", "x"])
+    assert "not allowed with argument --smooth" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("options", "named"),
+    [
+        (["--profile", "D99"], "--profile (key 'irregularity'): unknown irregularity profile"),
+        (["--length", "3"], "--length (key 'track.length'): 3.0 m leaves no travel"),
+        (
+            ["--model", "3d", "--infinite", "bottom", "bottom"],
+            "--infinite (key 'track3d.infinite_boundaries'): expected each face once",
+        ),
+    ],
+)
+def test_a_bad_option_value_is_reported_as_the_option(tmp_path, capsys, options, named):
+    """The value came from the command line: the one-line error names the option (and
+    the key it sets), not the TOML key alone."""
+    assert main(["run", *options, "--out", str(tmp_path / "o")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith(f"railvti run: error: {named}"), line
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_bad_toml_value_is_reported_as_the_key(tmp_path, capsys):
+    """The same values from a file name the key; an option given beside a bad file does
+    not take the file's error."""
+    p = tmp_path / "run.toml"
+    p.write_text("[track]\nlength = 3.0\n")
+    assert main(["run", "--config", str(p), "--out", str(tmp_path / "o")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("railvti run: error: key 'track.length': 3.0 m leaves no travel")
+    p.write_text("[track]\nlength = -3.0\n")
+    assert main(["run", "--config", str(p), "--length", "30", "--out", str(tmp_path / "o")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line == f"railvti run: error: {p}: key 'track.length': expected a value > 0, got -3.0"

@@ -30,6 +30,7 @@ from collections.abc import Sequence
 from railvti.fem.errors import ConvergenceError, FemError, SolverError
 
 from ..errors import RailvtiError
+from ._common import name_options
 from ._outdir import resume_hint
 
 __all__ = ["main", "build_parser", "COMMANDS"]
@@ -86,7 +87,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.debug:
             raise
         # an OSError (a full disk, a vanished folder) is the machine's, not railvti's
-        what = f"{type(exc).__name__}: {exc}" if isinstance(exc, OSError) else str(exc)
+        what = (
+            f"{type(exc).__name__}: {exc}"
+            if isinstance(exc, OSError)
+            else name_options(str(exc), args)
+        )
         print(f"railvti {args.command}: error: {what}{resume_hint(exc)}", file=sys.stderr)
         return 2
     except (KeyboardInterrupt, Terminated) as exc:

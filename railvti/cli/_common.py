@@ -30,7 +30,27 @@ __all__ = [
     "add_frequency_options",
     "frequencies_from_args",
     "config_from_args",
+    "OPTION_KEYS",
+    "name_options",
 ]
+
+#: the configuration key each option sets: an error about the key names the option too,
+#: when it was given (``--length (key 'track.length'): ...``)
+OPTION_KEYS: dict[str, str] = {
+    "--model": "model",
+    "--vehicle": "vehicle_model",
+    "--track": "track_model",
+    "--speed": "speed_kmh",
+    "--profile": "irregularity",
+    "--smooth": "irregularity",
+    "--seed": "seed",
+    "--length": "track.length",
+    "--mesh": "track3d.mesh",
+    "--infinite": "track3d.infinite_boundaries",
+    "--subgrade-depth": "track3d.subgrade_depth",
+    "--half-width": "track3d.half_width",
+    "--vtk-every": "output.vtk_every",
+}
 
 
 def _number(text: str, kind: type, ok, what: str):
@@ -162,6 +182,20 @@ def frequencies_from_args(args) -> np.ndarray:
         )
 
     return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
+
+
+def name_options(message: str, args: argparse.Namespace) -> str:
+    """``message`` with each key that an option given in ``args`` set named as that option
+    (the value is the option's, not a TOML file's); a message about ``--config``'s file
+    itself is kept as it is."""
+    config = getattr(args, "config", None)
+    if config and message.startswith(f"{config}: "):
+        return message
+    for option, key in OPTION_KEYS.items():
+        given = getattr(args, option[2:].replace("-", "_"), None)
+        if given is not None and given is not False:
+            message = message.replace(f"key {key!r}", f"{option} (key {key!r})")
+    return message
 
 
 def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunConfig:

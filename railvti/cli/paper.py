@@ -26,7 +26,7 @@ def register(sub) -> argparse.ArgumentParser:
     )
     add_config_options(p)
     add_track3d_options(p)
-    add_case_options(p)
+    add_case_options(p, smooth=True)
     add_out_option(p)
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
