@@ -184,7 +184,7 @@ class Track3DOptions:
                 f"key 'track3d.infinite_boundaries': expected each face once, got {faces}"
             )
 
-    def track_length(self, params: TrackParams = NGUYEN2014_TRACK) -> float:
+    def track_length(self, params: TrackParams) -> float:
         """The 3D track's length (m): ``params.length``, or the mesh preset's."""
         return preset_geometry(self.mesh).length if params.length is None else params.length
 

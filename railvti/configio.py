@@ -9,12 +9,18 @@ full key path, what was expected and what arrived, e.g.::
 
     run.toml: key 'vehicle.k1v': expected a number (float), got str 'abc'
     run.toml: unknown key 'track.pad_stifness' (did you mean 'pad_stiffness'?)
+    run.toml: unknown key 'track3d.length' (did you mean 'track.length'?)
+    run.toml: key 'track.pad_stiffness': expected a value > 0, got 0.0
 
 Supported field types: ``float`` (an ``int`` is accepted), ``int``, ``bool``,
 ``str``, :class:`enum.Enum` subclasses (given by value), ``tuple[X, ...]`` and
 fixed-length ``tuple[X, Y, Z]``, nested dataclasses, ``Optional[X]`` and
 ``X | None``. Annotations are resolved with :func:`typing.get_type_hints`, so
 modules using ``from __future__ import annotations`` work.
+
+One way for each check: a field declares its bounds as metadata (:data:`BOUNDS`),
+which :func:`check_fields` checks when a configuration type is built (a TOML file's
+and Python's alike); enumerations are converted by :func:`member` alone.
 """
 
 from __future__ import annotations
@@ -40,7 +46,6 @@ __all__ = [
     "member",
     "check_fields",
     "BOUNDS",
-    "accepted",
 ]
 
 T = TypeVar("T")
@@ -323,7 +328,7 @@ BOUNDS: dict[str, Callable[[float, float], bool]] = {
 _SYMBOLS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
 
 
-def accepted(bounds: Mapping[str, float]) -> str:
+def _accepted(bounds: Mapping[str, float]) -> str:
     """``> 0``, ``>= 0`` or ``in (0, 90)``: what the :data:`BOUNDS` of a field accept."""
     lower = [k for k in ("gt", "ge") if k in bounds]
     upper = [k for k in ("lt", "le") if k in bounds]
@@ -345,7 +350,7 @@ def _check_value(key: str, value: Any, metadata: Mapping[str, Any]) -> None:
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(f"key {key!r}: expected a finite number, got {v}")
         if not all(BOUNDS[k](v, b) for k, b in bounds.items()):
-            raise ConfigError(f"key {key!r}: expected a value {accepted(bounds)}, got {v}")
+            raise ConfigError(f"key {key!r}: expected a value {_accepted(bounds)}, got {v}")
 
 
 def _check_member(key: str, value: Any, default: Any) -> None:
