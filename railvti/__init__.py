@@ -36,7 +36,7 @@ _EXPORTS = {
     "static2d": "railvti.analysis.static",
     "static3d": "railvti.analysis.static",
     "LoadPoint": "railvti.analysis.static",
-    "Track3DOptions": "railvti.track.track3d",
+    "Track3DOptions": "railvti.config",
     "receptance_convergence": "railvti.analysis.convergence",
     "envelope": "railvti.sweep.run",
     "paper": "railvti.paper_case:paper_case",
@@ -91,13 +91,12 @@ if TYPE_CHECKING:  # pragma: no cover
     from .analysis.receptance import receptance2d, receptance3d
     from .analysis.static import LoadPoint, static2d, static3d
     from .analysis.transient import run
-    from .config import ModelKind, RunConfig, load_config
+    from .config import ModelKind, RunConfig, Track3DOptions, load_config
     from .irregularity_report import generate_irregularity as irregularity
     from .paper_case import paper_case as paper
     from .results import Result
     from .sweep.run import envelope
     from .sweep_report import compare_sweep as compare
-    from .track.track3d import Track3DOptions
     from .vehicle_modes import vehicle_modes as modes
 
     __version__: str

@@ -26,14 +26,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railvti.contact.hertz import ContactModel, HertzParams
-from railvti.track.params import RailSection, TrackParams
+from railvti.mesh.trackmesh import Boundary, MeshPreset, TrackMesh3D, preset_geometry, preset_mesh
+from railvti.track.params import NGUYEN2014_TRACK, RailSection, TrackParams
 from railvti.track.track2d import Track2DOptions
-from railvti.track.track3d import Track3DOptions
+from railvti.track.track3d import DEFAULT_INFINITE_BOUNDARIES
 from railvti.vehicle.params import VehicleParams
 
-from .configio import check_ranges, from_mapping, load_toml, to_mapping
+from .configio import check_fields, from_mapping, load_toml, to_mapping
 from .errors import ConfigError
-from .presets import check_integration, get_preset
+from .presets import DEFAULT_PRESET, check_integration, get_preset
 from .units import KMH
 
 __all__ = [
@@ -41,15 +42,20 @@ __all__ = [
     "SimulationOptions",
     "StartState",
     "OutputOptions",
+    "Track3DOptions",
     "RunConfig",
     "load_config",
     "plausibility_warnings",
     "CHOPRA_DT_OVER_T",
 ]
 
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
+#: the preset whose parameter sets and time integration are the defaults: the one source
+#: of the defaults of the Python API, a TOML file and the CLI (all start from RunConfig())
+_DEFAULTS = get_preset(DEFAULT_PRESET)
+
+#: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
 
 
 class ModelKind(enum.Enum):
@@ -95,8 +101,8 @@ class SimulationOptions:
         Leave the static equilibrium moving (default) or at rest.
     """
 
-    dt: float = 0.2e-3
-    hht_alpha: float = -0.05
+    dt: float = _DEFAULTS.dt
+    hht_alpha: float = _DEFAULTS.hht_alpha
     newton_tol: float = field(default=1e-12, metadata=_POSITIVE)
     end_margin: float = field(default=12.0, metadata=_NON_NEGATIVE)
     contact: ContactModel = ContactModel.HERTZ
@@ -106,8 +112,6 @@ class SimulationOptions:
         check_integration(
             self.dt, self.hht_alpha, "key 'simulation.dt'", "key 'simulation.hht_alpha'"
         )
-        if self.end_margin < 0:
-            raise ConfigError(f"key 'simulation.end_margin': expected >= 0, got {self.end_margin}")
 
 
 @dataclass(frozen=True)
@@ -146,17 +150,58 @@ class OutputOptions:
     acceleration_band_hz: float = field(default=500.0, metadata=_POSITIVE)
     vtk_every: int = field(default=0, metadata=_NON_NEGATIVE)
 
+
+@dataclass(frozen=True)
+class Track3DOptions:
+    """Discretisation of the 3D track (the ``[track3d]`` section).
+
+    Attributes
+    ----------
+    mesh : MeshPreset
+        Mesh density preset (``coarse``, ``default``, ``fine``).
+    infinite_boundaries : tuple of Boundary
+        Faces that carry infinite elements, each once; default the sides and the
+        bottom. Add ``start_end`` and ``finish_end`` for short models.
+    subgrade_depth : float or None
+        Depth of the subgrade box below the formation (m); ``None``: 3 m. The
+        preset's number of subgrade layers is kept, so their cells stretch. The
+        first 3D resonance depends on it (``docs/receptance3d.md``).
+    half_width : float or None
+        Half-width of the subgrade box, track centre to a side face (m); ``None``: 5 m.
+    """
+
+    mesh: MeshPreset = MeshPreset.DEFAULT
+    infinite_boundaries: tuple[Boundary, ...] = DEFAULT_INFINITE_BOUNDARIES
+    subgrade_depth: float | None = field(default=None, metadata=_POSITIVE)
+    half_width: float | None = field(default=None, metadata=_POSITIVE)
+
     def __post_init__(self):
-        if self.n_pads < 0:
-            raise ConfigError(f"key 'output.n_pads': expected >= 0, got {self.n_pads}")
-        if not 0 <= self.lead_in < float("inf"):
-            raise ConfigError(f"key 'output.lead_in': expected a time >= 0 s, got {self.lead_in}")
-        if self.vtk_every < 0:
-            raise ConfigError(f"key 'output.vtk_every': expected >= 0, got {self.vtk_every}")
-        if not self.acceleration_band_hz > 0:
+        # checked here too, not only by RunConfig: the options build a mesh on their own
+        check_fields(self, "track3d.")
+        faces = [b.value for b in self.infinite_boundaries]
+        if len(set(faces)) != len(faces):
             raise ConfigError(
-                f"key 'output.acceleration_band_hz': expected > 0, got {self.acceleration_band_hz}"
+                f"key 'track3d.infinite_boundaries': expected each face once, got {faces}"
             )
+
+    def track_length(self, params: TrackParams) -> float:
+        """The 3D track's length (m): ``params.length``, or the mesh preset's."""
+        return preset_geometry(self.mesh).length if params.length is None else params.length
+
+    def build_mesh(self, params: TrackParams = NGUYEN2014_TRACK) -> TrackMesh3D:
+        """The mesh these options describe, with the length, sleeper spacing, sleeper
+        width and mass, sleeper density and ballast depth of ``params``."""
+        return preset_mesh(
+            self.mesh,
+            length=params.length,
+            subgrade_depth=self.subgrade_depth,
+            half_width=self.half_width,
+            sleeper_spacing=params.sleeper_spacing,
+            sleeper_width=params.sleeper_width,
+            sleeper_mass=2.0 * params.half_sleeper_mass,
+            sleeper_density=params.sleeper_density,
+            ballast_depth=params.ballast_depth,
+        )
 
 
 @dataclass(frozen=True)
@@ -183,7 +228,8 @@ class RunConfig:
     track2d : Track2DOptions
         2D discretisation (elements per bay, ballast mass model).
     track3d : Track3DOptions
-        3D discretisation (mesh preset, length, faces with infinite elements).
+        3D discretisation (mesh preset, faces with infinite elements, box size); the
+        track's length is ``track.length`` in both models.
     simulation : SimulationOptions
     output : OutputOptions
     """
@@ -194,20 +240,18 @@ class RunConfig:
     speed_kmh: float = field(default=300.0, metadata=_POSITIVE)
     irregularity: str = "D11"
     seed: int | None = field(default=None, metadata=_NON_NEGATIVE)
-    vehicle: VehicleParams = field(default_factory=VehicleParams)
-    track: TrackParams = field(default_factory=TrackParams)
-    rail: RailSection = field(default_factory=RailSection)
-    hertz: HertzParams = field(default_factory=HertzParams)
-    track2d: Track2DOptions = field(default_factory=Track2DOptions)
+    vehicle: VehicleParams = _DEFAULTS.vehicle
+    track: TrackParams = _DEFAULTS.track
+    rail: RailSection = _DEFAULTS.rail
+    hertz: HertzParams = _DEFAULTS.hertz
+    track2d: Track2DOptions = Track2DOptions(ballast_mass=_DEFAULTS.ballast_mass)
     track3d: Track3DOptions = field(default_factory=Track3DOptions)
     simulation: SimulationOptions = field(default_factory=SimulationOptions)
     output: OutputOptions = field(default_factory=OutputOptions)
 
     def __post_init__(self):
-        if not self.speed_kmh > 0:
-            raise ConfigError(f"key 'speed_kmh': expected a positive speed, got {self.speed_kmh}")
         # every number of every section: finite and within its field's declared range
-        check_ranges(self)
+        check_fields(self)
 
     @property
     def speed(self) -> float:
@@ -229,8 +273,9 @@ class RunConfig:
         return self.model if self.track_model is None else self.track_model
 
     @classmethod
-    def from_preset(cls, name: str = "nguyen2014", **overrides) -> RunConfig:
-        """A configuration with a preset's parameter sets and ``overrides``."""
+    def from_preset(cls, name: str = DEFAULT_PRESET, **overrides) -> RunConfig:
+        """A configuration with a preset's parameter sets and ``overrides``
+        (``RunConfig.from_preset()`` is ``RunConfig()``)."""
         p = get_preset(name)
         base = cls(
             vehicle=p.vehicle,

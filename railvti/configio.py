@@ -9,12 +9,18 @@ full key path, what was expected and what arrived, e.g.::
 
     run.toml: key 'vehicle.k1v': expected a number (float), got str 'abc'
     run.toml: unknown key 'track.pad_stifness' (did you mean 'pad_stiffness'?)
+    run.toml: unknown key 'track3d.length' (did you mean 'track.length'?)
+    run.toml: key 'track.pad_stiffness': expected a value > 0, got 0.0
 
 Supported field types: ``float`` (an ``int`` is accepted), ``int``, ``bool``,
 ``str``, :class:`enum.Enum` subclasses (given by value), ``tuple[X, ...]`` and
 fixed-length ``tuple[X, Y, Z]``, nested dataclasses, ``Optional[X]`` and
 ``X | None``. Annotations are resolved with :func:`typing.get_type_hints`, so
 modules using ``from __future__ import annotations`` work.
+
+One way for each check: a field declares its bounds as metadata (:data:`BOUNDS`),
+which :func:`check_fields` checks when a configuration type is built (a TOML file's
+and Python's alike); enumerations are converted by :func:`member` alone.
 """
 
 from __future__ import annotations
@@ -23,18 +29,27 @@ import dataclasses
 import difflib
 import enum
 import math
+import operator
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from os import PathLike
 from pathlib import Path
 from typing import Any, TypeVar
 
 from .errors import ConfigError
 
-__all__ = ["from_mapping", "load_toml", "to_mapping", "check_ranges", "RANGE"]
+__all__ = [
+    "from_mapping",
+    "load_toml",
+    "to_mapping",
+    "member",
+    "check_fields",
+    "BOUNDS",
+]
 
 T = TypeVar("T")
+E = TypeVar("E", bound=enum.Enum)
 
 _NoneType = type(None)
 
@@ -54,10 +69,12 @@ def _type_name(tp: Any) -> str:
 
 
 class _Loader:
-    """Carries the message prefix (``where``) through the recursion."""
+    """Carries the message prefix (``where``) and the type loaded (``root``, whose keys
+    the suggestions for an unknown key search) through the recursion."""
 
-    def __init__(self, where: str):
+    def __init__(self, where: str, root: type):
         self.where = where
+        self.root = root
 
     # -- messages ---------------------------------------------------------
     def _prefix(self) -> str:
@@ -118,19 +135,8 @@ class _Loader:
         names = " or ".join(_type_name(a) for a in args)
         raise self.error(path, f"one of {names}", value)
 
-    def _enum(self, tp: type[enum.Enum], value: Any, path: str) -> enum.Enum:
-        if isinstance(value, tp):
-            return value
-        for member in tp:
-            if type(value) is type(member.value) and value == member.value:
-                return member
-        valid = [m.value for m in tp]
-        err = self.error(path, f"one of {', '.join(repr(v) for v in valid)} ({tp.__name__})", value)
-        if isinstance(value, str):
-            close = difflib.get_close_matches(value, [str(v) for v in valid], n=1)
-            if close:
-                err = ConfigError(f"{err} (did you mean {close[0]!r}?)")
-        raise err
+    def _enum(self, tp: type[E], value: Any, path: str) -> E:
+        return member(tp, value, f"{self._prefix()}key {path!r}")
 
     def _tuple(self, args: tuple, value: Any, path: str) -> tuple:
         if not isinstance(value, (list, tuple)):
@@ -156,8 +162,12 @@ class _Loader:
             sub = f"{path}.{key}" if path else str(key)
             if key not in fields:
                 msg = f"{self._prefix()}unknown key {sub!r}"
+                # the key of another section first: one quantity has one key
+                elsewhere = [repr(k) for k in _keys_named(self.root, str(key))]
                 close = difflib.get_close_matches(str(key), list(fields), n=1)
-                if close:
+                if elsewhere:
+                    msg += f" (did you mean {' or '.join(elsewhere)}?)"
+                elif close:
                     msg += f" (did you mean {close[0]!r}?)"
                 else:
                     msg += f" ({cls.__name__} has keys: {', '.join(fields)})"
@@ -171,21 +181,57 @@ class _Loader:
                 raise ConfigError(
                     f"{self._prefix()}missing key {sub!r} ({_type_name(hints[name])})"
                 )
-        # the declared ranges first, so that the message names the key, before the
-        # class's own checks (which know only their field's name)
-        for key, value in kwargs.items():
-            sub = f"{path}.{key}" if path else str(key)
-            try:
-                _check_value(sub, value, fields[key].metadata.get(RANGE))
-            except ConfigError as exc:
-                raise ConfigError(f"{self._prefix()}{exc}") from None
         try:
             return cls(**kwargs)
-        except ConfigError:
-            raise
+        except ConfigError as exc:
+            # the classes' own checks (check_fields among them) name no file
+            if str(exc).startswith(self._prefix()):
+                raise
+            raise ConfigError(f"{self._prefix()}{exc}") from exc.__cause__
         except (ValueError, TypeError) as exc:
             where = f"key {path!r}" if path else "top level"
             raise ConfigError(f"{self._prefix()}{where}: invalid {cls.__name__}: {exc}") from exc
+
+
+def member(tp: type[E], value: Any, subject: str) -> E:
+    """The member of the enumeration ``tp`` that ``value`` is or names (by its value).
+
+    The one conversion of enumerations: the loader's, and that of the functions taking
+    a value or a member (``meshes=("default", "fine")``).
+
+    Raises
+    ------
+    ConfigError
+        ``{subject}: expected one of 'a', 'b' (Tp), got str 'x'``, with the closest
+        value as a suggestion.
+    """
+    if isinstance(value, tp):
+        return value
+    for m in tp:
+        if type(value) is type(m.value) and value == m.value:
+            return m
+    valid = [m.value for m in tp]
+    msg = (
+        f"{subject}: expected one of {', '.join(repr(v) for v in valid)} ({tp.__name__}), "
+        f"got {_describe(value)}"
+    )
+    if isinstance(value, str):
+        close = difflib.get_close_matches(value, [str(v) for v in valid], n=1)
+        if close:
+            msg += f" (did you mean {close[0]!r}?)"
+    raise ConfigError(msg)
+
+
+def _keys_named(cls: type, name: str, prefix: str = "") -> list[str]:
+    """The dotted keys of the dataclass tree ``cls`` whose last part is ``name``."""
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if f.name == name:
+            out.append(prefix + name)
+        if dataclasses.is_dataclass(hints[f.name]):
+            out += _keys_named(hints[f.name], name, f"{prefix}{f.name}.")
+    return out
 
 
 def _tuple_name(args: tuple) -> str:
@@ -220,7 +266,7 @@ def from_mapping(cls: type[T], data: Mapping[str, Any], *, where: str = "") -> T
     """
     if not (dataclasses.is_dataclass(cls) and isinstance(cls, type)):
         raise TypeError(f"from_mapping needs a dataclass type, got {cls!r}")
-    return _Loader(where).dataclass(cls, data, "")
+    return _Loader(where, cls).dataclass(cls, data, "")
 
 
 def load_toml(cls: type[T], path: str | PathLike[str]) -> T:
@@ -242,13 +288,7 @@ def load_toml(cls: type[T], path: str | PathLike[str]) -> T:
         raise ConfigError(f"{p}: not UTF-8 text: {exc}") from exc
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: invalid TOML: {exc}") from exc
-    try:
-        return from_mapping(cls, data, where=str(p))
-    except ConfigError as exc:
-        if str(exc).startswith(f"{p}: "):
-            raise
-        # the checks of the built objects name no file; the cause stays the check's
-        raise ConfigError(f"{p}: {exc}") from exc.__cause__
+    return from_mapping(cls, data, where=str(p))
 
 
 def _plain(value: Any) -> Any:
@@ -275,45 +315,64 @@ def to_mapping(obj: Any) -> dict[str, Any]:
     return {f.name: _plain(getattr(obj, f.name)) for f in dataclasses.fields(obj) if f.init}
 
 
-#: ``metadata`` key of a dataclass field holding its accepted range, e.g.
-#: ``field(default=1.0, metadata={"range": "> 0"})``: one of ``"> a"``, ``">= a"``,
-#: ``"< a"``, ``"<= a"`` or an interval ``"[a, b]"``, ``"(a, b)"``, ``"[a, b)"``,
-#: ``"(a, b]"``. Plain data, so that the library folders declare ranges without
-#: importing the application.
-RANGE = "range"
+#: ``metadata`` keys of a dataclass field that bound its numbers, with their comparison:
+#: ``field(default=1.0, metadata={"gt": 0.0})`` is a number > 0, ``{"gt": -1.0, "lt": 0.5}``
+#: one in (-1, 0.5). Plain data, so that the library folders declare their ranges without
+#: importing the application; :func:`check_fields` checks them.
+BOUNDS: dict[str, Callable[[float, float], bool]] = {
+    "gt": operator.gt,
+    "ge": operator.ge,
+    "lt": operator.lt,
+    "le": operator.le,
+}
+_SYMBOLS = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
 
 
-def _in_range(value: float, spec: str) -> bool:
-    spec = spec.strip()
-    if spec[0] in "[(":
-        lo, hi = (float(x) for x in spec[1:-1].split(","))
-        above = value >= lo if spec[0] == "[" else value > lo
-        below = value <= hi if spec[-1] == "]" else value < hi
-        return above and below
-    op, bound = spec.split()
-    return {
-        ">": value > float(bound),
-        ">=": value >= float(bound),
-        "<": value < float(bound),
-        "<=": value <= float(bound),
-    }[op]
+def _accepted(bounds: Mapping[str, float]) -> str:
+    """``> 0``, ``>= 0`` or ``in (0, 90)``: what the :data:`BOUNDS` of a field accept."""
+    lower = [k for k in ("gt", "ge") if k in bounds]
+    upper = [k for k in ("lt", "le") if k in bounds]
+    if lower and upper:
+        lo, hi = lower[0], upper[0]
+        left, right = "(" if lo == "gt" else "[", ")" if hi == "lt" else "]"
+        return f"in {left}{bounds[lo]:g}, {bounds[hi]:g}{right}"
+    (k,) = lower or upper
+    return f"{_SYMBOLS[k]} {bounds[k]:g}"
 
 
-def _check_value(key: str, value: Any, spec: str | None) -> None:
-    """A number (or each number of a tuple) of option ``key``: finite and in ``spec``."""
+def _check_value(key: str, value: Any, metadata: Mapping[str, Any]) -> None:
+    """A number (or each number of a tuple) of option ``key``: finite and within its
+    field's :data:`BOUNDS`."""
+    bounds = {k: b for k, b in metadata.items() if k in BOUNDS}
     for v in value if isinstance(value, tuple) else (value,):
         if isinstance(v, bool) or not isinstance(v, int | float):
             continue
         if isinstance(v, float) and not math.isfinite(v):
             raise ConfigError(f"key {key!r}: expected a finite number, got {v}")
-        if spec is not None and not _in_range(v, spec):
-            what = f"in {spec}" if spec.strip()[0] in "[(" else spec
-            raise ConfigError(f"key {key!r}: expected a value {what}, got {v}")
+        if not all(BOUNDS[k](v, b) for k, b in bounds.items()):
+            raise ConfigError(f"key {key!r}: expected a value {_accepted(bounds)}, got {v}")
 
 
-def check_ranges(obj: Any, prefix: str = "") -> None:
-    """Check every number of a dataclass tree: finite, and within its field's
-    declared :data:`RANGE` (each element of a tuple of numbers alike).
+def _check_member(key: str, value: Any, default: Any) -> None:
+    """A field whose default is an enumeration member (or a tuple of them) holds members:
+    a TOML file gives their values, which the loader converts; Python gives the members."""
+    defaults = default if isinstance(default, tuple) else (default,)
+    for kind in {type(d) for d in defaults if isinstance(d, enum.Enum)}:
+        for v in value if isinstance(value, tuple) else (value,):
+            if not isinstance(v, kind):
+                raise ConfigError(
+                    f"key {key!r}: expected a {kind.__name__} member, got {_describe(v)} "
+                    f"(e.g. {kind.__name__}({v!r}))"
+                )
+
+
+def check_fields(obj: Any, prefix: str = "") -> None:
+    """Check every field of a dataclass tree: a number is finite and within its field's
+    :data:`BOUNDS` (each element of a tuple of numbers alike), an enumeration field
+    holds members.
+
+    The one check of the declared ranges: the configuration types call it when they are
+    built, from a file or from Python alike.
 
     Raises
     ------
@@ -324,6 +383,7 @@ def check_ranges(obj: Any, prefix: str = "") -> None:
         value = getattr(obj, f.name)
         key = f"{prefix}{f.name}"
         if dataclasses.is_dataclass(value) and not isinstance(value, type):
-            check_ranges(value, key + ".")
+            check_fields(value, key + ".")
         else:
-            _check_value(key, value, f.metadata.get(RANGE))
+            _check_value(key, value, f.metadata)
+            _check_member(key, value, f.default)

@@ -222,6 +222,45 @@ def test_physical_ranges_are_checked_before_any_work(tmp_path, toml, message):
         load_config(p)
 
 
+def test_python_api_gets_the_ranges_and_messages_of_a_file(tmp_path):
+    """One check of the declared ranges: a configuration built in Python is refused
+    with the message a TOML file gets (less the file name)."""
+    from railvti.config import OutputOptions, RunConfig, load_config
+
+    p = tmp_path / "run.toml"
+    p.write_text("[output]\nlead_in = -0.5\n")
+    with pytest.raises(ConfigError) as from_file:
+        load_config(p)
+    with pytest.raises(ConfigError) as from_python:
+        RunConfig(output=OutputOptions(lead_in=-0.5))
+    assert str(from_file.value) == f"{p}: {from_python.value}"
+    assert str(from_python.value) == "key 'output.lead_in': expected a value >= 0, got -0.5"
+    with pytest.raises(ConfigError, match=r"key 'speed_kmh': expected a value > 0, got 0"):
+        RunConfig(speed_kmh=0)
+
+
+def test_track3d_options_are_checked_as_configuration():
+    """The [track3d] section raises ConfigError naming its key, as every section does;
+    Python gives enumeration members (a value is refused with the member to use)."""
+    from railvti.mesh.trackmesh import Boundary, MeshPreset
+
+    from railvti.config import RunConfig, Track3DOptions
+
+    with pytest.raises(ConfigError, match=r"key 'track3d\.infinite_boundaries': .*each face once"):
+        Track3DOptions(infinite_boundaries=(Boundary.BOTTOM, Boundary.BOTTOM))
+    with pytest.raises(ConfigError, match=r"key 'track3d\.half_width': expected a value > 0"):
+        RunConfig(track3d=Track3DOptions(half_width=-1.0))
+    with pytest.raises(
+        ConfigError,
+        match=r"key 'track3d\.mesh': expected a MeshPreset member, got str 'coarse' "
+        r"\(e\.g\. MeshPreset\('coarse'\)\)",
+    ):
+        RunConfig(track3d=Track3DOptions(mesh="coarse"))
+    with pytest.raises(ConfigError, match=r"key 'track3d\.infinite_boundaries': .*Boundary"):
+        RunConfig(track3d=Track3DOptions(infinite_boundaries=(Boundary.BOTTOM, "left_side")))
+    assert RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE)).track3d.mesh.value == "coarse"
+
+
 def test_non_dataclass_arguments_are_programming_errors():
     with pytest.raises(TypeError):
         from_mapping(dict, {})
@@ -236,21 +275,45 @@ def test_track3d_section_round_trips_and_names_bad_faces(tmp_path):
 
     p = tmp_path / "run.toml"
     p.write_text(
-        'model = "3d"\n[track3d]\nmesh = "coarse"\nlength = 30.0\n'
+        'model = "3d"\n[track]\nlength = 30.0\n[track3d]\nmesh = "coarse"\n'
         'infinite_boundaries = ["left_side", "right_side", "bottom", "start_end"]\n'
     )
     cfg = load_config(p)
-    assert cfg.track3d.mesh is MeshPreset.COARSE and cfg.track3d.length == 30.0
+    assert cfg.track3d.mesh is MeshPreset.COARSE and cfg.track.length == 30.0
     assert cfg.track3d.infinite_boundaries[-1] is Boundary.START_END
     assert RunConfig.from_mapping(cfg.to_mapping()) == cfg
     p.write_text('[track3d]\ninfinite_boundaries = ["left_side", "top"]\n')
     with pytest.raises(ConfigError, match=r"track3d\.infinite_boundaries\[1\].*top"):
         load_config(p)
-    p.write_text("[track3d]\nlength = -6.0\n")
-    with pytest.raises(ConfigError, match=r"key 'track3d\.length': expected a value > 0"):
+    p.write_text("[track]\nlength = -6.0\n")
+    with pytest.raises(ConfigError, match=r"key 'track\.length': expected a value > 0"):
         load_config(p)
     p.write_text("[track3d]\nsubgrade_depth = 0.0\n")
     with pytest.raises(ConfigError, match=r"key 'track3d\.subgrade_depth': expected a value > 0"):
+        load_config(p)
+
+
+def test_track_length_is_one_key_for_both_models(tmp_path):
+    """[track] length is the track's length on the 2D and the 3D track; unset, each model
+    takes its own (the paper's 90 m in 2D, the mesh preset's in 3D); the 3D-only key of
+    before is refused, naming the key to use."""
+    from railvti.config import ModelKind, load_config
+    from railvti.model import track_length
+
+    p = tmp_path / "run.toml"
+    p.write_text('[track]\nlength = 48.0\n[track3d]\nmesh = "coarse"\n')
+    cfg = load_config(p)
+    for kind in ModelKind:
+        assert track_length(cfg.as_model(kind)) == 48.0
+    assert cfg.track3d.build_mesh(cfg.track).geometry.length == 48.0
+    p.write_text('[track3d]\nmesh = "coarse"\n')
+    cfg = load_config(p)
+    assert track_length(cfg.as_model(ModelKind.TWO_D)) == 90.0
+    assert track_length(cfg.as_model(ModelKind.THREE_D)) == 12.0  # the coarse preset's
+    p.write_text("[track3d]\nlength = 48.0\n")
+    with pytest.raises(
+        ConfigError, match=r"unknown key 'track3d\.length' \(did you mean 'track\.length'\?\)"
+    ):
         load_config(p)
 
 

@@ -31,7 +31,27 @@ __all__ = [
     "add_frequency_options",
     "frequencies_from_args",
     "config_from_args",
+    "OPTION_KEYS",
+    "name_options",
 ]
+
+#: the configuration key each option sets: an error about the key names the option too,
+#: when it was given (``--length (key 'track.length'): ...``)
+OPTION_KEYS: dict[str, str] = {
+    "--model": "model",
+    "--vehicle": "vehicle_model",
+    "--track": "track_model",
+    "--speed": "speed_kmh",
+    "--profile": "irregularity",
+    "--smooth": "irregularity",
+    "--seed": "seed",
+    "--length": "track.length",
+    "--mesh": "track3d.mesh",
+    "--infinite": "track3d.infinite_boundaries",
+    "--subgrade-depth": "track3d.subgrade_depth",
+    "--half-width": "track3d.half_width",
+    "--vtk-every": "output.vtk_every",
+}
 
 
 def _number(text: str, kind: type, ok, what: str):
@@ -77,8 +97,8 @@ def add_model_option(p: argparse.ArgumentParser) -> None:
 
 
 def add_track3d_options(p: argparse.ArgumentParser) -> None:
-    """``--mesh``, ``--length``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``:
-    overrides of the ``[track3d]`` section."""
+    """``--length`` (``[track] length``, both models) and the overrides of the ``[track3d]``
+    section: ``--mesh``, ``--infinite``, ``--subgrade-depth`` and ``--half-width``."""
     p.add_argument(
         "--mesh",
         choices=MESH_PRESETS,
@@ -88,7 +108,8 @@ def add_track3d_options(p: argparse.ArgumentParser) -> None:
         "--length",
         type=positive,
         metavar="M",
-        help="3D track length in m, whole sleeper bays (default: the preset's)",
+        help="track length in m, whole sleeper bays, in both models (default: 90 on the 2D "
+        "track, the mesh preset's on the 3D one)",
     )
     p.add_argument(
         "--infinite",
@@ -169,8 +190,22 @@ def frequencies_from_args(args) -> np.ndarray:
     return np.arange(args.fmin, args.fmax + 0.5 * args.df, args.df)
 
 
+def name_options(message: str, args: argparse.Namespace) -> str:
+    """``message`` with each key that an option given in ``args`` set named as that option
+    (the value is the option's, not a TOML file's); a message about ``--config``'s file
+    itself is kept as it is."""
+    config = getattr(args, "config", None)
+    if config and message.startswith(f"{config}: "):
+        return message
+    for option, key in OPTION_KEYS.items():
+        given = getattr(args, option[2:].replace("-", "_"), None)
+        if given is not None and given is not False:
+            message = message.replace(f"key {key!r}", f"{option} (key {key!r})")
+    return message
+
+
 def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunConfig:
-    """The run configuration ``base`` (default: of ``--config``, or the preset) with the
+    """The run configuration ``base`` (default: of ``--config``, or ``RunConfig()``) with the
     options given."""
     from railvti.mesh.trackmesh import Boundary, MeshPreset
 
@@ -181,14 +216,12 @@ def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunCon
     elif getattr(args, "config", None):
         cfg = load_config(args.config)
     else:
-        cfg = RunConfig.from_preset()
+        cfg = RunConfig()
     if getattr(args, "model", None):
         overrides["model"] = ModelKind(args.model)
     t3: dict[str, Any] = {}
     if getattr(args, "mesh", None):
         t3["mesh"] = MeshPreset(args.mesh)
-    if getattr(args, "length", None) is not None:
-        t3["length"] = args.length
     if getattr(args, "infinite", None):
         t3["infinite_boundaries"] = tuple(Boundary(b) for b in args.infinite)
     for name in ("subgrade_depth", "half_width"):
@@ -196,4 +229,6 @@ def config_from_args(args, base: RunConfig | None = None, **overrides) -> RunCon
             t3[name] = getattr(args, name)
     if t3:
         overrides["track3d"] = dataclasses.replace(cfg.track3d, **t3)
+    if getattr(args, "length", None) is not None:
+        overrides["track"] = dataclasses.replace(cfg.track, length=args.length)
     return cfg.replace(**overrides) if overrides else cfg

@@ -27,9 +27,9 @@ __all__ = [
     "ballast_modulus",
 ]
 
-#: accepted ranges of the fields (``metadata``; checked by railvti.configio.check_ranges)
-_POSITIVE = {"range": "> 0"}
-_NON_NEGATIVE = {"range": ">= 0"}
+#: bounds of the fields (``metadata``: railvti.configio.BOUNDS, checked by check_fields)
+_POSITIVE = {"gt": 0.0}
+_NON_NEGATIVE = {"ge": 0.0}
 
 
 @dataclass(frozen=True)
@@ -57,13 +57,13 @@ class RailSection:
 
     name: str = "UIC60"
     E: float = field(default=2.1e11, metadata=_POSITIVE)
-    nu: float = field(default=0.3, metadata={"range": "(-1, 0.5)"})
+    nu: float = field(default=0.3, metadata={"gt": -1.0, "lt": 0.5})
     density: float = field(default=7850.0, metadata=_POSITIVE)
     area: float = field(default=76.70e-4, metadata=_POSITIVE)
     I_vertical: float = field(default=3055e-8, metadata=_POSITIVE)
     I_lateral: float = field(default=513e-8, metadata=_POSITIVE)
     J: float = field(default=2.13e-6, metadata=_POSITIVE)
-    shear_coefficient: float = field(default=0.4, metadata={"range": "(0, 1]"})
+    shear_coefficient: float = field(default=0.4, metadata={"gt": 0.0, "le": 1.0})
 
     @property
     def G(self) -> float:
@@ -80,8 +80,11 @@ class TrackParams:
 
     Attributes
     ----------
-    length : float
-        Model length (m).
+    length : float or None
+        Track length (m), a whole number of sleeper spacings, in both models;
+        ``None``: the model's own, 90 m on the 2D track (the paper's,
+        :data:`railvti.track.track2d.DEFAULT_LENGTH`) and the mesh preset's on the 3D
+        track (``coarse`` 12 m, ``default`` and ``fine`` 90 m, as in the paper).
     sleeper_spacing : float
         l_s (m).
     pad_stiffness, pad_damping : float
@@ -111,7 +114,7 @@ class TrackParams:
         paper's published, rounded values of Eq. 7 (xi = 0.1 on [125, 1885] rad/s).
     """
 
-    length: float = field(default=90.0, metadata=_POSITIVE)
+    length: float | None = field(default=None, metadata=_POSITIVE)
     sleeper_spacing: float = field(default=0.6, metadata=_POSITIVE)
     pad_stiffness: float = field(default=100e6, metadata=_POSITIVE)
     pad_damping: float = field(default=0.015e6, metadata=_NON_NEGATIVE)
@@ -124,7 +127,7 @@ class TrackParams:
     ballast_depth: float = field(default=0.40, metadata=_POSITIVE)
     sleeper_width: float = field(default=0.3, metadata=_POSITIVE)
     effective_half_sleeper_length: float = field(default=0.95, metadata=_POSITIVE)
-    stress_angle_deg: float = field(default=35.0, metadata={"range": "(0, 90)"})
+    stress_angle_deg: float = field(default=35.0, metadata={"gt": 0.0, "lt": 90.0})
     ballast_density: float = field(default=1800.0, metadata=_POSITIVE)
     subgrade_density: float = field(default=1800.0, metadata=_POSITIVE)
     sleeper_density: float = field(default=2400.0, metadata=_POSITIVE)
