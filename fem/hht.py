@@ -344,6 +344,18 @@ def _forget_pool() -> None:
 os.register_at_fork(after_in_child=_forget_pool)
 
 
+def _per_system(k: int, loads, couplings) -> tuple[list, list]:
+    """One load and one coupling per system (None where not given); FemError otherwise."""
+    loads = [None] * k if loads is None else list(loads)
+    couplings = [None] * k if couplings is None else list(couplings)
+    if len(loads) != k or len(couplings) != k:
+        raise FemError(
+            f"step_many: {k} states, {len(loads)} loads and "
+            f"{len(couplings)} couplings; give one of each per system"
+        )
+    return loads, couplings
+
+
 def _check_own_arrays(states, n: int) -> None:
     """Refuse to overwrite states whose arrays overlap (``[s, s]``, ``u is v``, two
     views of one buffer) or that the update cannot fill in place: it reads a row of
@@ -684,75 +696,26 @@ class HHT:
         k = len(states)
         if k == 0:
             return []
-        loads = [None] * k if loads is None else list(loads)
-        couplings = [None] * k if couplings is None else list(couplings)
-        if len(loads) != k or len(couplings) != k:
-            raise FemError(
-                f"step_many: {k} states, {len(loads)} loads and "
-                f"{len(couplings)} couplings; give one of each per system"
-            )
+        loads, couplings = _per_system(k, loads, couplings)
         if any(c is not None for c in couplings):
             self._columns()
-        al, be, ga, dt = self.params.alpha, self.params.beta, self.params.gamma, self.dt
-        c0, c1 = self._c0, self._c1
-        h = dt * dt * (0.5 - be)
         B, U, MU, Uc, rest = self._workspace(k)
-        Ps, f1s = [], []
-        for s, load in zip(states, loads):
-            fresh = s.products.shape != (7, self.n) or (
-                s.step > 0 and s.step % REFRESH_PRODUCTS == 0
-            )
-            Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
-            f1s.append(self._load(load, s.t + dt))
+        Ps, f1s = self._carried_and_loads(states, loads)
         olds = [(s.u, s.v, s.a, P) for s, P in zip(states, Ps)]
         if overwrite:  # before the solve and the couplings: a refusal changes nothing
             _check_own_arrays(olds, self.n)
         # b = (1+al) f1 - al f + al (K u + G^T F + C v) + c0 M u_p - (1+al) (C v_p
         # - c1 C u_p), with u_p, v_p Newmark's predictors: one pass over the seven
         # carried products per system
+        al = self.params.alpha
         rhs_many(
             self._rhs_coef, Ps, f1s, [s.fc for s in states], [s.f for s in states], 1 + al, al, B
         )
-        # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
-        into = None if U is None else U[:, 0] if k == 1 else U
-        X = self.factor.solve(B[:, 0] if k == 1 else B, out=into)
-        U = np.asfortranarray(X.reshape(self.n, k)) if U is None else U
-        out = []
-        for j, (s, coupling) in enumerate(zip(states, couplings)):
-            t1 = s.t + dt
-            F, g, iters = np.zeros(0), np.zeros(0), 0
-            if coupling is None:
-                fc1 = np.zeros(self.n)
-            else:
-                try:
-                    F, g, iters, fc1 = self._solve_coupling(coupling, s, U[:, j], t1)
-                except ConvergenceError as exc:
-                    if k == 1:
-                        raise
-                    err = ConvergenceError(f"system {j} of {k}: {exc}")
-                    err.system = j  # which of ``states`` failed, for the caller
-                    raise err from exc
-            out.append((t1, F, g, fc1, iters))
-        # the carried products: M u1 and C u1 (or, with a Rayleigh split, M u1 and the
-        # rest's products), the others by Newmark's recursion and the step's equation
-        Uc[:] = U  # CSR times a C-ordered block: no copy per product
-        if self.rayleigh is None:
-            aR = bR = 0.0  # rest[0:2] stay zero (_workspace)
-            self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, rest[2]])
-        else:
-            R = self.rayleigh
-            aR, bR = R.alpha, R.beta
-            self._matvecs(
-                [(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)], [MU, rest[0], rest[1], rest[2]]
-            )
-        new_states = (
-            olds
-            if overwrite
-            else [
-                (np.empty(self.n), np.empty(self.n), np.empty(self.n), np.empty((7, self.n)))
-                for _ in range(k)
-            ]
-        )
+        U = self._solve_block(B, U, k)
+        out = [self._couple(j, k, s, c, U[:, j]) for j, (s, c) in enumerate(zip(states, couplings))]
+        aR, bR = self._new_products(U, Uc, MU, rest)
+        new_states = olds if overwrite else self._new_arrays(k)
+        p, dt = self.params, self.dt
         update_many(
             U,
             MU,
@@ -761,12 +724,74 @@ class HHT:
             olds,
             [o[3] for o in out],
             new_states,
-            np.array([c0, dt, h, ga, al, aR, bR, c1]),
+            np.array([self._c0, dt, dt * dt * (0.5 - p.beta), p.gamma, al, aR, bR, self._c1]),
         )
         return [
             HHTState(t1, s.step + 1, u1, v1, a1, f1, fc1, F, g, iters, P1)
             for s, f1, (t1, F, g, fc1, iters), (u1, v1, a1, P1) in zip(states, f1s, out, new_states)
         ]
+
+    def _carried_and_loads(
+        self, states: Sequence[HHTState], loads: list
+    ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Each system's carried products (recomputed when missing, and every
+        ``REFRESH_PRODUCTS`` steps against drift) and its load at the step's end."""
+        Ps, f1s = [], []
+        for s, load in zip(states, loads):
+            fresh = s.products.shape != (7, self.n) or (
+                s.step > 0 and s.step % REFRESH_PRODUCTS == 0
+            )
+            Ps.append(self.products(s.u, s.v, s.a) if fresh else s.products)
+            f1s.append(self._load(load, s.t + self.dt))
+        return Ps, f1s
+
+    def _solve_block(self, B: np.ndarray, U: np.ndarray | None, k: int) -> np.ndarray:
+        """``A^{-1} B``, shape (n, k) column-major, into ``U`` where the factor fills it."""
+        # a single system solves a vector: CHOLMOD's one-column solve is its fastest path
+        into = None if U is None else U[:, 0] if k == 1 else U
+        X = self.factor.solve(B[:, 0] if k == 1 else B, out=into)
+        return np.asfortranarray(X.reshape(self.n, k)) if U is None else U
+
+    def _couple(
+        self, j: int, k: int, s: HHTState, coupling: PointCoupling | None, u_free: np.ndarray
+    ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, int]:
+        """System ``j``'s coupling forces on its uncoupled solution ``u_free`` (corrected
+        in place): ``(t1, F, gaps, the force on the DOFs, Newton iterations)``. A failure
+        in a batch names the system (``ConvergenceError.system``)."""
+        t1 = s.t + self.dt
+        if coupling is None:
+            return t1, np.zeros(0), np.zeros(0), np.zeros(self.n), 0
+        try:
+            F, g, iters, fc1 = self._solve_coupling(coupling, s, u_free, t1)
+        except ConvergenceError as exc:
+            if k == 1:
+                raise
+            err = ConvergenceError(f"system {j} of {k}: {exc}")
+            err.system = j  # which of ``states`` failed, for the caller
+            raise err from exc
+        return t1, F, g, fc1, iters
+
+    def _new_products(
+        self, U: np.ndarray, Uc: np.ndarray, MU: np.ndarray, rest: np.ndarray
+    ) -> tuple[float, float]:
+        """The products of the new displacements the carried ones need: ``M u1`` and
+        ``C u1`` (or, with a Rayleigh split, ``M u1`` and the rest's products); the others
+        follow by Newmark's recursion and the step's equation. Returns the split's
+        ``(alpha, beta)`` (zeros without one)."""
+        Uc[:] = U  # CSR times a C-ordered block: no copy per product
+        if self.rayleigh is None:
+            self._matvecs([(self.M, Uc), (self.C, Uc)], [MU, rest[2]])
+            return 0.0, 0.0  # rest[0:2] stay zero (_workspace)
+        R = self.rayleigh
+        self._matvecs(
+            [(self.M, Uc), (R.M0, Uc), (R.K0, Uc), (R.C0, Uc)], [MU, rest[0], rest[1], rest[2]]
+        )
+        return R.alpha, R.beta
+
+    def _new_arrays(self, k: int) -> list[tuple[np.ndarray, ...]]:
+        """Arrays for ``k`` new states: ``u, v, a`` (n,) and the carried products (7, n)."""
+        n = self.n
+        return [(np.empty(n), np.empty(n), np.empty(n), np.empty((7, n))) for _ in range(k)]
 
     def _workspace(self, k: int) -> tuple[np.ndarray, ...]:
         """The step's (n, k) blocks ``B`` and ``U`` (column-major, as the solve takes and
