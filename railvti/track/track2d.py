@@ -187,11 +187,7 @@ def build_track2d(
         a 3D vehicle, :func:`build_track2d_pair`).
     """
     ls, length = params.sleeper_spacing, track2d_length(params)
-    n_bays = int(round(length / ls))
-    if n_bays < 3 or abs(n_bays * ls - length) > 1e-9 * length:
-        raise FemError(
-            f"track length {length} m must be a whole number (>= 3) of sleeper spacings {ls} m"
-        )
+    n_bays = _n_bays(length, ls)
     nb = options.elements_per_bay
     # sleepers at (i + 1/2) ls; rail nodes every ls/nb from 0 to L
     x = np.linspace(0.0, length, n_bays * nb + 1)
@@ -201,40 +197,9 @@ def build_track2d(
     rail = dofmap.add(f"{pre}rail", x.size, ("v", "rz"))
     sleeper = dofmap.add(f"{pre}sleeper", n_bays, ("v",))
     ballast = dofmap.add(f"{pre}ballast", n_bays, ("v",))
-
-    ne = x.size - 1
-    L = np.diff(x)
-    s = section
-    phi = timoshenko_phi(s.E, s.G, s.area, s.I_vertical, s.shear_coefficient, L)
-    Kb = timoshenko2d_stiffness(s.E, s.G, s.area, s.I_vertical, s.shear_coefficient, L)
-    Mb = timoshenko2d_mass(s.density, s.area, s.I_vertical, L, phi)
-    el_nodes = np.stack([np.arange(ne), np.arange(1, ne + 1)], axis=1)
-    element_dofs = rail.dofs(el_nodes).reshape(ne, 4)
-    parts = [GroupMatrices(ElementGroup(element_dofs, "rail"), K=Kb, M=Mb)]
-
-    isl = np.arange(n_bays)
-    pad_dofs = np.stack([rail.dof(sleeper_node, "v"), sleeper.dof(isl, "v")], axis=1)
-    Kp, Cp = spring_dashpot(np.full(n_bays, params.pad_stiffness), params.pad_damping)
-    parts.append(GroupMatrices(ElementGroup(pad_dofs, "railpad"), K=Kp, C=Cp))
-    parts.append(
-        GroupMatrices(
-            ElementGroup(sleeper.dof(isl, "v")[:, None], "sleeper"),
-            M=point_mass(np.full(n_bays, params.half_sleeper_mass)),
-        )
-    )
-    bal_dofs = np.stack([sleeper.dof(isl, "v"), ballast.dof(isl, "v")], axis=1)
-    Kbl, Cbl = spring_dashpot(np.full(n_bays, params.ballast_stiffness), params.ballast_damping)
-    parts.append(GroupMatrices(ElementGroup(bal_dofs, "ballast"), K=Kbl, C=Cbl))
-    if options.ballast_mass is BallastMass.DISCRETE:
-        parts.append(
-            GroupMatrices(
-                ElementGroup(ballast.dof(isl, "v")[:, None], "ballast_mass"),
-                M=point_mass(np.full(n_bays, params.ballast_mass)),
-            )
-        )
-    sub_dofs = np.stack([ballast.dof(isl, "v"), np.full(n_bays, -1)], axis=1)
-    Ksg, Csg = spring_dashpot(np.full(n_bays, params.subgrade_stiffness), params.subgrade_damping)
-    parts.append(GroupMatrices(ElementGroup(sub_dofs, "subgrade"), K=Ksg, C=Csg))
+    pad_dofs = np.stack([rail.dof(sleeper_node, "v"), sleeper.all("v")], axis=1)
+    parts = [_rail_beam(rail, x, section)]
+    parts += _supports(pad_dofs, sleeper, ballast, params, options.ballast_mass)
     rails = (TimoshenkoRail(name, x, rail.all("v"), rail.all("rz"), section),)
     pads = (
         Pads(
@@ -260,6 +225,57 @@ def build_track2d(
         rails,
         pads,
     )
+
+
+def _n_bays(length: float, spacing: float) -> int:
+    """The sleeper bays of a track ``length`` (m) long; FemError unless a whole number >= 3."""
+    n_bays = int(round(length / spacing))
+    if n_bays < 3 or abs(n_bays * spacing - length) > 1e-9 * length:
+        raise FemError(
+            f"track length {length} m must be a whole number (>= 3) of sleeper spacings {spacing} m"
+        )
+    return n_bays
+
+
+def _rail_beam(rail, x: np.ndarray, s: RailSection) -> GroupMatrices:
+    """The rail's Timoshenko elements between the nodes ``x`` (m)."""
+    ne = x.size - 1
+    L = np.diff(x)
+    phi = timoshenko_phi(s.E, s.G, s.area, s.I_vertical, s.shear_coefficient, L)
+    Kb = timoshenko2d_stiffness(s.E, s.G, s.area, s.I_vertical, s.shear_coefficient, L)
+    Mb = timoshenko2d_mass(s.density, s.area, s.I_vertical, L, phi)
+    el_nodes = np.stack([np.arange(ne), np.arange(1, ne + 1)], axis=1)
+    return GroupMatrices(ElementGroup(rail.dofs(el_nodes).reshape(ne, 4), "rail"), K=Kb, M=Mb)
+
+
+def _supports(
+    pad_dofs: np.ndarray, sleeper, ballast, params: TrackParams, ballast_mass: BallastMass
+) -> list[GroupMatrices]:
+    """Per sleeper bay (Fig. 3): the railpad, the half sleeper's mass, the ballast spring
+    and dashpot (and, :attr:`BallastMass.DISCRETE`, its mass), the subgrade spring and
+    dashpot to the ground."""
+    n = pad_dofs.shape[0]
+    sl, bl = sleeper.all("v"), ballast.all("v")
+
+    def springs(dofs, stiffness, damping, name):
+        K, C = spring_dashpot(np.full(n, stiffness), damping)
+        return GroupMatrices(ElementGroup(dofs, name), K=K, C=C)
+
+    def masses(dofs, mass, name):
+        return GroupMatrices(ElementGroup(dofs[:, None], name), M=point_mass(np.full(n, mass)))
+
+    parts = [
+        springs(pad_dofs, params.pad_stiffness, params.pad_damping, "railpad"),
+        masses(sl, params.half_sleeper_mass, "sleeper"),
+        springs(
+            np.stack([sl, bl], axis=1), params.ballast_stiffness, params.ballast_damping, "ballast"
+        ),
+    ]
+    if ballast_mass is BallastMass.DISCRETE:
+        parts.append(masses(bl, params.ballast_mass, "ballast_mass"))
+    ground = np.stack([bl, np.full(n, -1)], axis=1)
+    parts.append(springs(ground, params.subgrade_stiffness, params.subgrade_damping, "subgrade"))
+    return parts
 
 
 @dataclass(eq=False)
