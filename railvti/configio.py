@@ -28,11 +28,12 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import enum
+import functools
 import math
 import operator
 import types
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from os import PathLike
 from pathlib import Path
 from typing import Any, TypeVar
@@ -353,17 +354,34 @@ def _check_value(key: str, value: Any, metadata: Mapping[str, Any]) -> None:
             raise ConfigError(f"key {key!r}: expected a value {_accepted(bounds)}, got {v}")
 
 
-def _check_member(key: str, value: Any, default: Any) -> None:
-    """A field whose default is an enumeration member (or a tuple of them) holds members:
-    a TOML file gives their values, which the loader converts; Python gives the members."""
-    defaults = default if isinstance(default, tuple) else (default,)
-    for kind in {type(d) for d in defaults if isinstance(d, enum.Enum)}:
-        for v in value if isinstance(value, tuple) else (value,):
-            if not isinstance(v, kind):
-                raise ConfigError(
-                    f"key {key!r}: expected a {kind.__name__} member, got {_describe(v)} "
-                    f"(e.g. {kind.__name__}({v!r}))"
-                )
+@functools.cache
+def _enum_fields(cls: type) -> dict[str, tuple[type[enum.Enum], ...]]:
+    """The enumerations each field of the dataclass ``cls`` holds, from its type hints
+    (``Kind``, ``Kind | None``, ``tuple[Kind, ...]``); fields without one are left out."""
+    kinds = {}
+    for name, hint in typing.get_type_hints(cls).items():
+        found = tuple(dict.fromkeys(_enums_in(hint)))
+        if found:
+            kinds[name] = found
+    return kinds
+
+
+def _enums_in(hint: Any) -> Iterator[type[enum.Enum]]:
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        yield hint
+    for arg in typing.get_args(hint):
+        yield from _enums_in(arg)
+
+
+def _check_member(key: str, value: Any, kinds: tuple[type[enum.Enum], ...]) -> None:
+    """An enumeration field holds members (``None`` where its type allows it): a TOML
+    file gives their values, which the loader converts; Python gives the members."""
+    for v in value if isinstance(value, tuple) else (value,):
+        if v is not None and not isinstance(v, kinds):
+            kind = kinds[0].__name__
+            raise ConfigError(
+                f"key {key!r}: expected a {kind} member, got {_describe(v)} (e.g. {kind}({v!r}))"
+            )
 
 
 def check_fields(obj: Any, prefix: str = "") -> None:
@@ -379,6 +397,7 @@ def check_fields(obj: Any, prefix: str = "") -> None:
     ConfigError
         Naming the dotted key, the value and what is accepted.
     """
+    kinds = _enum_fields(obj.__class__)
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         key = f"{prefix}{f.name}"
@@ -386,4 +405,5 @@ def check_fields(obj: Any, prefix: str = "") -> None:
             check_fields(value, key + ".")
         else:
             _check_value(key, value, f.metadata)
-            _check_member(key, value, f.default)
+            if f.name in kinds:
+                _check_member(key, value, kinds[f.name])

@@ -82,14 +82,14 @@ class SweepCases:
     records: list = field(default_factory=list)
 
     @property
-    def models(self) -> list[str]:
+    def pairs(self) -> list[str]:
         """The pairs found, in :data:`railvti.sweep.PAIRS` order."""
-        found = {r["model"] for r in self.records}
+        found = {r["pair"] for r in self.records}
         return [m for m in MODEL_PAIRS if m in found]
 
-    def table(self, model: str) -> dict[tuple, dict]:
-        """``{(profile, speed, varied): figures}`` of one model."""
-        return {_point(r): r["figures"] for r in self.records if r["model"] == model}
+    def table(self, pair: str) -> dict[tuple, dict]:
+        """``{(profile, speed, varied): figures}`` of one vehicle/track pair."""
+        return {_point(r): r["figures"] for r in self.records if r["pair"] == pair}
 
 
 def _point(r: dict) -> tuple:
@@ -125,9 +125,14 @@ def load_sweep_cases(folder: str | Path) -> SweepCases:
                 f"{folder}: case {row['case']}: its folder holds another run "
                 "than cases.csv; run the sweep again"
             )
+        if "pair" not in meta:
+            raise ReportError(
+                f"{folder}: case {row['case']}: its {CASE_FILE} has no 'pair' (written by "
+                "an older railvti); run the sweep again with --overwrite"
+            )
         out.records.append(
             {
-                "model": meta["pair"],
+                "pair": meta["pair"],
                 "profile": row["profile"],
                 "speed_kmh": float(row["speed_kmh"]),
                 "varied": meta["varied"],
@@ -475,10 +480,10 @@ def _matched_pairs(cases: SweepCases, a: str, b: str) -> list[tuple[tuple, dict,
     """The points run with both pairs (:func:`_matched`); refused where a pair has no
     complete case or the two have no point in common."""
     for m in (a, b):
-        if m not in cases.models:
+        if m not in cases.pairs:
             raise ReportError(
-                f"{cases.folder}: no complete case of model {m!r} (models found: "
-                f"{', '.join(cases.models) or 'none'}); run railvti envelope "
+                f"{cases.folder}: no complete case of pair {m!r} (pairs found: "
+                f"{', '.join(cases.pairs) or 'none'}); run railvti envelope "
                 f"--pairs {a} {b} --out {cases.folder}"
             )
     matched = _matched(cases, a, b)
@@ -506,8 +511,8 @@ def _summary_blocks(cases: SweepCases, matched, a: str, b: str, title: str) -> l
         ("h", 1, title),
         (
             "p",
-            f"Sweep `{cases.folder}` (code {sweep.get('code_version', '?')}): models "
-            f"{', '.join(cases.models)}; {len(cases.records)} complete cases. Ratios are "
+            f"Sweep `{cases.folder}` (code {sweep.get('code_version', '?')}): pairs "
+            f"{', '.join(cases.pairs)}; {len(cases.records)} complete cases. Ratios are "
             f"{b}/{a}. Statistics after each run's lead-in; on two rails the wheelset's "
             "force and the pad force are the means over the rails.",
         ),
@@ -534,7 +539,7 @@ def _figure_blocks(cases: SweepCases, matched, a: str, b: str) -> tuple[list[Pat
 def _split_blocks(cases: SweepCases) -> list[tuple]:
     """The vehicle and track parts of each difference (:func:`vehicle_track_split`), if
     the sweep ran all four pairs."""
-    if not {"2d", "3d", "3d-on-2d", "2d-on-3d"} <= set(cases.models):
+    if not {"2d", "3d", "3d-on-2d", "2d-on-3d"} <= set(cases.pairs):
         return []
     return [
         ("h", 2, "What comes from the vehicle and what from the track"),

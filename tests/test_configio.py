@@ -261,6 +261,19 @@ def test_track3d_options_are_checked_as_configuration():
     assert RunConfig(track3d=Track3DOptions(mesh=MeshPreset.COARSE)).track3d.mesh.value == "coarse"
 
 
+def test_optional_enumeration_fields_hold_members_or_none():
+    """A field typed ``Kind | None`` (no member as its default) is checked from its type:
+    a string there would otherwise pass and compare unequal to every member."""
+    from railvti.config import ModelKind, RunConfig
+
+    with pytest.raises(ConfigError, match=r"key 'vehicle_model': expected a ModelKind member"):
+        RunConfig(vehicle_model="3d")
+    with pytest.raises(ConfigError, match=r"key 'track_model': expected a ModelKind member"):
+        RunConfig(track_model="2d")
+    cfg = RunConfig(vehicle_model=ModelKind.THREE_D, track_model=None)
+    assert cfg.vehicle_kind is ModelKind.THREE_D
+
+
 def test_non_dataclass_arguments_are_programming_errors():
     with pytest.raises(TypeError):
         from_mapping(dict, {})

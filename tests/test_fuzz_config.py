@@ -26,7 +26,7 @@ def numeric_fields() -> list[tuple[str, str, dict[str, float], object]]:
         for f in dataclasses.fields(obj):
             v = getattr(obj, f.name)
             bounds = {k: b for k, b in f.metadata.items() if k in BOUNDS}
-            if v is None and bounds:  # optional numbers (track3d.length)
+            if v is None and bounds:  # optional numbers (track.length)
                 v = 1.0
             is_number = isinstance(v, int | float) and not isinstance(v, bool)
             is_vector = isinstance(v, tuple) and v and all(isinstance(x, float) for x in v)

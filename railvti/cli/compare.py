@@ -13,7 +13,7 @@ def register(sub) -> argparse.ArgumentParser:
     p = sub.add_parser(
         "compare",
         help="2D-vs-3D report of a sweep (report.md, report.html)",
-        description="Compare the models of a sweep folder (railvti envelope --models 2d 3d "
+        description="Compare the 2D and 3D pairs of a sweep folder (railvti envelope --pairs 2d 3d "
         "--out DIR) point by point, next to the paper's findings; with all four "
         "vehicle/track pairs (--pairs all) split each difference into a vehicle and a "
         "track part. Writes DIR/report.md, DIR/report.html (figures embedded) and "

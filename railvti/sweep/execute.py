@@ -321,6 +321,6 @@ def run_batches(
             try:
                 outcomes = future.result()
             except Exception as exc:  # noqa: BLE001 - the task's failure is the cases' data
-                outcomes = [Outcome.failure(exc)] * len(batches[i])
+                outcomes = [Outcome.failure(exc) for _ in batches[i]]
             yield i, outcomes
             submit_next()
