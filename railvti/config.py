@@ -252,6 +252,7 @@ class RunConfig:
     def __post_init__(self):
         # every number of every section: finite and within its field's declared range
         check_fields(self)
+        _check_whole_bays(self.track.length, self.track.sleeper_spacing)
 
     @property
     def speed(self) -> float:
@@ -352,6 +353,19 @@ def _critical_speed(config: RunConfig) -> tuple[float, str]:
         )
     subgrade = Materials.from_params(config.track)[MaterialId.SUBGRADE].solid
     return rayleigh_wave_speed(subgrade), "the Rayleigh wave speed of the subgrade"
+
+
+def _check_whole_bays(length: float | None, spacing: float) -> None:
+    """Both track models are built of whole sleeper bays: ``[track] length`` is one of
+    their lengths or none (the model's own)."""
+    if length is None:
+        return
+    bays = length / spacing
+    if abs(bays - round(bays)) > 1e-9 * bays or round(bays) < 3:
+        raise ConfigError(
+            f"key 'track.length': expected a whole number (>= 3) of sleeper spacings "
+            f"(track.sleeper_spacing = {spacing:g} m), got {length:g} m"
+        )
 
 
 def load_config(path: str | Path) -> RunConfig:

@@ -370,3 +370,15 @@ def test_simulation_accepts_the_alpha_range_ends():
 
     assert SimulationOptions(hht_alpha=0.0).hht_alpha == 0.0
     assert SimulationOptions(hht_alpha=-1 / 3).hht_alpha == -1 / 3
+
+
+@pytest.mark.parametrize("length", [84.3, 1.2, 0.6])
+def test_track_length_is_whole_bays_in_either_model(length):
+    """[track] length is one key for both models, and both build whole sleeper bays
+    (at least three): the configuration refuses another length, naming the key."""
+    from railvti.config import RunConfig
+    from railvti.track.params import TrackParams
+
+    with pytest.raises(ConfigError, match=r"key 'track\.length': expected a whole number"):
+        RunConfig(track=TrackParams(length=length))
+    assert RunConfig(track=TrackParams(length=84.0)).track.length == 84.0
