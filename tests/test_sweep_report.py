@@ -182,7 +182,7 @@ def test_report_of_a_real_sweep_and_its_cli(tmp_path, capsys):
     # the default comparison needs 3d cases; a folder that is no sweep
     assert main(["compare", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert "no complete case of model '3d'" in err and len(err.strip().splitlines()) == 1
+    assert "no complete case of pair '3d'" in err and len(err.strip().splitlines()) == 1
     assert main(["compare", str(tmp_path / "cases")]) == 2
     assert "not a sweep folder" in capsys.readouterr().err
     assert main(["compare", str(tmp_path), "--against", "2d"]) == 2
