@@ -24,7 +24,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
-__all__ = ["atomic_file", "replace_folder", "restore_folder", "sync_folder"]
+__all__ = ["atomic_file", "replace_folder", "restore_folder", "sync_folder", "temporary_sibling"]
 
 
 def sync_folder(folder: str | Path) -> None:
@@ -34,6 +34,13 @@ def sync_folder(folder: str | Path) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def temporary_sibling(path: str | Path) -> Path:
+    """Where :func:`atomic_file` writes ``path`` before it is renamed into place
+    (``<folder>/.<name>.tmp``): what a kill mid-write can leave behind."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp")
 
 
 @contextlib.contextmanager
@@ -62,7 +69,7 @@ def atomic_file(path: str | Path, mode: str = "w", **open_kwargs) -> Iterator[IO
     if mode not in ("w", "wb"):
         raise ValueError(f"atomic_file: mode must be 'w' or 'wb', got {mode!r}")
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
+    tmp = temporary_sibling(path)
     try:
         with open(tmp, mode, **open_kwargs) as fh:
             yield fh

@@ -22,9 +22,17 @@ CMD = [
 ]
 
 
-def test_bad_out_fails_at_once(tmp_path, capsys):
-    """Each fails before any model is built (well under a second: the 2D run alone
-    takes seconds)."""
+def test_bad_out_fails_at_once(tmp_path, capsys, monkeypatch):
+    """Each fails before any model is built: building one fails the test (a timing
+    would measure the machine's load as well)."""
+    import railvti.analysis.transient as transient
+    import railvti.model
+
+    def no_model(*args, **kwargs):
+        raise AssertionError("a model was built before --out was checked")
+
+    monkeypatch.setattr(railvti.model, "build_model", no_model)
+    monkeypatch.setattr(transient, "build_model", no_model)
     (tmp_path / "file").write_text("x")
     (tmp_path / "earlier").mkdir()
     (tmp_path / "earlier" / "summary.json").write_text("{}")
@@ -39,9 +47,7 @@ def test_bad_out_fails_at_once(tmp_path, capsys):
     if os.geteuid() != 0:  # root writes into read-only folders
         cases[str(ro / "out")] = "cannot create a folder"
     for out, message in cases.items():
-        t0 = time.perf_counter()
         assert main(["run", "--out", out, "--quiet"]) == 2
-        assert time.perf_counter() - t0 < 1.0
         err = capsys.readouterr().err
         assert message in err and len(err.strip().splitlines()) == 1, err
     assert (tmp_path / "earlier" / "summary.json").read_text() == "{}"

@@ -38,6 +38,7 @@ from railvti.fem.errors import ConvergenceError
 from railvti.fem.hht import HHT, HHTParameters, HHTState
 from railvti.fem.kernels import max_abs_difference
 
+from ..atomic import temporary_sibling
 from ..checkpoint import (
     CHECKPOINT_FILE,
     Checkpoint,
@@ -680,8 +681,9 @@ class _Case:
         elif restart is None:  # the channels go to disk as the run goes: one row per step
             Path(out).mkdir(parents=True, exist_ok=True)
             # an earlier run's checkpoint would resume into this run's channels
-            for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp"):
-                (Path(out) / name).unlink(missing_ok=True)
+            ckpt = Path(out) / CHECKPOINT_FILE
+            for path in (ckpt, temporary_sibling(ckpt)):
+                path.unlink(missing_ok=True)
             self.data = np.lib.format.open_memmap(Path(out) / "probes.npy", mode="w+", shape=shape)
         else:
             path = Path(out) / "probes.npy"

@@ -31,7 +31,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
 
-from ..atomic import replace_folder, restore_folder
+from ..atomic import replace_folder, restore_folder, temporary_sibling
 from ..choices import CHECKPOINT_FILE, OUTPUT_MARKER
 from ..errors import ConfigError
 from ..interrupts import signals_deferred
@@ -279,8 +279,9 @@ def _put_in_place(final: Path, tmp: Path, tag: str, overwrite: bool, out: str | 
                 ) from exc
             # in place and complete: nothing to resume (kept until now, so that a
             # kill before the swap left a stopped run to go on from)
-            for name in (CHECKPOINT_FILE, f".{CHECKPOINT_FILE}.tmp", _REPLACES):
-                (final / name).unlink(missing_ok=True)
+            ckpt = final / CHECKPOINT_FILE
+            for path in (ckpt, temporary_sibling(ckpt), final / _REPLACES):
+                path.unlink(missing_ok=True)
     except BaseException as exc:
         if swapped and not isinstance(exc, Exception):  # held during the swap: done
             exc.railvti_completed = out  # type: ignore[attr-defined]
