@@ -385,8 +385,8 @@ def test_a_2d_run_killed_twice_at_random_steps_resumes_to_the_same_files(tmp_pat
 def test_a_3d_coarse_run_killed_at_a_random_step_resumes_to_the_same_files(tmp_path, kill_rng):
     config = tmp_path / "coarse.toml"
     config.write_text(
-        'model = "3d"\nspeed_kmh = 300.0\n[track3d]\nmesh = "coarse"\n'
-        "length = 36.0\n[simulation]\nend_margin = 4.0\n"
+        'model = "3d"\nspeed_kmh = 300.0\n[track]\nlength = 36.0\n[track3d]\nmesh = "coarse"\n'
+        "[simulation]\nend_margin = 4.0\n"
         "[output]\nn_pads = 0\nlead_in = 0.02\n"
     )
     args = ["--config", str(config)]
