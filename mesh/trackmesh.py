@@ -88,7 +88,7 @@ from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from railvti.fem.elements.hex8 import HEX8_FACES
+from railvti.fem.elements.hex8 import HEX8_FACES, HEX8_NODES_REF
 from railvti.fem.errors import FemError
 
 from .grading import geometric_nodes, join_segments, uniform_nodes
@@ -799,17 +799,9 @@ def _classify_cells(g, o, grid, cell_in_sleeper, hc, columns, rows):
     return region, stride
 
 
-#: the hexahedron's corners in VTK order, as (i, j, k) offsets on the node grid
-_HEX_CORNERS = (
-    (0, 0, 0),
-    (1, 0, 0),
-    (1, 1, 0),
-    (0, 1, 0),
-    (0, 0, 1),
-    (1, 0, 1),
-    (1, 1, 1),
-    (0, 1, 1),
-)
+#: the hexahedron's corners in VTK order (:data:`HEX8_NODES_REF`), as (i, j, k) offsets on
+#: the node grid
+_HEX_CORNERS = tuple(tuple(int(c) for c in row) for row in (HEX8_NODES_REF + 1) // 2)
 
 
 def _hexahedra(grid, I, J, K, S):
