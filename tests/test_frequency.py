@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from boxmesh import box_mesh
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import hex8_mass, hex8_stiffness
 from railvti.fem.errors import FemError
 from railvti.fem.frequency import frequency_response
 from railvti.fem.materials import ElasticMaterial
-from test_hex8 import box_mesh
 
 
 def test_two_dof_damped_receptance_matches_closed_form():

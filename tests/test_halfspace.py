@@ -9,6 +9,7 @@ bottom z = -R are either fixed or carry decaying infinite elements
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from boxmesh import box_from_axes
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import hex8_boundary_faces, hex8_mass, hex8_stiffness
 from railvti.fem.elements.infinite import infinite_face_matrices
@@ -21,34 +22,6 @@ P = 1.0e3  # total vertical point load (N)
 def graded(n, R, p=1.5):
     """n+1 coordinates on [0, R], element size growing as a power law away from 0."""
     return R * (np.arange(n + 1) / n) ** p
-
-
-def box_from_axes(xs, ys, zs):
-    """Structured hex8 mesh on tensor coordinates; nodes (N, 3), conn (E, 8) VTK order."""
-    Z, Y, X = np.meshgrid(zs, ys, xs, indexing="ij")
-    nodes = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
-    nx, ny, nz = len(xs) - 1, len(ys) - 1, len(zs) - 1
-
-    def nid(i, j, k):
-        return (k * (ny + 1) + j) * (nx + 1) + i
-
-    k, j, i = (
-        a.ravel() for a in np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-    )
-    conn = np.stack(
-        [
-            nid(i, j, k),
-            nid(i + 1, j, k),
-            nid(i + 1, j + 1, k),
-            nid(i, j + 1, k),
-            nid(i, j, k + 1),
-            nid(i + 1, j, k + 1),
-            nid(i + 1, j + 1, k + 1),
-            nid(i, j + 1, k + 1),
-        ],
-        axis=1,
-    )
-    return nodes, conn
 
 
 def quarter_model(s, boundary, use=("K", "C")):

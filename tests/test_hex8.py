@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from boxmesh import box_mesh
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import (
     HEX8_FACES,
@@ -19,35 +20,6 @@ from railvti.fem.materials import isotropic_D
 from railvti.fem.quadrature import hex_gauss
 
 FORMS = list(Hex8Formulation)
-
-
-def box_mesh(nx, ny, nz, lx, ly, lz):
-    """Structured brick mesh of [0,lx]x[0,ly]x[0,lz]; nodes (N,3), conn (E,8) VTK order."""
-    x = np.linspace(0, lx, nx + 1)
-    y = np.linspace(0, ly, ny + 1)
-    z = np.linspace(0, lz, nz + 1)
-    Z, Y, X = np.meshgrid(z, y, x, indexing="ij")
-    nodes = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
-
-    def nid(i, j, k):
-        return (k * (ny + 1) + j) * (nx + 1) + i
-
-    k, j, i = np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")
-    i, j, k = i.ravel(), j.ravel(), k.ravel()
-    conn = np.stack(
-        [
-            nid(i, j, k),
-            nid(i + 1, j, k),
-            nid(i + 1, j + 1, k),
-            nid(i, j + 1, k),
-            nid(i, j, k + 1),
-            nid(i + 1, j, k + 1),
-            nid(i + 1, j + 1, k + 1),
-            nid(i, j + 1, k + 1),
-        ],
-        axis=1,
-    )
-    return nodes, conn
 
 
 def assemble(nodes, conn, Ke):

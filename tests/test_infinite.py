@@ -9,6 +9,7 @@ and measure the reflected energy against a longer reference column.
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from boxmesh import box_mesh
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import hex8_mass, hex8_stiffness
 from railvti.fem.elements.infinite import (
@@ -20,7 +21,6 @@ from railvti.fem.elements.infinite import (
 )
 from railvti.fem.materials import ElasticMaterial
 from railvti.fem.quadrature import hex_laguerre
-from test_hex8 import box_mesh
 
 MAT = ElasticMaterial(E=5.0e7, nu=0.25, density=2000.0)
 CP, CS = MAT.wave_speeds

@@ -32,11 +32,11 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from boxmesh import box_mesh
 from railvti.fem.assembly import ElementGroup, Pattern
 from railvti.fem.elements.hex8 import hex8_mass, hex8_stiffness
 from railvti.fem.elements.infinite import infinite_face_matrices, lysmer_damping
 from railvti.fem.materials import ElasticMaterial
-from test_hex8 import box_mesh
 
 log = logging.getLogger(__name__)
 

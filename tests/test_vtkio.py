@@ -105,8 +105,8 @@ def test_render_png_is_not_blank(coarse, tmp_path):
 def test_render_deformed_box_differs_from_undeformed(tmp_path):
     pytest.importorskip("pyvista", reason="pyvista (extra 'viz') not installed")
     import matplotlib.image as mpimg
+    from boxmesh import box_mesh
     from railvti.mesh.vtkio import render_deformed_png
-    from test_hex8 import box_mesh
 
     nodes, conn = box_mesh(4, 2, 2, 2.0, 1.0, 1.0)
     # cantilever-like bending: vertical deflection growing with x^2
